@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.20)
+project(ballastdem VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DEM_ENABLE_SANITIZERS "Build with AddressSanitizer and UBSan" OFF)
+option(DEM_BUILD_TESTS "Build the GoogleTest/ctest suite" ON)
+set(DEM_TEST_MAX_NP 4 CACHE STRING "Largest rank count used by the MPI tests")
+
+# ---- dependencies (all from Debian packages) -------------------------------
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(PkgConfig REQUIRED)
+pkg_search_module(PETSC REQUIRED IMPORTED_TARGET PETSc petsc)
+set(HDF5_PREFER_PARALLEL TRUE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "ballastdem needs a parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial one: ${HDF5_C_INCLUDE_DIRS}")
+endif()
+find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
+find_library(METIS_LIBRARY metis REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Warnings for project code only (dependencies come in as SYSTEM includes).
+set(DEM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+set(DEM_SANITIZE_FLAGS "")
+if(DEM_ENABLE_SANITIZERS)
+  set(DEM_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer)
+endif()
+
+function(dem_target_defaults tgt)
+  target_compile_options(${tgt} PRIVATE ${DEM_WARNINGS} ${DEM_SANITIZE_FLAGS})
+  target_link_options(${tgt} PRIVATE ${DEM_SANITIZE_FLAGS})
+  target_include_directories(${tgt} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+endfunction()
+
+# ---- dem_physics: formulas only. It links Eigen and nothing else, so an
+# #include <mpi.h> or <petsc.h> in physics/ fails to build.
+add_library(dem_physics STATIC
+  src/physics/contact_law.cpp
+  src/physics/wall_geometry.cpp
+  src/physics/timestep.cpp
+)
+dem_target_defaults(dem_physics)
+target_link_libraries(dem_physics PUBLIC Eigen3::Eigen)
+
+# ---- dem: the parallel engine ------------------------------------------------
+add_library(dem STATIC
+  src/core/body_store.cpp
+  src/util/log_events.cpp
+  src/util/fixed_point.cpp
+  src/io/options.cpp
+  src/io/particle_input.cpp
+  src/io/hdf5_util.cpp
+  src/io/output.cpp
+  src/io/checkpoint.cpp
+  src/parallel/decomposition.cpp
+  src/parallel/exchange.cpp
+  src/parallel/halo.cpp
+  src/neighbor/pair_list.cpp
+  src/app/walls.cpp
+  src/app/simulation.cpp
+  src/app/energy.cpp
+)
+dem_target_defaults(dem)
+target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})
+target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})
+target_link_libraries(dem PUBLIC dem_physics MPI::MPI_CXX PkgConfig::PETSC ${HDF5_C_LIBRARIES} ${METIS_LIBRARY})
+
+add_executable(ballast_dem src/app/main.cpp)
+dem_target_defaults(ballast_dem)
+target_link_libraries(ballast_dem PRIVATE dem)
+
+if(DEM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(mpi_tests)
+endif()

@@ -1,0 +1,136 @@
+#pragma once
+/*
+ * Simulation: owns the stores, the walls and the communication plans and runs the step sequence
+ * (docs/ARCHITECTURE.md):
+ *   1. kick (half) + drift of owned bodies and dynamic walls
+ *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists; else halo forward
+ *   3. forces: gravity, pairs in canonical order, walls, local damping; exact wall-force reduction
+ *   4. kick (half)
+ *   5. series / snapshots / checkpoint / progress
+ * It is the only class that calls every layer.
+ */
+#include "dem/app/energy.hpp"
+#include "dem/app/walls.hpp"
+#include "dem/core/body_store.hpp"
+#include "dem/io/options.hpp"
+#include "dem/neighbor/pair_list.hpp"
+#include "dem/parallel/decomposition.hpp"
+#include "dem/parallel/halo.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace dem {
+
+namespace io { class SeriesWriter; }
+
+class Simulation {
+ public:
+  Simulation();
+  ~Simulation();
+
+  /// Read bodies (or a checkpoint), partition, build lists, compute initial forces. Collective.
+  PetscErrorCode setup(MPI_Comm comm, const io::RunOptions& opt);
+  /// Run `opt.time.steps` steps (counted from step 0, so a restart continues to the same end).
+  PetscErrorCode run();
+  /// Advance one step. Collective.
+  PetscErrorCode step();
+  /// Global energy report now. Collective.
+  PetscErrorCode energy_report(EnergyReport& r);
+  /// Write a checkpoint to `path` (temporary name, then rename). Collective.
+  PetscErrorCode write_checkpoint(const std::string& path);
+  /// Write the final text dump "id radius x y z vx vy vz" (rank 0 gathers in id order). Collective.
+  PetscErrorCode write_text_dump(const std::string& path);
+  /// Write a snapshot file (bodies and per-contact fields). Collective.
+  PetscErrorCode write_snapshot();
+
+  // Read access for tests and output.
+  const BodyStore& bodies() const { return bodies_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  const nbr::PairList& pairs() const { return pairs_; }
+  const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
+  const par::BlockGrid& grid() const { return grid_; }
+  const std::vector<int>& block_owner() const { return block_owner_; }
+  const io::RunOptions& options() const { return opt_; }
+  long long step_index() const { return step_; }
+  double time() const { return time_; }
+  double dt() const { return dt_; }
+  long long rebuilds() const { return rebuilds_; }
+  long long repartitions() const { return repartitions_; }
+  MPI_Comm comm() const { return comm_; }
+  /// Global count of touching contacts (sphere-sphere, sphere-wall). Collective.
+  PetscErrorCode count_contacts(long long& pairs, long long& walls, double& max_force);
+  /// Global body count and total momentum. Collective.
+  PetscErrorCode totals(long long& n, Vec3& momentum);
+  /// Force a repartition now (tests). Collective.
+  PetscErrorCode repartition_now();
+  /// Bytes per owned body held by this rank's stores and lists.
+  double bytes_per_body();
+  /// The energy report of the last series row.
+  const EnergyReport& last_report() const { return last_report_; }
+
+ private:
+  PetscErrorCode setup_fresh();
+  PetscErrorCode setup_restart();
+  PetscErrorCode distribute_initial();
+  PetscErrorCode reduce_wall_forces();
+  bool any_moving_wall() const;
+  PetscErrorCode rebuild(bool reset_reference);
+  PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records);
+  PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force);
+  PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
+  template <bool kTrack> void pair_forces(double* acc);
+  template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
+  void kick(double half_dt);
+  void kick_walls(double half_dt);
+  double kick_drift();
+  PetscErrorCode check_bodies();
+  PetscErrorCode estimate_time_step(double& dt_f1);
+  PetscErrorCode stored_energy(EnergyStored& s);
+  PetscErrorCode write_series_row();
+  PetscErrorCode progress_line(double elapsed);
+  std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }
+
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  int rank_ = 0, size_ = 1;
+  io::RunOptions opt_;
+  BodyStore bodies_;
+  std::vector<Wall> walls_;
+  bool has_dynamic_wall_ = false;
+  par::BlockGrid grid_;
+  std::vector<int> block_owner_;
+  par::HaloPlan halo_;
+  nbr::PairList pairs_;
+  nbr::WallPairList wall_pairs_;
+  double r_max_ = 0.0, halo_width_ = 0.0;
+  long long n_global_ = 0;
+  long long step_ = 0;
+  double time_ = 0.0, dt_ = 0.0;
+  bool auto_dt_ = true;
+  long long rebuilds_ = 0, rebuilds_since_check_ = 0, repartitions_ = 0;
+  EnergyAccumulators acc_;
+  EnergyStored baseline_;
+  double work_scale_ = 0.0;
+  std::array<double, EnergyAccumulators::kCount> acc_mask_{};
+  std::unique_ptr<io::SeriesWriter> series_;
+  std::vector<std::pair<long long, double>> snapshots_written_;
+  std::vector<long long> snapshot_counts_;
+  double dt_next_ = 0.0;                            ///< time step from the next step on
+  std::vector<nbr::HistoryRecord> restart_records_; ///< history to seed a rebuild(false)
+  long long moved_total_local_ = 0;
+  std::vector<Vec3> wall_dx_;                       ///< wall displacement of the current step
+  std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums
+  bool wall_forces_current_ = false;
+  bool stop_requested_ = false;
+  long long first_step_ = 0;
+  EnergyReport last_report_;
+};
+
+/// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.
+void install_signal_handlers();
+bool termination_requested();
+
+}  // namespace dem

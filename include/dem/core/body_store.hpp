@@ -1,0 +1,114 @@
+#pragma once
+/*
+ * BodyStore: the one table of per-body fields (structure of arrays), owned bodies first, ghosts
+ * after them. Each field is declared once in for_each_field() with its communication roles; resize,
+ * migration, the halo, HDF5 output and checkpoints all iterate that list (LAMMPS `fields_*` style).
+ *
+ * A body is a rigid body: mass, centroid, orientation, principal inertia, velocity and spin. The
+ * spheres fixed in its frame are described separately: in this version every body carries exactly
+ * one sphere at its centroid (`radius`); multi-sphere stones add a pebble table keyed by body without
+ * changing this table's meaning.
+ */
+#include "dem/core/types.hpp"
+
+#include <cstddef>
+#include <cstring>
+#include <vector>
+
+namespace dem {
+
+/// Communication roles of a field (bit flags).
+enum FieldRole : unsigned {
+  kExchange = 1u << 0,  ///< travels with a migrating body
+  kGhost = 1u << 1,     ///< copied to a new ghost at a halo build
+  kForward = 1u << 2,   ///< refreshed on ghosts every step
+  kRestart = 1u << 3,   ///< written to and read from checkpoints
+  kOutput = 1u << 4,    ///< written in snapshots
+};
+
+struct BodyStore {
+  std::size_t n_owned = 0;  ///< bodies [0, n_owned) are owned, the rest are ghosts
+
+  std::vector<GlobalId> gid;
+  std::vector<Vec3> x;        ///< centroid [m]
+  std::vector<Vec3> v;        ///< velocity [m/s] (half-step inside a step, full-step between steps)
+  std::vector<Vec3> w;        ///< spin [rad/s], world frame
+  std::vector<Quat> q;        ///< orientation, body to world
+  std::vector<Vec3> force;    ///< total force of the last evaluation [N]
+  std::vector<Vec3> torque;   ///< total torque of the last evaluation [N m]
+  std::vector<Vec3> force_damp;  ///< local damping part of `force` [N]
+  std::vector<Vec3> x_ref;    ///< position at the last neighbour build (Verlet reference) [m]
+  std::vector<double> radius; ///< radius of the body's sphere [m]
+  std::vector<double> mass;   ///< [kg]
+  std::vector<Vec3> inertia;  ///< principal moments of inertia [kg m^2]
+  std::vector<double> inv_mass;     ///< 1/mass (the kicks multiply; divisions dominate otherwise)
+  std::vector<double> inv_inertia;  ///< 1/I of a sphere's isotropic inertia
+
+  std::size_t size() const { return gid.size(); }
+  std::size_t n_ghost() const { return gid.size() - n_owned; }
+
+  /// Visit every field as (name, vector, roles).
+  template <class Visitor>
+  void for_each_field(Visitor&& visit) {
+    visit("gid", gid, kExchange | kGhost | kRestart | kOutput);
+    visit("position", x, kExchange | kGhost | kForward | kRestart | kOutput);
+    visit("velocity", v, kExchange | kGhost | kForward | kRestart | kOutput);
+    visit("spin", w, kExchange | kGhost | kForward | kRestart | kOutput);
+    // Orientation is not forwarded: a sphere's contacts do not depend on it. Clumps will add it.
+    visit("orientation", q, kExchange | kGhost | kRestart | kOutput);
+    visit("force", force, kExchange | kRestart);
+    visit("torque", torque, kExchange | kRestart);
+    // Local (Cundall) damping force of the last evaluation: the trapezoidal work of the next drift.
+    visit("damping_force", force_damp, kExchange | kRestart);
+    // The Verlet reference decides pair listing and ownership at a rebuild, also for ghosts.
+    visit("verlet_reference", x_ref, kExchange | kGhost | kRestart);
+    visit("radius", radius, kExchange | kGhost | kRestart | kOutput);
+    visit("mass", mass, kExchange | kGhost | kRestart);
+    visit("inertia", inertia, kExchange | kGhost | kRestart);
+    visit("inverse_mass", inv_mass, kExchange | kRestart);
+    visit("inverse_inertia", inv_inertia, kExchange | kRestart);
+  }
+
+  void resize(std::size_t n) {
+    for_each_field([n](const char*, auto& vec, unsigned) { vec.resize(n); });
+  }
+  /// Drop all ghosts (keeps owned bodies).
+  void clear_ghosts() { resize(n_owned); }
+
+  /// Bytes one body occupies in a message carrying fields with any of `roles`.
+  std::size_t packed_size(unsigned roles) {
+    std::size_t s = 0;
+    for_each_field([&](const char*, auto& vec, unsigned r) {
+      if (r & roles) s += sizeof(typename std::decay_t<decltype(vec)>::value_type);
+    });
+    return s;
+  }
+  /// Append body i's fields with `roles` to buf.
+  void pack(std::size_t i, unsigned roles, std::vector<char>& buf) {
+    for_each_field([&](const char*, auto& vec, unsigned r) {
+      if (!(r & roles)) return;
+      using T = typename std::decay_t<decltype(vec)>::value_type;
+      const std::size_t off = buf.size();
+      buf.resize(off + sizeof(T));
+      std::memcpy(buf.data() + off, &vec[i], sizeof(T));
+    });
+  }
+  /// Read one body's fields with `roles` from p into slot i; returns the advanced pointer.
+  const char* unpack(std::size_t i, unsigned roles, const char* p) {
+    for_each_field([&](const char*, auto& vec, unsigned r) {
+      if (!(r & roles)) return;
+      using T = typename std::decay_t<decltype(vec)>::value_type;
+      std::memcpy(static_cast<void*>(&vec[i]), p, sizeof(T));
+      p += sizeof(T);
+    });
+    return p;
+  }
+  /// Keep owned bodies whose `keep[i]` is true, in order (ghosts are dropped).
+  void compact_owned(const std::vector<char>& keep);
+  /// Reorder owned bodies by `order` (a permutation of [0, n_owned)); ghosts are dropped.
+  void permute_owned(const std::vector<std::size_t>& order);
+  /// Bytes held by the table (capacity), for memory reports.
+  std::size_t bytes() ;
+};
+
+}  // namespace dem

@@ -1,0 +1,49 @@
+#pragma once
+/*
+ * Checkpoint file (versioned HDF5, docs/output.md): everything the next step reads, so a restart
+ * on any rank count continues bit for bit: every kRestart body field (positions, velocities,
+ * orientation, the last forces, the Verlet reference positions, ...), the contact history of
+ * every contact (with the blocks of both ends, so a restart can route each record to the owners),
+ * wall states, energy accumulators, step, time and time step. Written under a temporary name and
+ * renamed, so a crash during the write leaves the previous checkpoint intact.
+ */
+#include "dem/app/walls.hpp"
+#include "dem/core/body_store.hpp"
+#include "dem/neighbor/pair_list.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace dem::io {
+
+constexpr std::int64_t kCheckpointVersion = 1;
+
+struct CheckpointScalars {
+  std::int64_t step = 0;
+  double time = 0.0, dt = 0.0, dt_next = 0.0;
+  std::int64_t n_global = 0, rebuilds = 0;
+  std::array<double, 7> energy_acc{};  ///< global accumulators (EnergyAccumulators order)
+  std::array<double, 3> baseline{};    ///< stored energies at the start of tracking
+  double work_scale = 0.0;
+  std::array<double, 3> grid_lo{}, grid_hi{};
+  std::array<double, 3> grid_n{};
+};
+
+/// Collective. `bodies` rows [0, n_owned) are written; `recs` are this rank's records (each
+/// contact once over all ranks) with the blocks of their ends.
+PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
+                                     BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
+                                     const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
+                                     const std::vector<Wall>& walls, double debug_stall);
+
+/// Collective. Each rank receives a contiguous slice of bodies (as owned, unsorted) and records;
+/// wall states are restored into `walls` (which must be built from the same options).
+PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
+                                    std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
+                                    std::vector<std::int64_t>& block_hi, std::vector<Wall>& walls);
+
+}  // namespace dem::io

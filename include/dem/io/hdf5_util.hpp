@@ -1,0 +1,56 @@
+#pragma once
+/*
+ * Thin helpers over parallel HDF5: every rank contributes `rows` rows of a 2-D dataset and the
+ * rows are laid out in rank order (offsets from an exclusive scan), written collectively. Files
+ * are created under a temporary name and renamed after a successful close, so a crash never leaves
+ * a corrupt file under the final name.
+ */
+#include <hdf5.h>
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dem::io {
+
+template <class T> hid_t h5_type();
+template <> inline hid_t h5_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <> inline hid_t h5_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <> inline hid_t h5_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+
+/// Create `path` for collective writing (MPI-IO). Collective.
+PetscErrorCode h5_create(MPI_Comm comm, const std::string& path, hid_t& file);
+/// Open `path` read-only for collective reading. Collective.
+PetscErrorCode h5_open_read(MPI_Comm comm, const std::string& path, hid_t& file);
+PetscErrorCode h5_close(hid_t file);
+/// Create group `name` (collective).
+PetscErrorCode h5_group(hid_t loc, const char* name);
+
+/// Write a (global rows) x cols dataset; this rank's `rows` rows go after those of lower ranks.
+template <class T>
+PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T* data, std::size_t rows, int cols);
+
+/// Read rows [first, first+count) of a dataset with `cols` columns. Collective.
+template <class T>
+PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::size_t first, std::size_t count, int cols,
+                            std::vector<T>& out);
+/// Number of rows of a dataset (0 if it does not exist).
+PetscErrorCode h5_rows(hid_t loc, const char* name, std::size_t& rows);
+
+/// Scalar attributes on an object (the same value from every rank).
+PetscErrorCode h5_attr_write(hid_t loc, const char* name, double v);
+PetscErrorCode h5_attr_write(hid_t loc, const char* name, std::int64_t v);
+PetscErrorCode h5_attr_write_array(hid_t loc, const char* name, const double* v, int n);
+PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v);
+PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v);
+PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n);
+
+/// Rename tmp to final on rank 0 after every rank closed the file. Collective.
+PetscErrorCode commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final_path);
+
+/// mkdir -p on rank 0. Collective.
+PetscErrorCode make_dir(MPI_Comm comm, const std::string& dir);
+
+}  // namespace dem::io

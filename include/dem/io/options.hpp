@@ -1,0 +1,120 @@
+#pragma once
+/*
+ * Run configuration: every parameter comes from the PETSc options database (command line and
+ * -options_file), one prefix per module. All modules are read at start-up, active or not, so an
+ * option of an inactive module is accepted; afterwards any option that no module (and not PETSc
+ * itself) consumed is an error, so a misspelled option stops the run before step 1.
+ * docs/options.md lists every option with its default and unit.
+ */
+#include "dem/core/types.hpp"
+#include "dem/parallel/decomposition.hpp"
+#include "dem/physics/contact_law.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <string>
+
+namespace dem::io {
+
+struct InputOptions {
+  std::string file;             ///< -input_file: text file "x y z r" or "id x y z r" per line
+  std::string generate;         ///< -input_generate lattice
+  std::array<PetscInt, 3> gen_n{10, 10, 10};  ///< -input_lattice nx,ny,nz
+  double gen_spacing = 0.011;   ///< -input_spacing [m]
+  Vec3 gen_origin = Vec3(0.0055, 0.0055, 0.0055);  ///< -input_origin (first site) [m]
+  double gen_rmin = 0.0025, gen_rmax = 0.005;      ///< -input_radius_min/max [m]
+  double gen_jitter = 0.0;      ///< -input_jitter: max site displacement per axis [m]
+  PetscInt gen_seed = 1;        ///< -input_seed
+  Vec3 gen_velocity = Vec3::Zero();  ///< -input_velocity: initial velocity of every body [m/s]
+  double gen_velocity_noise = 0.0;   ///< -input_velocity_noise: uniform random +-value per axis [m/s]
+  double density = 2650.0;      ///< -input_density [kg/m^3]
+  PetscBool lock_rotation = PETSC_FALSE;  ///< -input_lock_rotation: bodies never spin (tests, T7)
+};
+
+struct BoxOptions {
+  PetscBool walls = PETSC_TRUE;  ///< -box_walls: six planar walls on the box faces
+  Vec3 lo = Vec3(0, 0, 0);       ///< -box_lo [m]
+  Vec3 hi = Vec3(0.6, 0.35, 0.5);  ///< -box_hi [m]
+};
+
+struct DomainOptions {
+  dem::par::PartitionMethod method = dem::par::PartitionMethod::Metis;  ///< -domain_partition metis|grid
+  std::array<int, 3> grid{1, 1, 1};  ///< -domain_grid px,py,pz
+  double max_imbalance = 1.25;       ///< -domain_max_imbalance
+  PetscInt check_every = 10;         ///< -domain_check_every: rebuilds between imbalance checks
+  PetscInt max_blocks = 1 << 21;     ///< -domain_max_blocks
+  double margin = 0.0;               ///< -domain_margin: extra space around the box [m]
+};
+
+struct TimeOptions {
+  double dt = 0.0;              ///< -time_dt [s]; 0 = automatic
+  double safety = 0.2;          ///< -time_safety: f of the production estimate
+  PetscBool force_dt = PETSC_FALSE;  ///< -time_force_dt: accept a dt above the f = 1 estimate
+  PetscInt steps = 1000;        ///< -time_steps
+  double local_damping = 0.0;   ///< -time_local_damping: Cundall alpha in [0, 1)
+  Vec3 gravity = Vec3(0, 0, -9.81);  ///< -time_gravity [m/s^2]
+};
+
+struct NeighborOptions {
+  double skin = 0.0005;  ///< -neighbor_skin [m]
+  PetscBool sort = PETSC_TRUE;  ///< -neighbor_sort: re-sort bodies spatially at rebuilds
+};
+
+struct EnergyOptions {
+  PetscBool track = PETSC_TRUE;  ///< -energy_track
+  std::string debug_skip;        ///< -energy_debug_skip <term>: drop one term (tests only)
+};
+
+struct OutputOptions {
+  std::string dir = "out";       ///< -output_dir
+  PetscInt series_every = 100;   ///< -output_series_every [steps]
+  PetscInt snapshot_every = 0;   ///< -output_snapshot_every [steps], 0 = final only
+  PetscBool contacts = PETSC_TRUE;  ///< -output_contacts: per-contact fields in snapshots
+  PetscBool snapshots = PETSC_TRUE; ///< -output_snapshots
+  std::string final_dump;        ///< -output_final_dump: text dump "id radius x y z vx vy vz"
+  PetscInt progress_every = 0;   ///< -output_progress_every [steps], 0 = off
+};
+
+struct CheckpointOptions {
+  PetscInt every = 0;            ///< -checkpoint_every [steps], 0 = off
+  std::string file;              ///< -checkpoint_file (default <output_dir>/checkpoint.h5)
+  std::string restart;           ///< -checkpoint_restart <file>
+  double walltime = 0.0;         ///< -checkpoint_walltime [s]: checkpoint and stop after this
+  double debug_stall = 0.0;      ///< -checkpoint_debug_stall [s]: sleep before the rename (tests)
+  PetscBool at_end = PETSC_TRUE; ///< -checkpoint_at_end
+};
+
+struct SleeperOptions {
+  PetscBool enable = PETSC_FALSE;  ///< -sleeper_enable
+  Vec3 center = Vec3(0.3, 0.175, 0.4);    ///< -sleeper_center [m]
+  Vec3 size = Vec3(0.3, 0.35, 0.2);       ///< -sleeper_size: full extents [m]
+  double mass = 46.0;                     ///< -sleeper_mass [kg]; 0 = infinite (kinematic)
+  std::string free = "z";                 ///< -sleeper_free: free directions, subset of xyzXYZ (X = rot x)
+  Vec3 force = Vec3::Zero();              ///< -sleeper_force: constant applied force [N]
+  Vec3 force_amplitude = Vec3::Zero();    ///< -sleeper_force_amplitude [N]
+  double force_frequency = 0.0;           ///< -sleeper_force_frequency [Hz]
+  Vec3 velocity = Vec3::Zero();           ///< -sleeper_velocity: prescribed velocity if kinematic [m/s]
+  PetscBool bondable = PETSC_TRUE;        ///< -sleeper_bondable: its faces accept glue bonds
+};
+
+struct RunOptions {
+  InputOptions input;
+  BoxOptions box;
+  DomainOptions domain;
+  dem::phys::ContactLaw contact;
+  TimeOptions time;
+  NeighborOptions neighbor;
+  EnergyOptions energy;
+  OutputOptions output;
+  CheckpointOptions checkpoint;
+  SleeperOptions sleeper;
+};
+
+/// Read every module's options (collective). Checks values and names the option in errors.
+PetscErrorCode read_options(MPI_Comm comm, RunOptions& opt);
+
+/// Error out if any option was set that neither a module nor PETSc consumed (collective).
+PetscErrorCode check_unused_options(MPI_Comm comm);
+
+}  // namespace dem::io

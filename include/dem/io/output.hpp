@@ -1,0 +1,60 @@
+#pragma once
+/*
+ * Output files (docs/output.md):
+ * - series.h5 / series.csv: one row per output step (energy terms, residual, contact counts, max
+ *   contact force). Rank 0 keeps the rows; series.h5 is rewritten under a temporary name and
+ *   renamed at every row, series.csv is appended and flushed, so both stay readable if the run is
+ *   killed.
+ * - snap_<step>.h5: collective parallel HDF5 snapshot of bodies and per-contact fields.
+ * - snapshots.xmf: XDMF index of the snapshots for ParaView (rewritten atomically).
+ */
+#include "dem/core/types.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <string>
+#include <vector>
+
+namespace dem::io {
+
+class SeriesWriter {
+ public:
+  SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume);
+  /// Append a row (values identical on every rank; only rank 0 writes). Collective-safe.
+  PetscErrorCode append(const std::vector<double>& row);
+  const std::vector<std::vector<double>>& rows() const { return rows_; }
+
+ private:
+  PetscErrorCode rewrite_h5();
+  MPI_Comm comm_;
+  int rank_ = 0;
+  std::string dir_;
+  std::vector<std::string> columns_;
+  std::vector<std::vector<double>> rows_;
+};
+
+/// Per-body and per-contact arrays of one snapshot, this rank's part (row-major).
+struct SnapshotData {
+  long long step = 0;
+  double time = 0.0;
+  std::vector<std::int64_t> id;
+  std::vector<double> position, velocity, spin;  // 3 per body
+  std::vector<double> radius;
+  std::vector<std::int32_t> rank;
+  bool with_contacts = true;
+  std::vector<std::int64_t> contact_lo, contact_hi;  // hi < 0: wall -(hi+1)
+  std::vector<double> contact_point, contact_normal, contact_fs;  // 3 per contact
+  std::vector<double> contact_fn, contact_strain, contact_slip, contact_dashpot;
+  std::vector<std::string> wall_names;
+  std::vector<double> wall_position, wall_force;  // 3 per wall (identical on every rank)
+};
+
+/// Write dir/snap_<step>.h5 (temporary name, then rename). Collective.
+PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path);
+
+/// Rewrite dir/snapshots.xmf listing (step, time, file, global body count) entries. Rank 0.
+PetscErrorCode write_xdmf(MPI_Comm comm, const std::string& dir,
+                          const std::vector<std::pair<long long, double>>& snaps, const std::vector<long long>& counts);
+
+}  // namespace dem::io

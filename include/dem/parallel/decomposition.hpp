@@ -1,0 +1,74 @@
+#pragma once
+/*
+ * Spatial decomposition: the domain is cut into a grid of blocks whose edge is at least the halo
+ * width (largest interaction reach + skin), so a body can only interact with bodies of its own and
+ * the 26 adjacent blocks. METIS partitions the block graph (vertex weights from bodies and contacts,
+ * edges between adjacent blocks) into ranks; the block -> rank map is the same on every rank, and
+ * the halo and migration plans are pure functions of it.
+ */
+#include "dem/core/types.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace dem::par {
+
+struct BlockGrid {
+  Vec3 lo = Vec3::Zero();
+  Vec3 hi = Vec3::Zero();
+  std::array<int, 3> n{1, 1, 1};
+  Vec3 edge = Vec3::Ones();
+
+  /// Build a grid over [lo, hi] with block edges >= min_edge and at most max_blocks blocks.
+  static BlockGrid make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks);
+
+  std::int64_t count() const { return (std::int64_t)n[0] * n[1] * n[2]; }
+  std::array<int, 3> coords_of(const Vec3& x) const {
+    std::array<int, 3> c;
+    for (int d = 0; d < 3; ++d) {
+      int k = (int)std::floor((x[d] - lo[d]) / edge[d]);
+      c[d] = k < 0 ? 0 : (k >= n[d] ? n[d] - 1 : k);
+    }
+    return c;
+  }
+  std::int64_t index(const std::array<int, 3>& c) const {
+    return ((std::int64_t)c[2] * n[1] + c[1]) * n[0] + c[0];
+  }
+  std::array<int, 3> coords(std::int64_t b) const {
+    return {(int)(b % n[0]), (int)((b / n[0]) % n[1]), (int)(b / ((std::int64_t)n[0] * n[1]))};
+  }
+  std::int64_t block_of(const Vec3& x) const { return index(coords_of(x)); }
+  bool inside(const Vec3& x) const {
+    for (int d = 0; d < 3; ++d)
+      if (!(x[d] >= lo[d] && x[d] <= hi[d])) return false;
+    return true;
+  }
+};
+
+enum class PartitionMethod : int { Metis = 0, Grid = 1 };
+
+struct PartitionStats {
+  std::int64_t edge_cut = 0;  ///< sum of weights of block-graph edges between ranks
+  double imbalance = 1.0;     ///< max rank weight / mean rank weight
+  std::int64_t bodies_moved = 0;
+};
+
+/// Compute a block -> rank map. `weights` (one per block, identical on every rank) drive METIS.
+/// `grid_parts` is used by PartitionMethod::Grid (px*py*pz must equal the rank count).
+/// Collective: rank 0 runs METIS with a fixed seed and broadcasts the map.
+PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std::vector<std::int64_t>& weights,
+                                PartitionMethod method, std::array<int, 3> grid_parts, std::vector<int>& owner,
+                                PartitionStats& stats);
+
+/// Relabel the parts of `owner_new` so that as few bodies as possible change rank. `overlap` is the
+/// nparts x nparts matrix (row = current rank, column = new part) of bodies, summed over ranks.
+void relabel_parts(int nparts, const std::vector<std::int64_t>& overlap, std::vector<int>& owner_new);
+
+/// max/mean of the per-rank sums of `weights` under `owner`.
+double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner);
+
+}  // namespace dem::par

@@ -1,0 +1,37 @@
+#pragma once
+/*
+ * Halo plan: which owned bodies each neighbouring rank needs as ghosts. Built at every neighbour
+ * rebuild from the block -> rank map: a body in block b is sent to every other rank that owns one of
+ * the 26 blocks around b. In the time loop `forward` refreshes the ghosts' forwarded fields; there
+ * is no reverse (force) pass, because every rank computes the pairs its owned bodies take part in,
+ * in a canonical order, so both ranks of a boundary pair get the same bits (docs/ARCHITECTURE.md).
+ */
+#include "dem/core/body_store.hpp"
+#include "dem/parallel/decomposition.hpp"
+
+#include <petscsys.h>
+#include "dem/util/error.hpp"
+
+#include <vector>
+
+namespace dem::par {
+
+struct HaloPlan {
+  std::vector<int> peers;                          ///< neighbouring ranks, ascending
+  std::vector<std::vector<std::int32_t>> send;     ///< per peer: local indices of owned bodies sent
+  std::vector<std::size_t> recv_begin, recv_count; ///< per peer: ghost slots [begin, begin+count)
+  std::size_t bytes_forward = 0;                   ///< bytes sent per forward (diagnostic)
+};
+
+/// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
+std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
+
+/// Drop old ghosts, send each owned body to the peers that need it and append the received ghosts.
+/// `block_of_body[i]` is the block of owned body i at this rebuild. Collective over the peers.
+PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
+                          const std::vector<std::int64_t>& block_of_body, BodyStore& bodies, HaloPlan& plan);
+
+/// Refresh the kForward fields of every ghost. Collective over the peers.
+PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies);
+
+}  // namespace dem::par

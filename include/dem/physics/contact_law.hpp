@@ -1,0 +1,245 @@
+#pragma once
+/*
+ * Linear contact with dashpots: PFC `linear` (physics spec §1, seed paper eqs 1-10), with the
+ * frame rotation of stored tangential vectors of spec §2.3, and the small variants that LAMMPS
+ * `gran/hooke/history` and LIGGGHTS `hooke/stiffness` use (for benchmark scenes S1, S2).
+ *
+ * Conventions (spec §0): end A is a sphere, end B a sphere or a wall feature; n points from A to
+ * B; every force is the force ON B; v_rel is B relative to A; g is the surface gap (< 0: overlap).
+ * The kernel is pure: no MPI, no PETSc, no allocation. It updates the contact's history and
+ * returns force, torques and energy increments; the caller sums them onto bodies.
+ *
+ * History slots (ContactHistory): shear = the linear shear force F^l_s (on B), normal_old = n of
+ * the previous step (for the tilt rotation), fn = last total normal force (output only),
+ * slip_energy and dashpot_energy = energy dissipated in this contact since it formed,
+ * damp_force = the dashpot force of the last step (see the energy note below).
+ *
+ * Dashpot energy: a force evaluated at step m acts on the bodies during the half kicks on both
+ * sides of m, so its work is F_d(m) . (v_rel(m-1/2) + v_rel(m+1/2))/2 dt. Booking it that way
+ * (half now with the current half-step velocity, half at the next step) makes the dashpot term
+ * match the kinetic energy it removes to second order; the plain spec form -F_d . v_rel dt with the
+ * lagged velocity leaves a first-order residual (about beta*omega*dt of the dashpot energy).
+ *
+ * Limits: linear springs only (no Hertz); rolling resistance none; the shear spring is incremental
+ * and reset when the contact opens.
+ */
+#include "dem/core/types.hpp"
+
+#include <cmath>
+
+namespace dem::phys {
+
+/// Dashpot coefficient form.
+enum class DashpotForm : int {
+  Ratio = 0,             ///< c = 2 beta sqrt(m_c k) (spec §1, PFC)
+  MassProportional = 1,  ///< c = m_c gamma (LAMMPS/LIGGGHTS hooke; BENCH.md)
+};
+/// Which normal force the Coulomb limit uses.
+enum class CoulombBase : int {
+  Spring = 0,  ///< mu * k_n delta (spec §1, PFC)
+  Total = 1,   ///< mu * |k_n delta + dashpot| (LAMMPS/LIGGGHTS)
+};
+/// Lever arm of the contact force and of the relative velocity.
+enum class TorqueArm : int {
+  ContactPoint = 0,  ///< x_c - X, the middle of the overlap (spec §0, PFC, LIGGGHTS)
+  Radius = 1,        ///< R n (LAMMPS)
+};
+/// How the stored shear force follows the turning contact plane.
+enum class ShearRotation : int {
+  Rotate = 0,   ///< tilt + spin with rescale (spec §2.3): objective
+  Project = 1,  ///< project onto the new plane, no rescale (LAMMPS/LIGGGHTS)
+};
+
+/// Parameters of the linear law; one instance per run (pebble-pebble and pebble-wall alike).
+struct ContactLaw {
+  double kn = 5.0e7;          ///< normal stiffness [N/m]
+  double ks = 3.3e7;          ///< shear stiffness [N/m]
+  double friction = 0.5;      ///< Coulomb coefficient mu [-]
+  double beta_n = 0.01;       ///< normal damping ratio (DashpotForm::Ratio) [-]
+  double beta_s = 0.01;       ///< shear damping ratio (DashpotForm::Ratio) [-]
+  double gamma_n = 0.0;       ///< normal dashpot rate (DashpotForm::MassProportional) [1/s]
+  double gamma_s = 0.0;       ///< shear dashpot rate (DashpotForm::MassProportional) [1/s]
+  DashpotForm dashpot = DashpotForm::Ratio;
+  CoulombBase coulomb = CoulombBase::Spring;
+  TorqueArm arm = TorqueArm::ContactPoint;
+  ShearRotation rotation = ShearRotation::Rotate;
+};
+
+/// Per-contact state that survives from step to step (a POD: it migrates and checkpoints as bytes).
+struct ContactHistory {
+  double shear[3];       ///< linear shear force on B [N]
+  double normal_old[3];  ///< contact normal of the previous step
+  double fn;             ///< last total normal force on B along n [N] (output)
+  double slip_energy;    ///< friction energy dissipated since the contact formed [J]
+  double dashpot_energy; ///< dashpot energy dissipated since the contact formed [J]
+  double damp_force[3];  ///< dashpot force on B of the last evaluation (energy booking) [N]
+  std::uint32_t active;  ///< 1 while the contact is touching
+  std::uint32_t pad_;
+};
+
+/// Kinematic state of one contact end as the kernel needs it.
+struct ContactEnd {
+  Vec3 x;        ///< sphere centre (A) or closest point on the wall (B of a wall contact)
+  Vec3 centroid; ///< body centroid (lever arm reference)
+  Vec3 v;        ///< body velocity (half-step)
+  Vec3 w;        ///< body spin (half-step)
+  double radius; ///< sphere radius; 0 for a wall feature
+  double mass;   ///< body mass; +inf for a wall of infinite mass
+};
+
+/// What one evaluation produces.
+struct ContactResult {
+  Vec3 force_on_b = Vec3::Zero();   ///< total contact force on B
+  Vec3 torque_on_a = Vec3::Zero();  ///< torque on A's body about its centroid
+  Vec3 torque_on_b = Vec3::Zero();  ///< torque on B's body about its centroid
+  Vec3 point = Vec3::Zero();        ///< contact point x_c
+  double d_slip = 0.0;              ///< slip energy increment of this step [J]
+  double d_dashpot = 0.0;           ///< dashpot energy increment of this step [J]
+  double released = 0.0;            ///< strain energy released because the contact opened [J]
+  bool touching = false;
+};
+
+/// Stored strain energy of a contact (spec §3, eq 6): 1/2 [Fn^2/kn + |Fs|^2/ks], spring part only.
+double strain_energy(const ContactLaw& law, const ContactHistory& h, double overlap);
+
+/// Effective mass m_A m_B/(m_A + m_B); m_A when B has infinite mass.
+inline double effective_mass(double ma, double mb) {
+  if (!(mb < 1e300)) return ma;
+  if (!(ma < 1e300)) return mb;
+  return ma * mb / (ma + mb);
+}
+
+/// Rotate a stored tangential vector from the old contact plane (normal n_old) to the new one
+/// (normal n), then spin it by wbar_dt = dt*wbar about n; magnitude preserved (spec §2.3).
+inline Vec3 rotate_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n, const Vec3& wbar_dt) {
+  const double mag2 = v.squaredNorm();
+  if (mag2 == 0.0) return v;
+  const double mag = std::sqrt(mag2);
+  // 1. tilt (PFC3D 3.x form), project onto the new plane, rescale.
+  Vec3 v1 = v - v.cross(n_old.cross(n));
+  v1 -= v1.dot(n) * n;
+  double m1 = v1.norm();
+  if (m1 == 0.0) return v1;
+  v1 *= mag / m1;
+  // 2. spin about the normal, rescale again (without it T9 fails by ~1e-3 per 90 deg).
+  Vec3 v2 = v1 + wbar_dt.cross(v1);
+  const double m2 = v2.norm();
+  return v2 * (mag / m2);
+}
+
+/// Energy a contact still stores in its shear spring when it opens (the normal spring is zero at
+/// separation). Clears the history. Returns the released energy (spec §3, energy-release).
+/// `v_rel` is the relative velocity of this step (for the last half of the dashpot work, which is
+/// returned in `dashpot_tail`).
+inline double open_contact(const ContactLaw& law, ContactHistory& h, const Vec3& v_rel, double dt, double& dashpot_tail) {
+  const double fs2 = h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
+  dashpot_tail = -0.5 * dt * (h.damp_force[0] * v_rel.x() + h.damp_force[1] * v_rel.y() + h.damp_force[2] * v_rel.z());
+  h = ContactHistory{};
+  return 0.5 * fs2 / law.ks;
+}
+
+/// Relative velocity of B against A at their contact, estimated from the stored normal (used only
+/// when a contact opens, to book the tail of its dashpot work).
+inline Vec3 opening_velocity(const ContactEnd& a, const ContactEnd& b, const ContactHistory& h) {
+  const Vec3 n(h.normal_old[0], h.normal_old[1], h.normal_old[2]);
+  const Vec3 arm_a = a.radius * n;
+  const Vec3 arm_b = b.radius > 0.0 ? Vec3(-b.radius * n) : Vec3(a.x + a.radius * n - b.centroid);
+  return (b.v + b.w.cross(arm_b)) - (a.v + a.w.cross(arm_a));
+}
+
+/// Evaluate a touching contact for one step, given its unit normal n (A to B) and overlap > 0.
+/// Updates the history in place.
+template <bool kTrackEnergy>
+inline ContactResult evaluate_touching(const ContactLaw& law, const ContactEnd& a, const ContactEnd& b, const Vec3& n,
+                                       double overlap, double dt, ContactHistory& h) {
+  ContactResult out;
+  out.touching = true;
+  const Vec3 xc = a.x + (a.radius - 0.5 * overlap) * n;
+  out.point = xc;
+  Vec3 arm_a, arm_b;
+  if (law.arm == TorqueArm::ContactPoint) {
+    arm_a = xc - a.centroid;
+    arm_b = xc - b.centroid;
+  } else {
+    arm_a = a.radius * n;
+    arm_b = (b.radius > 0.0) ? Vec3(-b.radius * n) : Vec3(xc - b.centroid);
+  }
+  const Vec3 v_rel = (b.v + b.w.cross(arm_b)) - (a.v + a.w.cross(arm_a));
+  const double vn = v_rel.dot(n);
+  const Vec3 vt = v_rel - vn * n;
+
+  const double mc = effective_mass(a.mass, b.mass);
+  double cn, cs;
+  if (law.dashpot == DashpotForm::Ratio) {
+    cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
+    cs = 2.0 * law.beta_s * std::sqrt(mc * law.ks);
+  } else {
+    cn = mc * law.gamma_n;
+    cs = mc * law.gamma_s;
+  }
+
+  // Linear springs: the normal one in absolute mode (k_n delta >= 0 while touching).
+  const double fn_spring = law.kn * overlap;
+  const double fn_dashpot = -cn * vn;
+  Vec3 fs_old(h.shear[0], h.shear[1], h.shear[2]);
+  if (h.active) {
+    if (law.rotation == ShearRotation::Rotate) {
+      const Vec3 n_old(h.normal_old[0], h.normal_old[1], h.normal_old[2]);
+      const Vec3 wbar_dt = (0.5 * dt * (a.w + b.w).dot(n)) * n;
+      fs_old = rotate_tangential(fs_old, n_old, n, wbar_dt);
+    } else {
+      fs_old -= fs_old.dot(n) * n;
+    }
+  }
+  const Vec3 du_s = vt * dt;
+  Vec3 fs = fs_old - law.ks * du_s;
+  const double fn_for_limit =
+      (law.coulomb == CoulombBase::Spring) ? fn_spring : std::abs(fn_spring + fn_dashpot);
+  const double limit = law.friction * fn_for_limit;
+  const double fs2 = fs.squaredNorm();
+  if (fs2 > limit * limit) {
+    const Vec3 fs_slip = fs2 > 0.0 ? Vec3(fs * (limit / std::sqrt(fs2))) : Vec3(fs);
+    if constexpr (kTrackEnergy) {
+      // Spec §3: the elastic part of the shear increment; the rest is slip.
+      const Vec3 du_elastic = -(fs_slip - fs_old) / law.ks;
+      const Vec3 du_slip = du_s - du_elastic;
+      out.d_slip = -0.5 * (fs_slip + fs_old).dot(du_slip);
+    }
+    fs = fs_slip;
+  }
+  const double fn_total = fn_spring + fn_dashpot;
+  const Vec3 f_damp = fn_dashpot * n - cs * vt;
+  out.force_on_b = fn_spring * n + fs + f_damp;
+  out.torque_on_b = arm_b.cross(out.force_on_b);
+  out.torque_on_a = -arm_a.cross(out.force_on_b);
+  if constexpr (kTrackEnergy) {
+    const Vec3 fd_old(h.damp_force[0], h.damp_force[1], h.damp_force[2]);
+    out.d_dashpot = 0.5 * dt * ((cn * vn * vn + cs * vt.squaredNorm()) - fd_old.dot(v_rel));
+    h.damp_force[0] = f_damp.x(); h.damp_force[1] = f_damp.y(); h.damp_force[2] = f_damp.z();
+    h.slip_energy += out.d_slip;
+    h.dashpot_energy += out.d_dashpot;
+  }
+  h.shear[0] = fs.x(); h.shear[1] = fs.y(); h.shear[2] = fs.z();
+  h.normal_old[0] = n.x(); h.normal_old[1] = n.y(); h.normal_old[2] = n.z();
+  h.fn = fn_total;
+  h.active = 1;
+  return out;
+}
+
+/// Sphere-sphere contact: `d` = x_B - x_A. Not touching: clears the history and reports the
+/// released energy.
+template <bool kTrackEnergy>
+inline ContactResult evaluate_contact(const ContactLaw& law, const ContactEnd& a, const ContactEnd& b, const Vec3& d,
+                                      double dt, ContactHistory& h) {
+  const double dist2 = d.squaredNorm();
+  const double reach = a.radius + b.radius;
+  if (dist2 >= reach * reach || dist2 == 0.0) {
+    ContactResult out;
+    if (h.active) out.released = open_contact(law, h, opening_velocity(a, b, h), dt, out.d_dashpot);
+    return out;
+  }
+  const double dist = std::sqrt(dist2);
+  return evaluate_touching<kTrackEnergy>(law, a, b, d / dist, reach - dist, dt, h);
+}
+
+}  // namespace dem::phys

@@ -1,0 +1,36 @@
+#pragma once
+/*
+ * Exact, order-independent sums for quantities that feed the dynamics across ranks (the total
+ * contact force on the sleeper): each contribution is converted to a 128-bit fixed-point integer
+ * (2^-40 resolution) and integers are added, so the result does not depend on the order or on how
+ * contributions are spread over ranks. Converting x * 2^40 is exact scaling followed by truncation.
+ */
+#include "dem/core/types.hpp"
+
+#include <mpi.h>
+
+#include <vector>
+
+namespace dem {
+
+__extension__ typedef __int128 Fixed128;
+
+constexpr double kFixedScale = 1099511627776.0;  // 2^40
+
+inline Fixed128 to_fixed(double x) { return (Fixed128)(x * kFixedScale); }
+inline double from_fixed(Fixed128 v) { return (double)v / kFixedScale; }
+
+struct FixedVec3 {
+  Fixed128 c[3] = {0, 0, 0};
+  void add(const Vec3& v) {
+    c[0] += to_fixed(v.x());
+    c[1] += to_fixed(v.y());
+    c[2] += to_fixed(v.z());
+  }
+  Vec3 value() const { return Vec3(from_fixed(c[0]), from_fixed(c[1]), from_fixed(c[2])); }
+};
+
+/// Sum `n` Fixed128 values over all ranks of comm, in place (exact). Collective.
+int allreduce_fixed(MPI_Comm comm, Fixed128* values, int n);
+
+}  // namespace dem

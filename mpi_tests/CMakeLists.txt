@@ -1,0 +1,31 @@
+# Every test is a GoogleTest binary run under mpiexec at the rank counts it declares.
+add_library(dem_test_main STATIC test_main.cpp)
+target_link_libraries(dem_test_main PUBLIC dem GTest::gtest)
+dem_target_defaults(dem_test_main)
+
+# dem_add_test(name source NP 1 2 4 [LABELS ...]): one executable, one ctest per rank count.
+set(DEM_MPI_PREFLAGS --oversubscribe CACHE STRING "Flags for mpiexec in tests")
+function(dem_add_test name src)
+  cmake_parse_arguments(T "" "TIMEOUT" "NP;LABELS" ${ARGN})
+  if(NOT T_NP)
+    set(T_NP 1)
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 600)
+  endif()
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE dem_test_main)
+  dem_target_defaults(${name})
+  foreach(np IN LISTS T_NP)
+    if(np GREATER DEM_TEST_MAX_NP)
+      continue()
+    endif()
+    add_test(NAME ${name}.np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${DEM_MPI_PREFLAGS} $<TARGET_FILE:${name}>)
+    set_tests_properties(${name}.np${np} PROPERTIES PROCESSORS ${np} TIMEOUT ${T_TIMEOUT}
+                         LABELS "np${np};${T_LABELS}" WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  endforeach()
+endfunction()
+
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out)
+dem_add_test(test_contact_law unit/test_contact_law.cpp NP 1 LABELS physics)

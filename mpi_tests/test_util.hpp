@@ -1,0 +1,111 @@
+#pragma once
+// Helpers shared by the tests: build a Simulation from an options string, write particle files,
+// gather a run's state to one rank, and compare states bit for bit.
+#include "dem/app/simulation.hpp"
+#include "dem/io/options.hpp"
+
+#include <gtest/gtest.h>
+#include <petscsys.h>
+
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace dem::test {
+
+/// Replace the options database by `opts` (space-separated, as on a command line).
+inline void set_options(const std::string& opts) {
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(nullptr, opts.c_str());
+}
+
+/// Read options and set up a simulation on `comm`; returns nullptr (and records a failure) on error.
+inline std::unique_ptr<Simulation> make_sim(MPI_Comm comm, const std::string& opts) {
+  set_options(opts);
+  io::RunOptions o;
+  if (io::read_options(comm, o)) {
+    ADD_FAILURE() << "read_options failed for: " << opts;
+    return nullptr;
+  }
+  auto sim = std::make_unique<Simulation>();
+  if (sim->setup(comm, o)) {
+    ADD_FAILURE() << "setup failed for: " << opts;
+    return nullptr;
+  }
+  return sim;
+}
+
+/// Write a particle file on rank 0 of `comm` (rows of "x y z r [vx vy vz]").
+inline void write_particles(MPI_Comm comm, const std::string& path, const std::vector<std::vector<double>>& rows) {
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fprintf(f, "# test particles\n");
+    for (const auto& r : rows) {
+      for (std::size_t k = 0; k < r.size(); ++k) std::fprintf(f, "%s%.17g", k ? " " : "", r[k]);
+      std::fprintf(f, "\n");
+    }
+    std::fclose(f);
+  }
+  MPI_Barrier(comm);
+}
+
+/// Full state of every body, sorted by id, on rank 0 of the simulation's communicator:
+/// id, x, v, w, force, torque (16 doubles per body, id as double).
+inline std::vector<double> gather_state(const Simulation& sim) {
+  const BodyStore& b = sim.bodies();
+  std::vector<double> mine;
+  for (std::size_t i = 0; i < b.n_owned; ++i) {
+    mine.push_back((double)b.gid[i]);
+    for (const Vec3* v : {&b.x[i], &b.v[i], &b.w[i], &b.force[i], &b.torque[i]})
+      for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
+  }
+  int size, rank;
+  MPI_Comm_size(sim.comm(), &size);
+  MPI_Comm_rank(sim.comm(), &rank);
+  int n = (int)mine.size();
+  std::vector<int> counts(size), displs(size, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, sim.comm());
+  std::vector<double> all;
+  if (rank == 0) {
+    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    all.resize((std::size_t)displs[size - 1] + counts[size - 1]);
+  }
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, sim.comm());
+  if (rank != 0) return {};
+  const std::size_t nb = all.size() / 16;
+  std::vector<std::size_t> order(nb);
+  for (std::size_t k = 0; k < nb; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[16 * p] < all[16 * q]; });
+  std::vector<double> out(all.size());
+  for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[16 * k], &all[16 * order[k]], 16 * sizeof(double));
+  return out;
+}
+
+/// Number of bit differences between two states (and the first differing index in `first`).
+inline long long bit_differences(const std::vector<double>& a, const std::vector<double>& b, long long* first = nullptr) {
+  if (a.size() != b.size()) return -1;
+  long long diff = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (std::memcmp(&a[k], &b[k], sizeof(double)) != 0) {
+      if (first && diff == 0) *first = (long long)k;
+      ++diff;
+    }
+  return diff;
+}
+
+/// Logical AND of `ok` over all ranks of comm (use instead of ASSERT before a collective).
+inline bool all_ranks(bool ok, MPI_Comm comm) {
+  int v = ok ? 1 : 0, r = 0;
+  MPI_Allreduce(&v, &r, 1, MPI_INT, MPI_LAND, comm);
+  return r != 0;
+}
+
+inline std::string tmp_dir(const std::string& name) {
+  return std::string("test_out/") + name;
+}
+
+}  // namespace dem::test

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# One entry point for the README's Quick start and for CI.
+#   scripts/quickstart.sh demo   install what is missing, build (Release), run the demo on 2 ranks
+#   scripts/quickstart.sh test   install what is missing, build (Release), run the whole ctest suite
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode="${1:-demo}"
+
+# Debian 12 packages; installed only when missing (root: apt-get directly, otherwise sudo).
+pkgs=(build-essential cmake pkg-config openmpi-bin libopenmpi-dev petsc-dev libhdf5-openmpi-dev
+      libmetis-dev libeigen3-dev libgtest-dev python3 python3-numpy python3-h5py python3-matplotlib)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Open MPI refuses root and more ranks than cores unless told; CI runs as root on 2 cores.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none
+
+build=build
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)"
+
+case "$mode" in
+  demo)
+    mpirun -np 2 --oversubscribe "$build/ballast_dem" -options_file inputs/demo.opts
+    /usr/bin/python3 postproc/plot_energy.py out/demo/series.h5 out/demo/energy.png
+    echo "demo output: out/demo (series.h5, series.csv, snap_*.h5, snapshots.xmf, energy.png)"
+    ;;
+  test)
+    cd "$build"
+    ctest --output-on-failure -j "$(nproc)"
+    ;;
+  *)
+    echo "usage: $0 demo|test" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,33 @@
+/*
+ * ballast_dem: the MPI DEM driver. All parameters come from PETSc options (see docs/options.md):
+ *   mpirun -np 2 ballast_dem -options_file inputs/demo.opts [-log_view]
+ */
+#include "dem/app/simulation.hpp"
+#include "dem/io/options.hpp"
+
+#include <petscsys.h>
+
+static const char help[] = "ballastdem: MPI DEM for glued railway ballast. Options: docs/options.md\n";
+
+static PetscErrorCode run_main() {
+  PetscFunctionBeginUser;
+  dem::io::RunOptions opt;
+  PetscCall(dem::io::read_options(PETSC_COMM_WORLD, opt));
+  PetscCall(dem::io::check_unused_options(PETSC_COMM_WORLD));
+  dem::install_signal_handlers();
+  dem::Simulation sim;
+  PetscCall(sim.setup(PETSC_COMM_WORLD, opt));
+  PetscCall(sim.run());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+int main(int argc, char** argv) {
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
+  PetscErrorCode ierr = run_main();
+  if (ierr) {
+    PetscCallAbort(PETSC_COMM_WORLD, PetscFinalize());
+    return 1;
+  }
+  PetscCall(PetscFinalize());
+  return 0;
+}

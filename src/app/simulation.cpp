@@ -1,0 +1,1141 @@
+#include "dem/app/simulation.hpp"
+
+#include "dem/io/checkpoint.hpp"
+#include "dem/io/hdf5_util.hpp"
+#include "dem/io/output.hpp"
+#include "dem/io/particle_input.hpp"
+#include "dem/parallel/exchange.hpp"
+#include "dem/physics/timestep.hpp"
+#include "dem/util/error.hpp"
+#include "dem/util/log_events.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <unordered_map>
+
+namespace dem {
+
+namespace {
+
+std::atomic<int> g_terminate{0};
+extern "C" void on_terminate_signal(int) { g_terminate.store(1); }
+
+constexpr int kTagMigrate = 400;
+constexpr int kTagRestart = 420;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Append a trivially copyable value to a byte buffer.
+template <class T>
+void put(std::vector<char>& buf, const T& v) {
+  const std::size_t off = buf.size();
+  buf.resize(off + sizeof(T));
+  std::memcpy(buf.data() + off, &v, sizeof(T));
+}
+template <class T>
+T take(const char*& p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  p += sizeof(T);
+  return v;
+}
+
+double wall_clock() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+void install_signal_handlers() {
+  std::signal(SIGTERM, on_terminate_signal);
+  std::signal(SIGINT, on_terminate_signal);
+}
+bool termination_requested() { return g_terminate.load() != 0; }
+
+Simulation::Simulation() = default;
+Simulation::~Simulation() = default;
+
+/* ------------------------------------------------------------------------------------------ */
+/* set-up                                                                                     */
+
+PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  PetscCall(PetscLogStagePush(ev.stage_setup));
+  comm_ = comm;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank_));
+  PetscCallMPI(MPI_Comm_size(comm_, &size_));
+  opt_ = opt;
+  acc_mask_.fill(1.0);
+  if (!opt_.energy.debug_skip.empty()) {
+    const int k = accumulator_index(opt_.energy.debug_skip);
+    DEM_CHECK_COLLECTIVE(k >= 0, comm_, "Option -energy_debug_skip: unknown term '%s'", opt_.energy.debug_skip.c_str());
+    acc_mask_[k] = 0.0;
+  }
+  walls_ = make_walls(opt_);
+  has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
+  PetscCall(io::make_dir(comm_, opt_.output.dir));
+  if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
+  else PetscCall(setup_fresh());
+  std::vector<std::string> cols = {"step", "time", "dt"};
+  for (const char* c : energy_column_names()) cols.push_back(c);
+  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds"}) cols.push_back(c);
+  series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty());
+  if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::setup_fresh() {
+  PetscFunctionBeginUser;
+  std::vector<io::BodySeed> seeds;
+  if (!opt_.input.file.empty()) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
+  else {
+    DEM_CHECK_COLLECTIVE(opt_.input.generate == "lattice", comm_, "No bodies: give -input_file <path> or -input_generate lattice");
+    PetscCall(io::generate_lattice(comm_, opt_.input, seeds));
+  }
+  bodies_.n_owned = seeds.size();
+  bodies_.resize(seeds.size());
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const io::BodySeed& s = seeds[i];
+    bodies_.gid[i] = s.id;
+    bodies_.x[i] = s.x;
+    bodies_.x_ref[i] = s.x;
+    bodies_.v[i] = s.v + opt_.input.gen_velocity * (opt_.input.file.empty() ? 0.0 : 1.0);
+    bodies_.w[i] = Vec3::Zero();
+    bodies_.q[i] = Quat::Identity();
+    bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
+    bodies_.radius[i] = s.radius;
+    bodies_.mass[i] = opt_.input.density * 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
+    const double inertia = 0.4 * bodies_.mass[i] * s.radius * s.radius;
+    bodies_.inertia[i] = Vec3::Constant(inertia);
+    bodies_.inv_mass[i] = 1.0 / bodies_.mass[i];
+    // A locked rotation is an infinite moment of inertia for the kicks.
+    bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / inertia;
+  }
+  double rmax = 0.0;
+  for (double r : bodies_.radius) rmax = std::max(rmax, r);
+  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  long long nloc = (long long)bodies_.n_owned;
+  PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  const Vec3 margin = Vec3::Constant(opt_.domain.margin);
+  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks);
+  PetscCall(check_bodies());
+  PetscCall(distribute_initial());
+  PetscCall(rebuild(true));
+  // Time step: the f = 1 estimate from the initial contacts decides; a user step above it is refused.
+  double dt_f1 = 0.0;
+  PetscCall(estimate_time_step(dt_f1));
+  auto_dt_ = opt_.time.dt == 0.0;
+  if (auto_dt_) dt_ = opt_.time.safety * dt_f1;
+  else {
+    dt_ = opt_.time.dt;
+    PetscCheck(dt_ <= dt_f1 || opt_.time.force_dt, comm_, PETSC_ERR_USER_INPUT,
+               "Option -time_dt %g s exceeds the critical estimate %g s (f = 1, spec T12); lower it or add -time_force_dt",
+               dt_, dt_f1);
+  }
+  dt_next_ = dt_;
+  PetscCall(PetscInfo(nullptr, "time step %g s (f=1 estimate %g s)\n", dt_, dt_f1));
+  // Initial forces, as LAMMPS's setup: the shear history is not advanced by this evaluation, but
+  // touching contacts stay active (their normal springs store strain energy at t0).
+  PetscCall(compute_forces(false, true));
+  auto restart_history = [](phys::ContactHistory& h) {
+    const std::uint32_t active = h.active;
+    double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
+    h = phys::ContactHistory{};
+    h.active = active;
+    for (int d = 0; d < 3; ++d) h.normal_old[d] = n[d];
+  };
+  for (auto& h : pairs_.hist) restart_history(h);
+  for (auto& h : wall_pairs_.hist) restart_history(h);
+  PetscCall(stored_energy(baseline_));
+  work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::distribute_initial() {
+  PetscFunctionBeginUser;
+  // Partition the blocks by the bodies they hold, then send every body to its owner.
+  std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) weights[block_of(i)] += 10;
+  PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
+  par::PartitionStats stats;
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
+  PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
+                      (long long)stats.edge_cut, stats.imbalance));
+  std::vector<nbr::HistoryRecord> none;
+  PetscCall(migrate(true, none));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::setup_restart() {
+  PetscFunctionBeginUser;
+  io::CheckpointScalars sc;
+  std::vector<nbr::HistoryRecord> recs;
+  std::vector<std::int64_t> blo, bhi;
+  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, walls_));
+  step_ = sc.step;
+  time_ = sc.time;
+  dt_ = sc.dt;
+  dt_next_ = sc.dt_next;
+  auto_dt_ = opt_.time.dt == 0.0;
+  n_global_ = sc.n_global;
+  rebuilds_ = sc.rebuilds;
+  if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
+  std::copy(sc.baseline.begin(), sc.baseline.end(), baseline_.data());
+  work_scale_ = sc.work_scale;
+  double rmax = 0.0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmax = std::max(rmax, bodies_.radius[i]);
+  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  grid_.lo = Vec3(sc.grid_lo[0], sc.grid_lo[1], sc.grid_lo[2]);
+  grid_.hi = Vec3(sc.grid_hi[0], sc.grid_hi[1], sc.grid_hi[2]);
+  for (int d = 0; d < 3; ++d) {
+    grid_.n[d] = (int)sc.grid_n[d];
+    grid_.edge[d] = (grid_.hi[d] - grid_.lo[d]) / grid_.n[d];
+  }
+  PetscCall(distribute_initial());
+  // Route every record to the owners of its ends (by the blocks stored with it).
+  std::vector<std::vector<char>> send(size_), recv;
+  for (std::size_t k = 0; k < recs.size(); ++k) {
+    const int o1 = block_owner_[blo[k]], o2 = block_owner_[bhi[k]];
+    put(send[o1], recs[k]);
+    if (o2 != o1) put(send[o2], recs[k]);
+  }
+  PetscCall(par::exchange_all(comm_, send, recv, kTagRestart));
+  std::vector<nbr::HistoryRecord> mine;
+  for (auto& buf : recv) {
+    const char* p = buf.data();
+    while (p < buf.data() + buf.size()) mine.push_back(take<nbr::HistoryRecord>(p));
+  }
+  nbr::sort_unique(mine);
+  // Rebuild exactly as after the last neighbour build: ownership and lists from the stored
+  // Verlet reference positions; the records seed the history.
+  halo_.peers.clear();
+  pairs_ = nbr::PairList{};
+  wall_pairs_ = nbr::WallPairList{};
+  restart_records_ = std::move(mine);
+  PetscCall(rebuild(false));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::check_bodies() {
+  PetscFunctionBeginUser;
+  long long bad = -1;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    if (!grid_.inside(bodies_.x[i])) { bad = bodies_.gid[i]; break; }
+  }
+  long long any = -1;
+  PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  PetscCheck(any < 0, comm_, PETSC_ERR_USER_INPUT,
+             "Body %lld lies outside the domain [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi/-domain_margin)", any,
+             grid_.lo.x(), grid_.lo.y(), grid_.lo.z(), grid_.hi.x(), grid_.hi.y(), grid_.hi.z());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* neighbour rebuild, migration, repartition                                                  */
+
+PetscErrorCode Simulation::rebuild(bool reset_reference) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  std::vector<nbr::HistoryRecord> records;
+  if (reset_reference) {
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
+    for (Wall& w : walls_) {
+      w.x_ref = w.x;
+      w.q_ref = w.q;
+    }
+    nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
+  } else {
+    records = std::move(restart_records_);
+    restart_records_.clear();
+  }
+  {
+    ScopedEvent e(ev.migrate);
+    PetscCall(migrate(false, records));
+  }
+  PetscCall(maybe_repartition(records, false));
+  ScopedEvent e(ev.neighbor_build);
+  if (opt_.neighbor.sort) {
+    // Spatial order (block, then id) keeps neighbours close in memory; results do not depend on it.
+    std::vector<std::pair<std::int64_t, GlobalId>> key(bodies_.n_owned);
+    std::vector<std::size_t> order(bodies_.n_owned);
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+      key[i] = {block_of(i), bodies_.gid[i]};
+      order[i] = i;
+    }
+    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return key[p] < key[q]; });
+    bodies_.clear_ghosts();
+    bodies_.permute_owned(order);
+  }
+  nbr::sort_unique(records);
+  std::vector<std::int64_t> blocks(bodies_.n_owned);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) blocks[i] = block_of(i);
+  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, bodies_, halo_));
+  nbr::build_pairs(bodies_, halo_width_, opt_.neighbor.skin, records, pairs_);
+  nbr::build_wall_pairs(bodies_, walls_, opt_.neighbor.skin, records, wall_pairs_);
+  ++rebuilds_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records) {
+  PetscFunctionBeginUser;
+  bodies_.clear_ghosts();
+  std::vector<int> peers;
+  if (all_to_all) {
+    for (int r = 0; r < size_; ++r)
+      if (r != rank_) peers.push_back(r);
+  } else {
+    peers = halo_.peers;
+  }
+  std::vector<int> slot(size_, -1);
+  for (std::size_t k = 0; k < peers.size(); ++k) slot[peers[k]] = (int)k;
+  std::vector<std::vector<char>> bodybuf(peers.size()), recbuf(peers.size());
+  std::vector<long long> nbody(peers.size(), 0), nrec(peers.size(), 0);
+  std::vector<char> keep(bodies_.n_owned, 1);
+  std::unordered_map<GlobalId, int> leaving;  // gid -> peer slot
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const int dest = block_owner_[block_of(i)];
+    if (dest == rank_) continue;
+    if (slot[dest] < 0)
+      DEM_ABORT("body %lld at step %lld must move to rank %d, which is not a neighbour of rank %d", (long long)bodies_.gid[i],
+                step_, dest, rank_);
+    keep[i] = 0;
+    leaving[bodies_.gid[i]] = slot[dest];
+    bodies_.pack(i, kExchange, bodybuf[slot[dest]]);
+    ++nbody[slot[dest]];
+  }
+  // Contact history travels with each leaving end.
+  if (!leaving.empty()) {
+    for (const nbr::HistoryRecord& r : records) {
+      auto a = leaving.find(r.lo);
+      int sa = a == leaving.end() ? -1 : a->second;
+      if (sa >= 0) { put(recbuf[sa], r); ++nrec[sa]; }
+      if (r.hi >= 0) {
+        auto b = leaving.find(r.hi);
+        if (b != leaving.end() && b->second != sa) { put(recbuf[b->second], r); ++nrec[b->second]; }
+      }
+    }
+  }
+  std::vector<std::vector<char>> send(peers.size()), recv;
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    put(send[k], nbody[k]);
+    send[k].insert(send[k].end(), bodybuf[k].begin(), bodybuf[k].end());
+    put(send[k], nrec[k]);
+    send[k].insert(send[k].end(), recbuf[k].begin(), recbuf[k].end());
+  }
+  PetscCall(par::exchange_buffers(comm_, peers, send, recv, kTagMigrate));
+  long long moved = (long long)leaving.size();
+  moved_total_local_ += moved;
+  bodies_.compact_owned(keep);
+  for (auto& buf : recv) {
+    if (buf.empty()) continue;
+    const char* p = buf.data();
+    const long long nb = take<long long>(p);
+    const std::size_t base = bodies_.n_owned;
+    bodies_.resize(base + (std::size_t)nb);
+    bodies_.n_owned = base + (std::size_t)nb;
+    for (long long j = 0; j < nb; ++j) p = bodies_.unpack(base + (std::size_t)j, kExchange, p);
+    const long long nr = take<long long>(p);
+    for (long long j = 0; j < nr; ++j) records.push_back(take<nbr::HistoryRecord>(p));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force) {
+  PetscFunctionBeginUser;
+  if (size_ == 1) PetscFunctionReturn(PETSC_SUCCESS);
+  ++rebuilds_since_check_;
+  if (!force && rebuilds_since_check_ < opt_.domain.check_every) PetscFunctionReturn(PETSC_SUCCESS);
+  rebuilds_since_check_ = 0;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.repartition);
+  // Block weights: 10 per body plus 1 per contact (contacts are the dominant cost in dense beds).
+  std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
+  std::unordered_map<GlobalId, std::int64_t> block_by_gid;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const std::int64_t b = block_of(i);
+    w[b] += 10;
+    block_by_gid[bodies_.gid[i]] = b;
+  }
+  for (const nbr::HistoryRecord& r : records) {
+    auto it = block_by_gid.find(r.lo);
+    if (it != block_by_gid.end()) w[it->second] += 1;
+  }
+  PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
+  const double before = par::partition_imbalance(size_, wsum, block_owner_);
+  if (!force && before <= opt_.domain.max_imbalance) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<int> owner_new;
+  par::PartitionStats stats;
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, owner_new, stats));
+  std::vector<std::int64_t> overlap((std::size_t)size_ * size_, 0), osum(overlap.size(), 0);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) overlap[(std::size_t)rank_ * size_ + owner_new[block_of(i)]] += 1;
+  PetscCallMPI(MPI_Allreduce(overlap.data(), osum.data(), (int)osum.size(), MPI_INT64_T, MPI_SUM, comm_));
+  par::relabel_parts(size_, osum, owner_new);
+  long long moved = 0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) moved += owner_new[block_of(i)] != rank_;
+  long long moved_all = 0;
+  PetscCallMPI(MPI_Allreduce(&moved, &moved_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  block_owner_ = owner_new;
+  stats.imbalance = par::partition_imbalance(size_, wsum, block_owner_);
+  PetscCall(migrate(true, records));
+  ++repartitions_;
+  PetscCall(PetscPrintf(comm_, "repartition at step %lld: imbalance %.3f -> %.3f, edge cut %lld, bodies moved %lld\n", step_,
+                        before, stats.imbalance, (long long)stats.edge_cut, moved_all));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::repartition_now() {
+  PetscFunctionBeginUser;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
+  std::vector<nbr::HistoryRecord> records;
+  nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
+  PetscCall(maybe_repartition(records, true));
+  restart_records_ = std::move(records);
+  PetscCall(rebuild(false));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* time step                                                                                  */
+
+PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
+  PetscFunctionBeginUser;
+  const auto& law = opt_.contact;
+  std::vector<phys::BodyStiffness> s(bodies_.size());
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    const double reach = bodies_.radius[a] + bodies_.radius[b];
+    const double dist = (bodies_.x[b] - bodies_.x[a]).norm();
+    if (dist >= reach) continue;
+    const double delta = reach - dist;
+    for (int e : {a, b}) {
+      const double arm = bodies_.radius[e] - 0.5 * delta;
+      s[e].k_tran += law.kn;
+      s[e].k_rot += law.ks * arm * arm;
+    }
+  }
+  std::vector<long long> wall_contacts(walls_.size(), 0);
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    const int i = wall_pairs_.body[k];
+    const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]);
+    if (f.distance >= bodies_.radius[i]) continue;
+    const double arm = bodies_.radius[i] - 0.5 * (bodies_.radius[i] - f.distance);
+    s[i].k_tran += law.kn;
+    s[i].k_rot += law.ks * arm * arm;
+    ++wall_contacts[wall_pairs_.wall[k]];
+  }
+  double local = kInf;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const double t = phys::body_step_estimate(bodies_.mass[i], bodies_.inertia[i].minCoeff(), s[i], law.kn, law.ks,
+                                              bodies_.radius[i]);
+    local = std::min(local, t);
+  }
+  std::vector<long long> wsum(walls_.size(), 0);
+  if (!walls_.empty())
+    PetscCallMPI(MPI_Allreduce(wall_contacts.data(), wsum.data(), (int)walls_.size(), MPI_LONG_LONG, MPI_SUM, comm_));
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    if (walls_[w].dynamic()) local = std::min(local, std::sqrt(walls_[w].mass / (law.kn * std::max(1LL, wsum[w]))));
+  PetscCallMPI(MPI_Allreduce(&local, &dt_f1, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* one step                                                                                   */
+
+void Simulation::kick(double half_dt) {
+  const std::size_t n = bodies_.n_owned;
+  Vec3* __restrict v = bodies_.v.data();
+  Vec3* __restrict w = bodies_.w.data();
+  const Vec3* __restrict f = bodies_.force.data();
+  const Vec3* __restrict t = bodies_.torque.data();
+  const double* __restrict im = bodies_.inv_mass.data();
+  const double* __restrict ii = bodies_.inv_inertia.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    v[i] += (half_dt * im[i]) * f[i];
+    // Spheres: isotropic inertia, so the world-frame update is exact.
+    w[i] += (half_dt * ii[i]) * t[i];
+  }
+  kick_walls(half_dt);
+}
+
+void Simulation::kick_walls(double half_dt) {
+  for (Wall& w : walls_) {
+    if (!w.dynamic()) continue;
+    const Vec3 f = w.force + w.applied_force(time_);
+    for (int d = 0; d < 3; ++d) {
+      if (w.free[d]) w.v[d] += half_dt * f[d] / w.mass;
+      if (w.free[3 + d]) w.w[d] += half_dt * w.torque[d] / w.inertia[d];
+    }
+  }
+}
+
+double Simulation::kick_drift() {
+  // One pass over the owned bodies: first half kick, drift, orientation, energy of body forces,
+  // fault checks, the displacement for the rebuild decision, and the reset of the force to gravity
+  // (memory traffic, not arithmetic, bounds this loop).
+  const std::size_t n = bodies_.n_owned;
+  const double dt = dt_, half_dt = 0.5 * dt_;
+  const Vec3 g = opt_.time.gravity;
+  const bool track = opt_.energy.track;
+  const bool damped = opt_.time.local_damping > 0.0;
+  double body_work = 0.0, local_damp = 0.0, boundary = 0.0, disp2 = 0.0;
+  Vec3* __restrict xs = bodies_.x.data();
+  Vec3* __restrict vs = bodies_.v.data();
+  Vec3* __restrict ws = bodies_.w.data();
+  Vec3* __restrict fs = bodies_.force.data();
+  Vec3* __restrict ts = bodies_.torque.data();
+  Quat* __restrict qs = bodies_.q.data();
+  const Vec3* __restrict xr = bodies_.x_ref.data();
+  const Vec3* __restrict fd = bodies_.force_damp.data();
+  const double* __restrict ms = bodies_.mass.data();
+  const double* __restrict im = bodies_.inv_mass.data();
+  const double* __restrict ii = bodies_.inv_inertia.data();
+  const Vec3 lo = grid_.lo, hi = grid_.hi;
+  long long bad = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
+    const Vec3 w = ws[i] + (half_dt * ii[i]) * ts[i];
+    vs[i] = v;
+    ws[i] = w;
+    const Vec3 dx = dt * v;
+    const Vec3 x = xs[i] + dx;
+    xs[i] = x;
+    if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
+      // First-order quaternion update, renormalised: a sphere's orientation does not feed back
+      // into its contacts, so no trigonometry is spent on it.
+      Quat& q = qs[i];
+      const Quat dq = Quat(0.0, half_dt * w.x(), half_dt * w.y(), half_dt * w.z()) * q;
+      q.coeffs() += dq.coeffs();
+      q.normalize();
+    }
+    if (track) {
+      body_work += ms[i] * g.dot(dx);
+      if (damped) local_damp -= 0.5 * fd[i].dot(dx);
+    }
+    const double d2 = (x - xr[i]).squaredNorm();
+    disp2 = d2 > disp2 ? d2 : disp2;
+    fs[i] = ms[i] * g;
+    ts[i] = Vec3::Zero();
+    // NaN fails every comparison, so this one test catches non-finite states and lost bodies.
+    if (!(x.x() >= lo.x() && x.x() <= hi.x() && x.y() >= lo.y() && x.y() <= hi.y() && x.z() >= lo.z() && x.z() <= hi.z() &&
+          w.squaredNorm() < 1e300))
+      bad = (long long)i;
+  }
+  if (bad >= 0) {
+    const Vec3 x = xs[bad];
+    const bool finite = std::isfinite(x.squaredNorm()) && std::isfinite(ws[bad].squaredNorm());
+    if (!finite)
+      DEM_ABORT("body %lld has a non-finite state at step %lld (x = %g %g %g): the run is unstable (time step %g s)",
+                (long long)bodies_.gid[bad], step_ + 1, x.x(), x.y(), x.z(), dt);
+    DEM_ABORT("body %lld left the domain at step %lld: x = (%g %g %g), domain [%g %g %g] - [%g %g %g]",
+              (long long)bodies_.gid[bad], step_ + 1, x.x(), x.y(), x.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+  }
+  kick_walls(half_dt);
+  for (Wall& w : walls_) {
+    const Vec3 dx = dt * w.v;
+    if (dx.squaredNorm() == 0.0 && w.w.squaredNorm() == 0.0) continue;
+    w.x += dx;
+    const Vec3 dth = dt * w.w;
+    const double angle = dth.norm();
+    if (angle > 0.0) w.q = (Quat(Eigen::AngleAxisd(angle, dth / angle)) * w.q).normalized();
+    if (track && rank_ == 0) {
+      // Walls are replicated: rank 0 books their work once.
+      if (w.dynamic()) body_work += 0.5 * w.applied_force(time_).dot(dx);
+      else boundary -= 0.5 * w.force.dot(dx);
+    }
+    wall_dx_[&w - walls_.data()] = dx;
+  }
+  time_ += dt;
+  acc_.body_work += acc_mask_[0] * body_work;
+  acc_.boundary_work += acc_mask_[1] * boundary;
+  acc_.local_damping += acc_mask_[4] * local_damp;
+  return disp2;
+}
+
+template <bool kTrack>
+void Simulation::pair_forces(double* inc) {
+  const phys::ContactLaw& law = opt_.contact;
+  const std::size_t np = pairs_.size();
+  const std::size_t no = bodies_.n_owned;
+  const double dt = dt_;
+  const std::int32_t* pa = pairs_.a.data();
+  const std::int32_t* pb = pairs_.b.data();
+  phys::ContactHistory* hist = pairs_.hist.data();
+  const Vec3* x = bodies_.x.data();
+  const Vec3* v = bodies_.v.data();
+  const Vec3* w = bodies_.w.data();
+  const double* r = bodies_.radius.data();
+  const double* m = bodies_.mass.data();
+  Vec3* f = bodies_.force.data();
+  Vec3* t = bodies_.torque.data();
+  double slip = 0.0, dash = 0.0, rel = 0.0;
+  for (std::size_t k = 0; k < np; ++k) {
+    const int a = pa[k], b = pb[k];
+    const Vec3 d = x[b] - x[a];
+    const double reach = r[a] + r[b];
+    const double dist2 = d.squaredNorm();
+    phys::ContactHistory& h = hist[k];
+    const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
+    const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
+    if (dist2 >= reach * reach) {
+      if (h.active) {
+        double tail = 0.0;
+        const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
+        if (kTrack && (std::size_t)a < no) {
+          rel += e;
+          dash += tail;
+        }
+      }
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, d / dist, reach - dist, dt, h);
+    f[b] += res.force_on_b;
+    f[a] -= res.force_on_b;
+    t[a] += res.torque_on_a;
+    t[b] += res.torque_on_b;
+    if (kTrack && (std::size_t)a < no) {
+      slip += res.d_slip;
+      dash += res.d_dashpot;
+    }
+  }
+  inc[0] += slip;
+  inc[1] += dash;
+  inc[2] += rel;
+}
+
+template <bool kTrack>
+void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
+  const phys::ContactLaw& law = opt_.contact;
+  double slip = 0.0, dash = 0.0, rel = 0.0;
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    const int i = wall_pairs_.body[k];
+    const Wall& wall = walls_[wall_pairs_.wall[k]];
+    phys::ContactHistory& h = wall_pairs_.hist[k];
+    const phys::ClosestFeature cf = wall.closest(bodies_.x[i]);
+    const double overlap = bodies_.radius[i] - cf.distance;
+    const phys::ContactEnd ea{bodies_.x[i], bodies_.x[i], bodies_.v[i], bodies_.w[i], bodies_.radius[i], bodies_.mass[i]};
+    const phys::ContactEnd eb{cf.point, wall.x, wall.v, wall.w, 0.0, wall.dynamic() ? wall.mass : kInf};
+    if (overlap <= 0.0) {
+      if (h.active) {
+        double tail = 0.0;
+        rel += phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt_, tail);
+        dash += tail;
+      }
+      continue;
+    }
+    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, cf.normal, overlap, dt_, h);
+    bodies_.force[i] -= res.force_on_b;
+    bodies_.torque[i] += res.torque_on_a;
+    wf[wall_pairs_.wall[k]].add(res.force_on_b);
+    wt[wall_pairs_.wall[k]].add(res.torque_on_b);
+    slip += res.d_slip;
+    dash += res.d_dashpot;
+  }
+  inc[0] += slip;
+  inc[1] += dash;
+  inc[2] += rel;
+}
+
+PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  const std::size_t n = bodies_.size(), no = bodies_.n_owned;
+  const Vec3 g = opt_.time.gravity;
+  // Owned bodies start from gravity (kick_drift already reset them inside a step); ghosts from 0.
+  for (std::size_t i = reset_owned ? 0 : no; i < n; ++i) {
+    bodies_.force[i] = i < no ? Vec3(bodies_.mass[i] * g) : Vec3::Zero();
+    bodies_.torque[i] = Vec3::Zero();
+  }
+  const bool track = accumulate && opt_.energy.track;
+  double inc[3] = {0, 0, 0};
+  {
+    ScopedEvent e(ev.contacts);
+    if (track) pair_forces<true>(inc);
+    else pair_forces<false>(inc);
+  }
+  std::vector<FixedVec3>& wf = wall_force_fixed_;
+  std::vector<FixedVec3>& wt = wall_torque_fixed_;
+  wf.assign(walls_.size(), FixedVec3{});
+  wt.assign(walls_.size(), FixedVec3{});
+  {
+    ScopedEvent e(ev.walls);
+    if (track) wall_forces<true>(inc, wf, wt);
+    else wall_forces<false>(inc, wf, wt);
+  }
+  // Local (Cundall) damping: F_ld = -alpha |F| sign(v), per component (spec §1; preparation only).
+  const double alpha = opt_.time.local_damping;
+  if (alpha > 0.0) {
+    double work = 0.0;
+    for (std::size_t i = 0; i < no; ++i) {
+      Vec3 fd, td;
+      for (int d = 0; d < 3; ++d) {
+        const double sv = bodies_.v[i][d] > 0 ? 1.0 : (bodies_.v[i][d] < 0 ? -1.0 : 0.0);
+        const double sw = bodies_.w[i][d] > 0 ? 1.0 : (bodies_.w[i][d] < 0 ? -1.0 : 0.0);
+        fd[d] = -alpha * std::abs(bodies_.force[i][d]) * sv;
+        td[d] = -alpha * std::abs(bodies_.torque[i][d]) * sw;
+      }
+      bodies_.force[i] += fd;
+      bodies_.torque[i] += td;
+      bodies_.force_damp[i] = fd;
+      // Rotational damping work is booked at once (the torque part is small and not stored).
+      work -= 0.5 * fd.dot(dt_ * bodies_.v[i]) + td.dot(dt_ * bodies_.w[i]);
+    }
+    if (track) acc_.local_damping += acc_mask_[4] * work;
+  }
+  // Exact totals of the wall forces: they drive the sleeper identically on every rank.
+  if (has_dynamic_wall_ || any_moving_wall()) {
+    std::vector<Fixed128> buf(walls_.size() * 6);
+    for (std::size_t w = 0; w < walls_.size(); ++w)
+      for (int d = 0; d < 3; ++d) {
+        buf[w * 6 + d] = wf[w].c[d];
+        buf[w * 6 + 3 + d] = wt[w].c[d];
+      }
+    PetscCallMPI(allreduce_fixed(comm_, buf.data(), (int)buf.size()));
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      FixedVec3 F, T;
+      for (int d = 0; d < 3; ++d) {
+        F.c[d] = buf[w * 6 + d];
+        T.c[d] = buf[w * 6 + 3 + d];
+      }
+      walls_[w].force = F.value();
+      walls_[w].torque = T.value();
+    }
+    wall_forces_current_ = true;
+  } else {
+    wall_forces_current_ = false;
+  }
+  if (track) {
+    acc_.slip += acc_mask_[2] * inc[0];
+    acc_.dashpot += acc_mask_[3] * inc[1];
+    acc_.release += acc_mask_[5] * inc[2];
+    // Second half of the trapezoidal work of applied wall loads and kinematic walls.
+    if (rank_ == 0) {
+      double body_work = 0.0, boundary = 0.0;
+      for (std::size_t w = 0; w < walls_.size(); ++w) {
+        const Vec3& dx = wall_dx_[w];
+        if (walls_[w].dynamic()) body_work += 0.5 * walls_[w].applied_force(time_).dot(dx);
+        else boundary -= 0.5 * walls_[w].force.dot(dx);
+      }
+      acc_.body_work += acc_mask_[0] * body_work;
+      acc_.boundary_work += acc_mask_[1] * boundary;
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+bool Simulation::any_moving_wall() const {
+  for (const Wall& w : walls_)
+    if (!w.dynamic() && (w.v.squaredNorm() > 0.0 || w.w.squaredNorm() > 0.0)) return true;
+  return false;
+}
+
+PetscErrorCode Simulation::step() {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  dt_ = dt_next_;
+  wall_dx_.assign(walls_.size(), Vec3::Zero());
+  double local[2] = {0.0, termination_requested() ? 1.0 : 0.0};
+  {
+    ScopedEvent e(ev.integrate);
+    local[0] = kick_drift();
+  }
+  // Collective rebuild decision: it depends on the state only, never on timings or rank count.
+  for (const Wall& w : walls_) {
+    const double d = w.moved_since_reference();
+    local[0] = std::max(local[0], d * d);
+  }
+  double global[2] = {local[0], local[1]};
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  stop_requested_ = global[1] > 0.0;
+  const double half_skin = 0.5 * opt_.neighbor.skin;
+  if (global[0] > half_skin * half_skin) {
+    PetscCall(rebuild(true));
+    if (auto_dt_) {
+      double dt_f1 = 0.0;
+      PetscCall(estimate_time_step(dt_f1));
+      dt_next_ = opt_.time.safety * dt_f1;  // takes effect from the next step
+    }
+  } else {
+    ScopedEvent e(ev.halo);
+    PetscCall(par::forward_halo(comm_, halo_, bodies_));
+  }
+  PetscCall(compute_forces(true, false));
+  {
+    ScopedEvent e(ev.integrate);
+    kick(0.5 * dt_);
+  }
+  ++step_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* energy, diagnostics                                                                        */
+
+PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
+  PetscFunctionBeginUser;
+  double loc[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const Vec3& wv = bodies_.w[i];
+    loc[0] += 0.5 * bodies_.mass[i] * bodies_.v[i].squaredNorm() + 0.5 * bodies_.inertia[i].x() * wv.squaredNorm();
+  }
+  if (rank_ == 0)
+    for (const Wall& w : walls_)
+      if (w.dynamic()) loc[0] += 0.5 * w.mass * w.v.squaredNorm() + 0.5 * w.w.dot(w.inertia.cwiseProduct(w.w));
+  const auto& law = opt_.contact;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    if ((std::size_t)a >= bodies_.n_owned || !pairs_.hist[k].active) continue;
+    const double overlap = bodies_.radius[a] + bodies_.radius[b] - (bodies_.x[b] - bodies_.x[a]).norm();
+    loc[1] += phys::strain_energy(law, pairs_.hist[k], overlap);
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    if (!wall_pairs_.hist[k].active) continue;
+    const int i = wall_pairs_.body[k];
+    const double overlap = bodies_.radius[i] - walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]).distance;
+    loc[1] += phys::strain_energy(law, wall_pairs_.hist[k], overlap);
+  }
+  double glob[3];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  s.kinetic = glob[0];
+  s.strain = glob[1];
+  s.bond_strain = glob[2];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::energy_report(EnergyReport& r) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.energy);
+  EnergyStored now;
+  PetscCall(stored_energy(now));
+  EnergyAccumulators glob;
+  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
+  work_scale_ = std::max(work_scale_, std::abs(glob.body_work + glob.boundary_work));
+  r = make_energy_report(glob, now, baseline_, work_scale_);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::count_contacts(long long& npair, long long& nwall, double& max_force) {
+  PetscFunctionBeginUser;
+  long long loc[2] = {0, 0};
+  double fmax = 0.0;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    if ((std::size_t)pairs_.a[k] >= bodies_.n_owned || !pairs_.hist[k].active) continue;
+    ++loc[0];
+    const auto& h = pairs_.hist[k];
+    const double f2 = h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
+    fmax = std::max(fmax, f2);
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k)
+    if (wall_pairs_.hist[k].active) {
+      ++loc[1];
+      const auto& h = wall_pairs_.hist[k];
+      fmax = std::max(fmax, h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2]);
+    }
+  long long glob[2];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_LONG_LONG, MPI_SUM, comm_));
+  double gmax;
+  PetscCallMPI(MPI_Allreduce(&fmax, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  npair = glob[0];
+  nwall = glob[1];
+  max_force = std::sqrt(gmax);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
+  PetscFunctionBeginUser;
+  long long nl = (long long)bodies_.n_owned;
+  double p[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+    for (int d = 0; d < 3; ++d) p[d] += bodies_.mass[i] * bodies_.v[i][d];
+  double pg[3];
+  PetscCallMPI(MPI_Allreduce(&nl, &n, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(p, pg, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  momentum = Vec3(pg[0], pg[1], pg[2]);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+double Simulation::bytes_per_body() {
+  const double b = (double)bodies_.bytes() + (double)pairs_.bytes() +
+                   (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
+  return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* output                                                                                     */
+
+PetscErrorCode Simulation::write_series_row() {
+  PetscFunctionBeginUser;
+  EnergyReport r;
+  PetscCall(energy_report(r));
+  long long np, nw;
+  double fmax;
+  PetscCall(count_contacts(np, nw, fmax));
+  std::vector<double> row = {(double)step_, time_, dt_};
+  for (double c : energy_columns(r)) row.push_back(c);
+  for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_}) row.push_back(c);
+  PetscCall(series_->append(row));
+  last_report_ = r;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_snapshot() {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.output);
+  io::SnapshotData s;
+  s.step = step_;
+  s.time = time_;
+  const std::size_t n = bodies_.n_owned;
+  s.id.resize(n);
+  s.position.resize(3 * n);
+  s.velocity.resize(3 * n);
+  s.spin.resize(3 * n);
+  s.radius.resize(n);
+  s.rank.assign(n, rank_);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.id[i] = bodies_.gid[i];
+    s.radius[i] = bodies_.radius[i];
+    for (int d = 0; d < 3; ++d) {
+      s.position[3 * i + d] = bodies_.x[i][d];
+      s.velocity[3 * i + d] = bodies_.v[i][d];
+      s.spin[3 * i + d] = bodies_.w[i][d];
+    }
+  }
+  s.with_contacts = opt_.output.contacts;
+  if (s.with_contacts) {
+    const auto& law = opt_.contact;
+    auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
+                   double overlap) {
+      s.contact_lo.push_back(lo);
+      s.contact_hi.push_back(hi);
+      for (int d = 0; d < 3; ++d) {
+        s.contact_point.push_back(point[d]);
+        s.contact_normal.push_back(normal[d]);
+        s.contact_fs.push_back(h.shear[d]);
+      }
+      s.contact_fn.push_back(h.fn);
+      s.contact_strain.push_back(phys::strain_energy(law, h, overlap));
+      s.contact_slip.push_back(h.slip_energy);
+      s.contact_dashpot.push_back(h.dashpot_energy);
+    };
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const int a = pairs_.a[k], b = pairs_.b[k];
+      if ((std::size_t)a >= n || !pairs_.hist[k].active) continue;
+      const Vec3 d = bodies_.x[b] - bodies_.x[a];
+      const double dist = d.norm();
+      const double overlap = bodies_.radius[a] + bodies_.radius[b] - dist;
+      const Vec3 nrm = d / dist;
+      add(bodies_.gid[a], bodies_.gid[b], bodies_.x[a] + (bodies_.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
+    }
+    for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+      if (!wall_pairs_.hist[k].active) continue;
+      const int i = wall_pairs_.body[k];
+      const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]);
+      const double overlap = bodies_.radius[i] - f.distance;
+      add(bodies_.gid[i], nbr::wall_key(wall_pairs_.wall[k]), bodies_.x[i] + (bodies_.radius[i] - 0.5 * overlap) * f.normal,
+          f.normal, wall_pairs_.hist[k], overlap);
+    }
+  }
+  PetscCall(reduce_wall_forces());
+  for (const Wall& w : walls_) {
+    s.wall_names.push_back(w.name);
+    for (int d = 0; d < 3; ++d) {
+      s.wall_position.push_back(w.x[d]);
+      s.wall_force.push_back(w.force[d]);
+    }
+  }
+  std::string path;
+  PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));
+  snapshots_written_.emplace_back(step_, time_);
+  snapshot_counts_.push_back(n_global_);
+  PetscCall(io::write_xdmf(comm_, opt_.output.dir, snapshots_written_, snapshot_counts_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::reduce_wall_forces() {
+  PetscFunctionBeginUser;
+  if (wall_forces_current_ || walls_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<Fixed128> buf(walls_.size() * 6, 0);
+  for (std::size_t w = 0; w < walls_.size() && w < wall_force_fixed_.size(); ++w)
+    for (int d = 0; d < 3; ++d) {
+      buf[w * 6 + d] = wall_force_fixed_[w].c[d];
+      buf[w * 6 + 3 + d] = wall_torque_fixed_[w].c[d];
+    }
+  PetscCallMPI(allreduce_fixed(comm_, buf.data(), (int)buf.size()));
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    FixedVec3 F, T;
+    for (int d = 0; d < 3; ++d) {
+      F.c[d] = buf[w * 6 + d];
+      T.c[d] = buf[w * 6 + 3 + d];
+    }
+    walls_[w].force = F.value();
+    walls_[w].torque = T.value();
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_text_dump(const std::string& path) {
+  PetscFunctionBeginUser;
+  // Gather to rank 0 in chunks is enough for benchmark sizes (10^5 bodies); rows sorted by id.
+  const std::size_t n = bodies_.n_owned;
+  std::vector<double> rows(n * 8);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* r = &rows[8 * i];
+    r[0] = (double)bodies_.gid[i];
+    r[1] = bodies_.radius[i];
+    for (int d = 0; d < 3; ++d) {
+      r[2 + d] = bodies_.x[i][d];
+      r[5 + d] = bodies_.v[i][d];
+    }
+  }
+  int cnt = (int)rows.size();
+  std::vector<int> counts(size_), displs(size_, 0);
+  PetscCallMPI(MPI_Gather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_));
+  std::vector<double> all;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    all.resize((std::size_t)displs[size_ - 1] + counts[size_ - 1]);
+  }
+  PetscCallMPI(MPI_Gatherv(rows.data(), cnt, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_));
+  int ok = 1;
+  if (rank_ == 0) {
+    const std::size_t nb = all.size() / 8;
+    std::vector<std::size_t> order(nb);
+    for (std::size_t k = 0; k < nb; ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[8 * a] < all[8 * b]; });
+    const std::string tmp = path + ".tmp";
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) ok = 0;
+    else {
+      std::fprintf(f, "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS ff ff ff\n", step_, nb);
+      for (int d = 0; d < 3; ++d) std::fprintf(f, "%.10e %.10e\n", opt_.box.lo[d], opt_.box.hi[d]);
+      std::fprintf(f, "ITEM: ATOMS id radius x y z vx vy vz\n");
+      for (std::size_t k : order) {
+        const double* r = &all[8 * k];
+        std::fprintf(f, "%lld %.10e %.10e %.10e %.10e %.10e %.10e %.10e\n", (long long)r[0], r[1], r[2], r[3], r[4], r[5],
+                     r[6], r[7]);
+      }
+      ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;
+    }
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm_));
+  PetscCheck(ok, comm_, PETSC_ERR_FILE_WRITE, "Option -output_final_dump: cannot write '%s'", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.checkpoint);
+  io::CheckpointScalars sc;
+  sc.step = step_;
+  sc.time = time_;
+  sc.dt = dt_;
+  sc.dt_next = dt_next_;
+  sc.n_global = n_global_;
+  sc.rebuilds = rebuilds_;
+  EnergyAccumulators glob;
+  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
+  std::copy(glob.data(), glob.data() + EnergyAccumulators::kCount, sc.energy_acc.begin());
+  std::copy(baseline_.data(), baseline_.data() + EnergyStored::kCount, sc.baseline.begin());
+  sc.work_scale = work_scale_;
+  for (int d = 0; d < 3; ++d) {
+    sc.grid_lo[d] = grid_.lo[d];
+    sc.grid_hi[d] = grid_.hi[d];
+    sc.grid_n[d] = grid_.n[d];
+  }
+  // Each contact once: by the rank owning its lower end (wall contacts by the body's owner).
+  std::vector<nbr::HistoryRecord> recs;
+  std::vector<std::int64_t> blo, bhi;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    if ((std::size_t)a >= bodies_.n_owned || !pairs_.hist[k].active) continue;
+    recs.push_back({bodies_.gid[a], bodies_.gid[b], pairs_.hist[k]});
+    blo.push_back(block_of(a));
+    bhi.push_back(block_of(b));
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    if (!wall_pairs_.hist[k].active) continue;
+    const int i = wall_pairs_.body[k];
+    recs.push_back({bodies_.gid[i], nbr::wall_key(wall_pairs_.wall[k]), wall_pairs_.hist[k]});
+    blo.push_back(block_of(i));
+    bhi.push_back(block_of(i));
+  }
+  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, walls_, opt_.checkpoint.debug_stall));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::progress_line(double elapsed) {
+  PetscFunctionBeginUser;
+  EnergyReport r;
+  PetscCall(energy_report(r));
+  const double done = (double)(step_ - first_step_);
+  const double rate = elapsed > 0 ? done / elapsed : 0.0;
+  const double eta = rate > 0 ? (double)(opt_.time.steps - step_) / rate : 0.0;
+  PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
+                        step_, time_, dt_, rate, eta, r.stored.kinetic, r.relative_residual));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::run() {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  PetscCall(PetscLogStagePush(ev.stage_loop));
+  const double t0 = wall_clock();
+  first_step_ = step_;
+  const auto& o = opt_.output;
+  bool stopped_early = false;
+  while (step_ < opt_.time.steps) {
+    PetscCall(step());
+    if (step_ % o.series_every == 0) PetscCall(write_series_row());
+    if (o.snapshots && o.snapshot_every > 0 && step_ % o.snapshot_every == 0) PetscCall(write_snapshot());
+    if (opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0) PetscCall(write_checkpoint(opt_.checkpoint.file));
+    if (o.progress_every > 0 && step_ % o.progress_every == 0) PetscCall(progress_line(wall_clock() - t0));
+    // Wall-clock limit: rank 0's clock decides and the decision is broadcast, so all ranks agree.
+    int over = 0;
+    if (opt_.checkpoint.walltime > 0 && step_ % 100 == 0) {
+      over = rank_ == 0 && wall_clock() - t0 > opt_.checkpoint.walltime;
+      PetscCallMPI(MPI_Bcast(&over, 1, MPI_INT, 0, comm_));
+    }
+    if (stop_requested_ || over) {
+      PetscCall(PetscPrintf(comm_, "%s at step %lld: writing checkpoint %s and stopping\n",
+                            over ? "wall-clock limit reached" : "termination signal", step_, opt_.checkpoint.file.c_str()));
+      stopped_early = true;
+      break;
+    }
+  }
+  PetscCall(PetscLogStagePop());
+  if (step_ % o.series_every != 0) PetscCall(write_series_row());
+  if (o.snapshots && !stopped_early) PetscCall(write_snapshot());
+  if (!o.final_dump.empty()) PetscCall(write_text_dump(o.final_dump));
+  if (opt_.checkpoint.at_end || stopped_early) PetscCall(write_checkpoint(opt_.checkpoint.file));
+  const double elapsed = wall_clock() - t0;
+  long long np, nw;
+  double fmax;
+  PetscCall(count_contacts(np, nw, fmax));
+  EnergyReport r;
+  PetscCall(energy_report(r));
+  long long moved = moved_total_local_, moved_all = 0;
+  PetscCallMPI(MPI_Allreduce(&moved, &moved_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  double bpb = bytes_per_body(), bpb_max = 0.0;
+  PetscCallMPI(MPI_Allreduce(&bpb, &bpb_max, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  const double steps = (double)(step_ - first_step_);
+  PetscCall(PetscPrintf(comm_,
+                        "done: %lld steps in %.3f s (%.3f Mparticle-steps/s), %lld bodies, %lld rebuilds, %lld repartitions, %lld migrated\n"
+                        "      contacts %lld pair + %lld wall, max contact force %.6e N, E_kin %.6e J, energy residual %.3e (relative %.3e)\n"
+                        "      memory: %.0f bytes per body (max over ranks)\n",
+                        (long long)steps, elapsed, elapsed > 0 ? steps * n_global_ / elapsed * 1e-6 : 0.0, n_global_, rebuilds_,
+                        repartitions_, moved_all, np, nw, fmax, r.stored.kinetic, r.residual, r.relative_residual, bpb_max));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem

@@ -1,0 +1,60 @@
+#include "dem/app/walls.hpp"
+
+#include <cmath>
+
+namespace dem {
+
+Vec3 Wall::applied_force(double t) const {
+  if (load_freq == 0.0) return load_const;
+  return load_const + load_amp * std::sin(2.0 * M_PI * load_freq * t);
+}
+
+double Wall::moved_since_reference() const {
+  double d = (x - x_ref).norm();
+  if (shape == phys::WallShape::Box) {
+    const double angle = 2.0 * std::acos(std::min(1.0, std::abs(q.dot(q_ref))));
+    d += angle * half.norm();
+  }
+  return d;
+}
+
+std::vector<Wall> make_walls(const io::RunOptions& o) {
+  std::vector<Wall> walls;
+  if (o.box.walls) {
+    static const char* names[6] = {"box_x_lo", "box_x_hi", "box_y_lo", "box_y_hi", "box_z_lo", "box_z_hi"};
+    for (int d = 0; d < 3; ++d)
+      for (int side = 0; side < 2; ++side) {
+        Wall w;
+        w.name = names[2 * d + side];
+        w.shape = phys::WallShape::Plane;
+        w.normal = Vec3::Zero();
+        w.normal[d] = side == 0 ? 1.0 : -1.0;
+        w.x = side == 0 ? o.box.lo : o.box.hi;
+        w.x_ref = w.x;
+        walls.push_back(w);
+      }
+  }
+  if (o.sleeper.enable) {
+    const auto& s = o.sleeper;
+    Wall w;
+    w.name = "sleeper";
+    w.shape = phys::WallShape::Box;
+    w.x = s.center;
+    w.half = 0.5 * s.size;
+    w.mass = s.mass;
+    const Vec3 L = s.size;
+    w.inertia = s.mass / 12.0 * Vec3(L.y() * L.y() + L.z() * L.z(), L.x() * L.x() + L.z() * L.z(), L.x() * L.x() + L.y() * L.y());
+    const char* dofs = "xyzXYZ";
+    for (int k = 0; k < 6; ++k) w.free[k] = s.free.find(dofs[k]) != std::string::npos;
+    w.load_const = s.force;
+    w.load_amp = s.force_amplitude;
+    w.load_freq = s.force_frequency;
+    if (!w.dynamic()) w.v = s.velocity;
+    w.bondable.fill(s.bondable == PETSC_TRUE);
+    w.x_ref = w.x;
+    walls.push_back(w);
+  }
+  return walls;
+}
+
+}  // namespace dem

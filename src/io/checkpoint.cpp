@@ -1,0 +1,224 @@
+#include "dem/io/checkpoint.hpp"
+
+#include "dem/io/hdf5_util.hpp"
+#include "dem/util/error.hpp"
+
+#include <type_traits>
+#include <unistd.h>
+
+namespace dem::io {
+
+namespace {
+
+// Columns of one element of a body field in the file.
+template <class T> constexpr int columns_of() {
+  if constexpr (std::is_same_v<T, Vec3>) return 3;
+  else if constexpr (std::is_same_v<T, Quat>) return 4;
+  else return 1;
+}
+
+template <class T>
+void flatten(const T& e, double* out) {
+  if constexpr (std::is_same_v<T, Vec3>) { out[0] = e.x(); out[1] = e.y(); out[2] = e.z(); }
+  else if constexpr (std::is_same_v<T, Quat>) { out[0] = e.x(); out[1] = e.y(); out[2] = e.z(); out[3] = e.w(); }
+  else out[0] = (double)e;
+}
+
+template <class T>
+void unflatten(const double* in, T& e) {
+  if constexpr (std::is_same_v<T, Vec3>) e = Vec3(in[0], in[1], in[2]);
+  else if constexpr (std::is_same_v<T, Quat>) e = Quat(in[3], in[0], in[1], in[2]);
+  else e = (T)in[0];
+}
+
+constexpr int kHistCols = 12;
+void hist_to_row(const phys::ContactHistory& h, double* r) {
+  for (int k = 0; k < 3; ++k) { r[k] = h.shear[k]; r[3 + k] = h.normal_old[k]; r[9 + k] = h.damp_force[k]; }
+  r[6] = h.fn; r[7] = h.slip_energy; r[8] = h.dashpot_energy;
+}
+phys::ContactHistory row_to_hist(const double* r) {
+  phys::ContactHistory h{};
+  for (int k = 0; k < 3; ++k) { h.shear[k] = r[k]; h.normal_old[k] = r[3 + k]; h.damp_force[k] = r[9 + k]; }
+  h.fn = r[6]; h.slip_energy = r[7]; h.dashpot_energy = r[8];
+  h.active = 1;
+  return h;
+}
+
+}  // namespace
+
+PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
+                                     BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
+                                     const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
+                                     const std::vector<Wall>& walls, double debug_stall) {
+  PetscFunctionBeginUser;
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  const std::string tmp = path + ".tmp";
+  hid_t file;
+  PetscCall(h5_create(comm, tmp, file));
+  PetscCall(h5_attr_write(file, "format_version", kCheckpointVersion));
+  PetscCall(h5_attr_write(file, "step", sc.step));
+  PetscCall(h5_attr_write(file, "time", sc.time));
+  PetscCall(h5_attr_write(file, "dt", sc.dt));
+  PetscCall(h5_attr_write(file, "dt_next", sc.dt_next));
+  PetscCall(h5_attr_write(file, "n_global", sc.n_global));
+  PetscCall(h5_attr_write(file, "rebuilds", sc.rebuilds));
+  PetscCall(h5_attr_write_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
+  PetscCall(h5_attr_write_array(file, "energy_baseline", sc.baseline.data(), 3));
+  PetscCall(h5_attr_write(file, "energy_work_scale", sc.work_scale));
+  PetscCall(h5_attr_write_array(file, "grid_lo", sc.grid_lo.data(), 3));
+  PetscCall(h5_attr_write_array(file, "grid_hi", sc.grid_hi.data(), 3));
+  PetscCall(h5_attr_write_array(file, "grid_n", sc.grid_n.data(), 3));
+
+  PetscCall(h5_group(file, "bodies"));
+  hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
+  const std::size_t n = bodies.n_owned;
+  PetscErrorCode err = PETSC_SUCCESS;
+  bodies.for_each_field([&](const char* name, auto& vec, unsigned roles) {
+    if (!(roles & kRestart) || err) return;
+    using T = typename std::decay_t<decltype(vec)>::value_type;
+    if constexpr (std::is_same_v<T, GlobalId>) {
+      err = h5_write_rows(comm, g, name, vec.data(), n, 1);
+    } else {
+      constexpr int c = columns_of<T>();
+      std::vector<double> buf(n * c);
+      for (std::size_t i = 0; i < n; ++i) flatten(vec[i], &buf[i * c]);
+      err = h5_write_rows(comm, g, name, buf.data(), n, c);
+    }
+  });
+  PetscCall(err);
+  H5Gclose(g);
+
+  PetscCall(h5_group(file, "contacts"));
+  g = H5Gopen2(file, "contacts", H5P_DEFAULT);
+  const std::size_t nr = recs.size();
+  std::vector<std::int64_t> lo(nr), hi(nr);
+  std::vector<double> hist(nr * kHistCols);
+  for (std::size_t k = 0; k < nr; ++k) {
+    lo[k] = recs[k].lo;
+    hi[k] = recs[k].hi;
+    hist_to_row(recs[k].h, &hist[k * kHistCols]);
+  }
+  PetscCall(h5_write_rows(comm, g, "lo", lo.data(), nr, 1));
+  PetscCall(h5_write_rows(comm, g, "hi", hi.data(), nr, 1));
+  PetscCall(h5_write_rows(comm, g, "block_lo", block_lo.data(), nr, 1));
+  PetscCall(h5_write_rows(comm, g, "block_hi", block_hi.data(), nr, 1));
+  PetscCall(h5_write_rows(comm, g, "history", hist.data(), nr, kHistCols));
+  H5Gclose(g);
+
+  PetscCall(h5_group(file, "walls"));
+  g = H5Gopen2(file, "walls", H5P_DEFAULT);
+  const std::size_t nw = rank == 0 ? walls.size() : 0;
+  constexpr int kWallCols = 3 * 6 + 4 * 2;
+  std::vector<double> wbuf(nw * kWallCols);
+  for (std::size_t k = 0; k < nw; ++k) {
+    double* r = &wbuf[k * kWallCols];
+    const Wall& w = walls[k];
+    flatten(w.x, r); flatten(w.v, r + 3); flatten(w.w, r + 6); flatten(w.force, r + 9); flatten(w.torque, r + 12);
+    flatten(w.x_ref, r + 15); flatten(w.q, r + 18); flatten(w.q_ref, r + 22);
+  }
+  PetscCall(h5_write_rows(comm, g, "state", wbuf.data(), nw, kWallCols));
+  H5Gclose(g);
+  PetscCall(h5_close(file));
+  if (debug_stall > 0) {
+    // Tests kill the run here to show that a crash during a write leaves the last checkpoint intact.
+    PetscCallMPI(MPI_Barrier(comm));
+    if (rank == 0) {
+      std::FILE* f = std::fopen((path + ".stalling").c_str(), "w");
+      if (f) std::fclose(f);
+    }
+    usleep((useconds_t)(debug_stall * 1e6));
+  }
+  PetscCall(commit_file(comm, tmp, path));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
+                                    std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
+                                    std::vector<std::int64_t>& block_hi, std::vector<Wall>& walls) {
+  PetscFunctionBeginUser;
+  int rank, size;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  hid_t file;
+  PetscCall(h5_open_read(comm, path, file));
+  std::int64_t version = 0;
+  PetscCall(h5_attr_read(file, "format_version", version));
+  PetscCheck(version == kCheckpointVersion, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Option -checkpoint_restart: '%s' has format version %lld, this build reads %lld", path.c_str(),
+             (long long)version, (long long)kCheckpointVersion);
+  PetscCall(h5_attr_read(file, "step", sc.step));
+  PetscCall(h5_attr_read(file, "time", sc.time));
+  PetscCall(h5_attr_read(file, "dt", sc.dt));
+  PetscCall(h5_attr_read(file, "dt_next", sc.dt_next));
+  PetscCall(h5_attr_read(file, "n_global", sc.n_global));
+  PetscCall(h5_attr_read(file, "rebuilds", sc.rebuilds));
+  PetscCall(h5_attr_read_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
+  PetscCall(h5_attr_read_array(file, "energy_baseline", sc.baseline.data(), 3));
+  PetscCall(h5_attr_read(file, "energy_work_scale", sc.work_scale));
+  PetscCall(h5_attr_read_array(file, "grid_lo", sc.grid_lo.data(), 3));
+  PetscCall(h5_attr_read_array(file, "grid_hi", sc.grid_hi.data(), 3));
+  PetscCall(h5_attr_read_array(file, "grid_n", sc.grid_n.data(), 3));
+
+  hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
+  std::size_t n = 0;
+  PetscCall(h5_rows(g, "gid", n));
+  PetscCheck((std::int64_t)n == sc.n_global, comm, PETSC_ERR_FILE_UNEXPECTED, "Checkpoint '%s': %zu body rows, header says %lld",
+             path.c_str(), n, (long long)sc.n_global);
+  const std::size_t first = n * rank / size, count = n * (rank + 1) / size - first;
+  bodies.n_owned = count;
+  bodies.resize(count);
+  PetscErrorCode err = PETSC_SUCCESS;
+  bodies.for_each_field([&](const char* name, auto& vec, unsigned roles) {
+    if (!(roles & kRestart) || err) return;
+    using T = typename std::decay_t<decltype(vec)>::value_type;
+    if constexpr (std::is_same_v<T, GlobalId>) {
+      std::vector<std::int64_t> buf;
+      err = h5_read_rows(comm, g, name, first, count, 1, buf);
+      for (std::size_t i = 0; i < count && !err; ++i) vec[i] = buf[i];
+    } else {
+      constexpr int c = columns_of<T>();
+      std::vector<double> buf;
+      err = h5_read_rows(comm, g, name, first, count, c, buf);
+      for (std::size_t i = 0; i < count && !err; ++i) unflatten(&buf[i * c], vec[i]);
+    }
+  });
+  PetscCall(err);
+  H5Gclose(g);
+
+  g = H5Gopen2(file, "contacts", H5P_DEFAULT);
+  std::size_t nr = 0;
+  PetscCall(h5_rows(g, "lo", nr));
+  const std::size_t rf = nr * rank / size, rc = nr * (rank + 1) / size - rf;
+  std::vector<std::int64_t> lo, hi;
+  std::vector<double> hist;
+  PetscCall(h5_read_rows(comm, g, "lo", rf, rc, 1, lo));
+  PetscCall(h5_read_rows(comm, g, "hi", rf, rc, 1, hi));
+  PetscCall(h5_read_rows(comm, g, "block_lo", rf, rc, 1, block_lo));
+  PetscCall(h5_read_rows(comm, g, "block_hi", rf, rc, 1, block_hi));
+  PetscCall(h5_read_rows(comm, g, "history", rf, rc, kHistCols, hist));
+  recs.resize(rc);
+  for (std::size_t k = 0; k < rc; ++k) recs[k] = {lo[k], hi[k], row_to_hist(&hist[k * kHistCols])};
+  H5Gclose(g);
+
+  g = H5Gopen2(file, "walls", H5P_DEFAULT);
+  std::size_t nw = 0;
+  PetscCall(h5_rows(g, "state", nw));
+  PetscCheck(nw == walls.size(), comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Checkpoint '%s' has %zu walls but the options define %zu (box/sleeper options must match)", path.c_str(), nw,
+             walls.size());
+  constexpr int kWallCols = 3 * 6 + 4 * 2;
+  std::vector<double> wbuf;
+  PetscCall(h5_read_rows(comm, g, "state", 0, nw, kWallCols, wbuf));
+  for (std::size_t k = 0; k < nw; ++k) {
+    const double* r = &wbuf[k * kWallCols];
+    Wall& w = walls[k];
+    unflatten(r, w.x); unflatten(r + 3, w.v); unflatten(r + 6, w.w); unflatten(r + 9, w.force); unflatten(r + 12, w.torque);
+    unflatten(r + 15, w.x_ref); unflatten(r + 18, w.q); unflatten(r + 22, w.q_ref);
+  }
+  H5Gclose(g);
+  PetscCall(h5_close(file));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem::io

@@ -1,0 +1,203 @@
+#include "dem/io/hdf5_util.hpp"
+
+#include "dem/util/error.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <sys/stat.h>
+
+namespace dem::io {
+
+PetscErrorCode h5_create(MPI_Comm comm, const std::string& path, hid_t& file) {
+  PetscFunctionBeginUser;
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  DEM_H5(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "H5Pset_fapl_mpio");
+  file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  PetscCheck(file >= 0, comm, PETSC_ERR_FILE_OPEN, "Cannot create HDF5 file '%s'", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_open_read(MPI_Comm comm, const std::string& path, hid_t& file) {
+  PetscFunctionBeginUser;
+  int exists = 0;
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) {
+    struct stat st;
+    exists = stat(path.c_str(), &st) == 0;
+  }
+  PetscCallMPI(MPI_Bcast(&exists, 1, MPI_INT, 0, comm));
+  PetscCheck(exists, comm, PETSC_ERR_FILE_OPEN, "Cannot open '%s': no such file", path.c_str());
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  DEM_H5(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "H5Pset_fapl_mpio");
+  H5E_BEGIN_TRY { file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl); }
+  H5E_END_TRY;
+  H5Pclose(fapl);
+  PetscCheck(file >= 0, comm, PETSC_ERR_FILE_OPEN, "Cannot open '%s' as HDF5 (corrupt or not HDF5)", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_close(hid_t file) {
+  PetscFunctionBeginUser;
+  DEM_H5(H5Fclose(file), "H5Fclose");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_group(hid_t loc, const char* name) {
+  PetscFunctionBeginUser;
+  hid_t g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(g >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create HDF5 group '%s'", name);
+  H5Gclose(g);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <class T>
+PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T* data, std::size_t rows, int cols) {
+  PetscFunctionBeginUser;
+  unsigned long long mine = rows, offset = 0, total = 0;
+  PetscCallMPI(MPI_Exscan(&mine, &offset, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) offset = 0;
+  PetscCallMPI(MPI_Allreduce(&mine, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
+  const int rank_dims = cols == 1 ? 1 : 2;
+  hsize_t gdims[2] = {(hsize_t)total, (hsize_t)cols};
+  hid_t fspace = H5Screate_simple(rank_dims, gdims, nullptr);
+  hid_t dset = H5Dcreate2(loc, name, h5_type<T>(), fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create dataset '%s'", name);
+  hsize_t start[2] = {(hsize_t)offset, 0}, count[2] = {(hsize_t)rows, (hsize_t)cols};
+  hid_t mspace = H5Screate_simple(rank_dims, count, nullptr);
+  if (rows > 0) DEM_H5(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr), name);
+  else {
+    H5Sselect_none(fspace);
+    H5Sselect_none(mspace);
+  }
+  hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
+  DEM_H5(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
+  static const T dummy{};
+  DEM_H5(H5Dwrite(dset, h5_type<T>(), mspace, fspace, xfer, rows > 0 ? data : &dummy), name);
+  H5Pclose(xfer);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  H5Dclose(dset);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_rows(hid_t loc, const char* name, std::size_t& rows) {
+  PetscFunctionBeginUser;
+  rows = 0;
+  if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
+  hid_t space = H5Dget_space(dset);
+  hsize_t dims[2] = {0, 0};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  rows = (std::size_t)dims[0];
+  H5Sclose(space);
+  H5Dclose(dset);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <class T>
+PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::size_t first, std::size_t count, int cols,
+                            std::vector<T>& out) {
+  PetscFunctionBeginUser;
+  PetscCheck(H5Lexists(loc, name, H5P_DEFAULT) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "Checkpoint has no dataset '%s'", name);
+  hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
+  hid_t fspace = H5Dget_space(dset);
+  const int rank_dims = H5Sget_simple_extent_ndims(fspace);
+  hsize_t start[2] = {(hsize_t)first, 0}, cnt[2] = {(hsize_t)count, (hsize_t)cols};
+  hid_t mspace = H5Screate_simple(rank_dims, cnt, nullptr);
+  out.resize(count * cols);
+  if (count > 0) DEM_H5(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, cnt, nullptr), name);
+  else {
+    H5Sselect_none(fspace);
+    H5Sselect_none(mspace);
+  }
+  hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
+  H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
+  T dummy{};
+  DEM_H5(H5Dread(dset, h5_type<T>(), mspace, fspace, xfer, count > 0 ? out.data() : &dummy), name);
+  H5Pclose(xfer);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  H5Dclose(dset);
+  (void)comm;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template PetscErrorCode h5_write_rows<double>(MPI_Comm, hid_t, const char*, const double*, std::size_t, int);
+template PetscErrorCode h5_write_rows<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, std::size_t, int);
+template PetscErrorCode h5_write_rows<std::int32_t>(MPI_Comm, hid_t, const char*, const std::int32_t*, std::size_t, int);
+template PetscErrorCode h5_read_rows<double>(MPI_Comm, hid_t, const char*, std::size_t, std::size_t, int, std::vector<double>&);
+template PetscErrorCode h5_read_rows<std::int64_t>(MPI_Comm, hid_t, const char*, std::size_t, std::size_t, int,
+                                                   std::vector<std::int64_t>&);
+template PetscErrorCode h5_read_rows<std::int32_t>(MPI_Comm, hid_t, const char*, std::size_t, std::size_t, int,
+                                                   std::vector<std::int32_t>&);
+
+namespace {
+template <class T>
+PetscErrorCode attr_write(hid_t loc, const char* name, const T* v, int n) {
+  PetscFunctionBeginUser;
+  hsize_t dims = (hsize_t)n;
+  hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dims, nullptr);
+  hid_t a = H5Acreate2(loc, name, h5_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create attribute '%s'", name);
+  DEM_H5(H5Awrite(a, h5_type<T>(), v), name);
+  H5Aclose(a);
+  H5Sclose(space);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+template <class T>
+PetscErrorCode attr_read(hid_t loc, const char* name, T* v) {
+  PetscFunctionBeginUser;
+  PetscCheck(H5Aexists(loc, name) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "Missing attribute '%s'", name);
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  DEM_H5(H5Aread(a, h5_type<T>(), v), name);
+  H5Aclose(a);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+}  // namespace
+
+PetscErrorCode h5_attr_write(hid_t loc, const char* name, double v) { return attr_write(loc, name, &v, 1); }
+PetscErrorCode h5_attr_write(hid_t loc, const char* name, std::int64_t v) { return attr_write(loc, name, &v, 1); }
+PetscErrorCode h5_attr_write_array(hid_t loc, const char* name, const double* v, int n) { return attr_write(loc, name, v, n); }
+PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v) { return attr_read(loc, name, &v); }
+PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v) { return attr_read(loc, name, &v); }
+PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n) {
+  (void)n;
+  return attr_read(loc, name, v);
+}
+
+PetscErrorCode commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final_path) {
+  PetscFunctionBeginUser;
+  int rank, ok = 1;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Barrier(comm));
+  if (rank == 0) ok = std::rename(tmp.c_str(), final_path.c_str()) == 0;
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "Cannot rename '%s' to '%s'", tmp.c_str(), final_path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode make_dir(MPI_Comm comm, const std::string& dir) {
+  PetscFunctionBeginUser;
+  int rank, ok = 1;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank == 0) {
+    std::string cur;
+    for (std::size_t k = 0; k <= dir.size(); ++k) {
+      if (k == dir.size() || dir[k] == '/') {
+        if (!cur.empty() && mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) ok = 0;
+      }
+      if (k < dir.size()) cur += dir[k];
+    }
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "Option -output_dir: cannot create folder '%s'", dir.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem::io

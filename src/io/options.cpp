@@ -1,0 +1,230 @@
+#include "dem/io/options.hpp"
+
+#include "dem/util/error.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+namespace dem::io {
+
+namespace {
+
+PetscErrorCode vec3_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, Vec3& v) {
+  PetscFunctionBeginUser;
+  PetscReal a[3] = {v.x(), v.y(), v.z()};
+  PetscInt n = 3;
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsRealArray(name, help, nullptr, a, &n, &set));
+  if (set) {
+    PetscCheck(n == 3, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s needs 3 comma-separated values, got %d", name, (int)n);
+    v = Vec3(a[0], a[1], a[2]);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode string_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, std::string& s) {
+  PetscFunctionBeginUser;
+  char buf[PETSC_MAX_PATH_LEN];
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsString(name, help, nullptr, s.c_str(), buf, sizeof buf, &set));
+  if (set) s = buf;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <class E>
+PetscErrorCode enum_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, const std::vector<const char*>& names, E& value) {
+  PetscFunctionBeginUser;
+  PetscInt idx = (PetscInt)value;
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsEList(name, help, nullptr, names.data(), (PetscInt)names.size(), names[(int)value], &idx, &set));
+  if (set) value = (E)idx;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode real_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, double& v) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsReal(name, help, nullptr, v, &v, nullptr));
+  PetscCheck(std::isfinite(v), PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s must be a finite number, got %g", name, v);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace
+
+PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
+  PetscFunctionBeginUser;
+
+  PetscOptionsBegin(comm, nullptr, "Bodies: file or generated lattice", nullptr);
+  PetscCall(string_option(PetscOptionsObject, "-input_file", "Text file, one sphere a line: x y z r (or id x y z r), # comments", o.input.file));
+  PetscCall(string_option(PetscOptionsObject, "-input_generate", "Generate bodies instead of reading a file: lattice", o.input.generate));
+  {
+    PetscInt n = 3;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsIntArray("-input_lattice", "Lattice sites nx,ny,nz", nullptr, o.input.gen_n.data(), &n, &set));
+    PetscCheck(!set || n == 3, comm, PETSC_ERR_USER_INPUT, "Option -input_lattice needs 3 values, got %d", (int)n);
+  }
+  PetscCall(real_option(PetscOptionsObject, "-input_spacing", "Lattice spacing [m]", o.input.gen_spacing));
+  PetscCall(vec3_option(PetscOptionsObject, "-input_origin", "First lattice site [m]", o.input.gen_origin));
+  PetscCall(real_option(PetscOptionsObject, "-input_radius_min", "Smallest generated radius [m]", o.input.gen_rmin));
+  PetscCall(real_option(PetscOptionsObject, "-input_radius_max", "Largest generated radius [m]", o.input.gen_rmax));
+  PetscCall(real_option(PetscOptionsObject, "-input_jitter", "Random site displacement per axis, +- [m]", o.input.gen_jitter));
+  PetscCall(PetscOptionsInt("-input_seed", "Seed of the generator", nullptr, o.input.gen_seed, &o.input.gen_seed, nullptr));
+  PetscCall(vec3_option(PetscOptionsObject, "-input_velocity", "Initial velocity of every body [m/s]", o.input.gen_velocity));
+  PetscCall(real_option(PetscOptionsObject, "-input_velocity_noise", "Random initial velocity, +- per axis [m/s]", o.input.gen_velocity_noise));
+  PetscCall(real_option(PetscOptionsObject, "-input_density", "Solid density [kg/m^3]", o.input.density));
+  PetscCall(PetscOptionsBool("-input_lock_rotation", "Lock the rotation of every body", nullptr, o.input.lock_rotation, &o.input.lock_rotation, nullptr));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
+  DEM_CHECK_COLLECTIVE(o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin, comm,
+                       "Options -input_radius_min %g / -input_radius_max %g: need 0 < min <= max", o.input.gen_rmin, o.input.gen_rmax);
+  DEM_CHECK_COLLECTIVE(o.input.generate.empty() || o.input.generate == "lattice", comm,
+                       "Option -input_generate: unknown generator '%s' (known: lattice)", o.input.generate.c_str());
+
+  PetscOptionsBegin(comm, nullptr, "Box walls", nullptr);
+  PetscCall(PetscOptionsBool("-box_walls", "Six planar walls on the box faces", nullptr, o.box.walls, &o.box.walls, nullptr));
+  PetscCall(vec3_option(PetscOptionsObject, "-box_lo", "Lower box corner [m]", o.box.lo));
+  PetscCall(vec3_option(PetscOptionsObject, "-box_hi", "Upper box corner [m]", o.box.hi));
+  PetscOptionsEnd();
+  for (int d = 0; d < 3; ++d)
+    DEM_CHECK_COLLECTIVE(o.box.hi[d] > o.box.lo[d], comm, "Options -box_lo/-box_hi: hi must exceed lo on every axis (axis %d: %g <= %g)", d,
+                         o.box.hi[d], o.box.lo[d]);
+
+  PetscOptionsBegin(comm, nullptr, "Decomposition", nullptr);
+  PetscCall(enum_option(PetscOptionsObject, "-domain_partition", "Block partitioner", {"metis", "grid"}, o.domain.method));
+  {
+    PetscInt g[3] = {o.domain.grid[0], o.domain.grid[1], o.domain.grid[2]}, n = 3;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsIntArray("-domain_grid", "Ranks per axis for -domain_partition grid", nullptr, g, &n, &set));
+    PetscCheck(!set || n == 3, comm, PETSC_ERR_USER_INPUT, "Option -domain_grid needs 3 values, got %d", (int)n);
+    for (int d = 0; d < 3; ++d) o.domain.grid[d] = (int)g[d];
+  }
+  PetscCall(real_option(PetscOptionsObject, "-domain_max_imbalance", "Repartition when max/mean rank weight exceeds this", o.domain.max_imbalance));
+  PetscCall(PetscOptionsInt("-domain_check_every", "Neighbour rebuilds between imbalance checks", nullptr, o.domain.check_every, &o.domain.check_every, nullptr));
+  PetscCall(PetscOptionsInt("-domain_max_blocks", "Upper bound on the number of blocks", nullptr, o.domain.max_blocks, &o.domain.max_blocks, nullptr));
+  PetscCall(real_option(PetscOptionsObject, "-domain_margin", "Extra space around the box [m]", o.domain.margin));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.domain.max_imbalance >= 1.0, comm, "Option -domain_max_imbalance must be >= 1, got %g", o.domain.max_imbalance);
+  DEM_CHECK_COLLECTIVE(o.domain.check_every >= 1, comm, "Option -domain_check_every must be >= 1, got %d", (int)o.domain.check_every);
+
+  auto& c = o.contact;
+  PetscOptionsBegin(comm, nullptr, "Linear contact law", nullptr);
+  PetscCall(real_option(PetscOptionsObject, "-contact_kn", "Normal stiffness [N/m]", c.kn));
+  PetscCall(real_option(PetscOptionsObject, "-contact_ks", "Shear stiffness [N/m]", c.ks));
+  PetscCall(real_option(PetscOptionsObject, "-contact_friction", "Coulomb friction coefficient", c.friction));
+  {
+    PetscBool set = PETSC_FALSE;
+    double beta = c.beta_n;
+    PetscCall(PetscOptionsReal("-contact_damping_ratio", "Damping ratio of both dashpots", nullptr, beta, &beta, &set));
+    if (set) c.beta_n = c.beta_s = beta;
+  }
+  PetscCall(real_option(PetscOptionsObject, "-contact_damping_normal", "Normal damping ratio", c.beta_n));
+  PetscCall(real_option(PetscOptionsObject, "-contact_damping_shear", "Shear damping ratio", c.beta_s));
+  PetscCall(enum_option(PetscOptionsObject, "-contact_dashpot", "Dashpot form", {"ratio", "mass_proportional"}, c.dashpot));
+  PetscCall(real_option(PetscOptionsObject, "-contact_gamma_n", "Normal dashpot rate, mass_proportional [1/s]", c.gamma_n));
+  PetscCall(real_option(PetscOptionsObject, "-contact_gamma_s", "Shear dashpot rate, mass_proportional [1/s]", c.gamma_s));
+  PetscCall(enum_option(PetscOptionsObject, "-contact_coulomb", "Normal force of the Coulomb limit", {"spring", "total"}, c.coulomb));
+  PetscCall(enum_option(PetscOptionsObject, "-contact_torque_arm", "Lever arm", {"contact_point", "radius"}, c.arm));
+  PetscCall(enum_option(PetscOptionsObject, "-contact_shear_rotation", "Shear force frame update", {"rotate", "project"}, c.rotation));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(c.kn > 0, comm, "Option -contact_kn must be > 0, got %g", c.kn);
+  DEM_CHECK_COLLECTIVE(c.ks > 0, comm, "Option -contact_ks must be > 0, got %g", c.ks);
+  DEM_CHECK_COLLECTIVE(c.friction >= 0, comm, "Option -contact_friction must be >= 0, got %g", c.friction);
+  DEM_CHECK_COLLECTIVE(c.beta_n >= 0 && c.beta_n <= 1, comm, "Damping ratio (-contact_damping_ratio / -contact_damping_normal) must be in [0, 1], got %g", c.beta_n);
+  DEM_CHECK_COLLECTIVE(c.beta_s >= 0 && c.beta_s <= 1, comm, "Damping ratio (-contact_damping_ratio / -contact_damping_shear) must be in [0, 1], got %g", c.beta_s);
+  DEM_CHECK_COLLECTIVE(c.gamma_n >= 0 && c.gamma_s >= 0, comm, "Options -contact_gamma_n %g / -contact_gamma_s %g must be >= 0", c.gamma_n, c.gamma_s);
+
+  PetscOptionsBegin(comm, nullptr, "Time integration", nullptr);
+  PetscCall(real_option(PetscOptionsObject, "-time_dt", "Time step [s], 0 = automatic", o.time.dt));
+  PetscCall(real_option(PetscOptionsObject, "-time_safety", "Safety factor f of the automatic time step", o.time.safety));
+  PetscCall(PetscOptionsBool("-time_force_dt", "Accept a time step above the f = 1 estimate", nullptr, o.time.force_dt, &o.time.force_dt, nullptr));
+  PetscCall(PetscOptionsInt("-time_steps", "Number of steps", nullptr, o.time.steps, &o.time.steps, nullptr));
+  PetscCall(real_option(PetscOptionsObject, "-time_local_damping", "Local (Cundall) damping coefficient", o.time.local_damping));
+  PetscCall(vec3_option(PetscOptionsObject, "-time_gravity", "Gravity [m/s^2]", o.time.gravity));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.time.dt >= 0, comm, "Option -time_dt must be >= 0 (0 = automatic), got %g", o.time.dt);
+  DEM_CHECK_COLLECTIVE(o.time.safety > 0 && o.time.safety <= 1, comm, "Option -time_safety must be in (0, 1], got %g", o.time.safety);
+  DEM_CHECK_COLLECTIVE(o.time.steps >= 0, comm, "Option -time_steps must be >= 0, got %d", (int)o.time.steps);
+  DEM_CHECK_COLLECTIVE(o.time.local_damping >= 0 && o.time.local_damping < 1, comm, "Option -time_local_damping must be in [0, 1), got %g", o.time.local_damping);
+
+  PetscOptionsBegin(comm, nullptr, "Neighbour search", nullptr);
+  PetscCall(real_option(PetscOptionsObject, "-neighbor_skin", "Verlet skin [m]", o.neighbor.skin));
+  PetscCall(PetscOptionsBool("-neighbor_sort", "Re-sort bodies spatially at rebuilds", nullptr, o.neighbor.sort, &o.neighbor.sort, nullptr));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.neighbor.skin > 0, comm, "Option -neighbor_skin must be > 0, got %g", o.neighbor.skin);
+
+  PetscOptionsBegin(comm, nullptr, "Energy budget", nullptr);
+  PetscCall(PetscOptionsBool("-energy_track", "Accumulate the energy budget", nullptr, o.energy.track, &o.energy.track, nullptr));
+  PetscCall(string_option(PetscOptionsObject, "-energy_debug_skip", "Drop one term from the accumulation (tests)", o.energy.debug_skip));
+  PetscOptionsEnd();
+
+  PetscOptionsBegin(comm, nullptr, "Output", nullptr);
+  PetscCall(string_option(PetscOptionsObject, "-output_dir", "Output folder", o.output.dir));
+  PetscCall(PetscOptionsInt("-output_series_every", "Steps between time-series rows", nullptr, o.output.series_every, &o.output.series_every, nullptr));
+  PetscCall(PetscOptionsInt("-output_snapshot_every", "Steps between snapshots (0 = final only)", nullptr, o.output.snapshot_every, &o.output.snapshot_every, nullptr));
+  PetscCall(PetscOptionsBool("-output_snapshots", "Write HDF5 snapshots", nullptr, o.output.snapshots, &o.output.snapshots, nullptr));
+  PetscCall(PetscOptionsBool("-output_contacts", "Per-contact fields in snapshots", nullptr, o.output.contacts, &o.output.contacts, nullptr));
+  PetscCall(string_option(PetscOptionsObject, "-output_final_dump", "Final-state text dump", o.output.final_dump));
+  PetscCall(PetscOptionsInt("-output_progress_every", "Steps between progress lines (0 = off)", nullptr, o.output.progress_every, &o.output.progress_every, nullptr));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.output.series_every >= 1, comm, "Option -output_series_every must be >= 1, got %d", (int)o.output.series_every);
+
+  PetscOptionsBegin(comm, nullptr, "Checkpoint and restart", nullptr);
+  PetscCall(PetscOptionsInt("-checkpoint_every", "Steps between checkpoints (0 = off)", nullptr, o.checkpoint.every, &o.checkpoint.every, nullptr));
+  PetscCall(string_option(PetscOptionsObject, "-checkpoint_file", "Checkpoint file", o.checkpoint.file));
+  PetscCall(string_option(PetscOptionsObject, "-checkpoint_restart", "Restart from this checkpoint", o.checkpoint.restart));
+  PetscCall(real_option(PetscOptionsObject, "-checkpoint_walltime", "Checkpoint and stop after this many seconds (0 = off)", o.checkpoint.walltime));
+  PetscCall(real_option(PetscOptionsObject, "-checkpoint_debug_stall", "Seconds to sleep before the rename (tests)", o.checkpoint.debug_stall));
+  PetscCall(PetscOptionsBool("-checkpoint_at_end", "Write a checkpoint at the end", nullptr, o.checkpoint.at_end, &o.checkpoint.at_end, nullptr));
+  PetscOptionsEnd();
+  if (o.checkpoint.file.empty()) o.checkpoint.file = o.output.dir + "/checkpoint.h5";
+
+  auto& s = o.sleeper;
+  PetscOptionsBegin(comm, nullptr, "Sleeper (finite box wall)", nullptr);
+  PetscCall(PetscOptionsBool("-sleeper_enable", "Add the sleeper", nullptr, s.enable, &s.enable, nullptr));
+  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_center", "Centre [m]", s.center));
+  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_size", "Full extents [m]", s.size));
+  PetscCall(real_option(PetscOptionsObject, "-sleeper_mass", "Mass [kg], 0 = infinite", s.mass));
+  PetscCall(string_option(PetscOptionsObject, "-sleeper_free", "Free directions (xyz translations, XYZ rotations)", s.free));
+  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_force", "Constant applied force [N]", s.force));
+  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_force_amplitude", "Amplitude of a sinusoidal applied force [N]", s.force_amplitude));
+  PetscCall(real_option(PetscOptionsObject, "-sleeper_force_frequency", "Frequency of the sinusoidal force [Hz]", s.force_frequency));
+  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_velocity", "Prescribed velocity when kinematic [m/s]", s.velocity));
+  PetscCall(PetscOptionsBool("-sleeper_bondable", "Faces accept glue bonds", nullptr, s.bondable, &s.bondable, nullptr));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(s.mass >= 0, comm, "Option -sleeper_mass must be >= 0 (0 = infinite), got %g", s.mass);
+  DEM_CHECK_COLLECTIVE(s.size.minCoeff() > 0, comm, "Option -sleeper_size must be > 0 on every axis");
+  DEM_CHECK_COLLECTIVE(std::strspn(s.free.c_str(), "xyzXYZ") == s.free.size(), comm,
+                       "Option -sleeper_free: '%s' has characters other than xyzXYZ", s.free.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode check_unused_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscInt n = 0;
+  char** names = nullptr;
+  char** values = nullptr;
+  PetscCall(PetscOptionsLeftGet(nullptr, &n, &names, &values));
+  // Options PETSc reads late (at finalize or on demand) are not ours to judge.
+  static const char* petsc_prefixes[] = {"log", "options_", "malloc", "info", "help", "on_error", "fp_trap",
+                                         "checkstack", "no_signal_handler", "objects_dump", "viewer", "mpi",
+                                         "debugger", "start_in_debugger", "stop_for_debugger", "history",
+                                         "nox", "use_gpu", "device", "petsc", "memory_view", "check_pointer",
+                                         "skip_petscrc", "display", "x_virtual", "error_output", "v"};
+  int bad = 0;
+  for (PetscInt k = 0; k < n; ++k) {
+    bool ours = true;
+    for (const char* p : petsc_prefixes) {
+      const std::size_t len = std::strlen(p);
+      if (std::strncmp(names[k], p, len) == 0 && (p[len - 1] == '_' || names[k][len] == '\0' || names[k][len] == '_')) ours = false;
+    }
+    if (!ours) continue;
+    PetscCall(PetscPrintf(comm, "ERROR: unknown option -%s %s (misspelled? see docs/options.md or -help)\n", names[k],
+                          values[k] ? values[k] : ""));
+    ++bad;
+  }
+  PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &values));
+  PetscCheck(bad == 0, comm, PETSC_ERR_USER_INPUT, "%d unknown option(s); the run stops before step 1", bad);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem::io

@@ -1,0 +1,167 @@
+#include "dem/io/output.hpp"
+
+#include "dem/io/hdf5_util.hpp"
+#include "dem/util/error.hpp"
+
+#include <cstdio>
+
+namespace dem::io {
+
+SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume)
+    : comm_(comm), dir_(std::move(dir)), columns_(std::move(columns)) {
+  MPI_Comm_rank(comm, &rank_);
+  if (rank_ != 0) return;
+  const std::string csv = dir_ + "/series.csv";
+  if (resume) {
+    // Keep the rows of the run we continue (the csv is the durable copy).
+    if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
+      char line[8192];
+      bool header = true;
+      while (std::fgets(line, sizeof line, f)) {
+        if (header) { header = false; continue; }
+        std::vector<double> row;
+        char* p = line;
+        while (*p && *p != '\n') {
+          char* e;
+          row.push_back(std::strtod(p, &e));
+          if (e == p) break;
+          p = e;
+          if (*p == ',') ++p;
+        }
+        if (row.size() == columns_.size()) rows_.push_back(row);
+      }
+      std::fclose(f);
+    }
+  }
+  std::FILE* f = std::fopen(csv.c_str(), "w");
+  if (!f) return;
+  for (std::size_t k = 0; k < columns_.size(); ++k) std::fprintf(f, "%s%s", k ? "," : "", columns_[k].c_str());
+  std::fprintf(f, "\n");
+  for (const auto& row : rows_) {
+    for (std::size_t k = 0; k < row.size(); ++k) std::fprintf(f, "%s%.17g", k ? "," : "", row[k]);
+    std::fprintf(f, "\n");
+  }
+  std::fclose(f);
+}
+
+PetscErrorCode SeriesWriter::append(const std::vector<double>& row) {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  rows_.push_back(row);
+  const std::string csv = dir_ + "/series.csv";
+  std::FILE* f = std::fopen(csv.c_str(), "a");
+  PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot append to '%s'", csv.c_str());
+  for (std::size_t k = 0; k < row.size(); ++k) std::fprintf(f, "%s%.17g", k ? "," : "", row[k]);
+  std::fprintf(f, "\n");
+  std::fflush(f);
+  std::fclose(f);
+  PetscCall(rewrite_h5());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SeriesWriter::rewrite_h5() {
+  PetscFunctionBeginUser;
+  const std::string path = dir_ + "/series.h5", tmp = path + ".tmp";
+  hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(file >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot create '%s'", tmp.c_str());
+  const hsize_t n = rows_.size();
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    std::vector<double> col(n);
+    for (hsize_t r = 0; r < n; ++r) col[r] = rows_[r][c];
+    hid_t space = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(file, columns_[c].c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    DEM_H5(d, columns_[c].c_str());
+    if (n > 0) DEM_H5(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col.data()), columns_[c].c_str());
+    H5Dclose(d);
+    H5Sclose(space);
+  }
+  DEM_H5(H5Fclose(file), "close series");
+  PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path) {
+  PetscFunctionBeginUser;
+  char name[64];
+  std::snprintf(name, sizeof name, "snap_%09lld.h5", s.step);
+  path = dir + "/" + name;
+  const std::string tmp = path + ".tmp";
+  hid_t file;
+  PetscCall(h5_create(comm, tmp, file));
+  PetscCall(h5_attr_write(file, "step", (std::int64_t)s.step));
+  PetscCall(h5_attr_write(file, "time", s.time));
+  PetscCall(h5_group(file, "bodies"));
+  hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
+  const std::size_t nb = s.id.size();
+  PetscCall(h5_write_rows(comm, g, "id", s.id.data(), nb, 1));
+  PetscCall(h5_write_rows(comm, g, "position", s.position.data(), nb, 3));
+  PetscCall(h5_write_rows(comm, g, "velocity", s.velocity.data(), nb, 3));
+  PetscCall(h5_write_rows(comm, g, "spin", s.spin.data(), nb, 3));
+  PetscCall(h5_write_rows(comm, g, "radius", s.radius.data(), nb, 1));
+  PetscCall(h5_write_rows(comm, g, "rank", s.rank.data(), nb, 1));
+  H5Gclose(g);
+  if (s.with_contacts) {
+    PetscCall(h5_group(file, "contacts"));
+    g = H5Gopen2(file, "contacts", H5P_DEFAULT);
+    const std::size_t nc = s.contact_lo.size();
+    PetscCall(h5_write_rows(comm, g, "lo", s.contact_lo.data(), nc, 1));
+    PetscCall(h5_write_rows(comm, g, "hi", s.contact_hi.data(), nc, 1));
+    PetscCall(h5_write_rows(comm, g, "point", s.contact_point.data(), nc, 3));
+    PetscCall(h5_write_rows(comm, g, "normal", s.contact_normal.data(), nc, 3));
+    PetscCall(h5_write_rows(comm, g, "normal_force", s.contact_fn.data(), nc, 1));
+    PetscCall(h5_write_rows(comm, g, "shear_force", s.contact_fs.data(), nc, 3));
+    PetscCall(h5_write_rows(comm, g, "strain_energy", s.contact_strain.data(), nc, 1));
+    PetscCall(h5_write_rows(comm, g, "slip_energy", s.contact_slip.data(), nc, 1));
+    PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.contact_dashpot.data(), nc, 1));
+    H5Gclose(g);
+  }
+  {
+    int rank;
+    MPI_Comm_rank(comm, &rank);
+    PetscCall(h5_group(file, "walls"));
+    g = H5Gopen2(file, "walls", H5P_DEFAULT);
+    const std::size_t nw = rank == 0 ? s.wall_names.size() : 0;
+    PetscCall(h5_write_rows(comm, g, "position", s.wall_position.data(), nw, 3));
+    PetscCall(h5_write_rows(comm, g, "force", s.wall_force.data(), nw, 3));
+    H5Gclose(g);
+  }
+  PetscCall(h5_close(file));
+  PetscCall(commit_file(comm, tmp, path));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode write_xdmf(MPI_Comm comm, const std::string& dir, const std::vector<std::pair<long long, double>>& snaps,
+                          const std::vector<long long>& counts) {
+  PetscFunctionBeginUser;
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const std::string path = dir + "/snapshots.xmf", tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write '%s'", tmp.c_str());
+  std::fprintf(f, "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n");
+  std::fprintf(f, "  <Grid Name=\"bodies\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
+  for (std::size_t k = 0; k < snaps.size(); ++k) {
+    char file[64];
+    std::snprintf(file, sizeof file, "snap_%09lld.h5", snaps[k].first);
+    const long long n = counts[k];
+    std::fprintf(f, "   <Grid Name=\"step %lld\" GridType=\"Uniform\">\n    <Time Value=\"%.10g\"/>\n", snaps[k].first, snaps[k].second);
+    std::fprintf(f, "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\"/>\n", n);
+    std::fprintf(f, "    <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"%lld 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/bodies/position</DataItem></Geometry>\n", n, file);
+    const char* attrs[][3] = {{"velocity", "Vector", "3"}, {"spin", "Vector", "3"}, {"radius", "Scalar", "1"}};
+    for (auto& a : attrs) {
+      const bool vec = a[2][0] == '3';
+      std::fprintf(f, "    <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\"><DataItem Dimensions=\"%lld%s\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/bodies/%s</DataItem></Attribute>\n",
+                   a[0], a[1], n, vec ? " 3" : "", file, a[0]);
+    }
+    std::fprintf(f, "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"%lld\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">%s:/bodies/id</DataItem></Attribute>\n", n, file);
+    std::fprintf(f, "    <Attribute Name=\"rank\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"%lld\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">%s:/bodies/rank</DataItem></Attribute>\n", n, file);
+    std::fprintf(f, "   </Grid>\n");
+  }
+  std::fprintf(f, "  </Grid>\n </Domain>\n</Xdmf>\n");
+  std::fclose(f);
+  PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem::io

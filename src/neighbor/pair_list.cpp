@@ -1,0 +1,142 @@
+#include "dem/neighbor/pair_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dem::nbr {
+
+void collect_records(const BodyStore& bodies, const PairList& pairs, const WallPairList& wall_pairs,
+                     std::vector<HistoryRecord>& out) {
+  out.clear();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (!pairs.hist[k].active) continue;
+    out.push_back({bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]], pairs.hist[k]});
+  }
+  for (std::size_t k = 0; k < wall_pairs.size(); ++k) {
+    if (!wall_pairs.hist[k].active) continue;
+    out.push_back({bodies.gid[wall_pairs.body[k]], wall_key(wall_pairs.wall[k]), wall_pairs.hist[k]});
+  }
+}
+
+void sort_unique(std::vector<HistoryRecord>& recs) {
+  std::sort(recs.begin(), recs.end());
+  recs.erase(std::unique(recs.begin(), recs.end(),
+                         [](const HistoryRecord& x, const HistoryRecord& y) { return x.lo == y.lo && x.hi == y.hi; }),
+             recs.end());
+}
+
+namespace {
+
+struct Candidate {
+  GlobalId glo, ghi;
+  std::int32_t a, b;
+};
+
+}  // namespace
+
+void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
+                 PairList& out) {
+  const std::size_t n = bodies.size();
+  out.a.clear();
+  out.b.clear();
+  out.hist.clear();
+  if (bodies.n_owned == 0 || n < 2) return;
+  Vec3 lo = bodies.x_ref[0], hi = bodies.x_ref[0];
+  for (std::size_t i = 1; i < n; ++i) {
+    lo = lo.cwiseMin(bodies.x_ref[i]);
+    hi = hi.cwiseMax(bodies.x_ref[i]);
+  }
+  // Cells no smaller than the reach, and not many more cells than bodies.
+  double edge = cell;
+  long long nc[3];
+  for (;;) {
+    long long total = 1;
+    for (int d = 0; d < 3; ++d) {
+      nc[d] = std::max(1LL, (long long)std::floor((hi[d] - lo[d]) / edge) + 1);
+      total *= nc[d];
+    }
+    if (total <= 8 * (long long)n + 64) break;
+    edge *= 1.3;
+  }
+  auto cell_of = [&](const Vec3& p, long long c[3]) {
+    for (int d = 0; d < 3; ++d) {
+      long long k = (long long)std::floor((p[d] - lo[d]) / edge);
+      c[d] = k < 0 ? 0 : (k >= nc[d] ? nc[d] - 1 : k);
+    }
+  };
+  const long long ncell = nc[0] * nc[1] * nc[2];
+  std::vector<std::int32_t> head(ncell, -1), next(n, -1);
+  for (std::size_t i = n; i-- > 0;) {
+    long long c[3];
+    cell_of(bodies.x_ref[i], c);
+    const long long id = (c[2] * nc[1] + c[1]) * nc[0] + c[0];
+    next[i] = head[id];
+    head[id] = (std::int32_t)i;
+  }
+  std::vector<Candidate> cand;
+  cand.reserve(bodies.n_owned * 8);
+  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+    long long c[3];
+    cell_of(bodies.x_ref[i], c);
+    const Vec3 xi = bodies.x_ref[i];
+    const double ri = bodies.radius[i];
+    const GlobalId gi = bodies.gid[i];
+    for (long long dz = -1; dz <= 1; ++dz) {
+      const long long z = c[2] + dz;
+      if (z < 0 || z >= nc[2]) continue;
+      for (long long dy = -1; dy <= 1; ++dy) {
+        const long long y = c[1] + dy;
+        if (y < 0 || y >= nc[1]) continue;
+        for (long long dx = -1; dx <= 1; ++dx) {
+          const long long x = c[0] + dx;
+          if (x < 0 || x >= nc[0]) continue;
+          for (std::int32_t j = head[(z * nc[1] + y) * nc[0] + x]; j >= 0; j = next[j]) {
+            if ((std::size_t)j == i) continue;
+            const GlobalId gj = bodies.gid[j];
+            // An owned-owned pair is found twice: keep it once (from its lower id).
+            if ((std::size_t)j < bodies.n_owned && gj < gi) continue;
+            const double reach = ri + bodies.radius[j] + skin;
+            if ((bodies.x_ref[j] - xi).squaredNorm() >= reach * reach) continue;
+            if (gi < gj) cand.push_back({gi, gj, (std::int32_t)i, j});
+            else cand.push_back({gj, gi, j, (std::int32_t)i});
+          }
+        }
+      }
+    }
+  }
+  std::sort(cand.begin(), cand.end(), [](const Candidate& p, const Candidate& q) {
+    return p.glo != q.glo ? p.glo < q.glo : p.ghi < q.ghi;
+  });
+  out.a.resize(cand.size());
+  out.b.resize(cand.size());
+  out.hist.assign(cand.size(), phys::ContactHistory{});
+  std::size_t r = 0;
+  for (std::size_t k = 0; k < cand.size(); ++k) {
+    out.a[k] = cand[k].a;
+    out.b[k] = cand[k].b;
+    const HistoryRecord key{cand[k].glo, cand[k].ghi, {}};
+    while (r < recs.size() && recs[r] < key) ++r;
+    if (r < recs.size() && recs[r].lo == key.lo && recs[r].hi == key.hi) out.hist[k] = recs[r].h;
+  }
+}
+
+void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,
+                      const std::vector<HistoryRecord>& recs, WallPairList& out) {
+  out.body.clear();
+  out.wall.clear();
+  out.hist.clear();
+  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      const phys::ClosestFeature f = walls[w].closest_at_reference(bodies.x_ref[i]);
+      if (f.distance >= bodies.radius[i] + skin) continue;
+      out.body.push_back((std::int32_t)i);
+      out.wall.push_back((std::int32_t)w);
+      const HistoryRecord key{bodies.gid[i], wall_key((int)w), {}};
+      auto it = std::lower_bound(recs.begin(), recs.end(), key);
+      if (it != recs.end() && it->lo == key.lo && it->hi == key.hi) out.hist.push_back(it->h);
+      else out.hist.push_back(phys::ContactHistory{});
+    }
+  }
+}
+
+}  // namespace dem::nbr

@@ -1,0 +1,132 @@
+#include "dem/parallel/halo.hpp"
+
+#include "dem/parallel/exchange.hpp"
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace dem::par {
+
+namespace {
+
+constexpr int kTagHalo = 300;
+constexpr int kTagForward = 310;
+
+/// Distinct owners of the 27 blocks around block b, except `rank`, ascending.
+void block_neighbour_owners(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
+                            std::vector<int>& out) {
+  out.clear();
+  const auto c = grid.coords(b);
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        std::array<int, 3> o{c[0] + dx, c[1] + dy, c[2] + dz};
+        if (o[0] < 0 || o[1] < 0 || o[2] < 0 || o[0] >= grid.n[0] || o[1] >= grid.n[1] || o[2] >= grid.n[2]) continue;
+        const int r = owner[grid.index(o)];
+        if (r != rank) out.push_back(r);
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+}  // namespace
+
+std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank) {
+  std::vector<char> seen;
+  std::vector<int> tmp, out;
+  for (std::int64_t b = 0; b < grid.count(); ++b) {
+    if (owner[b] != rank) continue;
+    block_neighbour_owners(grid, owner, b, rank, tmp);
+    for (int r : tmp) {
+      if ((int)seen.size() <= r) seen.resize(r + 1, 0);
+      seen[r] = 1;
+    }
+  }
+  for (int r = 0; r < (int)seen.size(); ++r)
+    if (seen[r]) out.push_back(r);
+  return out;
+}
+
+PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
+                          const std::vector<std::int64_t>& block_of_body, BodyStore& bodies, HaloPlan& plan) {
+  PetscFunctionBeginUser;
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  bodies.clear_ghosts();
+  plan.peers = neighbour_ranks(grid, owner, rank);
+  const std::size_t np = plan.peers.size();
+  plan.send.assign(np, {});
+  std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
+  for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
+
+  std::unordered_map<std::int64_t, std::vector<int>> cache;
+  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+    auto it = cache.find(block_of_body[i]);
+    if (it == cache.end()) {
+      std::vector<int> dest;
+      block_neighbour_owners(grid, owner, block_of_body[i], rank, dest);
+      it = cache.emplace(block_of_body[i], std::move(dest)).first;
+    }
+    for (int r : it->second) plan.send[peer_slot[r]].push_back((std::int32_t)i);
+  }
+  std::vector<std::vector<char>> sendbuf(np), recvbuf;
+  const std::size_t per = bodies.packed_size(kGhost);
+  for (std::size_t k = 0; k < np; ++k) {
+    sendbuf[k].reserve(plan.send[k].size() * per);
+    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, kGhost, sendbuf[k]);
+  }
+  PetscCall(exchange_buffers(comm, plan.peers, sendbuf, recvbuf, kTagHalo));
+  std::size_t total = bodies.n_owned;
+  plan.recv_begin.assign(np, 0);
+  plan.recv_count.assign(np, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    plan.recv_begin[k] = total;
+    plan.recv_count[k] = recvbuf[k].size() / per;
+    total += plan.recv_count[k];
+  }
+  bodies.resize(total);
+  for (std::size_t k = 0; k < np; ++k) {
+    const char* p = recvbuf[k].data();
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, kGhost, p);
+  }
+  plan.bytes_forward = 0;
+  for (std::size_t k = 0; k < np; ++k) plan.bytes_forward += plan.send[k].size() * bodies.packed_size(kForward);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies) {
+  PetscFunctionBeginUser;
+  const std::size_t np = plan.peers.size();
+  if (np == 0) PetscFunctionReturn(PETSC_SUCCESS);
+  // Fixed-size messages: counts are known from the plan, so one round of Isend/Irecv suffices.
+  const std::size_t per = bodies.packed_size(kForward);
+  static thread_local std::vector<std::vector<char>> sendbuf, recvbuf;
+  sendbuf.resize(np);
+  recvbuf.resize(np);
+  std::vector<MPI_Request> req;
+  req.reserve(2 * np);
+  for (std::size_t k = 0; k < np; ++k) {
+    recvbuf[k].resize(plan.recv_count[k] * per);
+    if (!recvbuf[k].empty()) {
+      req.emplace_back();
+      PetscCallMPI(MPI_Irecv(recvbuf[k].data(), (int)recvbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
+    }
+  }
+  for (std::size_t k = 0; k < np; ++k) {
+    sendbuf[k].clear();
+    sendbuf[k].reserve(plan.send[k].size() * per);
+    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, kForward, sendbuf[k]);
+    if (!sendbuf[k].empty()) {
+      req.emplace_back();
+      PetscCallMPI(MPI_Isend(sendbuf[k].data(), (int)sendbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
+    }
+  }
+  if (!req.empty()) PetscCallMPI(MPI_Waitall((int)req.size(), req.data(), MPI_STATUSES_IGNORE));
+  for (std::size_t k = 0; k < np; ++k) {
+    const char* p = recvbuf[k].data();
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, kForward, p);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem::par
