@@ -23,9 +23,12 @@ function(dem_add_test name src)
     add_test(NAME ${name}.np${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${DEM_MPI_PREFLAGS} $<TARGET_FILE:${name}>)
     set_tests_properties(${name}.np${np} PROPERTIES PROCESSORS ${np} TIMEOUT ${T_TIMEOUT}
-                         LABELS "np${np};${T_LABELS}" WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+                         LABELS "np${np};${T_LABELS}" WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                         ENVIRONMENT "${DEM_TEST_ENV}")
   endforeach()
 endfunction()
 
+# Open MPI as root (CI) and more ranks than cores need these.
+set(DEM_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out)
 dem_add_test(test_contact_law unit/test_contact_law.cpp NP 1 LABELS physics)
