@@ -350,7 +350,8 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
 
 PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force) {
   PetscFunctionBeginUser;
-  if (size_ == 1) PetscFunctionReturn(PETSC_SUCCESS);
+  // A grid partition is fixed by geometry: nothing to rebalance.
+  if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
   ++rebuilds_since_check_;
   if (!force && rebuilds_since_check_ < opt_.domain.check_every) PetscFunctionReturn(PETSC_SUCCESS);
   rebuilds_since_check_ = 0;

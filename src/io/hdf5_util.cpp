@@ -77,7 +77,8 @@ PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T
   hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
   DEM_H5(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
   static const T dummy{};
-  DEM_H5(H5Dwrite(dset, h5_type<T>(), mspace, fspace, xfer, rows > 0 ? data : &dummy), name);
+  // An empty dataset has no storage to write to (HDF5 reports an address overflow).
+  if (total > 0) DEM_H5(H5Dwrite(dset, h5_type<T>(), mspace, fspace, xfer, rows > 0 ? data : &dummy), name);
   H5Pclose(xfer);
   H5Sclose(mspace);
   H5Sclose(fspace);
@@ -119,7 +120,13 @@ PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::siz
   hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
   H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
   T dummy{};
-  DEM_H5(H5Dread(dset, h5_type<T>(), mspace, fspace, xfer, count > 0 ? out.data() : &dummy), name);
+  std::size_t total_rows = 0;
+  {
+    hsize_t dims[2] = {0, 0};
+    H5Sget_simple_extent_dims(fspace, dims, nullptr);
+    total_rows = (std::size_t)dims[0];
+  }
+  if (total_rows > 0) DEM_H5(H5Dread(dset, h5_type<T>(), mspace, fspace, xfer, count > 0 ? out.data() : &dummy), name);
   H5Pclose(xfer);
   H5Sclose(mspace);
   H5Sclose(fspace);

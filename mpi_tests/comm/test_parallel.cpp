@@ -1,0 +1,233 @@
+// Parallel correctness: the same scene on 1, 2 and 4 ranks gives bitwise identical states; a
+// restart on another rank count continues bit for bit; migration and repartition conserve bodies
+// and momentum; contact history survives crossing a rank boundary and a corner shared by 4 ranks.
+// Runs use sub-communicators of MPI_COMM_WORLD, so one launch compares several rank counts.
+#include "../test_util.hpp"
+
+#include <cmath>
+#include <fstream>
+
+using namespace dem;
+
+namespace {
+
+int world_rank() {
+  int r;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
+  return r;
+}
+int world_size() {
+  int s;
+  MPI_Comm_size(PETSC_COMM_WORLD, &s);
+  return s;
+}
+
+/// Split the world into groups of the given sizes (in order); ranks beyond get MPI_COMM_NULL.
+MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
+  int r = world_rank(), start = 0;
+  color = -1;
+  for (std::size_t k = 0; k < sizes.size(); ++k) {
+    if (r >= start && r < start + sizes[k]) color = (int)k;
+    start += sizes[k];
+  }
+  MPI_Comm c;
+  MPI_Comm_split(PETSC_COMM_WORLD, color < 0 ? MPI_UNDEFINED : color, r, &c);
+  return c;
+}
+
+void save_state(const std::vector<double>& s, const std::string& path) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
+}
+std::vector<double> load_state(const std::string& path) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  std::vector<double> s((std::size_t)f.tellg() / sizeof(double));
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
+  return s;
+}
+
+/// Run `opts` on a communicator, save the final state to `path` from its rank 0.
+void run_and_save(MPI_Comm comm, const std::string& opts, const std::string& path, long long* rebuilds = nullptr,
+                  long long* repartitions = nullptr, long long* contacts = nullptr) {
+  auto sim = test::make_sim(comm, opts);
+  ASSERT_TRUE(sim);
+  ASSERT_EQ(sim->run(), 0);
+  if (contacts) {
+    long long np, nw;
+    double fmax;
+    ASSERT_EQ(sim->count_contacts(np, nw, fmax), 0);
+    *contacts = np;
+  }
+  const auto st = test::gather_state(*sim);
+  int r;
+  MPI_Comm_rank(comm, &r);
+  if (r == 0) save_state(st, path);
+  if (rebuilds) *rebuilds = sim->rebuilds();
+  if (repartitions) *repartitions = sim->repartitions();
+}
+
+std::string settle_opts(const std::string& dir, int steps) {
+  // ~2000 spheres rain into a box and collide: many contacts cross rank boundaries.
+  return "-input_generate lattice -input_lattice 16,10,13 -input_spacing 0.0101 -input_origin 0.00505,0.00505,0.0051 "
+         "-input_radius_min 0.0035 -input_radius_max 0.005 -input_jitter 0.0003 -input_seed 3 -input_velocity_noise 0.3 "
+         "-box_lo 0,0,0 -box_hi 0.1616,0.101,0.2 -contact_kn 5e4 -contact_ks 3.3e4 -contact_damping_ratio 0.2 "
+         "-time_gravity 0,0,-40 -time_dt 1e-5 -time_steps " + std::to_string(steps) +
+         " -domain_check_every 3 -domain_max_imbalance 1.0 -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
+}
+
+}  // namespace
+
+TEST(Parallel, SettleIsBitwiseIdenticalOnAnyRankCount) {
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("bitwise_np" + std::to_string(P));
+  const int steps = 10000;
+  long long rebuilds = 0, reparts = 0, contacts = 0;
+  run_and_save(PETSC_COMM_WORLD, settle_opts(dir + "_world", steps), dir + "_world.bin", &rebuilds, &reparts, &contacts);
+  EXPECT_GT(rebuilds, 20);
+  EXPECT_GT(contacts, 500) << "the scene must be contact-rich to test anything";
+  // The same scene on smaller groups: {0} alone, and {1,2} when there are 4 ranks.
+  int color;
+  MPI_Comm sub = group_of(P >= 3 ? std::vector<int>{1, 2} : std::vector<int>{1}, color);
+  if (sub != MPI_COMM_NULL) {
+    run_and_save(sub, settle_opts(dir + "_g" + std::to_string(color), steps), dir + "_g" + std::to_string(color) + ".bin");
+    MPI_Comm_free(&sub);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (world_rank() == 0) {
+    const auto ref = load_state(dir + "_world.bin");
+    ASSERT_GT(ref.size(), 16u * 2000);
+    for (int g = 0; g < (P >= 3 ? 2 : 1); ++g) {
+      long long first = -1;
+      const auto other = load_state(dir + "_g" + std::to_string(g) + ".bin");
+      EXPECT_EQ(test::bit_differences(ref, other, &first), 0) << "group " << g << " first difference at " << first;
+    }
+    if (P > 1) {
+      EXPECT_GT(reparts, 0) << "the imbalance threshold should have triggered a repartition";
+    }
+  }
+}
+
+TEST(Parallel, RestartOnAnotherRankCountIsBitwiseIdentical) {
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("restart_np" + std::to_string(P));
+  const int steps = 6000;
+  // Uninterrupted run on the world, writing a checkpoint half way.
+  run_and_save(PETSC_COMM_WORLD, settle_opts(dir + "_full", steps) + " -checkpoint_every 3000 -checkpoint_file " + dir + "_ckpt.h5",
+               dir + "_full.bin");
+  // Restart from it on a different rank count: 1 rank when P > 1, else the world.
+  int color;
+  MPI_Comm sub = P > 1 ? group_of({1}, color) : PETSC_COMM_WORLD;
+  if (sub != MPI_COMM_NULL) {
+    run_and_save(sub, settle_opts(dir + "_rest", steps) + " -checkpoint_restart " + dir + "_ckpt.h5 -checkpoint_file " + dir + "_ckpt2.h5",
+                 dir + "_rest.bin");
+    if (sub != PETSC_COMM_WORLD) MPI_Comm_free(&sub);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (world_rank() == 0) {
+    long long first = -1;
+    EXPECT_EQ(test::bit_differences(load_state(dir + "_full.bin"), load_state(dir + "_rest.bin"), &first), 0) << "first " << first;
+  }
+}
+
+TEST(Parallel, MigrationAndRepartitionConserveBodiesAndMomentum) {
+  // A free gas (no walls, no gravity) drifting through the domain: repartition at every check.
+  const std::string dir = test::tmp_dir("gas_np" + std::to_string(world_size()));
+  auto sim = test::make_sim(PETSC_COMM_WORLD,
+                            "-input_generate lattice -input_lattice 12,12,12 -input_spacing 0.01 -input_origin 0.07,0.07,0.07 "
+                            "-input_radius_min 0.003 -input_radius_max 0.0045 -input_velocity 0.6,0.3,0.2 -input_velocity_noise 0.5 "
+                            "-box_walls false -box_lo 0,0,0 -box_hi 0.25,0.25,0.25 -time_gravity 0,0,0 -contact_kn 1e5 -contact_ks 6.6e4 "
+                            "-contact_damping_ratio 0.1 -time_dt 1e-5 -time_steps 3000 -domain_max_imbalance 1.0 -domain_check_every 2 "
+                            "-output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir);
+  ASSERT_TRUE(sim);
+  long long n0;
+  Vec3 p0;
+  ASSERT_EQ(sim->totals(n0, p0), 0);
+  for (int s = 0; s < 3000; ++s) ASSERT_EQ(sim->step(), 0);
+  long long n1;
+  Vec3 p1;
+  ASSERT_EQ(sim->totals(n1, p1), 0);
+  EXPECT_EQ(n0, 1728);
+  EXPECT_EQ(n1, n0);
+  EXPECT_LT((p1 - p0).norm(), 1e-12 * p0.norm() + 1e-15) << "momentum drift " << (p1 - p0).transpose();
+  long long np, nw;
+  double fmax;
+  ASSERT_EQ(sim->count_contacts(np, nw, fmax), 0);
+  EXPECT_GT(np, 0);  // the gas collides
+  if (world_size() > 1) {
+    EXPECT_GT(sim->repartitions(), 0);
+  }
+}
+
+namespace {
+
+// A tower of two spheres on the floor slides (the floor's friction decelerates A, so the A-B contact
+// carries shear) across a rank boundary or a corner of four ranks.
+std::vector<double> tower_state(MPI_Comm comm, const std::string& dir, const Vec3& x0, const Vec3& v0, const std::string& grid,
+                                int& owner_before, int& owner_after, double& shear) {
+  const double r = 0.01, m = 2650 * 4.0 / 3.0 * M_PI * r * r * r, kn = 5e6, g = 9.81;
+  const double za = r - 2 * m * g / kn, zb = za + 2 * r - m * g / kn;
+  test::write_particles(comm, dir + ".txt",
+                        {{x0.x(), x0.y(), za, r, v0.x(), v0.y(), v0.z()}, {x0.x(), x0.y(), zb, r, v0.x() * 1.02, v0.y() * 0.98 + 0.02, v0.z()}});
+  auto sim = test::make_sim(comm, "-input_file " + dir + ".txt -box_lo 0,0,0 -box_hi 0.6,0.6,0.2 -contact_kn 5e6 -contact_ks 3.3e6 "
+                                  "-contact_damping_ratio 0.2 -contact_friction 0.5 -neighbor_skin 0.001 -time_dt 2e-6 -time_steps 30000 "
+                                  "-domain_partition " + std::string(grid.empty() ? "metis" : "grid") + (grid.empty() ? "" : " -domain_grid " + grid) +
+                                  " -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir);
+  if (!sim) return {};
+  auto owner_of_first = [&]() {
+    int mine = -1, r0;
+    MPI_Comm_rank(comm, &r0);
+    for (std::size_t i = 0; i < sim->bodies().n_owned; ++i)
+      if (sim->bodies().gid[i] == 1) mine = r0;
+    int o;
+    MPI_Allreduce(&mine, &o, 1, MPI_INT, MPI_MAX, comm);
+    return o;
+  };
+  owner_before = owner_of_first();
+  sim->run();
+  owner_after = owner_of_first();
+  double s = 0;
+  for (std::size_t k = 0; k < sim->pairs().size(); ++k) {
+    const auto& h = sim->pairs().hist[k];
+    if (h.active) s = std::max(s, std::sqrt(h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2]));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_MAX, comm);
+  shear = s;
+  return test::gather_state(*sim);
+}
+
+void tower_test(const Vec3& x0, const Vec3& v0, const std::string& grid, const std::string& name, int owner_start, int owner_end) {
+  const std::string dir = test::tmp_dir(name);
+  int before, after;
+  double shear;
+  const auto par = tower_state(PETSC_COMM_WORLD, dir + "_par", x0, v0, grid, before, after, shear);
+  int color;
+  MPI_Comm one = group_of({1}, color);
+  std::vector<double> ser;
+  if (one != MPI_COMM_NULL) {
+    int b1, a1;
+    double s1;
+    ser = tower_state(one, dir + "_ser", x0, v0, "", b1, a1, s1);
+    MPI_Comm_free(&one);
+  }
+  if (world_rank() == 0) {
+    EXPECT_EQ(before, owner_start);
+    EXPECT_EQ(after, owner_end) << "the tower must end on the rank across the boundary (corner)";
+    EXPECT_GT(shear, 1e-3) << "the A-B contact must carry shear";
+    long long first = -1;
+    EXPECT_EQ(test::bit_differences(par, ser, &first), 0) << "first " << first;
+  }
+}
+
+}  // namespace
+
+TEST(Parallel, SlidingContactKeepsShearAcrossRankBoundary) {
+  if (world_size() != 2) GTEST_SKIP() << "runs on 2 ranks";
+  // grid 2x1x1: 28 blocks of 21.4 mm along x, the boundary at x = 0.3.
+  tower_test(Vec3(0.290, 0.3, 0), Vec3(0.5, 0.0, 0), "2,1,1", "tower_x", 0, 1);
+}
+
+TEST(Parallel, SlidingContactKeepsShearAcrossFourRankCorner) {
+  if (world_size() != 4) GTEST_SKIP() << "runs on 4 ranks";
+  tower_test(Vec3(0.292, 0.292, 0), Vec3(0.5 / std::sqrt(2.0), 0.5 / std::sqrt(2.0), 0), "2,2,1", "tower_xy", 0, 3);
+}
