@@ -10,6 +10,7 @@ endif()
 
 option(DEM_ENABLE_SANITIZERS "Build with AddressSanitizer and UBSan" OFF)
 option(DEM_BUILD_TESTS "Build the GoogleTest/ctest suite" ON)
+option(DEM_ARCH_NATIVE "Optimise for the build machine's CPU (-march=native); off for heterogeneous clusters" ON)
 set(DEM_TEST_MAX_NP 4 CACHE STRING "Largest rank count used by the MPI tests")
 
 # ---- dependencies (all from Debian packages) -------------------------------
@@ -27,6 +28,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # Warnings for project code only (dependencies come in as SYSTEM includes).
 set(DEM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+# No contraction into FMA: a vectorised loop body and its scalar remainder must round alike, so that
+# a body gives the same bits wherever it sits in a rank's arrays (bitwise rank-count invariance).
+list(APPEND DEM_WARNINGS -ffp-contract=off -fno-math-errno)
+if(DEM_ARCH_NATIVE)
+  list(APPEND DEM_WARNINGS -march=native)
+endif()
 set(DEM_SANITIZE_FLAGS "")
 if(DEM_ENABLE_SANITIZERS)
   set(DEM_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer)

@@ -4,6 +4,7 @@
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
 #include "dem/io/particle_input.hpp"
+#include "dem/neighbor/order_key.hpp"
 #include "dem/parallel/exchange.hpp"
 #include "dem/physics/timestep.hpp"
 #include "dem/util/error.hpp"
@@ -262,15 +263,16 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   }
   PetscCall(maybe_repartition(records, false));
   ScopedEvent e(ev.neighbor_build);
+  const double key_cell = halo_width_ / 8.0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   if (opt_.neighbor.sort) {
-    // Spatial order (block, then id) keeps neighbours close in memory; results do not depend on it.
-    std::vector<std::pair<std::int64_t, GlobalId>> key(bodies_.n_owned);
+    // Store owned bodies in canonical-key (Z-order) order: pairs, evaluated in key order, then walk
+    // memory almost sequentially. Results do not depend on this (pairs are sorted by key anyway).
     std::vector<std::size_t> order(bodies_.n_owned);
-    for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-      key[i] = {block_of(i), bodies_.gid[i]};
-      order[i] = i;
-    }
-    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return key[p] < key[q]; });
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) order[i] = i;
+    const auto& k = bodies_.order_key;
+    const auto& g = bodies_.gid;
+    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return nbr::key_less(k[p], g[p], k[q], g[q]); });
     bodies_.clear_ghosts();
     bodies_.permute_owned(order);
   }
@@ -278,6 +280,8 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   std::vector<std::int64_t> blocks(bodies_.n_owned);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) blocks[i] = block_of(i);
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, bodies_, halo_));
+  for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
+    bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   nbr::build_pairs(bodies_, halo_width_, opt_.neighbor.skin, records, pairs_);
   nbr::build_wall_pairs(bodies_, walls_, opt_.neighbor.skin, records, wall_pairs_);
   ++rebuilds_;
@@ -569,6 +573,7 @@ void Simulation::pair_forces(double* inc) {
   const std::int32_t* pa = pairs_.a.data();
   const std::int32_t* pb = pairs_.b.data();
   phys::ContactHistory* hist = pairs_.hist.data();
+  const double* meff = pairs_.meff.data();
   const Vec3* x = bodies_.x.data();
   const Vec3* v = bodies_.v.data();
   const Vec3* w = bodies_.w.data();
@@ -597,7 +602,7 @@ void Simulation::pair_forces(double* inc) {
       continue;
     }
     const double dist = std::sqrt(dist2);
-    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, d / dist, reach - dist, dt, h);
+    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
     t[a] += res.torque_on_a;
@@ -632,7 +637,8 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       }
       continue;
     }
-    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, cf.normal, overlap, dt_, h);
+    const phys::ContactResult res =
+        phys::evaluate_touching<kTrack>(law, ea, eb, cf.normal, overlap, phys::effective_mass(ea.mass, eb.mass), dt_, h);
     bodies_.force[i] -= res.force_on_b;
     bodies_.torque[i] += res.torque_on_a;
     wf[wall_pairs_.wall[k]].add(res.force_on_b);

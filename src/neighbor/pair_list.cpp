@@ -1,5 +1,7 @@
 #include "dem/neighbor/pair_list.hpp"
 
+#include "dem/neighbor/order_key.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -28,8 +30,10 @@ void sort_unique(std::vector<HistoryRecord>& recs) {
 namespace {
 
 struct Candidate {
-  GlobalId glo, ghi;
-  std::int32_t a, b;
+  std::uint64_t k1;  // Morton code of the end that comes first in the canonical order
+  std::uint64_t k2;
+  GlobalId g1, g2;   // ids of those ends
+  std::int32_t a, b; // local indices, a = lower global id (the physics orientation)
 };
 
 }  // namespace
@@ -40,6 +44,7 @@ void build_pairs(const BodyStore& bodies, double cell, double skin, const std::v
   out.a.clear();
   out.b.clear();
   out.hist.clear();
+  out.meff.clear();
   if (bodies.n_owned == 0 || n < 2) return;
   Vec3 lo = bodies.x_ref[0], hi = bodies.x_ref[0];
   for (std::size_t i = 1; i < n; ++i) {
@@ -97,26 +102,32 @@ void build_pairs(const BodyStore& bodies, double cell, double skin, const std::v
             if ((std::size_t)j < bodies.n_owned && gj < gi) continue;
             const double reach = ri + bodies.radius[j] + skin;
             if ((bodies.x_ref[j] - xi).squaredNorm() >= reach * reach) continue;
-            if (gi < gj) cand.push_back({gi, gj, (std::int32_t)i, j});
-            else cand.push_back({gj, gi, j, (std::int32_t)i});
+            const std::int32_t lo_idx = gi < gj ? (std::int32_t)i : j, hi_idx = gi < gj ? j : (std::int32_t)i;
+            const std::uint64_t ki = bodies.order_key[i], kj = bodies.order_key[j];
+            if (key_less(ki, gi, kj, gj)) cand.push_back({ki, kj, gi, gj, lo_idx, hi_idx});
+            else cand.push_back({kj, ki, gj, gi, lo_idx, hi_idx});
           }
         }
       }
     }
   }
+  // Canonical order: lexicographic in (key of the first end, key of the second end), so every body
+  // meets its partners in ascending key order whatever the rank count.
   std::sort(cand.begin(), cand.end(), [](const Candidate& p, const Candidate& q) {
-    return p.glo != q.glo ? p.glo < q.glo : p.ghi < q.ghi;
+    if (p.k1 != q.k1 || p.g1 != q.g1) return key_less(p.k1, p.g1, q.k1, q.g1);
+    return key_less(p.k2, p.g2, q.k2, q.g2);
   });
   out.a.resize(cand.size());
   out.b.resize(cand.size());
   out.hist.assign(cand.size(), phys::ContactHistory{});
-  std::size_t r = 0;
+  out.meff.resize(cand.size());
   for (std::size_t k = 0; k < cand.size(); ++k) {
     out.a[k] = cand[k].a;
     out.b[k] = cand[k].b;
-    const HistoryRecord key{cand[k].glo, cand[k].ghi, {}};
-    while (r < recs.size() && recs[r] < key) ++r;
-    if (r < recs.size() && recs[r].lo == key.lo && recs[r].hi == key.hi) out.hist[k] = recs[r].h;
+    out.meff[k] = phys::effective_mass(bodies.mass[cand[k].a], bodies.mass[cand[k].b]);
+    const HistoryRecord key{bodies.gid[cand[k].a], bodies.gid[cand[k].b], {}};
+    auto it = std::lower_bound(recs.begin(), recs.end(), key);
+    if (it != recs.end() && it->lo == key.lo && it->hi == key.hi) out.hist[k] = it->h;
   }
 }
 

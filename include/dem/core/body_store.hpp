@@ -43,6 +43,7 @@ struct BodyStore {
   std::vector<Vec3> inertia;  ///< principal moments of inertia [kg m^2]
   std::vector<double> inv_mass;     ///< 1/mass (the kicks multiply; divisions dominate otherwise)
   std::vector<double> inv_inertia;  ///< 1/I of a sphere's isotropic inertia
+  std::vector<std::uint64_t> order_key;  ///< Morton code of x_ref (nbr/order_key.hpp), set at rebuilds
 
   std::size_t size() const { return gid.size(); }
   std::size_t n_ghost() const { return gid.size() - n_owned; }
@@ -67,6 +68,8 @@ struct BodyStore {
     visit("inertia", inertia, kExchange | kGhost | kRestart);
     visit("inverse_mass", inv_mass, kExchange | kRestart);
     visit("inverse_inertia", inv_inertia, kExchange | kRestart);
+    // Derived from x_ref at every rebuild on every rank (owned and ghosts): never communicated.
+    visit("order_key", order_key, 0u);
   }
 
   void resize(std::size_t n) {

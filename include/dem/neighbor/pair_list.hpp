@@ -4,10 +4,11 @@
  *
  * At a neighbour build every rank lists each pair of bodies that has at least one owned end and
  * whose spheres are closer than the sum of radii plus the skin (using the Verlet reference
- * positions), and each (owned body, wall) pair within radius plus skin. Pairs are stored in
- * canonical order: end A is the lower global id, and the list is sorted by (id A, id B). Evaluating
- * pairs in this order and adding each result to both ends makes every body sum its contributions
- * by ascending partner id, whatever the rank count (docs/ARCHITECTURE.md, determinism).
+ * positions), and each (owned body, wall) pair within radius plus skin. End A of a pair is the
+ * lower global id (the physics orientation, which the stored history follows), and the list is
+ * sorted lexicographically by the canonical keys (order_key.hpp) of its two ends. Evaluating pairs
+ * in this order and adding each result to both ends makes every body sum its contributions by
+ * ascending partner key, whatever the rank count (docs/ARCHITECTURE.md, determinism).
  *
  * History survives rebuilds and migration as HistoryRecord (ids + the POD), merged into the new
  * lists by key; a key that is no longer listed is dropped.
@@ -34,8 +35,9 @@ inline GlobalId wall_key(int wall) { return -(GlobalId)wall - 1; }
 struct PairList {
   std::vector<std::int32_t> a, b;            ///< local indices; gid[a] < gid[b]
   std::vector<phys::ContactHistory> hist;
+  std::vector<double> meff;                  ///< effective mass of the pair (cached: constant)
   std::size_t size() const { return a.size(); }
-  std::size_t bytes() const { return a.capacity() * 8 + hist.capacity() * sizeof(phys::ContactHistory); }
+  std::size_t bytes() const { return a.capacity() * 16 + hist.capacity() * sizeof(phys::ContactHistory); }
 };
 
 struct WallPairList {
@@ -52,7 +54,8 @@ void collect_records(const BodyStore& bodies, const PairList& pairs, const WallP
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
 
-/// Build the pair list over owned and ghost bodies; `cell` >= largest 2r + skin.
+/// Build the pair list over owned and ghost bodies; `cell` >= largest 2r + skin. Needs
+/// bodies.order_key set for every body and `recs` sorted by key.
 void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
                  PairList& out);
 

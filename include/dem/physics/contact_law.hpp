@@ -111,7 +111,7 @@ inline double effective_mass(double ma, double mb) {
 
 /// Rotate a stored tangential vector from the old contact plane (normal n_old) to the new one
 /// (normal n), then spin it by wbar_dt = dt*wbar about n; magnitude preserved (spec §2.3).
-inline Vec3 rotate_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n, const Vec3& wbar_dt) {
+__attribute__((always_inline)) inline Vec3 rotate_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n, const Vec3& wbar_dt) {
   const double mag2 = v.squaredNorm();
   if (mag2 == 0.0) return v;
   const double mag = std::sqrt(mag2);
@@ -147,11 +147,13 @@ inline Vec3 opening_velocity(const ContactEnd& a, const ContactEnd& b, const Con
   return (b.v + b.w.cross(arm_b)) - (a.v + a.w.cross(arm_a));
 }
 
-/// Evaluate a touching contact for one step, given its unit normal n (A to B) and overlap > 0.
-/// Updates the history in place.
+/// Evaluate a touching contact for one step, given its unit normal n (A to B), overlap > 0 and the
+/// effective mass mc = effective_mass(a.mass, b.mass) (callers cache it per pair). Updates the
+/// history in place.
 template <bool kTrackEnergy>
-inline ContactResult evaluate_touching(const ContactLaw& law, const ContactEnd& a, const ContactEnd& b, const Vec3& n,
-                                       double overlap, double dt, ContactHistory& h) {
+__attribute__((always_inline)) inline ContactResult evaluate_touching(const ContactLaw& law, const ContactEnd& a,
+                                                                      const ContactEnd& b, const Vec3& n, double overlap,
+                                                                      double mc, double dt, ContactHistory& h) {
   ContactResult out;
   out.touching = true;
   const Vec3 xc = a.x + (a.radius - 0.5 * overlap) * n;
@@ -168,7 +170,6 @@ inline ContactResult evaluate_touching(const ContactLaw& law, const ContactEnd& 
   const double vn = v_rel.dot(n);
   const Vec3 vt = v_rel - vn * n;
 
-  const double mc = effective_mass(a.mass, b.mass);
   double cn, cs;
   if (law.dashpot == DashpotForm::Ratio) {
     cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
@@ -239,7 +240,7 @@ inline ContactResult evaluate_contact(const ContactLaw& law, const ContactEnd& a
     return out;
   }
   const double dist = std::sqrt(dist2);
-  return evaluate_touching<kTrackEnergy>(law, a, b, d / dist, reach - dist, dt, h);
+  return evaluate_touching<kTrackEnergy>(law, a, b, d * (1.0 / dist), reach - dist, effective_mass(a.mass, b.mass), dt, h);
 }
 
 }  // namespace dem::phys
