@@ -129,6 +129,17 @@ PetscErrorCode Simulation::setup_fresh() {
   PetscCall(check_bodies());
   PetscCall(distribute_initial());
   PetscCall(rebuild(true));
+  // The first partition only knew bodies; with the contacts now listed, rebalance if needed.
+  if (size_ > 1) {
+    std::vector<nbr::HistoryRecord> records;
+    nbr::collect_contact_keys(bodies_, pairs_, records);
+    const long long before = repartitions_;
+    PetscCall(maybe_repartition(records, false, true));
+    if (repartitions_ > before) {
+      restart_records_.clear();
+      PetscCall(rebuild(false));
+    }
+  }
   // Time step: the f = 1 estimate from the initial contacts decides; a user step above it is refused.
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
@@ -261,7 +272,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
     ScopedEvent e(ev.migrate);
     PetscCall(migrate(false, records));
   }
-  PetscCall(maybe_repartition(records, false));
+  PetscCall(maybe_repartition(records, false, false));
   ScopedEvent e(ev.neighbor_build);
   const double key_cell = halo_width_ / 8.0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
@@ -352,12 +363,12 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force) {
+PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force, bool check_now) {
   PetscFunctionBeginUser;
   // A grid partition is fixed by geometry: nothing to rebalance.
   if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
   ++rebuilds_since_check_;
-  if (!force && rebuilds_since_check_ < opt_.domain.check_every) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!force && !check_now && rebuilds_since_check_ < opt_.domain.check_every) PetscFunctionReturn(PETSC_SUCCESS);
   rebuilds_since_check_ = 0;
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
@@ -401,7 +412,7 @@ PetscErrorCode Simulation::repartition_now() {
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
   std::vector<nbr::HistoryRecord> records;
   nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
-  PetscCall(maybe_repartition(records, true));
+  PetscCall(maybe_repartition(records, true, true));
   restart_records_ = std::move(records);
   PetscCall(rebuild(false));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -20,6 +20,16 @@ void collect_records(const BodyStore& bodies, const PairList& pairs, const WallP
   }
 }
 
+void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out) {
+  out.clear();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const int a = pairs.a[k], b = pairs.b[k];
+    const double reach = bodies.radius[a] + bodies.radius[b];
+    if ((bodies.x_ref[b] - bodies.x_ref[a]).squaredNorm() < reach * reach)
+      out.push_back({bodies.gid[a], bodies.gid[b], phys::ContactHistory{}});
+  }
+}
+
 void sort_unique(std::vector<HistoryRecord>& recs) {
   std::sort(recs.begin(), recs.end());
   recs.erase(std::unique(recs.begin(), recs.end(),

@@ -80,7 +80,9 @@ class Simulation {
   bool any_moving_wall() const;
   PetscErrorCode rebuild(bool reset_reference);
   PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records);
-  PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force);
+  /// Repartition if the imbalance exceeds the threshold (checked every -domain_check_every
+  /// rebuilds, or now with check_now; always with force). Migrates bodies and `records`.
+  PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force, bool check_now);
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   template <bool kTrack> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);

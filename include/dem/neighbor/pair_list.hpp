@@ -51,6 +51,10 @@ struct WallPairList {
 void collect_records(const BodyStore& bodies, const PairList& pairs, const WallPairList& wall_pairs,
                      std::vector<HistoryRecord>& out);
 
+/// Keys of every geometrically touching pair (at x_ref), with empty history: for load weights
+/// before any contact has been evaluated.
+void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
+
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
 
