@@ -33,3 +33,21 @@ set(DEM_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out)
 dem_add_test(test_contact_law unit/test_contact_law.cpp NP 1 LABELS physics)
 dem_add_test(test_parallel comm/test_parallel.cpp NP 1 2 4 LABELS comm)
+
+dem_add_test(test_walls unit/test_walls.cpp NP 1 LABELS physics)
+
+# --- regression scripts ---
+# End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with
+# DEM_H5PY_PYTHON). Each script prints one PASS/FAIL line per check and ends with "N passed, M failed";
+# its files go to test_out/<name>.
+function(dem_add_regression name script timeout)
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out/${name})
+  add_test(NAME regression.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regression/${script} $<TARGET_FILE:ballast_dem>
+                   ${CMAKE_BINARY_DIR}/test_out/${name})
+  set_tests_properties(regression.${name} PROPERTIES ENVIRONMENT "${DEM_TEST_ENV};MPIEXEC=${MPIEXEC_EXECUTABLE}"
+                       TIMEOUT ${timeout} PROCESSORS 2 LABELS regression WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+endfunction()
+dem_add_regression(bad_input test_bad_input.sh 300)
+dem_add_regression(kill_restart test_kill_restart.sh 300)
+dem_add_regression(memory_scaling test_memory_scaling.sh 400)

@@ -59,7 +59,9 @@ void run_and_save(MPI_Comm comm, const std::string& opts, const std::string& pat
     ASSERT_EQ(sim->count_contacts(np, nw, fmax), 0);
     *contacts = np;
   }
-  const auto st = test::gather_state(*sim);
+  auto st = test::gather_state(*sim);
+  for (const Wall& w : sim->walls())
+    for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
   int r;
   MPI_Comm_rank(comm, &r);
   if (r == 0) save_state(st, path);
@@ -72,7 +74,11 @@ std::string settle_opts(const std::string& dir, int steps) {
   return "-input_generate lattice -input_lattice 16,10,13 -input_spacing 0.0101 -input_origin 0.00505,0.00505,0.0051 "
          "-input_radius_min 0.0035 -input_radius_max 0.005 -input_jitter 0.0003 -input_seed 3 -input_velocity_noise 0.3 "
          "-box_lo 0,0,0 -box_hi 0.1616,0.101,0.2 -contact_kn 5e4 -contact_ks 3.3e4 -contact_damping_ratio 0.2 "
-         "-time_gravity 0,0,-40 -time_dt 1e-5 -time_steps " + std::to_string(steps) +
+         "-time_gravity 0,0,-40 -time_dt 1e-5 "
+         // A dynamic sleeper pressed onto the bed: its motion depends on contact forces summed over
+         // ranks (exact fixed-point reduction), so it is part of what must be bitwise identical.
+         "-sleeper_enable -sleeper_center 0.08,0.05,0.15 -sleeper_size 0.06,0.101,0.02 -sleeper_mass 0.3 -sleeper_free z "
+         "-sleeper_force 0,0,-3 -sleeper_force_amplitude 0,0,-2 -sleeper_force_frequency 30 -time_steps " + std::to_string(steps) +
          " -domain_check_every 3 -domain_max_imbalance 1.0 -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
 }
 
@@ -97,6 +103,7 @@ TEST(Parallel, SettleIsBitwiseIdenticalOnAnyRankCount) {
   if (world_rank() == 0) {
     const auto ref = load_state(dir + "_world.bin");
     ASSERT_GT(ref.size(), 16u * 2000);
+    EXPECT_GT(ref.back(), 0.1) << "the sleeper must be pressed on the bed (contact force z)";
     for (int g = 0; g < (P >= 3 ? 2 : 1); ++g) {
       long long first = -1;
       const auto other = load_state(dir + "_g" + std::to_string(g) + ".bin");
@@ -221,13 +228,15 @@ void tower_test(const Vec3& x0, const Vec3& v0, const std::string& grid, const s
 
 }  // namespace
 
-TEST(Parallel, SlidingContactKeepsShearAcrossRankBoundary) {
-  if (world_size() != 2) GTEST_SKIP() << "runs on 2 ranks";
-  // grid 2x1x1: 28 blocks of 21.4 mm along x, the boundary at x = 0.3.
-  tower_test(Vec3(0.290, 0.3, 0), Vec3(0.5, 0.0, 0), "2,1,1", "tower_x", 0, 1);
-}
-
-TEST(Parallel, SlidingContactKeepsShearAcrossFourRankCorner) {
-  if (world_size() != 4) GTEST_SKIP() << "runs on 4 ranks";
-  tower_test(Vec3(0.292, 0.292, 0), Vec3(0.5 / std::sqrt(2.0), 0.5 / std::sqrt(2.0), 0), "2,2,1", "tower_xy", 0, 3);
+TEST(Parallel, SlidingContactKeepsShearAcrossRankBoundaries) {
+  // 28 blocks of 21.4 mm per axis: rank boundaries at x = 0.3 (and y = 0.3 with 4 ranks).
+  if (world_size() == 4) {
+    // The tower slides diagonally through the corner shared by ranks 0..3 and ends on rank 3.
+    tower_test(Vec3(0.292, 0.292, 0), Vec3(0.5 / std::sqrt(2.0), 0.5 / std::sqrt(2.0), 0), "2,2,1", "tower_xy", 0, 3);
+  } else if (world_size() == 2) {
+    tower_test(Vec3(0.290, 0.3, 0), Vec3(0.5, 0.0, 0), "2,1,1", "tower_x", 0, 1);
+  } else {
+    // One rank: the same slide, which the parallel cases compare against, stays on rank 0.
+    tower_test(Vec3(0.290, 0.3, 0), Vec3(0.5, 0.0, 0), "1,1,1", "tower_1", 0, 0);
+  }
 }

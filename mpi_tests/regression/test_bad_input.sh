@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# Bad input stops ballast_dem with a non-zero exit code AND a message that names the offending
+# option, file, line or value; a valid tiny run exits 0 (positive control).
+#
+#   bash test_bad_input.sh <path/to/ballast_dem> [work_dir]
+#
+# Every case runs in a fresh folder under work_dir (default: a mktemp folder), under
+# `mpirun -np 1`, and a few also under `mpirun -np 2 --oversubscribe`.
+set -u
+
+BIN=${1:?usage: test_bad_input.sh <ballast_dem> [work_dir]}
+BIN=$(readlink -f "$BIN")
+WORK=${2:-}
+if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
+mkdir -p "$WORK"
+WORK=$(readlink -f "$WORK")
+MPIRUN=${MPIEXEC:-mpirun}
+# Open MPI as root and more ranks than cores (harmless when already set by ctest).
+export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
+export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
+
+PASS=0
+FAIL=0
+CASE_NO=0
+
+# A small scene: box of 10 x 10 x 10 cm, 50 steps, nothing written but what a case asks for.
+COMMON=(-box_lo -0.05,-0.05,0 -box_hi 0.05,0.05,0.1 -time_steps 50 -output_snapshots false -checkpoint_at_end false)
+
+# Fresh case folder in CASE_DIR.
+new_case_dir() {
+  CASE_NO=$((CASE_NO + 1))
+  CASE_DIR="$WORK/case$(printf %02d $CASE_NO)_$1"
+  rm -rf "$CASE_DIR"
+  mkdir -p "$CASE_DIR"
+}
+
+# run_case <name> <np> <expect: fail|ok> <ERE pattern or ''> <files-setup-function> -- <ballast_dem args...>
+# The setup function runs in the case folder to write its input files.
+run_case() {
+  local name=$1 np=$2 expect=$3 pattern=$4 setup=$5
+  shift 5
+  [[ "$1" == "--" ]] && shift
+  new_case_dir "${name}_np${np}"
+  local dir=$CASE_DIR
+  local extra=()
+  [[ "$np" -gt 1 ]] && extra=(--oversubscribe)
+  (cd "$dir" && $setup)
+  local rc
+  (cd "$dir" && timeout 120 "$MPIRUN" -np "$np" "${extra[@]}" "$BIN" "${COMMON[@]}" -output_dir "$dir/out" "$@" \
+       >"$dir/output.txt" 2>&1)
+  rc=$?
+  local why=""
+  if [[ "$expect" == fail ]]; then
+    if [[ $rc -eq 0 ]]; then why="exit code 0, expected non-zero"; fi
+    if [[ $rc -eq 124 ]]; then why="timed out (hang?)"; fi
+  else
+    if [[ $rc -ne 0 ]]; then why="exit code $rc, expected 0"; fi
+  fi
+  if [[ -n "$pattern" ]] && ! grep -Eq -- "$pattern" "$dir/output.txt"; then
+    why="${why:+$why; }output lacks /$pattern/"
+  fi
+  if [[ -z "$why" ]]; then
+    PASS=$((PASS + 1))
+    echo "PASS $name (np $np, rc $rc)"
+  else
+    FAIL=$((FAIL + 1))
+    echo "FAIL $name (np $np, rc $rc): $why"
+    echo "---- output of $name (np $np), last 15 lines ----"
+    grep -v "Configure options" "$dir/output.txt" | tail -n 15 | sed 's/^/    /'
+    echo "----"
+  fi
+}
+
+# ---- input files -------------------------------------------------------------------------------
+setup_none() { :; }
+setup_valid() {
+  cat >valid.txt <<'EOF'
+# x y z r
+-0.02 -0.02 0.02 0.01
+ 0.02 -0.02 0.02 0.01
+-0.02  0.02 0.02 0.01
+ 0.02  0.02 0.02 0.01
+-0.02 -0.02 0.05 0.01
+ 0.02 -0.02 0.05 0.01
+-0.02  0.02 0.05 0.01
+ 0.02  0.02 0.05 0.01
+EOF
+}
+setup_neg_radius() {
+  printf '%s\n' '# x y z r' '0.0 0.0 0.02 0.01' '0.03 0.0 0.02 0.01' '0.0 0.03 0.02 -0.01' >neg_radius.txt
+}
+setup_empty() { : >empty.txt; }
+setup_comments() {
+  printf '%s\n' '# only comments here' '' '   # and an indented one' '' >comments.txt
+}
+setup_malformed() {
+  printf '%s\n' '0.0 0.0 0.02 0.01' '0.03 0.0 0.02 0.01' '0.0 0.03 abc 0.01' '0.03 0.03 0.02 0.01' >malformed.txt
+}
+setup_dup_ids() {
+  printf '%s\n' '# id x y z r' '1 -0.02 0.0 0.02 0.01' '2 0.02 0.0 0.02 0.01' '3 0.0 0.03 0.02 0.01' \
+    '2 0.0 -0.03 0.02 0.01' >dup_ids.txt
+}
+setup_runaway() {
+  # x y z r vx vy vz: body 3 (third data line) flies off at 250 m/s along +x.
+  printf '%s\n' '# x y z r vx vy vz' '-0.02 0.0 0.05 0.005 0 0 0' '0.0 -0.02 0.05 0.005 0 0 0' \
+    '0.0 0.0 0.05 0.005 250 0 0' >runaway.txt
+}
+setup_overlap() {
+  # Two spheres overlapping by 5 mm.
+  printf '%s\n' '0.0 0.0 0.05 0.01' '0.015 0.0 0.05 0.01' >overlap.txt
+}
+
+echo "ballast_dem: $BIN"
+echo "work folder: $WORK"
+
+for np in 1 2; do
+  # The positive control: a valid tiny run exits 0 and reports its 50 steps.
+  run_case valid_run "$np" ok 'done: 50 steps' setup_valid -- -input_file valid.txt
+
+  # Misspelled option: stopped before step 1, the message names it.
+  run_case misspelled_option "$np" fail 'unknown option -contact_frictoin' setup_valid -- \
+    -input_file valid.txt -contact_frictoin 0.5
+
+  # Duplicate ids in a 5-column file.
+  run_case duplicate_ids "$np" fail "dup_ids\.txt' has duplicate body id 2" setup_dup_ids -- -input_file dup_ids.txt
+
+  # Line numbers are global when the file is read in byte ranges by several ranks.
+  run_case negative_radius "$np" fail 'neg_radius\.txt:4: radius must be positive.*r=-0\.01' setup_neg_radius -- \
+    -input_file neg_radius.txt
+  run_case malformed_line "$np" fail "malformed\.txt:3: malformed line '0\.0 0\.03 abc 0\.01'" setup_malformed -- \
+    -input_file malformed.txt
+
+  if [[ $np -gt 1 ]]; then continue; fi
+
+  run_case negative_friction 1 fail 'Option -contact_friction must be >= 0, got -0\.1' setup_valid -- \
+    -input_file valid.txt -contact_friction -0.1
+  run_case damping_ratio_above_1 1 fail 'contact_damping_ratio.*must be in \[0, 1\], got 1\.5' setup_valid -- \
+    -input_file valid.txt -contact_damping_ratio 1.5
+  run_case missing_file 1 fail "Option -input_file: cannot open 'no_such_file\.txt'" setup_none -- \
+    -input_file no_such_file.txt
+  run_case empty_file 1 fail "Option -input_file: 'empty\.txt' is empty" setup_empty -- -input_file empty.txt
+  run_case only_comments 1 fail "Option -input_file: 'comments\.txt' has no data lines" setup_comments -- \
+    -input_file comments.txt
+  run_case dt_above_critical 1 fail 'Option -time_dt 0\.01 s exceeds the critical estimate' setup_valid -- \
+    -input_file valid.txt -time_dt 1e-2
+  # No walls: body 3 crosses x = 0.05 after (0.05 - 0) / (250 m/s * 2e-6 s) = 100 steps: step 100 or
+  # 101 (the position after the drift of step s is x0 + s v dt; the rounding decides which).
+  run_case left_domain 1 fail 'body 3 left the domain at step (100|101): x = \(0\.05' setup_runaway -- \
+    -input_file runaway.txt -box_walls false -time_dt 2e-6 -time_gravity 0,0,0 -time_steps 200
+  # Unstable: a step of 1e200 s on a 5 mm overlap. v after the half kick is ~1e205 m/s, x = dt v
+  # overflows to inf: the non-finite message (the left-the-domain one is accepted as well, with the
+  # body and the step, in case the engine reports the escape first).
+  run_case unstable_nan 1 fail 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
+    -input_file overlap.txt -time_dt 1e200 -time_force_dt
+done
+
+echo "$PASS passed, $FAIL failed"
+[[ $FAIL -eq 0 ]]
