@@ -78,7 +78,7 @@ std::string settle_opts(const std::string& dir, int steps) {
          // A dynamic sleeper pressed onto the bed: its motion depends on contact forces summed over
          // ranks (exact fixed-point reduction), so it is part of what must be bitwise identical.
          "-sleeper_enable -sleeper_center 0.08,0.05,0.15 -sleeper_size 0.06,0.101,0.02 -sleeper_mass 0.3 -sleeper_free z "
-         "-sleeper_force 0,0,-3 -sleeper_force_amplitude 0,0,-2 -sleeper_force_frequency 30 -time_steps " + std::to_string(steps) +
+         "-sleeper_force 0,0,-9 -sleeper_force_amplitude 0,0,-2 -sleeper_force_frequency 30 -time_steps " + std::to_string(steps) +
          " -domain_check_every 3 -domain_max_imbalance 1.0 -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
 }
 

@@ -43,9 +43,12 @@ run_case() {
   new_case_dir "${name}_np${np}"
   local dir=$CASE_DIR
   local extra=()
-  [[ "$np" -gt 1 ]] && extra=(--oversubscribe)
+  # One rank: once it has exited there is nothing left to kill, so skip Open MPI's 1 s wait before
+  # SIGKILL that follows a non-zero exit (about 2 s per failing case). With 2 ranks keep the default,
+  # so that no rank is killed before rank 0 has printed the message.
+  if [[ "$np" -gt 1 ]]; then extra=(--oversubscribe); else extra=(--mca odls_base_sigkill_timeout 0); fi
   (cd "$dir" && $setup)
-  local rc
+  local rc t0=$SECONDS
   (cd "$dir" && timeout 120 "$MPIRUN" -np "$np" "${extra[@]}" "$BIN" "${COMMON[@]}" -output_dir "$dir/out" "$@" \
        >"$dir/output.txt" 2>&1)
   rc=$?
@@ -61,7 +64,7 @@ run_case() {
   fi
   if [[ -z "$why" ]]; then
     PASS=$((PASS + 1))
-    echo "PASS $name (np $np, rc $rc)"
+    echo "PASS $name (np $np, rc $rc, $((SECONDS - t0)) s)"
   else
     FAIL=$((FAIL + 1))
     echo "FAIL $name (np $np, rc $rc): $why"

@@ -3,8 +3,11 @@
 #  1. SIGKILL during the second checkpoint write (between the complete temporary file and the
 #     rename) leaves the first checkpoint intact; restarting from it on another rank count gives
 #     the final state of the uninterrupted run (text dump byte for byte, full state bitwise).
-#  2. SIGTERM to the ranks of a running job: a checkpoint is written, the job exits 0, and a
-#     restart from that checkpoint again reproduces the uninterrupted run.
+#  2. SIGTERM to the ranks of a running job (as a batch system sends it): a checkpoint is written,
+#     the job exits 0, and a restart from that checkpoint again reproduces the uninterrupted run.
+#     SIGTERM to one rank only stops the whole job the same way.
+#  Signals go to the ranks, not to mpirun: Open MPI's mpirun forwards a SIGTERM but SIGKILLs the
+#  ranks odls_base_sigkill_timeout (1 s) later, usually before the checkpoint is committed.
 #
 #   bash test_kill_restart.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -16,7 +19,7 @@ if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
 mkdir -p "$WORK"
 WORK=$(readlink -f "$WORK")
 # Only what this script writes is removed from an existing work folder.
-(cd "$WORK" && rm -rf ref kill restart term restart_term ./*.log)
+(cd "$WORK" && rm -rf ref kill restart term restart_term term1 ./*.log)
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 MPIRUN=${MPIEXEC:-mpirun}
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
@@ -179,5 +182,24 @@ check restart_after_sigterm run restart_term.log 1 -checkpoint_restart "$CT" -ou
   -checkpoint_file restart_term/final.h5 -checkpoint_at_end true -output_final_dump restart_term/restart.txt
 check sigterm_restart_dump_equals_reference cmp ref/ref.txt restart_term/restart.txt
 check sigterm_restart_state_bitwise_equal "$PY" "$TOOL" compare ref/final.h5 restart_term/final.h5 $IGNORE
+
+# ---- SIGTERM to one rank only: the stop decision is collective ---------------------------------
+mkdir -p term1
+C1=term1/checkpoint.h5
+setsid "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -output_dir term1 -checkpoint_file "$C1" \
+  -checkpoint_at_end false -output_progress_every 1000 >term1.log 2>&1 &
+MPI_PID=$!
+if wait_for 120 grep -q '^step 3000 ' term1.log; then
+  ONE=$(pgrep -P $MPI_PID | tail -n 1)
+  echo "  SIGTERM to rank pid $ONE only"
+  kill -TERM $ONE
+fi
+wait $MPI_PID
+rc_one=$?
+step_one=$(ckpt_step "$C1")
+echo "  one-rank SIGTERM run: rc $rc_one, checkpoint at step ${step_one:-none}"
+check sigterm_one_rank_exits_0 test $rc_one = 0
+check sigterm_one_rank_checkpoint bash -c "[[ -n '$step_one' && '$step_one' -ge 3000 && '$step_one' -lt $N ]]"
+if [[ $rc_one -ne 0 ]]; then log_tail term1.log; fi
 
 finish

@@ -16,8 +16,8 @@ EnergyReport make_energy_report(const EnergyAccumulators& acc, const EnergyStore
   r.output = (now.kinetic - base.kinetic) + (now.strain - base.strain) + (now.bond_strain - base.bond_strain) + acc.slip +
              acc.dashpot + acc.local_damping + acc.release + acc.bond_break;
   r.residual = r.input - r.output;
-  const double scale = std::max(work_scale, 1e-300);
-  r.relative_residual = std::abs(r.residual) / scale;
+  r.work_scale = work_scale;
+  r.relative_residual = std::abs(r.residual) / std::max(work_scale, 1e-300);
   return r;
 }
 
@@ -29,7 +29,7 @@ std::array<const char*, 13> energy_column_names() {
 std::array<double, 13> energy_columns(const EnergyReport& r) {
   return {r.stored.kinetic, r.stored.strain, r.stored.bond_strain, r.acc.slip, r.acc.dashpot, r.acc.local_damping,
           r.acc.release, r.acc.bond_break, r.acc.body_work, r.acc.boundary_work, r.residual, r.relative_residual,
-          r.relative_residual > 0 ? std::abs(r.residual) / r.relative_residual : 0.0};
+          r.work_scale};
 }
 
 int accumulator_index(const std::string& term) {

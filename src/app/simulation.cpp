@@ -85,7 +85,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   std::vector<std::string> cols = {"step", "time", "dt"};
   for (const char* c : energy_column_names()) cols.push_back(c);
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds"}) cols.push_back(c);
-  series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty());
+  series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -195,6 +195,7 @@ PetscErrorCode Simulation::setup_restart() {
   time_ = sc.time;
   dt_ = sc.dt;
   dt_next_ = sc.dt_next;
+  pending_half_dt_ = sc.pending_half_dt;
   auto_dt_ = opt_.time.dt == 0.0;
   n_global_ = sc.n_global;
   rebuilds_ = sc.rebuilds;
@@ -465,22 +466,6 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
 /* ------------------------------------------------------------------------------------------ */
 /* one step                                                                                   */
 
-void Simulation::kick(double half_dt) {
-  const std::size_t n = bodies_.n_owned;
-  Vec3* __restrict v = bodies_.v.data();
-  Vec3* __restrict w = bodies_.w.data();
-  const Vec3* __restrict f = bodies_.force.data();
-  const Vec3* __restrict t = bodies_.torque.data();
-  const double* __restrict im = bodies_.inv_mass.data();
-  const double* __restrict ii = bodies_.inv_inertia.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    v[i] += (half_dt * im[i]) * f[i];
-    // Spheres: isotropic inertia, so the world-frame update is exact.
-    w[i] += (half_dt * ii[i]) * t[i];
-  }
-  kick_walls(half_dt);
-}
-
 void Simulation::kick_walls(double half_dt) {
   for (Wall& w : walls_) {
     if (!w.dynamic()) continue;
@@ -492,12 +477,14 @@ void Simulation::kick_walls(double half_dt) {
   }
 }
 
-double Simulation::kick_drift() {
+double Simulation::kick_drift(double kick_dt) {
   // One pass over the owned bodies: first half kick, drift, orientation, energy of body forces,
   // fault checks, the displacement for the rebuild decision, and the reset of the force to gravity
   // (memory traffic, not arithmetic, bounds this loop).
   const std::size_t n = bodies_.n_owned;
-  const double dt = dt_, half_dt = 0.5 * dt_;
+  // kick_dt = the pending half kick of the last step + half of this one (leapfrog form of velocity
+  // Verlet: one pass over the bodies per step instead of two).
+  const double dt = dt_, half_dt = kick_dt;
   const Vec3 g = opt_.time.gravity;
   const bool track = opt_.energy.track;
   const bool damped = opt_.time.local_damping > 0.0;
@@ -763,7 +750,7 @@ PetscErrorCode Simulation::step() {
   double local[2] = {0.0, termination_requested() ? 1.0 : 0.0};
   {
     ScopedEvent e(ev.integrate);
-    local[0] = kick_drift();
+    local[0] = kick_drift(pending_half_dt_ + 0.5 * dt_);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
   for (const Wall& w : walls_) {
@@ -788,7 +775,9 @@ PetscErrorCode Simulation::step() {
   PetscCall(compute_forces(true, false));
   {
     ScopedEvent e(ev.integrate);
-    kick(0.5 * dt_);
+    // The second half kick is left pending: velocities stay at the half step between steps and
+    // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
+    pending_half_dt_ = 0.5 * dt_;
   }
   ++step_;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -801,12 +790,14 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   PetscFunctionBeginUser;
   double loc[3] = {0, 0, 0};
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    const Vec3& wv = bodies_.w[i];
-    loc[0] += 0.5 * bodies_.mass[i] * bodies_.v[i].squaredNorm() + 0.5 * bodies_.inertia[i].x() * wv.squaredNorm();
+    loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm();
   }
   if (rank_ == 0)
     for (const Wall& w : walls_)
-      if (w.dynamic()) loc[0] += 0.5 * w.mass * w.v.squaredNorm() + 0.5 * w.w.dot(w.inertia.cwiseProduct(w.w));
+      if (w.dynamic()) {
+        const Vec3 v = wall_full_velocity(w), om = wall_full_spin(w);
+        loc[0] += 0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om));
+      }
   const auto& law = opt_.contact;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
@@ -836,8 +827,7 @@ PetscErrorCode Simulation::energy_report(EnergyReport& r) {
   PetscCall(stored_energy(now));
   EnergyAccumulators glob;
   PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
-  work_scale_ = std::max(work_scale_, std::abs(glob.body_work + glob.boundary_work));
-  r = make_energy_report(glob, now, baseline_, work_scale_);
+  r = make_energy_report(glob, now, baseline_, std::max(work_scale_, std::abs(glob.body_work + glob.boundary_work)));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -873,12 +863,32 @@ PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
   long long nl = (long long)bodies_.n_owned;
   double p[3] = {0, 0, 0};
   for (std::size_t i = 0; i < bodies_.n_owned; ++i)
-    for (int d = 0; d < 3; ++d) p[d] += bodies_.mass[i] * bodies_.v[i][d];
+    for (int d = 0; d < 3; ++d) p[d] += bodies_.mass[i] * full_velocity(i)[d];
   double pg[3];
   PetscCallMPI(MPI_Allreduce(&nl, &n, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   PetscCallMPI(MPI_Allreduce(p, pg, 3, MPI_DOUBLE, MPI_SUM, comm_));
   momentum = Vec3(pg[0], pg[1], pg[2]);
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+Vec3 Simulation::full_velocity(std::size_t i) const {
+  return bodies_.v[i] + (pending_half_dt_ * bodies_.inv_mass[i]) * bodies_.force[i];
+}
+Vec3 Simulation::full_spin(std::size_t i) const {
+  return bodies_.w[i] + (pending_half_dt_ * bodies_.inv_inertia[i]) * bodies_.torque[i];
+}
+Vec3 Simulation::wall_full_velocity(const Wall& w) const {
+  Vec3 v = w.v;
+  const Vec3 f = w.force + w.applied_force(time_);
+  for (int d = 0; d < 3; ++d)
+    if (w.dynamic() && w.free[d]) v[d] += pending_half_dt_ * f[d] / w.mass;
+  return v;
+}
+Vec3 Simulation::wall_full_spin(const Wall& w) const {
+  Vec3 om = w.w;
+  for (int d = 0; d < 3; ++d)
+    if (w.dynamic() && w.free[3 + d]) om[d] += pending_half_dt_ * w.torque[d] / w.inertia[d];
+  return om;
 }
 
 double Simulation::bytes_per_body() {
@@ -901,6 +911,9 @@ PetscErrorCode Simulation::write_series_row() {
   for (double c : energy_columns(r)) row.push_back(c);
   for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_}) row.push_back(c);
   PetscCall(series_->append(row));
+  // The residual's scale: the largest work put in at any series row (so it does not depend on how
+  // often progress lines or tests ask for a report), at least the stored energy at t0.
+  work_scale_ = std::max(work_scale_, std::abs(r.input));
   last_report_ = r;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -924,8 +937,8 @@ PetscErrorCode Simulation::write_snapshot() {
     s.radius[i] = bodies_.radius[i];
     for (int d = 0; d < 3; ++d) {
       s.position[3 * i + d] = bodies_.x[i][d];
-      s.velocity[3 * i + d] = bodies_.v[i][d];
-      s.spin[3 * i + d] = bodies_.w[i][d];
+      s.velocity[3 * i + d] = full_velocity(i)[d];
+      s.spin[3 * i + d] = full_spin(i)[d];
     }
   }
   s.with_contacts = opt_.output.contacts;
@@ -1012,7 +1025,7 @@ PetscErrorCode Simulation::write_text_dump(const std::string& path) {
     r[1] = bodies_.radius[i];
     for (int d = 0; d < 3; ++d) {
       r[2 + d] = bodies_.x[i][d];
-      r[5 + d] = bodies_.v[i][d];
+      r[5 + d] = full_velocity(i)[d];
     }
   }
   int cnt = (int)rows.size();
@@ -1059,6 +1072,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.time = time_;
   sc.dt = dt_;
   sc.dt_next = dt_next_;
+  sc.pending_half_dt = pending_half_dt_;
   sc.n_global = n_global_;
   sc.rebuilds = rebuilds_;
   EnergyAccumulators glob;
@@ -1133,9 +1147,11 @@ PetscErrorCode Simulation::run() {
   }
   PetscCall(PetscLogStagePop());
   if (step_ % o.series_every != 0) PetscCall(write_series_row());
-  if (o.snapshots && !stopped_early) PetscCall(write_snapshot());
+  const bool snapshot_done = o.snapshot_every > 0 && step_ % o.snapshot_every == 0 && step_ > first_step_;
+  if (o.snapshots && !stopped_early && !snapshot_done) PetscCall(write_snapshot());
   if (!o.final_dump.empty()) PetscCall(write_text_dump(o.final_dump));
-  if (opt_.checkpoint.at_end || stopped_early) PetscCall(write_checkpoint(opt_.checkpoint.file));
+  const bool checkpoint_done = opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0 && step_ > first_step_;
+  if ((opt_.checkpoint.at_end || stopped_early) && !checkpoint_done) PetscCall(write_checkpoint(opt_.checkpoint.file));
   const double elapsed = wall_clock() - t0;
   long long np, nw;
   double fmax;

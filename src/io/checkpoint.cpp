@@ -61,6 +61,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_attr_write(file, "time", sc.time));
   PetscCall(h5_attr_write(file, "dt", sc.dt));
   PetscCall(h5_attr_write(file, "dt_next", sc.dt_next));
+  PetscCall(h5_attr_write(file, "pending_half_dt", sc.pending_half_dt));
   PetscCall(h5_attr_write(file, "n_global", sc.n_global));
   PetscCall(h5_attr_write(file, "rebuilds", sc.rebuilds));
   PetscCall(h5_attr_write_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
@@ -151,6 +152,7 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_attr_read(file, "time", sc.time));
   PetscCall(h5_attr_read(file, "dt", sc.dt));
   PetscCall(h5_attr_read(file, "dt_next", sc.dt_next));
+  PetscCall(h5_attr_read(file, "pending_half_dt", sc.pending_half_dt));
   PetscCall(h5_attr_read(file, "n_global", sc.n_global));
   PetscCall(h5_attr_read(file, "rebuilds", sc.rebuilds));
   PetscCall(h5_attr_read_array(file, "energy_accumulators", sc.energy_acc.data(), 7));

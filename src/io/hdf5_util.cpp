@@ -171,6 +171,19 @@ PetscErrorCode attr_read(hid_t loc, const char* name, T* v) {
 PetscErrorCode h5_attr_write(hid_t loc, const char* name, double v) { return attr_write(loc, name, &v, 1); }
 PetscErrorCode h5_attr_write(hid_t loc, const char* name, std::int64_t v) { return attr_write(loc, name, &v, 1); }
 PetscErrorCode h5_attr_write_array(hid_t loc, const char* name, const double* v, int n) { return attr_write(loc, name, v, n); }
+PetscErrorCode h5_attr_write_string(hid_t loc, const char* name, const std::string& v) {
+  PetscFunctionBeginUser;
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, v.size() + 1);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create attribute '%s'", name);
+  DEM_H5(H5Awrite(a, type, v.c_str()), name);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v) { return attr_read(loc, name, &v); }
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v) { return attr_read(loc, name, &v); }
 PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n) {

@@ -55,7 +55,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscFunctionBeginUser;
 
   PetscOptionsBegin(comm, nullptr, "Bodies: file or generated lattice", nullptr);
-  PetscCall(string_option(PetscOptionsObject, "-input_file", "Text file, one sphere a line: x y z r (or id x y z r), # comments", o.input.file));
+  PetscCall(string_option(PetscOptionsObject, "-input_file", "Text file, one sphere a line: x y z r, id x y z r, x y z r vx vy vz or id x y z r vx vy vz; # comments", o.input.file));
   PetscCall(string_option(PetscOptionsObject, "-input_generate", "Generate bodies instead of reading a file: lattice", o.input.generate));
   {
     PetscInt n = 3;
@@ -75,7 +75,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(PetscOptionsBool("-input_lock_rotation", "Lock the rotation of every body", nullptr, o.input.lock_rotation, &o.input.lock_rotation, nullptr));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
-  DEM_CHECK_COLLECTIVE(o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin, comm,
+  DEM_CHECK_COLLECTIVE(o.input.generate.empty() || (o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin), comm,
                        "Options -input_radius_min %g / -input_radius_max %g: need 0 < min <= max", o.input.gen_rmin, o.input.gen_rmax);
   DEM_CHECK_COLLECTIVE(o.input.generate.empty() || o.input.generate == "lattice", comm,
                        "Option -input_generate: unknown generator '%s' (known: lattice)", o.input.generate.c_str());
@@ -104,6 +104,9 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(real_option(PetscOptionsObject, "-domain_margin", "Extra space around the box [m]", o.domain.margin));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.domain.max_imbalance >= 1.0, comm, "Option -domain_max_imbalance must be >= 1, got %g", o.domain.max_imbalance);
+  DEM_CHECK_COLLECTIVE(o.domain.max_blocks >= 1, comm, "Option -domain_max_blocks must be >= 1, got %d", (int)o.domain.max_blocks);
+  DEM_CHECK_COLLECTIVE(o.domain.grid[0] >= 1 && o.domain.grid[1] >= 1 && o.domain.grid[2] >= 1, comm,
+                       "Option -domain_grid needs positive entries, got %d,%d,%d", o.domain.grid[0], o.domain.grid[1], o.domain.grid[2]);
   DEM_CHECK_COLLECTIVE(o.domain.check_every >= 1, comm, "Option -domain_check_every must be >= 1, got %d", (int)o.domain.check_every);
 
   auto& c = o.contact;

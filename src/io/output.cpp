@@ -7,7 +7,8 @@
 
 namespace dem::io {
 
-SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume)
+SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume,
+                           long long resume_step)
     : comm_(comm), dir_(std::move(dir)), columns_(std::move(columns)) {
   MPI_Comm_rank(comm, &rank_);
   if (rank_ != 0) return;
@@ -28,12 +29,14 @@ SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::stri
           p = e;
           if (*p == ',') ++p;
         }
-        if (row.size() == columns_.size()) rows_.push_back(row);
+        if (row.size() == columns_.size() && row[0] <= (double)resume_step) rows_.push_back(row);
       }
       std::fclose(f);
     }
   }
-  std::FILE* f = std::fopen(csv.c_str(), "w");
+  // Rewrite under a temporary name so a crash here cannot lose the rows kept above.
+  const std::string tmp = csv + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
   if (!f) return;
   for (std::size_t k = 0; k < columns_.size(); ++k) std::fprintf(f, "%s%s", k ? "," : "", columns_[k].c_str());
   std::fprintf(f, "\n");
@@ -42,6 +45,7 @@ SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::stri
     std::fprintf(f, "\n");
   }
   std::fclose(f);
+  std::rename(tmp.c_str(), csv.c_str());
 }
 
 PetscErrorCode SeriesWriter::append(const std::vector<double>& row) {
@@ -123,6 +127,9 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     const std::size_t nw = rank == 0 ? s.wall_names.size() : 0;
     PetscCall(h5_write_rows(comm, g, "position", s.wall_position.data(), nw, 3));
     PetscCall(h5_write_rows(comm, g, "force", s.wall_force.data(), nw, 3));
+    std::string names;
+    for (std::size_t k = 0; k < s.wall_names.size(); ++k) names += (k ? "," : "") + s.wall_names[k];
+    PetscCall(h5_attr_write_string(g, "names", names));
     H5Gclose(g);
   }
   PetscCall(h5_close(file));

@@ -113,11 +113,12 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
   // Pass 2: parse.
   long long err_line = -1;
   std::string err;
+  int ncols_file = 0;
   {
     std::size_t p = 0;
     long long line = line0, data = data0;
     out.reserve((std::size_t)ndata);
-    int ncols_seen = 0;
+    int& ncols_seen = ncols_file;
     while (p < chunk.size() && err_line < 0) {
       std::size_t e = chunk.find('\n', p);
       if (e == std::string::npos) e = chunk.size();
@@ -181,6 +182,13 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
     }
   }
   PetscCall(raise_first_error(comm, err_line, err));
+  // Every line alike across ranks too (each rank checked its own chunk).
+  {
+    int cols = out.empty() ? 0 : (int)ncols_file, lo = 0, hi = 0, cmin = cols == 0 ? 1 << 20 : cols;
+    PetscCallMPI(MPI_Allreduce(&cmin, &lo, 1, MPI_INT, MPI_MIN, comm));
+    PetscCallMPI(MPI_Allreduce(&cols, &hi, 1, MPI_INT, MPI_MAX, comm));
+    DEM_CHECK_COLLECTIVE(lo == hi || hi == 0, comm, "Option -input_file: '%s' mixes lines of %d and %d columns", path.c_str(), lo, hi);
+  }
 
   // Duplicate ids: route every id to rank id % size and look for repeats there.
   {

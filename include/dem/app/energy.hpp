@@ -43,7 +43,8 @@ struct EnergyReport {
   double input = 0.0;         ///< dE_body + dE_boundary
   double output = 0.0;        ///< stored changes + dissipated
   double residual = 0.0;      ///< input - output
-  double relative_residual = 0.0;  ///< |residual| / max(|work in|, scale floor)
+  double work_scale = 0.0;    ///< max(stored energy at t0, largest |work in| at a series row, |work in| now)
+  double relative_residual = 0.0;  ///< |residual| / work_scale
 };
 
 EnergyReport make_energy_report(const EnergyAccumulators& acc_global, const EnergyStored& now,

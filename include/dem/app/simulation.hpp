@@ -5,7 +5,7 @@
  *   1. kick (half) + drift of owned bodies and dynamic walls
  *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists; else halo forward
  *   3. forces: gravity, pairs in canonical order, walls, local damping; exact wall-force reduction
- *   4. kick (half)
+ *   4. the second half kick is left pending (merged into the next step's first: leapfrog form)
  *   5. series / snapshots / checkpoint / progress
  * It is the only class that calls every layer.
  */
@@ -69,6 +69,11 @@ class Simulation {
   PetscErrorCode repartition_now();
   /// Bytes per owned body held by this rank's stores and lists.
   double bytes_per_body();
+  /// Full-step velocity and spin of owned body i (stored velocities are at the half step).
+  Vec3 full_velocity(std::size_t i) const;
+  Vec3 full_spin(std::size_t i) const;
+  Vec3 wall_full_velocity(const Wall& w) const;
+  Vec3 wall_full_spin(const Wall& w) const;
   /// The energy report of the last series row.
   const EnergyReport& last_report() const { return last_report_; }
 
@@ -86,9 +91,8 @@ class Simulation {
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   template <bool kTrack> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
-  void kick(double half_dt);
   void kick_walls(double half_dt);
-  double kick_drift();
+  double kick_drift(double kick_dt);
   PetscErrorCode check_bodies();
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
@@ -121,6 +125,7 @@ class Simulation {
   std::vector<std::pair<long long, double>> snapshots_written_;
   std::vector<long long> snapshot_counts_;
   double dt_next_ = 0.0;                            ///< time step from the next step on
+  double pending_half_dt_ = 0.0;                    ///< velocities lack this much of a kick by the last forces
   std::vector<nbr::HistoryRecord> restart_records_; ///< history to seed a rebuild(false)
   long long moved_total_local_ = 0;
   std::vector<Vec3> wall_dx_;                       ///< wall displacement of the current step

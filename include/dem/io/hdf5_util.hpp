@@ -43,6 +43,7 @@ PetscErrorCode h5_rows(hid_t loc, const char* name, std::size_t& rows);
 PetscErrorCode h5_attr_write(hid_t loc, const char* name, double v);
 PetscErrorCode h5_attr_write(hid_t loc, const char* name, std::int64_t v);
 PetscErrorCode h5_attr_write_array(hid_t loc, const char* name, const double* v, int n);
+PetscErrorCode h5_attr_write_string(hid_t loc, const char* name, const std::string& v);
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v);
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v);
 PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n);

@@ -20,7 +20,9 @@ namespace dem::io {
 
 class SeriesWriter {
  public:
-  SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume);
+  /// With `resume`, the rows of series.csv up to `resume_step` are kept (a restart continues the
+  /// series; rows after the checkpoint, written before a crash, are dropped).
+  SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume, long long resume_step);
   /// Append a row (values identical on every rank; only rank 0 writes). Collective-safe.
   PetscErrorCode append(const std::vector<double>& row);
   const std::vector<std::vector<double>>& rows() const { return rows_; }
