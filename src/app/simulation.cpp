@@ -562,7 +562,7 @@ double Simulation::kick_drift(double kick_dt) {
   return disp2;
 }
 
-template <bool kTrack>
+template <bool kTrack, class Variant>
 void Simulation::pair_forces(double* inc) {
   const phys::ContactLaw& law = opt_.contact;
   const std::size_t np = pairs_.size();
@@ -586,10 +586,10 @@ void Simulation::pair_forces(double* inc) {
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();
     phys::ContactHistory& h = hist[k];
-    const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
-    const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
     if (dist2 >= reach * reach) {
       if (h.active) {
+        const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
+        const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
         double tail = 0.0;
         const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
         if (kTrack && (std::size_t)a < no) {
@@ -600,7 +600,9 @@ void Simulation::pair_forces(double* inc) {
       continue;
     }
     const double dist = std::sqrt(dist2);
-    const phys::ContactResult res = phys::evaluate_touching<kTrack>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
+    const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
+    const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
+    const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
     t[a] += res.torque_on_a;
@@ -636,7 +638,7 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       continue;
     }
     const phys::ContactResult res =
-        phys::evaluate_touching<kTrack>(law, ea, eb, cf.normal, overlap, phys::effective_mass(ea.mass, eb.mass), dt_, h);
+        phys::evaluate_touching<kTrack, phys::RuntimeVariant>(law, ea, eb, cf.normal, overlap, phys::effective_mass(ea.mass, eb.mass), dt_, h);
     bodies_.force[i] -= res.force_on_b;
     bodies_.torque[i] += res.torque_on_a;
     wf[wall_pairs_.wall[k]].add(res.force_on_b);
@@ -663,8 +665,18 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   double inc[3] = {0, 0, 0};
   {
     ScopedEvent e(ev.contacts);
-    if (track) pair_forces<true>(inc);
-    else pair_forces<false>(inc);
+    // One dispatch per step: the spec's law and the benchmark law run branch-free kernels.
+    const phys::ContactLaw& law = opt_.contact;
+    if (phys::SpecVariant::matches(law)) {
+      if (track) pair_forces<true, phys::SpecVariant>(inc);
+      else pair_forces<false, phys::SpecVariant>(inc);
+    } else if (phys::BenchVariant::matches(law)) {
+      if (track) pair_forces<true, phys::BenchVariant>(inc);
+      else pair_forces<false, phys::BenchVariant>(inc);
+    } else {
+      if (track) pair_forces<true, phys::RuntimeVariant>(inc);
+      else pair_forces<false, phys::RuntimeVariant>(inc);
+    }
   }
   std::vector<FixedVec3>& wf = wall_force_fixed_;
   std::vector<FixedVec3>& wt = wall_torque_fixed_;

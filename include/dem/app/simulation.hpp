@@ -89,7 +89,7 @@ class Simulation {
   /// rebuilds, or now with check_now; always with force). Migrates bodies and `records`.
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force, bool check_now);
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
-  template <bool kTrack> void pair_forces(double* acc);
+  template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   double kick_drift(double kick_dt);

@@ -127,6 +127,26 @@ __attribute__((always_inline)) inline Vec3 rotate_tangential(const Vec3& v, cons
   return v2 * (mag / m2);
 }
 
+/// Law switches read at run time (any combination).
+struct RuntimeVariant {
+  static TorqueArm arm(const ContactLaw& l) { return l.arm; }
+  static DashpotForm dashpot(const ContactLaw& l) { return l.dashpot; }
+  static ShearRotation rotation(const ContactLaw& l) { return l.rotation; }
+  static CoulombBase coulomb(const ContactLaw& l) { return l.coulomb; }
+};
+/// Compile-time switches: the spec's PFC law and the LAMMPS/LIGGGHTS benchmark law are
+/// instantiated so the pair loop carries no per-pair branches on them.
+template <TorqueArm A, DashpotForm D, ShearRotation R, CoulombBase C>
+struct FixedVariant {
+  static constexpr TorqueArm arm(const ContactLaw&) { return A; }
+  static constexpr DashpotForm dashpot(const ContactLaw&) { return D; }
+  static constexpr ShearRotation rotation(const ContactLaw&) { return R; }
+  static constexpr CoulombBase coulomb(const ContactLaw&) { return C; }
+  static bool matches(const ContactLaw& l) { return l.arm == A && l.dashpot == D && l.rotation == R && l.coulomb == C; }
+};
+using SpecVariant = FixedVariant<TorqueArm::ContactPoint, DashpotForm::Ratio, ShearRotation::Rotate, CoulombBase::Spring>;
+using BenchVariant = FixedVariant<TorqueArm::Radius, DashpotForm::MassProportional, ShearRotation::Project, CoulombBase::Total>;
+
 /// Energy a contact still stores in its shear spring when it opens (the normal spring is zero at
 /// separation). Clears the history. Returns the released energy (spec §3, energy-release).
 /// `v_rel` is the relative velocity of this step (for the last half of the dashpot work, which is
@@ -150,16 +170,22 @@ inline Vec3 opening_velocity(const ContactEnd& a, const ContactEnd& b, const Con
 /// Evaluate a touching contact for one step, given its unit normal n (A to B), overlap > 0 and the
 /// effective mass mc = effective_mass(a.mass, b.mass) (callers cache it per pair). Updates the
 /// history in place.
-template <bool kTrackEnergy>
+/// Variant fixes the law's switches at compile time for the common combinations (the default
+/// reads them from `law`): see LawVariant.
+template <bool kTrackEnergy, class Variant>
 __attribute__((always_inline)) inline ContactResult evaluate_touching(const ContactLaw& law, const ContactEnd& a,
                                                                       const ContactEnd& b, const Vec3& n, double overlap,
                                                                       double mc, double dt, ContactHistory& h) {
+  const TorqueArm arm_kind = Variant::arm(law);
+  const DashpotForm dashpot = Variant::dashpot(law);
+  const ShearRotation rotation = Variant::rotation(law);
+  const CoulombBase coulomb = Variant::coulomb(law);
   ContactResult out;
   out.touching = true;
   const Vec3 xc = a.x + (a.radius - 0.5 * overlap) * n;
   out.point = xc;
   Vec3 arm_a, arm_b;
-  if (law.arm == TorqueArm::ContactPoint) {
+  if (arm_kind == TorqueArm::ContactPoint) {
     arm_a = xc - a.centroid;
     arm_b = xc - b.centroid;
   } else {
@@ -171,7 +197,7 @@ __attribute__((always_inline)) inline ContactResult evaluate_touching(const Cont
   const Vec3 vt = v_rel - vn * n;
 
   double cn, cs;
-  if (law.dashpot == DashpotForm::Ratio) {
+  if (dashpot == DashpotForm::Ratio) {
     cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
     cs = 2.0 * law.beta_s * std::sqrt(mc * law.ks);
   } else {
@@ -184,7 +210,7 @@ __attribute__((always_inline)) inline ContactResult evaluate_touching(const Cont
   const double fn_dashpot = -cn * vn;
   Vec3 fs_old(h.shear[0], h.shear[1], h.shear[2]);
   if (h.active) {
-    if (law.rotation == ShearRotation::Rotate) {
+    if (rotation == ShearRotation::Rotate) {
       const Vec3 n_old(h.normal_old[0], h.normal_old[1], h.normal_old[2]);
       const Vec3 wbar_dt = (0.5 * dt * (a.w + b.w).dot(n)) * n;
       fs_old = rotate_tangential(fs_old, n_old, n, wbar_dt);
@@ -195,7 +221,7 @@ __attribute__((always_inline)) inline ContactResult evaluate_touching(const Cont
   const Vec3 du_s = vt * dt;
   Vec3 fs = fs_old - law.ks * du_s;
   const double fn_for_limit =
-      (law.coulomb == CoulombBase::Spring) ? fn_spring : std::abs(fn_spring + fn_dashpot);
+      (coulomb == CoulombBase::Spring) ? fn_spring : std::abs(fn_spring + fn_dashpot);
   const double limit = law.friction * fn_for_limit;
   const double fs2 = fs.squaredNorm();
   if (fs2 > limit * limit) {
@@ -240,7 +266,7 @@ inline ContactResult evaluate_contact(const ContactLaw& law, const ContactEnd& a
     return out;
   }
   const double dist = std::sqrt(dist2);
-  return evaluate_touching<kTrackEnergy>(law, a, b, d * (1.0 / dist), reach - dist, effective_mass(a.mass, b.mass), dt, h);
+  return evaluate_touching<kTrackEnergy, RuntimeVariant>(law, a, b, d * (1.0 / dist), reach - dist, effective_mass(a.mass, b.mass), dt, h);
 }
 
 }  // namespace dem::phys
