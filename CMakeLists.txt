@@ -58,6 +58,7 @@ target_link_libraries(dem_physics PUBLIC Eigen3::Eigen)
 # ---- dem: the parallel engine ------------------------------------------------
 add_library(dem STATIC
   src/core/body_store.cpp
+  src/util/error.cpp
   src/util/log_events.cpp
   src/util/fixed_point.cpp
   src/io/options.cpp

@@ -5,7 +5,9 @@
 #   bash test_bad_input.sh <path/to/ballast_dem> [work_dir]
 #
 # Every case runs in a fresh folder under work_dir (default: a mktemp folder), under
-# `mpirun -np 1`, and a few also under `mpirun -np 2 --oversubscribe`.
+# `mpirun -np 1`, and a few also under `mpirun -np 2 --oversubscribe`. A failing 2-rank case takes
+# about 11 s: PETSc's default error handler (PetscTraceBackErrorHandler) lets rank 0 print and makes
+# every other rank sleep 10 s before exit(0).
 set -u
 
 BIN=${1:?usage: test_bad_input.sh <ballast_dem> [work_dir]}

@@ -4,6 +4,7 @@
  */
 #include "dem/app/simulation.hpp"
 #include "dem/io/options.hpp"
+#include "dem/util/error.hpp"
 
 #include <petscsys.h>
 
@@ -23,6 +24,7 @@ static PetscErrorCode run_main() {
 
 int main(int argc, char** argv) {
   PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
+  dem::install_error_handler();
   PetscErrorCode ierr = run_main();
   if (ierr) {
     PetscCallAbort(PETSC_COMM_WORLD, PetscFinalize());

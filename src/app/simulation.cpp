@@ -94,10 +94,46 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
   std::vector<io::BodySeed> seeds;
-  if (!opt_.input.file.empty()) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
+  const bool generated = opt_.input.file.empty();
+  if (!generated) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
   else {
     DEM_CHECK_COLLECTIVE(opt_.input.generate == "lattice", comm_, "No bodies: give -input_file <path> or -input_generate lattice");
-    PetscCall(io::generate_lattice(comm_, opt_.input, seeds));
+    PetscCall(io::generate_lattice(comm_, opt_.input, seeds, nullptr));
+  }
+  double rmax = 0.0;
+  for (const io::BodySeed& b : seeds) rmax = std::max(rmax, b.radius);
+  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  long long nloc = (long long)seeds.size();
+  PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  const Vec3 margin = Vec3::Constant(opt_.domain.margin);
+  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks);
+  {
+    long long bad = -1;
+    for (const io::BodySeed& b : seeds)
+      if (!grid_.inside(b.x)) { bad = b.id; break; }
+    long long any = -1;
+    PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+    PetscCheck(any < 0, comm_, PETSC_ERR_USER_INPUT,
+               "Body %lld lies outside the domain [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi/-domain_margin)", any,
+               grid_.lo.x(), grid_.lo.y(), grid_.lo.z(), grid_.hi.x(), grid_.hi.y(), grid_.hi.z());
+  }
+  // Partition the blocks by the bodies they will hold.
+  {
+    std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
+    for (const io::BodySeed& b : seeds) weights[grid_.block_of(b.x)] += 10;
+    PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
+    par::PartitionStats stats;
+    PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
+    PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
+                        (long long)stats.edge_cut, stats.imbalance));
+  }
+  if (generated) {
+    // A generator can make any site anywhere: each rank regenerates just the sites it owns, so the
+    // bodies never have to move (no migration buffers at set-up).
+    std::vector<io::BodySeed>().swap(seeds);
+    const auto mine = [this](const Vec3& x) { return block_owner_[grid_.block_of(x)] == rank_; };
+    PetscCall(io::generate_lattice(comm_, opt_.input, seeds, mine));
   }
   bodies_.n_owned = seeds.size();
   bodies_.resize(seeds.size());
@@ -106,7 +142,7 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.gid[i] = s.id;
     bodies_.x[i] = s.x;
     bodies_.x_ref[i] = s.x;
-    bodies_.v[i] = s.v + opt_.input.gen_velocity * (opt_.input.file.empty() ? 0.0 : 1.0);
+    bodies_.v[i] = s.v + opt_.input.gen_velocity * (generated ? 0.0 : 1.0);
     bodies_.w[i] = Vec3::Zero();
     bodies_.q[i] = Quat::Identity();
     bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
@@ -118,16 +154,11 @@ PetscErrorCode Simulation::setup_fresh() {
     // A locked rotation is an infinite moment of inertia for the kicks.
     bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / inertia;
   }
-  double rmax = 0.0;
-  for (double r : bodies_.radius) rmax = std::max(rmax, r);
-  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  long long nloc = (long long)bodies_.n_owned;
-  PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
-  const Vec3 margin = Vec3::Constant(opt_.domain.margin);
-  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks);
-  PetscCall(check_bodies());
-  PetscCall(distribute_initial());
+  std::vector<io::BodySeed>().swap(seeds);
+  if (!generated) {
+    std::vector<nbr::HistoryRecord> none;
+    PetscCall(migrate(true, none));
+  }
   PetscCall(rebuild(true));
   // The first partition only knew bodies; with the contacts now listed, rebalance if needed.
   if (size_ > 1) {
@@ -234,20 +265,8 @@ PetscErrorCode Simulation::setup_restart() {
   wall_pairs_ = nbr::WallPairList{};
   restart_records_ = std::move(mine);
   PetscCall(rebuild(false));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode Simulation::check_bodies() {
-  PetscFunctionBeginUser;
-  long long bad = -1;
-  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    if (!grid_.inside(bodies_.x[i])) { bad = bodies_.gid[i]; break; }
-  }
-  long long any = -1;
-  PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
-  PetscCheck(any < 0, comm_, PETSC_ERR_USER_INPUT,
-             "Body %lld lies outside the domain [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi/-domain_margin)", any,
-             grid_.lo.x(), grid_.lo.y(), grid_.lo.z(), grid_.hi.x(), grid_.hi.y(), grid_.hi.z());
+  rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
+  rebuilds_since_check_ = sc.rebuilds_since_check;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -312,8 +331,10 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   }
   std::vector<int> slot(size_, -1);
   for (std::size_t k = 0; k < peers.size(); ++k) slot[peers[k]] = (int)k;
-  std::vector<std::vector<char>> bodybuf(peers.size()), recbuf(peers.size());
+  // Messages are [n bodies][bodies][n records][records], packed in place (no second copy).
+  std::vector<std::vector<char>> send(peers.size()), recv;
   std::vector<long long> nbody(peers.size(), 0), nrec(peers.size(), 0);
+  for (auto& buf : send) put(buf, 0LL);
   std::vector<char> keep(bodies_.n_owned, 1);
   std::unordered_map<GlobalId, int> leaving;  // gid -> peer slot
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -324,28 +345,28 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
                 step_, dest, rank_);
     keep[i] = 0;
     leaving[bodies_.gid[i]] = slot[dest];
-    bodies_.pack(i, kExchange, bodybuf[slot[dest]]);
+    bodies_.pack(i, kExchange, send[slot[dest]]);
     ++nbody[slot[dest]];
+  }
+  std::vector<std::size_t> rec_count_at(peers.size());
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    std::memcpy(send[k].data(), &nbody[k], sizeof(long long));
+    rec_count_at[k] = send[k].size();
+    put(send[k], 0LL);
   }
   // Contact history travels with each leaving end.
   if (!leaving.empty()) {
     for (const nbr::HistoryRecord& r : records) {
       auto a = leaving.find(r.lo);
       int sa = a == leaving.end() ? -1 : a->second;
-      if (sa >= 0) { put(recbuf[sa], r); ++nrec[sa]; }
+      if (sa >= 0) { put(send[sa], r); ++nrec[sa]; }
       if (r.hi >= 0) {
         auto b = leaving.find(r.hi);
-        if (b != leaving.end() && b->second != sa) { put(recbuf[b->second], r); ++nrec[b->second]; }
+        if (b != leaving.end() && b->second != sa) { put(send[b->second], r); ++nrec[b->second]; }
       }
     }
   }
-  std::vector<std::vector<char>> send(peers.size()), recv;
-  for (std::size_t k = 0; k < peers.size(); ++k) {
-    put(send[k], nbody[k]);
-    send[k].insert(send[k].end(), bodybuf[k].begin(), bodybuf[k].end());
-    put(send[k], nrec[k]);
-    send[k].insert(send[k].end(), recbuf[k].begin(), recbuf[k].end());
-  }
+  for (std::size_t k = 0; k < peers.size(); ++k) std::memcpy(send[k].data() + rec_count_at[k], &nrec[k], sizeof(long long));
   PetscCall(par::exchange_buffers(comm_, peers, send, recv, kTagMigrate));
   long long moved = (long long)leaving.size();
   moved_total_local_ += moved;
@@ -1087,6 +1108,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.pending_half_dt = pending_half_dt_;
   sc.n_global = n_global_;
   sc.rebuilds = rebuilds_;
+  sc.rebuilds_since_check = rebuilds_since_check_;
   EnergyAccumulators glob;
   PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
   std::copy(glob.data(), glob.data() + EnergyAccumulators::kCount, sc.energy_acc.begin());

@@ -64,6 +64,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_attr_write(file, "pending_half_dt", sc.pending_half_dt));
   PetscCall(h5_attr_write(file, "n_global", sc.n_global));
   PetscCall(h5_attr_write(file, "rebuilds", sc.rebuilds));
+  PetscCall(h5_attr_write(file, "rebuilds_since_check", sc.rebuilds_since_check));
   PetscCall(h5_attr_write_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
   PetscCall(h5_attr_write_array(file, "energy_baseline", sc.baseline.data(), 3));
   PetscCall(h5_attr_write(file, "energy_work_scale", sc.work_scale));
@@ -155,6 +156,7 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_attr_read(file, "pending_half_dt", sc.pending_half_dt));
   PetscCall(h5_attr_read(file, "n_global", sc.n_global));
   PetscCall(h5_attr_read(file, "rebuilds", sc.rebuilds));
+  PetscCall(h5_attr_read(file, "rebuilds_since_check", sc.rebuilds_since_check));
   PetscCall(h5_attr_read_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
   PetscCall(h5_attr_read_array(file, "energy_baseline", sc.baseline.data(), 3));
   PetscCall(h5_attr_read(file, "energy_work_scale", sc.work_scale));

@@ -221,7 +221,8 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& o, std::vector<BodySeed>& out) {
+PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& o, std::vector<BodySeed>& out,
+                                const std::function<bool(const Vec3&)>& keep) {
   PetscFunctionBeginUser;
   int rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -229,9 +230,9 @@ PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& o, std::vecto
   const long long nx = o.gen_n[0], ny = o.gen_n[1], nz = o.gen_n[2];
   DEM_CHECK_COLLECTIVE(nx > 0 && ny > 0 && nz > 0, comm, "Option -input_lattice must be positive, got %lld,%lld,%lld", nx, ny, nz);
   const long long n = nx * ny * nz;
-  const long long b = n * rank / size, e = n * (rank + 1) / size;
+  const long long b = keep ? 0 : n * rank / size, e = keep ? n : n * (rank + 1) / size;
   out.clear();
-  out.reserve((std::size_t)(e - b));
+  if (!keep) out.reserve((std::size_t)(e - b));
   const std::uint64_t seed = (std::uint64_t)o.gen_seed;
   for (long long s = b; s < e; ++s) {
     const long long ix = s % nx, iy = (s / nx) % ny, iz = s / (nx * ny);
@@ -244,6 +245,7 @@ PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& o, std::vecto
     body.v = o.gen_velocity;
     for (int d = 0; d < 3; ++d)
       body.v[d] += o.gen_velocity_noise * (2.0 * counter_uniform(seed, 4 + d, (std::uint64_t)s) - 1.0);
+    if (keep && !keep(body.x)) continue;
     out.push_back(body);
   }
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -101,40 +101,59 @@ PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std:
                  grid_parts[2], grid_parts[0] * grid_parts[1] * grid_parts[2], size);
       grid_partition(grid, grid_parts, owner);
     } else if (rank == 0) {
-      // CSR graph of the blocks: 26-neighbourhood (faces, edges, corners).
-      std::vector<idx_t> xadj(nb + 1, 0), adj, vwgt(nb);
-      adj.reserve((std::size_t)nb * 26);
-      for (std::int64_t b = 0; b < nb; ++b) {
+      // METIS partitions a coarse grid of super-blocks (s^3 blocks each, s chosen so the graph has
+      // at most kMaxGraphVertices vertices): rank 0's memory and time stay bounded for any scene,
+      // while ghosts are still one fine block thick.
+      constexpr std::int64_t kMaxGraphVertices = 1 << 15;
+      int sfac = 1;
+      std::array<int, 3> nc{};
+      for (;;) {
+        std::int64_t total = 1;
+        for (int d = 0; d < 3; ++d) {
+          nc[d] = (grid.n[d] + sfac - 1) / sfac;
+          total *= nc[d];
+        }
+        if (total <= kMaxGraphVertices) break;
+        ++sfac;
+      }
+      const std::int64_t ncoarse = (std::int64_t)nc[0] * nc[1] * nc[2];
+      auto coarse_of = [&](std::int64_t b) {
         const auto c = grid.coords(b);
+        return ((std::int64_t)(c[2] / sfac) * nc[1] + c[1] / sfac) * nc[0] + c[0] / sfac;
+      };
+      std::vector<idx_t> vwgt(ncoarse, 1);  // a small base weight keeps empty space in play
+      for (std::int64_t b = 0; b < nb; ++b) vwgt[coarse_of(b)] += (idx_t)weights[b];
+      // CSR graph of the super-blocks: 26-neighbourhood (faces, edges, corners).
+      std::vector<idx_t> xadj(ncoarse + 1, 0), adj;
+      adj.reserve((std::size_t)ncoarse * 26);
+      for (std::int64_t v = 0; v < ncoarse; ++v) {
+        const int cx = (int)(v % nc[0]), cy = (int)((v / nc[0]) % nc[1]), cz = (int)(v / ((std::int64_t)nc[0] * nc[1]));
         for (int dz = -1; dz <= 1; ++dz)
           for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
               if (!dx && !dy && !dz) continue;
-              std::array<int, 3> o{c[0] + dx, c[1] + dy, c[2] + dz};
-              if (o[0] < 0 || o[1] < 0 || o[2] < 0 || o[0] >= grid.n[0] || o[1] >= grid.n[1] || o[2] >= grid.n[2])
-                continue;
-              adj.push_back((idx_t)grid.index(o));
+              const int ox = cx + dx, oy = cy + dy, oz = cz + dz;
+              if (ox < 0 || oy < 0 || oz < 0 || ox >= nc[0] || oy >= nc[1] || oz >= nc[2]) continue;
+              adj.push_back((idx_t)(((std::int64_t)oz * nc[1] + oy) * nc[0] + ox));
             }
-        xadj[b + 1] = (idx_t)adj.size();
-        // A small base weight keeps empty space from being ignored entirely.
-        vwgt[b] = (idx_t)(1 + weights[b]);
+        xadj[v + 1] = (idx_t)adj.size();
       }
-      idx_t nvtxs = (idx_t)nb, ncon = 1, nparts = size, objval = 0;
+      idx_t nvtxs = (idx_t)ncoarse, ncon = 1, nparts = size, objval = 0;
       idx_t options[METIS_NOPTIONS];
       METIS_SetDefaultOptions(options);
       options[METIS_OPTION_SEED] = 20240601;
       options[METIS_OPTION_NUMBERING] = 0;
-      std::vector<idx_t> part(nb, 0);
+      std::vector<idx_t> part(ncoarse, 0);
       int status = METIS_OK;
-      if (adj.empty()) {
-        for (std::int64_t b = 0; b < nb; ++b) part[b] = (idx_t)(b % size);
+      if (adj.empty() || ncoarse < size) {
+        for (std::int64_t v = 0; v < ncoarse; ++v) part[v] = (idx_t)(v % size);
       } else {
         status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
                                      nullptr, nullptr, options, &objval, part.data());
       }
-      PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB, "METIS_PartGraphKway failed (status %d) on %lld blocks into %d parts",
-                 status, (long long)nb, size);
-      for (std::int64_t b = 0; b < nb; ++b) owner[b] = (int)part[b];
+      PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB,
+                 "METIS_PartGraphKway failed (status %d) on %lld super-blocks into %d parts", status, (long long)ncoarse, size);
+      for (std::int64_t b = 0; b < nb; ++b) owner[b] = (int)part[coarse_of(b)];
     }
     if (method == PartitionMethod::Metis) PetscCallMPI(MPI_Bcast(owner.data(), (int)nb, MPI_INT, 0, comm));
   }

@@ -84,6 +84,7 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
     plan.recv_count[k] = recvbuf[k].size() / per;
     total += plan.recv_count[k];
   }
+  bodies.reserve(total);  // exact capacity: resize alone would double every array
   bodies.resize(total);
   for (std::size_t k = 0; k < np; ++k) {
     const char* p = recvbuf[k].data();

@@ -93,7 +93,6 @@ class Simulation {
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   double kick_drift(double kick_dt);
-  PetscErrorCode check_bodies();
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
   PetscErrorCode write_series_row();

@@ -75,6 +75,9 @@ struct BodyStore {
   void resize(std::size_t n) {
     for_each_field([n](const char*, auto& vec, unsigned) { vec.resize(n); });
   }
+  void reserve(std::size_t n) {
+    for_each_field([n](const char*, auto& vec, unsigned) { vec.reserve(n); });
+  }
   /// Drop all ghosts (keeps owned bodies).
   void clear_ghosts() { resize(n_owned); }
 

@@ -26,7 +26,7 @@ struct CheckpointScalars {
   std::int64_t step = 0;
   double time = 0.0, dt = 0.0, dt_next = 0.0;
   double pending_half_dt = 0.0;  ///< velocities are stored at the half step, lacking this kick
-  std::int64_t n_global = 0, rebuilds = 0;
+  std::int64_t n_global = 0, rebuilds = 0, rebuilds_since_check = 0;
   std::array<double, 7> energy_acc{};  ///< global accumulators (EnergyAccumulators order)
   std::array<double, 3> baseline{};    ///< stored energies at the start of tracking
   double work_scale = 0.0;

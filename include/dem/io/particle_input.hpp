@@ -11,6 +11,7 @@
 
 #include <petscsys.h>
 
+#include <functional>
 #include <vector>
 
 namespace dem::io {
@@ -26,8 +27,10 @@ struct BodySeed {
 /// malformed line with its number, radius <= 0, duplicate ids) are raised on every rank.
 PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::vector<BodySeed>& out);
 
-/// Generate this rank's share of the jittered lattice of `opt`. Independent of the rank count.
-PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& opt, std::vector<BodySeed>& out);
+/// Generate the jittered lattice of `opt` (independent of the rank count). Without `keep`: this
+/// rank's share of the sites by index; with it: every site for which keep(position) holds.
+PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& opt, std::vector<BodySeed>& out,
+                                const std::function<bool(const Vec3&)>& keep);
 
 /// Deterministic uniform number in [0, 1) from (seed, stream, index): counter-based, so any rank
 /// can draw any site's numbers without a sequential generator.

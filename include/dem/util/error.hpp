@@ -30,3 +30,17 @@
   do {                                                                                          \
     if ((call) < 0) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "HDF5 call failed: %s", what); \
   } while (0)
+
+namespace dem {
+
+/// PETSc error handler for ballastdem: prints the message once (rank 0 of the raising
+/// communicator) with a short traceback, and returns the error so every rank of a collective
+/// error unwinds and exits non-zero at once. An error raised on a sub-communicator of a larger
+/// job (rank-local: other ranks cannot know) aborts the job instead, so nothing hangs.
+PetscErrorCode error_handler(MPI_Comm comm, int line, const char* fun, const char* file, PetscErrorCode n,
+                             PetscErrorType p, const char* mess, void* ctx);
+
+/// Install error_handler (call after PetscInitialize).
+inline void install_error_handler() { PetscPushErrorHandler(error_handler, nullptr); }
+
+}  // namespace dem
