@@ -38,11 +38,7 @@ SCENE=(-input_generate lattice -input_lattice 10,8,6 -input_spacing 0.0101 -inpu
        -time_gravity 0,0,-40 -time_dt 1e-5 -time_steps $N -domain_check_every 3
        -output_snapshots false -output_series_every 1000000)
 
-# Known engine bug: the neighbour rebuild of setup_restart() is counted (++rebuilds_ in
-# Simulation::rebuild after rebuilds_ = sc.rebuilds), so the diagnostic rebuild counter of a
-# restarted run is one higher than the uninterrupted run's. The state itself is compared bitwise;
-# set IGNORE= (empty) once the counter is fixed.
-IGNORE=${DEM_KILL_RESTART_IGNORE---ignore rebuilds}
+IGNORE=${DEM_KILL_RESTART_IGNORE-}  # nothing is ignored: the restart reproduces every checkpoint field
 
 PASS=0
 FAIL=0
