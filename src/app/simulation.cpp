@@ -357,11 +357,11 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   // Contact history travels with each leaving end.
   if (!leaving.empty()) {
     for (const nbr::HistoryRecord& r : records) {
-      auto a = leaving.find(r.lo);
+      auto a = leaving.find(r.key.lo);
       int sa = a == leaving.end() ? -1 : a->second;
       if (sa >= 0) { put(send[sa], r); ++nrec[sa]; }
-      if (r.hi >= 0) {
-        auto b = leaving.find(r.hi);
+      if (r.key.hi >= 0) {
+        auto b = leaving.find(r.key.hi);
         if (b != leaving.end() && b->second != sa) { put(send[b->second], r); ++nrec[b->second]; }
       }
     }
@@ -403,7 +403,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     block_by_gid[bodies_.gid[i]] = b;
   }
   for (const nbr::HistoryRecord& r : records) {
-    auto it = block_by_gid.find(r.lo);
+    auto it = block_by_gid.find(r.key.lo);
     if (it != block_by_gid.end()) w[it->second] += 1;
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
@@ -728,28 +728,10 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     }
     if (track) acc_.local_damping += acc_mask_[4] * work;
   }
-  // Exact totals of the wall forces: they drive the sleeper identically on every rank.
-  if (has_dynamic_wall_ || any_moving_wall()) {
-    std::vector<Fixed128> buf(walls_.size() * 6);
-    for (std::size_t w = 0; w < walls_.size(); ++w)
-      for (int d = 0; d < 3; ++d) {
-        buf[w * 6 + d] = wf[w].c[d];
-        buf[w * 6 + 3 + d] = wt[w].c[d];
-      }
-    PetscCallMPI(allreduce_fixed(comm_, buf.data(), (int)buf.size()));
-    for (std::size_t w = 0; w < walls_.size(); ++w) {
-      FixedVec3 F, T;
-      for (int d = 0; d < 3; ++d) {
-        F.c[d] = buf[w * 6 + d];
-        T.c[d] = buf[w * 6 + 3 + d];
-      }
-      walls_[w].force = F.value();
-      walls_[w].torque = T.value();
-    }
-    wall_forces_current_ = true;
-  } else {
-    wall_forces_current_ = false;
-  }
+  // Exact totals of the wall forces: they drive the sleeper identically on every rank. Static
+  // walls only need them for output, where reduce_wall_forces() is called on demand.
+  wall_forces_current_ = false;
+  if (has_dynamic_wall_ || any_moving_wall()) PetscCall(reduce_wall_forces());
   if (track) {
     acc_.slip += acc_mask_[2] * inc[0];
     acc_.dashpot += acc_mask_[3] * inc[1];
@@ -1028,6 +1010,7 @@ PetscErrorCode Simulation::write_snapshot() {
 PetscErrorCode Simulation::reduce_wall_forces() {
   PetscFunctionBeginUser;
   if (wall_forces_current_ || walls_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  // Integer sums: exact and independent of the order and of how contacts spread over ranks.
   std::vector<Fixed128> buf(walls_.size() * 6, 0);
   for (std::size_t w = 0; w < walls_.size() && w < wall_force_fixed_.size(); ++w)
     for (int d = 0; d < 3; ++d) {
@@ -1044,6 +1027,7 @@ PetscErrorCode Simulation::reduce_wall_forces() {
     walls_[w].force = F.value();
     walls_[w].torque = T.value();
   }
+  wall_forces_current_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1125,14 +1109,14 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
     if ((std::size_t)a >= bodies_.n_owned || !pairs_.hist[k].active) continue;
-    recs.push_back({bodies_.gid[a], bodies_.gid[b], pairs_.hist[k]});
+    recs.push_back({nbr::sphere_key(bodies_.gid[a], bodies_.gid[b]), pairs_.hist[k]});
     blo.push_back(block_of(a));
     bhi.push_back(block_of(b));
   }
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     if (!wall_pairs_.hist[k].active) continue;
     const int i = wall_pairs_.body[k];
-    recs.push_back({bodies_.gid[i], nbr::wall_key(wall_pairs_.wall[k]), wall_pairs_.hist[k]});
+    recs.push_back({nbr::wall_contact_key(bodies_.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
     blo.push_back(block_of(i));
     bhi.push_back(block_of(i));
   }

@@ -95,14 +95,21 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   g = H5Gopen2(file, "contacts", H5P_DEFAULT);
   const std::size_t nr = recs.size();
   std::vector<std::int64_t> lo(nr), hi(nr);
+  std::vector<std::int32_t> parts(nr * 4);  // part_lo, part_hi, kind, sub
   std::vector<double> hist(nr * kHistCols);
   for (std::size_t k = 0; k < nr; ++k) {
-    lo[k] = recs[k].lo;
-    hi[k] = recs[k].hi;
+    const nbr::ContactKey& key = recs[k].key;
+    lo[k] = key.lo;
+    hi[k] = key.hi;
+    parts[4 * k] = key.part_lo;
+    parts[4 * k + 1] = key.part_hi;
+    parts[4 * k + 2] = (std::int32_t)key.kind;
+    parts[4 * k + 3] = key.sub;
     hist_to_row(recs[k].h, &hist[k * kHistCols]);
   }
   PetscCall(h5_write_rows(comm, g, "lo", lo.data(), nr, 1));
   PetscCall(h5_write_rows(comm, g, "hi", hi.data(), nr, 1));
+  PetscCall(h5_write_rows(comm, g, "parts_kind_sub", parts.data(), nr, 4));
   PetscCall(h5_write_rows(comm, g, "block_lo", block_lo.data(), nr, 1));
   PetscCall(h5_write_rows(comm, g, "block_hi", block_hi.data(), nr, 1));
   PetscCall(h5_write_rows(comm, g, "history", hist.data(), nr, kHistCols));
@@ -195,14 +202,25 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_rows(g, "lo", nr));
   const std::size_t rf = nr * rank / size, rc = nr * (rank + 1) / size - rf;
   std::vector<std::int64_t> lo, hi;
+  std::vector<std::int32_t> parts;
   std::vector<double> hist;
   PetscCall(h5_read_rows(comm, g, "lo", rf, rc, 1, lo));
   PetscCall(h5_read_rows(comm, g, "hi", rf, rc, 1, hi));
+  PetscCall(h5_read_rows(comm, g, "parts_kind_sub", rf, rc, 4, parts));
   PetscCall(h5_read_rows(comm, g, "block_lo", rf, rc, 1, block_lo));
   PetscCall(h5_read_rows(comm, g, "block_hi", rf, rc, 1, block_hi));
   PetscCall(h5_read_rows(comm, g, "history", rf, rc, kHistCols, hist));
   recs.resize(rc);
-  for (std::size_t k = 0; k < rc; ++k) recs[k] = {lo[k], hi[k], row_to_hist(&hist[k * kHistCols])};
+  for (std::size_t k = 0; k < rc; ++k) {
+    nbr::ContactKey key;
+    key.lo = lo[k];
+    key.hi = hi[k];
+    key.part_lo = parts[4 * k];
+    key.part_hi = parts[4 * k + 1];
+    key.kind = (nbr::ContactKind)parts[4 * k + 2];
+    key.sub = (std::uint16_t)parts[4 * k + 3];
+    recs[k] = {key, row_to_hist(&hist[k * kHistCols])};
+  }
   H5Gclose(g);
 
   g = H5Gopen2(file, "walls", H5P_DEFAULT);

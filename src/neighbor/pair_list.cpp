@@ -12,11 +12,11 @@ void collect_records(const BodyStore& bodies, const PairList& pairs, const WallP
   out.clear();
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     if (!pairs.hist[k].active) continue;
-    out.push_back({bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]], pairs.hist[k]});
+    out.push_back({sphere_key(bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]]), pairs.hist[k]});
   }
   for (std::size_t k = 0; k < wall_pairs.size(); ++k) {
     if (!wall_pairs.hist[k].active) continue;
-    out.push_back({bodies.gid[wall_pairs.body[k]], wall_key(wall_pairs.wall[k]), wall_pairs.hist[k]});
+    out.push_back({wall_contact_key(bodies.gid[wall_pairs.body[k]], wall_pairs.wall[k]), wall_pairs.hist[k]});
   }
 }
 
@@ -26,14 +26,14 @@ void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::v
     const int a = pairs.a[k], b = pairs.b[k];
     const double reach = bodies.radius[a] + bodies.radius[b];
     if ((bodies.x_ref[b] - bodies.x_ref[a]).squaredNorm() < reach * reach)
-      out.push_back({bodies.gid[a], bodies.gid[b], phys::ContactHistory{}});
+      out.push_back({sphere_key(bodies.gid[a], bodies.gid[b]), phys::ContactHistory{}});
   }
 }
 
 void sort_unique(std::vector<HistoryRecord>& recs) {
   std::sort(recs.begin(), recs.end());
   recs.erase(std::unique(recs.begin(), recs.end(),
-                         [](const HistoryRecord& x, const HistoryRecord& y) { return x.lo == y.lo && x.hi == y.hi; }),
+                         [](const HistoryRecord& x, const HistoryRecord& y) { return x.key == y.key; }),
              recs.end());
 }
 
@@ -135,9 +135,9 @@ void build_pairs(const BodyStore& bodies, double cell, double skin, const std::v
     out.a[k] = cand[k].a;
     out.b[k] = cand[k].b;
     out.meff[k] = phys::effective_mass(bodies.mass[cand[k].a], bodies.mass[cand[k].b]);
-    const HistoryRecord key{bodies.gid[cand[k].a], bodies.gid[cand[k].b], {}};
+    const HistoryRecord key{sphere_key(bodies.gid[cand[k].a], bodies.gid[cand[k].b]), {}};
     auto it = std::lower_bound(recs.begin(), recs.end(), key);
-    if (it != recs.end() && it->lo == key.lo && it->hi == key.hi) out.hist[k] = it->h;
+    if (it != recs.end() && it->key == key.key) out.hist[k] = it->h;
   }
 }
 
@@ -152,9 +152,9 @@ void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, d
       if (f.distance >= bodies.radius[i] + skin) continue;
       out.body.push_back((std::int32_t)i);
       out.wall.push_back((std::int32_t)w);
-      const HistoryRecord key{bodies.gid[i], wall_key((int)w), {}};
+      const HistoryRecord key{wall_contact_key(bodies.gid[i], (int)w), {}};
       auto it = std::lower_bound(recs.begin(), recs.end(), key);
-      if (it != recs.end() && it->lo == key.lo && it->hi == key.hi) out.hist.push_back(it->h);
+      if (it != recs.end() && it->key == key.key) out.hist.push_back(it->h);
       else out.hist.push_back(phys::ContactHistory{});
     }
   }

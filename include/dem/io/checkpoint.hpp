@@ -20,7 +20,7 @@
 
 namespace dem::io {
 
-constexpr std::int64_t kCheckpointVersion = 1;
+constexpr std::int64_t kCheckpointVersion = 2;  ///< 2: contact keys carry parts, kind, sub
 
 struct CheckpointScalars {
   std::int64_t step = 0;

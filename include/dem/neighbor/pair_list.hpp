@@ -17,20 +17,56 @@
 #include "dem/app/walls.hpp"
 #include "dem/physics/contact_law.hpp"
 
+#include <cstdint>
 #include <vector>
 
 namespace dem::nbr {
 
-/// History keyed by global ids; hi < 0 means wall -(hi + 1).
-struct HistoryRecord {
+/// What a contact record joins. Bonds (the glue) will add their four types here.
+enum class ContactKind : std::uint16_t { SphereSphere = 0, SphereWall = 1 };
+
+/// Identity of a contact, independent of ranks and of list positions: the two ends as
+/// (body id, part) with part = sphere index in the body (0 for a one-sphere body) or, for a wall
+/// end, the face id (0: one contact per sphere and wall, whatever feature it touches); hi < 0 is
+/// wall -(hi + 1). `sub` numbers sub-contacts of one pair (the 7 sub-bonds of a BS-N bond).
+struct ContactKey {
   GlobalId lo;
   GlobalId hi;
+  std::int32_t part_lo = 0, part_hi = 0;
+  ContactKind kind = ContactKind::SphereSphere;
+  std::uint16_t sub = 0;
+  std::uint32_t pad_ = 0;
+};
+inline bool operator<(const ContactKey& a, const ContactKey& b) {
+  if (a.lo != b.lo) return a.lo < b.lo;
+  if (a.hi != b.hi) return a.hi < b.hi;
+  if (a.part_lo != b.part_lo) return a.part_lo < b.part_lo;
+  if (a.part_hi != b.part_hi) return a.part_hi < b.part_hi;
+  if (a.kind != b.kind) return a.kind < b.kind;
+  return a.sub < b.sub;
+}
+inline bool operator==(const ContactKey& a, const ContactKey& b) { return !(a < b) && !(b < a); }
+
+/// A contact's history in transit (migration, rebuild merge, checkpoint).
+struct HistoryRecord {
+  ContactKey key;
   phys::ContactHistory h;
 };
-inline bool operator<(const HistoryRecord& a, const HistoryRecord& b) {
-  return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi;
-}
+inline bool operator<(const HistoryRecord& a, const HistoryRecord& b) { return a.key < b.key; }
 inline GlobalId wall_key(int wall) { return -(GlobalId)wall - 1; }
+inline ContactKey sphere_key(GlobalId lo, GlobalId hi) {
+  ContactKey k;
+  k.lo = lo;
+  k.hi = hi;
+  return k;
+}
+inline ContactKey wall_contact_key(GlobalId body, int wall) {
+  ContactKey k;
+  k.lo = body;
+  k.hi = wall_key(wall);
+  k.kind = ContactKind::SphereWall;
+  return k;
+}
 
 struct PairList {
   std::vector<std::int32_t> a, b;            ///< local indices; gid[a] < gid[b]
