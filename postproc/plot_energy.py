@@ -31,7 +31,8 @@ def main(argv):
     ax.set_ylabel("energy [J]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    axr.semilogy(t, abs(cols["relative_residual"]) + 1e-300, color="k")
+    # Floor at round-off so the first row (residual exactly 0 at t0) does not squash the axis.
+    axr.semilogy(t, [max(abs(r), 1e-16) for r in cols["relative_residual"]], color="k")
     axr.set_ylabel("|residual| / work")
     axr.set_xlabel("time [s]")
     axr.grid(alpha=0.3)
