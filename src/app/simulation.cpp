@@ -585,7 +585,8 @@ double Simulation::kick_drift(double kick_dt) {
 
 template <bool kTrack, class Variant>
 void Simulation::pair_forces(double* inc) {
-  const phys::ContactLaw& law = opt_.contact;
+  // A local copy: the compiler may keep the law's constants in registers across the stores below.
+  const phys::ContactLaw law = opt_.contact;
   const std::size_t np = pairs_.size();
   const std::size_t no = bodies_.n_owned;
   const double dt = dt_;

@@ -228,7 +228,7 @@ __attribute__((always_inline)) inline ContactResult evaluate_touching(const Cont
     const Vec3 fs_slip = fs2 > 0.0 ? Vec3(fs * (limit / std::sqrt(fs2))) : Vec3(fs);
     if constexpr (kTrackEnergy) {
       // Spec §3: the elastic part of the shear increment; the rest is slip.
-      const Vec3 du_elastic = -(fs_slip - fs_old) / law.ks;
+      const Vec3 du_elastic = (fs_old - fs_slip) * (1.0 / law.ks);  // 1/ks hoisted out of the pair loop
       const Vec3 du_slip = du_s - du_elastic;
       out.d_slip = -0.5 * (fs_slip + fs_old).dot(du_slip);
     }
