@@ -17,7 +17,7 @@ SCENES=${SCENES:-"S1 S2"}
 BUILD=${BUILD:-build}
 OUT=${OUT:-docs/bench/$(date -u +%Y%m%d)}
 bench=$root/../shared/bench
-work=$(mktemp -d "${TMPDIR:-/tmp}/dem-bench.XXXXXX")
+work=$(mktemp -d -p "${TMPDIR:-/tmp}")  # scratch: peers need their inputs beside them
 mkdir -p "$OUT/logs"
 OUT=$(cd "$OUT" && pwd)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
