@@ -10,16 +10,7 @@
 # every other rank sleep 10 s before exit(0).
 set -u
 
-BIN=${1:?usage: test_bad_input.sh <ballast_dem> [work_dir]}
-BIN=$(readlink -f "$BIN")
-WORK=${2:-}
-if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
-mkdir -p "$WORK"
-WORK=$(readlink -f "$WORK")
-MPIRUN=${MPIEXEC:-mpirun}
-# Open MPI as root and more ranks than cores (harmless when already set by ctest).
-export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
-export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
+. "$(dirname "$0")/common.sh"
 
 PASS=0
 FAIL=0

@@ -12,20 +12,12 @@
 #   bash test_kill_restart.sh <path/to/ballast_dem> [work_dir]
 set -u
 
-BIN=${1:?usage: test_kill_restart.sh <ballast_dem> [work_dir]}
-BIN=$(readlink -f "$BIN")
-WORK=${2:-}
-if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
-mkdir -p "$WORK"
-WORK=$(readlink -f "$WORK")
+. "$(dirname "$0")/common.sh"
 # Only what this script writes is removed from an existing work folder.
 (cd "$WORK" && rm -rf ref kill restart term restart_term term1 ./*.log)
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-MPIRUN=${MPIEXEC:-mpirun}
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 TOOL="$HERE/checkpoint_tool.py"
-export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
-export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
 
 N=20000   # steps of every run
 K=5000    # checkpoint interval of the killed run: checkpoints at K (kept) and 2K (killed)

@@ -12,17 +12,9 @@
 # the decomposition's fixed cost, which depends on the box (its block count), not on the bodies.
 set -u
 
-BIN=${1:?usage: test_memory_scaling.sh <ballast_dem> [work_dir]}
-BIN=$(readlink -f "$BIN")
-WORK=${2:-}
-if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
-mkdir -p "$WORK"
-WORK=$(readlink -f "$WORK")
+. "$(dirname "$0")/common.sh"
 (cd "$WORK" && rm -rf big_np* tiny_np* tiny_bigbox_np*)  # only what this script writes
-MPIRUN=${MPIEXEC:-mpirun}
 TIME=/usr/bin/time
-export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
-export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
 
 L=${DEM_MEM_LATTICE:-100}
 NPS=${DEM_MEM_NP:-"1 2 4"}

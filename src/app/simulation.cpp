@@ -120,13 +120,9 @@ PetscErrorCode Simulation::setup_fresh() {
   }
   // Partition the blocks by the bodies they will hold.
   {
-    std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
-    for (const io::BodySeed& b : seeds) weights[grid_.block_of(b.x)] += 10;
-    PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
-    par::PartitionStats stats;
-    PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
-    PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
-                        (long long)stats.edge_cut, stats.imbalance));
+    std::vector<Vec3> where(seeds.size());
+    for (std::size_t i = 0; i < seeds.size(); ++i) where[i] = seeds[i].x;
+    PetscCall(partition_by_positions(where));
   }
   if (generated) {
     // A generator can make any site anywhere: each rank regenerates just the sites it owns, so the
@@ -201,18 +197,15 @@ PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::distribute_initial() {
+PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions) {
   PetscFunctionBeginUser;
-  // Partition the blocks by the bodies they hold, then send every body to its owner.
   std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
-  for (std::size_t i = 0; i < bodies_.n_owned; ++i) weights[block_of(i)] += 10;
+  for (const Vec3& x : positions) weights[grid_.block_of(x)] += 10;
   PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
   par::PartitionStats stats;
   PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
   PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
                       (long long)stats.edge_cut, stats.imbalance));
-  std::vector<nbr::HistoryRecord> none;
-  PetscCall(migrate(true, none));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -243,7 +236,12 @@ PetscErrorCode Simulation::setup_restart() {
     grid_.n[d] = (int)sc.grid_n[d];
     grid_.edge[d] = (grid_.hi[d] - grid_.lo[d]) / grid_.n[d];
   }
-  PetscCall(distribute_initial());
+  // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
+  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
+  {
+    std::vector<nbr::HistoryRecord> none;
+    PetscCall(migrate(true, none));
+  }
   // Route every record to the owners of its ends (by the blocks stored with it).
   std::vector<std::vector<char>> send(size_), recv;
   for (std::size_t k = 0; k < recs.size(); ++k) {
@@ -789,12 +787,9 @@ PetscErrorCode Simulation::step() {
     PetscCall(par::forward_halo(comm_, halo_, bodies_));
   }
   PetscCall(compute_forces(true, false));
-  {
-    ScopedEvent e(ev.integrate);
-    // The second half kick is left pending: velocities stay at the half step between steps and
-    // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
-    pending_half_dt_ = 0.5 * dt_;
-  }
+  // The second half kick is left pending: velocities stay at the half step between steps and
+  // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
+  pending_half_dt_ = 0.5 * dt_;
   ++step_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

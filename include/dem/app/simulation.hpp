@@ -80,7 +80,8 @@ class Simulation {
  private:
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
-  PetscErrorCode distribute_initial();
+  /// Block -> rank map from METIS on the bodies' positions (weights 10 per body). Collective.
+  PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions);
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
   PetscErrorCode rebuild(bool reset_reference);

@@ -1,0 +1,12 @@
+# Shared prologue of the regression scripts (sourced): arguments, work folder, the MPI launcher.
+#   <script> <path/to/ballast_dem> [work_dir]
+BIN=${1:?usage: $(basename "$0") <ballast_dem> [work_dir]}
+BIN=$(readlink -f "$BIN")
+WORK=${2:-}
+if [[ -z "$WORK" ]]; then WORK=$(mktemp -d); fi
+mkdir -p "$WORK"
+WORK=$(readlink -f "$WORK")
+MPIRUN=${MPIEXEC:-mpirun}
+# Open MPI as root and more ranks than cores (harmless when already set by ctest).
+export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
+export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
