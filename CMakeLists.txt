@@ -70,7 +70,9 @@ add_library(dem STATIC
   src/parallel/exchange.cpp
   src/parallel/halo.cpp
   src/neighbor/pair_list.cpp
+  src/neighbor/bond_list.cpp
   src/app/walls.cpp
+  src/app/bonding.cpp
   src/app/simulation.cpp
   src/app/energy.cpp
 )

@@ -84,8 +84,10 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   else PetscCall(setup_fresh());
   std::vector<std::string> cols = {"step", "time", "dt"};
   for (const char* c : energy_column_names()) cols.push_back(c);
-  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds"}) cols.push_back(c);
+  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
+    cols.push_back(c);
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
+  if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -106,6 +108,21 @@ PetscErrorCode Simulation::setup_fresh() {
   long long nloc = (long long)seeds.size();
   PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  if (opt_.bonds_requested()) {
+    // Bond creation needs every partner within D in the halo: make room for the D this bed
+    // would get now (a settled bed is lower, so its D is smaller), with 10 % to spare.
+    double area = 0.0, top = -kInf;
+    for (const io::BodySeed& b : seeds) {
+      area += 4.0 * M_PI * b.radius * b.radius;
+      top = std::max(top, b.x.z() + b.radius);
+    }
+    double sums[2] = {area, -top}, glob[2];
+    PetscCallMPI(MPI_Allreduce(&sums[0], &glob[0], 1, MPI_DOUBLE, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(&sums[1], &glob[1], 1, MPI_DOUBLE, MPI_MIN, comm_));
+    GlueReport estimate;
+    glue_from(glob[0], -glob[1], estimate);
+    halo_width_ = 2.0 * r_max_ + std::max(opt_.neighbor.skin, 1.1 * estimate.layer.critical);
+  }
   const Vec3 margin = Vec3::Constant(opt_.domain.margin);
   grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks);
   {
@@ -153,15 +170,17 @@ PetscErrorCode Simulation::setup_fresh() {
   std::vector<io::BodySeed>().swap(seeds);
   if (!generated) {
     std::vector<nbr::HistoryRecord> none;
-    PetscCall(migrate(true, none));
+    std::vector<nbr::BondRecord> no_bonds;
+    PetscCall(migrate(true, none, no_bonds));
   }
   PetscCall(rebuild(true));
   // The first partition only knew bodies; with the contacts now listed, rebalance if needed.
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> records;
+    std::vector<nbr::BondRecord> no_bonds;
     nbr::collect_contact_keys(bodies_, pairs_, records);
     const long long before = repartitions_;
-    PetscCall(maybe_repartition(records, false, true));
+    PetscCall(maybe_repartition(records, no_bonds, false, true));
     if (repartitions_ > before) {
       restart_records_.clear();
       PetscCall(rebuild(false));
@@ -214,7 +233,11 @@ PetscErrorCode Simulation::setup_restart() {
   io::CheckpointScalars sc;
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
-  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, walls_));
+  io::BondRows bond_rows;
+  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_));
+  bonds_created_ = sc.bonds_created != 0;
+  glue_.layer.critical = sc.critical_size;
+  if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
   step_ = sc.step;
   time_ = sc.time;
   dt_ = sc.dt;
@@ -229,7 +252,8 @@ PetscErrorCode Simulation::setup_restart() {
   double rmax = 0.0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmax = std::max(rmax, bodies_.radius[i]);
   PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  // The run's halo width (it may include room for the glue) fixes the order keys: keep it.
+  halo_width_ = std::max(sc.halo_width, 2.0 * r_max_ + opt_.neighbor.skin);
   grid_.lo = Vec3(sc.grid_lo[0], sc.grid_lo[1], sc.grid_lo[2]);
   grid_.hi = Vec3(sc.grid_hi[0], sc.grid_hi[1], sc.grid_hi[2]);
   for (int d = 0; d < 3; ++d) {
@@ -240,28 +264,48 @@ PetscErrorCode Simulation::setup_restart() {
   PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
   {
     std::vector<nbr::HistoryRecord> none;
-    PetscCall(migrate(true, none));
+    std::vector<nbr::BondRecord> no_bonds;
+    PetscCall(migrate(true, none, no_bonds));
   }
   // Route every record to the owners of its ends (by the blocks stored with it).
+  // Messages: [n contacts][contacts][bonds].
   std::vector<std::vector<char>> send(size_), recv;
-  for (std::size_t k = 0; k < recs.size(); ++k) {
-    const int o1 = block_owner_[blo[k]], o2 = block_owner_[bhi[k]];
-    put(send[o1], recs[k]);
-    if (o2 != o1) put(send[o2], recs[k]);
-  }
+  std::vector<long long> ncontacts(size_, 0);
+  for (auto& buf : send) put(buf, 0LL);
+  auto route = [&](const auto& rs, const std::vector<std::int64_t>& bl, const std::vector<std::int64_t>& bh, bool count) {
+    for (std::size_t k = 0; k < rs.size(); ++k) {
+      const int o1 = block_owner_[bl[k]], o2 = block_owner_[bh[k]];
+      put(send[o1], rs[k]);
+      if (count) ++ncontacts[o1];
+      if (o2 != o1) {
+        put(send[o2], rs[k]);
+        if (count) ++ncontacts[o2];
+      }
+    }
+  };
+  route(recs, blo, bhi, true);
+  for (int r = 0; r < size_; ++r) std::memcpy(send[r].data(), &ncontacts[r], sizeof(long long));
+  route(bond_rows.recs, bond_rows.block_lo, bond_rows.block_hi, false);
   PetscCall(par::exchange_all(comm_, send, recv, kTagRestart));
   std::vector<nbr::HistoryRecord> mine;
+  std::vector<nbr::BondRecord> my_bonds;
   for (auto& buf : recv) {
+    if (buf.empty()) continue;
     const char* p = buf.data();
-    while (p < buf.data() + buf.size()) mine.push_back(take<nbr::HistoryRecord>(p));
+    const long long nc = take<long long>(p);
+    for (long long j = 0; j < nc; ++j) mine.push_back(take<nbr::HistoryRecord>(p));
+    while (p < buf.data() + buf.size()) my_bonds.push_back(take<nbr::BondRecord>(p));
   }
   nbr::sort_unique(mine);
+  nbr::sort_unique(my_bonds);
   // Rebuild exactly as after the last neighbour build: ownership and lists from the stored
   // Verlet reference positions; the records seed the history.
   halo_.peers.clear();
   pairs_ = nbr::PairList{};
   wall_pairs_ = nbr::WallPairList{};
   restart_records_ = std::move(mine);
+  restart_bond_records_ = std::move(my_bonds);
+  bonds_ = nbr::BondLists{};
   PetscCall(rebuild(false));
   rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
   rebuilds_since_check_ = sc.rebuilds_since_check;
@@ -275,6 +319,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
   std::vector<nbr::HistoryRecord> records;
+  std::vector<nbr::BondRecord> bond_records;
   if (reset_reference) {
     for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
     for (Wall& w : walls_) {
@@ -282,15 +327,18 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
       w.q_ref = w.q;
     }
     nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
+    nbr::collect_bond_records(bodies_, bonds_, bond_records);
   } else {
     records = std::move(restart_records_);
     restart_records_.clear();
+    bond_records = std::move(restart_bond_records_);
+    restart_bond_records_.clear();
   }
   {
     ScopedEvent e(ev.migrate);
-    PetscCall(migrate(false, records));
+    PetscCall(migrate(false, records, bond_records));
   }
-  PetscCall(maybe_repartition(records, false, false));
+  PetscCall(maybe_repartition(records, bond_records, false, false));
   ScopedEvent e(ev.neighbor_build);
   const double key_cell = halo_width_ / 8.0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
@@ -313,11 +361,23 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   nbr::build_pairs(bodies_, halo_width_, opt_.neighbor.skin, records, pairs_);
   nbr::build_wall_pairs(bodies_, walls_, opt_.neighbor.skin, records, wall_pairs_);
+  if (!bond_records.empty() || !bonds_.empty()) {
+    nbr::sort_unique(bond_records);
+    std::vector<double> wall_mass(walls_.size());
+    for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
+    GlobalId orphan = -1, partner = -1;
+    if (!nbr::build_bond_lists(bodies_, wall_mass, bond_records, bonds_, orphan, partner))
+      DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
+                "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
+                (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
+                halo_width_);
+  }
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records) {
+PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records,
+                                   std::vector<nbr::BondRecord>& bond_records) {
   PetscFunctionBeginUser;
   bodies_.clear_ghosts();
   std::vector<int> peers;
@@ -329,9 +389,9 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   }
   std::vector<int> slot(size_, -1);
   for (std::size_t k = 0; k < peers.size(); ++k) slot[peers[k]] = (int)k;
-  // Messages are [n bodies][bodies][n records][records], packed in place (no second copy).
+  // Messages are [n bodies][bodies][n records][records][n bonds][bonds], packed in place.
   std::vector<std::vector<char>> send(peers.size()), recv;
-  std::vector<long long> nbody(peers.size(), 0), nrec(peers.size(), 0);
+  std::vector<long long> nbody(peers.size(), 0), nrec(peers.size(), 0), nbond(peers.size(), 0);
   for (auto& buf : send) put(buf, 0LL);
   std::vector<char> keep(bodies_.n_owned, 1);
   std::unordered_map<GlobalId, int> leaving;  // gid -> peer slot
@@ -352,19 +412,28 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
     rec_count_at[k] = send[k].size();
     put(send[k], 0LL);
   }
-  // Contact history travels with each leaving end.
-  if (!leaving.empty()) {
-    for (const nbr::HistoryRecord& r : records) {
+  // Contact history and bonds travel with each leaving end.
+  auto send_with_ends = [&](const auto& recs, std::vector<long long>& counts) {
+    if (leaving.empty()) return;
+    for (const auto& r : recs) {
       auto a = leaving.find(r.key.lo);
       int sa = a == leaving.end() ? -1 : a->second;
-      if (sa >= 0) { put(send[sa], r); ++nrec[sa]; }
+      if (sa >= 0) { put(send[sa], r); ++counts[sa]; }
       if (r.key.hi >= 0) {
         auto b = leaving.find(r.key.hi);
-        if (b != leaving.end() && b->second != sa) { put(send[b->second], r); ++nrec[b->second]; }
+        if (b != leaving.end() && b->second != sa) { put(send[b->second], r); ++counts[b->second]; }
       }
     }
+  };
+  send_with_ends(records, nrec);
+  std::vector<std::size_t> bond_count_at(peers.size());
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    std::memcpy(send[k].data() + rec_count_at[k], &nrec[k], sizeof(long long));
+    bond_count_at[k] = send[k].size();
+    put(send[k], 0LL);
   }
-  for (std::size_t k = 0; k < peers.size(); ++k) std::memcpy(send[k].data() + rec_count_at[k], &nrec[k], sizeof(long long));
+  send_with_ends(bond_records, nbond);
+  for (std::size_t k = 0; k < peers.size(); ++k) std::memcpy(send[k].data() + bond_count_at[k], &nbond[k], sizeof(long long));
   PetscCall(par::exchange_buffers(comm_, peers, send, recv, kTagMigrate));
   long long moved = (long long)leaving.size();
   moved_total_local_ += moved;
@@ -379,11 +448,14 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
     for (long long j = 0; j < nb; ++j) p = bodies_.unpack(base + (std::size_t)j, kExchange, p);
     const long long nr = take<long long>(p);
     for (long long j = 0; j < nr; ++j) records.push_back(take<nbr::HistoryRecord>(p));
+    const long long nbd = take<long long>(p);
+    for (long long j = 0; j < nbd; ++j) bond_records.push_back(take<nbr::BondRecord>(p));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force, bool check_now) {
+PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
+                                             std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now) {
   PetscFunctionBeginUser;
   // A grid partition is fixed by geometry: nothing to rebalance.
   if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
@@ -392,7 +464,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   rebuilds_since_check_ = 0;
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
-  // Block weights: 10 per body plus 1 per contact (contacts are the dominant cost in dense beds).
+  // Block weights: 10 per body plus 1 per contact or bond (contacts dominate in dense beds).
   std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
   std::unordered_map<GlobalId, std::int64_t> block_by_gid;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -401,6 +473,10 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     block_by_gid[bodies_.gid[i]] = b;
   }
   for (const nbr::HistoryRecord& r : records) {
+    auto it = block_by_gid.find(r.key.lo);
+    if (it != block_by_gid.end()) w[it->second] += 1;
+  }
+  for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(r.key.lo);
     if (it != block_by_gid.end()) w[it->second] += 1;
   }
@@ -420,7 +496,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   PetscCallMPI(MPI_Allreduce(&moved, &moved_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   block_owner_ = owner_new;
   stats.imbalance = par::partition_imbalance(size_, wsum, block_owner_);
-  PetscCall(migrate(true, records));
+  PetscCall(migrate(true, records, bond_records));
   ++repartitions_;
   PetscCall(PetscPrintf(comm_, "repartition at step %lld: imbalance %.3f -> %.3f, edge cut %lld, bodies moved %lld\n", step_,
                         before, stats.imbalance, (long long)stats.edge_cut, moved_all));
@@ -431,9 +507,12 @@ PetscErrorCode Simulation::repartition_now() {
   PetscFunctionBeginUser;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
   std::vector<nbr::HistoryRecord> records;
+  std::vector<nbr::BondRecord> bond_records;
   nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
-  PetscCall(maybe_repartition(records, true, true));
+  nbr::collect_bond_records(bodies_, bonds_, bond_records);
+  PetscCall(maybe_repartition(records, bond_records, true, true));
   restart_records_ = std::move(records);
+  restart_bond_records_ = std::move(bond_records);
   PetscCall(rebuild(false));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -467,6 +546,29 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     s[i].k_rot += law.ks * arm * arm;
     ++wall_contacts[wall_pairs_.wall[k]];
   }
+  // Bonds (spec T12): K_n into k_tran; K_s |r_c|^2 + max(kbar_n I, kbar_s J) into k_rot.
+  std::vector<double> wall_bond_k(walls_.size(), 0.0);
+  auto add_bond = [&](int e, const phys::BondState& b, double arm2) {
+    s[e].k_tran += b.Kn();
+    s[e].k_rot += b.Ks() * arm2 + std::max(b.Kbend(), b.Ktwist());
+  };
+  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
+    const phys::BondState& b = bonds_.pairs.state[k];
+    if (b.broken()) continue;
+    const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
+    const double gap = (bodies_.x[c] - bodies_.x[a]).norm() - bodies_.radius[a] - bodies_.radius[c];
+    add_bond(a, b, std::pow(bodies_.radius[a] + 0.5 * gap, 2));
+    add_bond(c, b, std::pow(bodies_.radius[c] + 0.5 * gap, 2));
+  }
+  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
+    const phys::BondState& b = bonds_.walls.state[k];
+    if (b.broken()) continue;
+    const int i = bonds_.walls.a[k];
+    const double gap = walls_[bonds_.walls.b[k]].closest(bodies_.x[i]).distance - bodies_.radius[i];
+    const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
+    add_bond(i, b, std::pow(bodies_.radius[i] + 0.5 * gap, 2) + off2);
+    wall_bond_k[bonds_.walls.b[k]] += b.Kn();
+  }
   double local = kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     const double t = phys::body_step_estimate(bodies_.mass[i], bodies_.inertia[i].minCoeff(), s[i], law.kn, law.ks,
@@ -474,11 +576,155 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     local = std::min(local, t);
   }
   std::vector<long long> wsum(walls_.size(), 0);
-  if (!walls_.empty())
+  std::vector<double> wbond(walls_.size(), 0.0);
+  if (!walls_.empty()) {
     PetscCallMPI(MPI_Allreduce(wall_contacts.data(), wsum.data(), (int)walls_.size(), MPI_LONG_LONG, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(wall_bond_k.data(), wbond.data(), (int)walls_.size(), MPI_DOUBLE, MPI_SUM, comm_));
+  }
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    if (walls_[w].dynamic()) local = std::min(local, std::sqrt(walls_[w].mass / (law.kn * std::max(1LL, wsum[w]))));
+    if (walls_[w].dynamic())
+      local = std::min(local, std::sqrt(walls_[w].mass / (law.kn * std::max(1LL, wsum[w]) + wbond[w])));
   PetscCallMPI(MPI_Allreduce(&local, &dt_f1, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* glue bonds                                                                                 */
+
+void Simulation::glue_from(double area, double top, GlueReport& g) const {
+  const io::GlueOptions& o = opt_.glue;
+  g.surface_area = area;
+  g.bed_top = o.bed_top > 0.0 ? o.bed_top : top;
+  if (o.bed_volume > 0.0) g.bed_volume = o.bed_volume;
+  else {
+    // V_bed = box footprint x bed height - the sleeper below the surface (spec §6, A20).
+    const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
+    const double height = std::max(0.0, g.bed_top - lo.z());
+    double v = (hi.x() - lo.x()) * (hi.y() - lo.y()) * height;
+    for (const Wall& w : walls_) {
+      if (w.shape != phys::WallShape::Box) continue;
+      const Eigen::Matrix3d R = w.q.toRotationMatrix();
+      const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
+      const double z0 = std::max(lo.z(), w.x.z() - e.z()), z1 = std::min(g.bed_top, w.x.z() + e.z());
+      if (z1 > z0) v -= 4.0 * e.x() * e.y() * (z1 - z0);
+    }
+    g.bed_volume = std::max(0.0, v);
+  }
+  g.layer = phys::glue_layer(o.amount, g.bed_volume, o.density, area);
+  g.direct = o.critical_size > 0.0;
+  if (g.direct) {
+    g.layer.critical = o.critical_size;
+    g.layer.thickness = 0.5 * o.critical_size;
+  }
+}
+
+PetscErrorCode Simulation::glue_layer(GlueReport& g) {
+  PetscFunctionBeginUser;
+  // True surface of the stones: a sphere's own (clump templates will bring their mesh area, A21).
+  double area = 0.0, top = -kInf;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    area += 4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i];
+    top = std::max(top, bodies_.x[i].z() + bodies_.radius[i]);
+  }
+  double area_all = 0.0, top_all = 0.0;
+  PetscCallMPI(MPI_Allreduce(&area, &area_all, 1, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  glue_from(area_all, top_all, g);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::create_bonds() {
+  PetscFunctionBeginUser;
+  PetscCheck(!bonds_created_, comm_, PETSC_ERR_ARG_WRONGSTATE, "create_bonds: the bed was already bonded in this run");
+  PetscCheck(opt_.bond.model != phys::BondModel::None, comm_, PETSC_ERR_USER_INPUT,
+             "create_bonds: -bond_model is none; choose revised or classic");
+  // A fresh neighbour build: positions become the reference and every body within the halo width
+  // of an owned one is present.
+  PetscCall(rebuild(true));
+  GlueReport g;
+  PetscCall(glue_layer(g));
+  const double D = g.layer.critical;
+  double rmin = kInf;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmin = std::min(rmin, bodies_.radius[i]);
+  double rmin_all = kInf;
+  PetscCallMPI(MPI_Allreduce(&rmin, &rmin_all, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  PetscCheck(D <= opt_.glue.max_relative_size * rmin_all, comm_, PETSC_ERR_USER_INPUT,
+             "Glue: -glue_amount %g kg/m^3 gives a critical size D = %g m, more than %g of the smallest radius %g m "
+             "(-glue_max_relative_size): the glue is no longer a thin layer and the closed forms of spec §4 do not hold. "
+             "Lower -glue_amount (or -glue_critical_size)",
+             opt_.glue.amount, D, opt_.glue.max_relative_size, rmin_all);
+  const double room = grid_.edge.minCoeff() - 2.0 * r_max_;
+  PetscCheck(D <= room, comm_, PETSC_ERR_USER_INPUT,
+             "Glue: critical size D = %g m does not fit the halo (block edge %g m - 2 x largest radius %g m = %g m). Start "
+             "the run (or the bed preparation whose checkpoint it restarts from) with -neighbor_skin >= %g",
+             D, grid_.edge.minCoeff(), r_max_, room, D);
+  std::vector<nbr::BondRecord> recs;
+  BondCensus mine;
+  if (D > 0.0) {
+    nbr::PairList candidates;
+    nbr::build_pairs(bodies_, 2.0 * r_max_ + D, D, {}, candidates);
+    create_bond_records(bodies_, candidates, walls_, opt_.bond, D, recs, mine);
+  }
+  nbr::sort_unique(recs);
+  std::vector<double> wall_mass(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
+  GlobalId orphan = -1, partner = -1;
+  PetscCheck(nbr::build_bond_lists(bodies_, wall_mass, recs, bonds_, orphan, partner), PETSC_COMM_SELF, PETSC_ERR_PLIB,
+             "bond creation: partner %lld of body %lld missing", (long long)partner, (long long)orphan);
+  bonds_created_ = true;
+  glue_ = g;
+  BondCensus all;
+  long long broken = 0;
+  PetscCall(count_bonds(all, broken));
+  if (g.direct)
+    PetscCall(PetscPrintf(comm_, "glue: critical size D = %.6g m given by -glue_critical_size\n", D));
+  else
+    PetscCall(PetscPrintf(comm_,
+                          "glue: %g kg/m^3 x bed %.6g m^3 (surface at z = %.6g m) = %.6g kg of glue over %.6g m^2 of stone "
+                          "(density %g kg/m^3): layer t_g = %.6g m, critical size D = %.6g m\n",
+                          opt_.glue.amount, g.bed_volume, g.bed_top, g.layer.mass, g.surface_area, opt_.glue.density,
+                          g.layer.thickness, D));
+  PetscCall(PetscPrintf(comm_,
+                        "bonds (%s model) at step %lld: BB-C %lld, BB-N %lld, BS-C %lld, BS-N %lld (%lld stored bonds, sum K_n %.6g N/m)\n",
+                        opt_.bond.model == phys::BondModel::Revised ? "revised" : "classic", step_, all.by_type[0], all.by_type[1],
+                        all.by_type[2], all.by_type[3], all.entries, all.stiffness));
+  // Bonds are stiff: the time step follows at once.
+  double dt_f1 = 0.0;
+  PetscCall(estimate_time_step(dt_f1));
+  if (auto_dt_) dt_next_ = opt_.time.safety * dt_f1;
+  else
+    PetscCheck(dt_ <= dt_f1 || opt_.time.force_dt, comm_, PETSC_ERR_USER_INPUT,
+               "Option -time_dt %g s exceeds the critical estimate %g s of the bonded bed (f = 1, spec T12); lower it or add "
+               "-time_force_dt",
+               dt_, dt_f1);
+  PetscCall(PetscInfo(nullptr, "time step after bonding: %g s (f=1 estimate %g s)\n", auto_dt_ ? dt_next_ : dt_, dt_f1));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::count_bonds(BondCensus& c, long long& broken) {
+  PetscFunctionBeginUser;
+  long long loc[6] = {0, 0, 0, 0, 0, bonds_broken_local_};
+  double k = 0.0;
+  auto visit = [&](const nbr::BondList& l, bool pairs) {
+    for (std::size_t j = 0; j < l.size(); ++j) {
+      if (pairs && (std::size_t)l.a[j] >= bodies_.n_owned) continue;
+      const phys::BondState& s = l.state[j];
+      if (s.broken()) continue;
+      ++loc[4];
+      k += s.Kn();
+      if (l.sub[j] == 0) ++loc[s.type];
+    }
+  };
+  visit(bonds_.pairs, true);
+  visit(bonds_.walls, false);
+  long long glob[6];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 6, MPI_LONG_LONG, MPI_SUM, comm_));
+  double kg = 0.0;
+  PetscCallMPI(MPI_Allreduce(&k, &kg, 1, MPI_DOUBLE, MPI_SUM, comm_));
+  for (int t = 0; t < 4; ++t) c.by_type[t] = glob[t];
+  c.entries = glob[4];
+  c.stiffness = kg;
+  broken = glob[5];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -671,6 +917,127 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   inc[2] += rel;
 }
 
+template <bool kTrack>
+void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
+  const phys::ContactLaw law = opt_.contact;
+  const phys::BondStrength strength = opt_.bond.strength;
+  const bool breakable = strength.breakable();
+  const std::size_t no = bodies_.n_owned;
+  const double dt = dt_;
+  const Vec3* x = bodies_.x.data();
+  const Vec3* v = bodies_.v.data();
+  const Vec3* w = bodies_.w.data();
+  const Quat* q = bodies_.q.data();
+  const double* r = bodies_.radius.data();
+  Vec3* f = bodies_.force.data();
+  Vec3* t = bodies_.torque.data();
+  double dash = 0.0, brk = 0.0;
+  long long broken = 0;
+  // The pair dashpot stays on while bonded (spec A14). While the spheres touch the pair loop applies
+  // it; otherwise the entry that carries it (the centre of a BS-N group) does, here. Its energy is
+  // booked as in the contact law (half with this step's velocity, half with the next one's).
+  auto dashpot = [&](phys::BondState& s, const Vec3& n, const Vec3& v_rel, double mc, bool touching, Vec3& force) {
+    const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
+    double booked = 0.0;
+    if (touching || s.broken() || !(s.flags & phys::kBondCarriesDashpot)) {
+      if (kTrack && (fd_old.x() != 0.0 || fd_old.y() != 0.0 || fd_old.z() != 0.0)) {
+        booked = -0.5 * dt * fd_old.dot(v_rel);
+        s.damp_force[0] = s.damp_force[1] = s.damp_force[2] = 0.0;
+        s.dashpot_energy += booked;
+      }
+      return booked;
+    }
+    double cn, cs;
+    if (law.dashpot == phys::DashpotForm::Ratio) {
+      cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
+      cs = 2.0 * law.beta_s * std::sqrt(mc * law.ks);
+    } else {
+      cn = mc * law.gamma_n;
+      cs = mc * law.gamma_s;
+    }
+    const double vn = v_rel.dot(n);
+    const Vec3 vt = v_rel - vn * n;
+    const Vec3 fd = -cn * vn * n - cs * vt;
+    force += fd;
+    if (kTrack) {
+      booked = 0.5 * dt * ((cn * vn * vn + cs * vt.squaredNorm()) - fd_old.dot(v_rel));
+      for (int d = 0; d < 3; ++d) s.damp_force[d] = fd[d];
+      s.dashpot_energy += booked;
+    }
+    return booked;
+  };
+  auto maybe_break = [&](phys::BondState& s, phys::BondLoad& load) {
+    if (!breakable || phys::bond_failure(s, strength) == phys::BondFailure::None) return 0.0;
+    load.force_on_b = load.moment_on_b = Vec3::Zero();
+    return phys::break_bond(s);
+  };
+
+  nbr::BondList& bp = bonds_.pairs;
+  for (std::size_t k = 0; k < bp.size(); ++k) {
+    phys::BondState& s = bp.state[k];
+    if (s.broken()) continue;
+    const int a = bp.a[k], b = bp.b[k];
+    const Vec3 d = x[b] - x[a];
+    const double reach = r[a] + r[b];
+    const double dist2 = d.squaredNorm();
+    const double dist = std::sqrt(dist2);
+    const Vec3 n = d * (1.0 / dist);
+    const Vec3 xc = x[a] + (r[a] + 0.5 * (dist - reach)) * n;
+    const Vec3 arm_a = xc - x[a], arm_b = xc - x[b];
+    const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
+    const Vec3 wbar_dt = (0.5 * dt * (w[a] + w[b]).dot(n)) * n;
+    phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (w[b] - w[a]) * dt, wbar_dt);
+    const double released = maybe_break(s, load);
+    const double booked = dashpot(s, n, v_rel, bp.meff[k], dist2 < reach * reach, load.force_on_b);
+    const Vec3& F = load.force_on_b;
+    f[b] += F;
+    f[a] -= F;
+    t[a] -= arm_a.cross(F) + load.moment_on_b;
+    t[b] += arm_b.cross(F) + load.moment_on_b;
+    if ((std::size_t)a < no) {
+      if (kTrack) {
+        dash += booked;
+        brk += released;
+      }
+      broken += s.broken();
+    }
+  }
+
+  nbr::BondList& bw = bonds_.walls;
+  for (std::size_t k = 0; k < bw.size(); ++k) {
+    phys::BondState& s = bw.state[k];
+    if (s.broken()) continue;
+    const int i = bw.a[k];
+    const Wall& wall = walls_[bw.b[k]];
+    const phys::ClosestFeature cf = wall.closest(x[i]);
+    const Vec3& n = cf.normal;
+    const Vec3 xc = x[i] + (r[i] + 0.5 * (cf.distance - r[i])) * n;
+    // A sub-bond's offset is fixed in the stone's frame and kept in the contact plane.
+    Vec3 off = q[i] * Vec3(s.offset_body[0], s.offset_body[1], s.offset_body[2]);
+    off -= off.dot(n) * n;
+    const Vec3 xk = xc + off;
+    const Vec3 arm_a = xk - x[i], arm_b = xk - wall.x;
+    const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
+    const Vec3 wbar_dt = (0.5 * dt * (w[i] + wall.w).dot(n)) * n;
+    phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (wall.w - w[i]) * dt, wbar_dt);
+    const double released = maybe_break(s, load);
+    const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
+    const Vec3& F = load.force_on_b;
+    f[i] -= F;
+    t[i] -= arm_a.cross(F) + load.moment_on_b;
+    wf[bw.b[k]].add(F);
+    wt[bw.b[k]].add(arm_b.cross(F) + load.moment_on_b);
+    if (kTrack) {
+      dash += booked;
+      brk += released;
+    }
+    broken += s.broken();
+  }
+  inc[1] += dash;
+  inc[3] += brk;
+  bonds_broken_local_ += broken;
+}
+
 PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
@@ -682,7 +1049,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     bodies_.torque[i] = Vec3::Zero();
   }
   const bool track = accumulate && opt_.energy.track;
-  double inc[3] = {0, 0, 0};
+  double inc[4] = {0, 0, 0, 0};  // slip, dashpot, release, bond break
   {
     ScopedEvent e(ev.contacts);
     // One dispatch per step: the spec's law and the benchmark law run branch-free kernels.
@@ -702,6 +1069,12 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   std::vector<FixedVec3>& wt = wall_torque_fixed_;
   wf.assign(walls_.size(), FixedVec3{});
   wt.assign(walls_.size(), FixedVec3{});
+  if (!bonds_.empty()) {
+    // No glue, no bond work: unbonded runs never enter this block.
+    ScopedEvent e(ev.bonds);
+    if (track) bond_forces<true>(inc, wf, wt);
+    else bond_forces<false>(inc, wf, wt);
+  }
   {
     ScopedEvent e(ev.walls);
     if (track) wall_forces<true>(inc, wf, wt);
@@ -735,6 +1108,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     acc_.slip += acc_mask_[2] * inc[0];
     acc_.dashpot += acc_mask_[3] * inc[1];
     acc_.release += acc_mask_[5] * inc[2];
+    acc_.bond_break += acc_mask_[6] * inc[3];
     // Second half of the trapezoidal work of applied wall loads and kinematic walls.
     if (rank_ == 0) {
       double body_work = 0.0, boundary = 0.0;
@@ -791,6 +1165,8 @@ PetscErrorCode Simulation::step() {
   // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
   pending_half_dt_ = 0.5 * dt_;
   ++step_;
+  if (!bonds_created_ && opt_.bond.create == io::BondCreate::Step && step_ >= opt_.bond.create_step && opt_.bonds_requested())
+    PetscCall(create_bonds());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -822,6 +1198,9 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
     const double overlap = bodies_.radius[i] - walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]).distance;
     loc[1] += phys::strain_energy(law, wall_pairs_.hist[k], overlap);
   }
+  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
+    if ((std::size_t)bonds_.pairs.a[k] < bodies_.n_owned) loc[2] += phys::bond_strain_energy(bonds_.pairs.state[k]);
+  for (const phys::BondState& b : bonds_.walls.state) loc[2] += phys::bond_strain_energy(b);
   double glob[3];
   PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
   s.kinetic = glob[0];
@@ -903,7 +1282,7 @@ Vec3 Simulation::wall_full_spin(const Wall& w) const {
 }
 
 double Simulation::bytes_per_body() {
-  const double b = (double)bodies_.bytes() + (double)pairs_.bytes() +
+  const double b = (double)bodies_.bytes() + (double)pairs_.bytes() + (double)bonds_.bytes() +
                    (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }
@@ -920,7 +1299,12 @@ PetscErrorCode Simulation::write_series_row() {
   PetscCall(count_contacts(np, nw, fmax));
   std::vector<double> row = {(double)step_, time_, dt_};
   for (double c : energy_columns(r)) row.push_back(c);
-  for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_}) row.push_back(c);
+  BondCensus census;
+  long long broken = 0;
+  PetscCall(count_bonds(census, broken));
+  const long long nbonds = census.by_type[0] + census.by_type[1] + census.by_type[2] + census.by_type[3];
+  for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_, (double)nbonds, (double)broken})
+    row.push_back(c);
   PetscCall(series_->append(row));
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
   // often progress lines or tests ask for a report), at least the stored energy at t0.
@@ -985,6 +1369,51 @@ PetscErrorCode Simulation::write_snapshot() {
       const double overlap = bodies_.radius[i] - f.distance;
       add(bodies_.gid[i], nbr::wall_key(wall_pairs_.wall[k]), bodies_.x[i] + (bodies_.radius[i] - 0.5 * overlap) * f.normal,
           f.normal, wall_pairs_.hist[k], overlap);
+    }
+  }
+  s.with_bonds = bonds_created_ && opt_.output.contacts;
+  if (s.with_bonds) {
+    // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
+    auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
+      s.bond_lo.push_back(lo);
+      s.bond_hi.push_back(hi);
+      s.bond_type.push_back(b.type);
+      s.bond_sub.push_back(sub);
+      s.bond_face.push_back(face);
+      for (int d = 0; d < 3; ++d) {
+        s.bond_point.push_back(point[d]);
+        s.bond_normal.push_back(b.normal_old[d]);
+        s.bond_fs.push_back(b.fs[d]);
+        s.bond_mb.push_back(b.mb[d]);
+      }
+      s.bond_area.push_back(b.area);
+      s.bond_radius.push_back(b.radius);
+      s.bond_kn.push_back(b.kn);
+      s.bond_ks.push_back(b.ks);
+      s.bond_fn.push_back(b.fn);
+      s.bond_mt.push_back(b.mt);
+      s.bond_strain.push_back(phys::bond_strain_energy(b));
+      s.bond_dashpot.push_back(b.dashpot_energy);
+    };
+    for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
+      const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
+      const phys::BondState& st = bonds_.pairs.state[k];
+      if ((std::size_t)a >= n || st.broken()) continue;
+      const Vec3 d = bodies_.x[b] - bodies_.x[a];
+      const double dist = d.norm();
+      const Vec3 nrm = d / dist;
+      const Vec3 xc = bodies_.x[a] + (bodies_.radius[a] + 0.5 * (dist - bodies_.radius[a] - bodies_.radius[b])) * nrm;
+      add_bond(bodies_.gid[a], bodies_.gid[b], 0, bonds_.pairs.sub[k], xc, st);
+    }
+    for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
+      const int i = bonds_.walls.a[k];
+      const phys::BondState& st = bonds_.walls.state[k];
+      if (st.broken()) continue;
+      const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(bodies_.x[i]);
+      Vec3 off = bodies_.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
+      off -= off.dot(f.normal) * f.normal;
+      const Vec3 xk = bodies_.x[i] + (bodies_.radius[i] + 0.5 * (f.distance - bodies_.radius[i])) * f.normal + off;
+      add_bond(bodies_.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
     }
   }
   PetscCall(reduce_wall_forces());
@@ -1116,7 +1545,30 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
     blo.push_back(block_of(i));
     bhi.push_back(block_of(i));
   }
-  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, walls_, opt_.checkpoint.debug_stall));
+  // Each bond once: sphere-sphere bonds by the owner of their lower-id end, wall bonds by the body's.
+  io::BondRows bond_rows;
+  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
+    const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
+    if ((std::size_t)a >= bodies_.n_owned || bonds_.pairs.state[k].broken()) continue;
+    bond_rows.recs.push_back({nbr::bond_key(bodies_.gid[a], bodies_.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.state[k]});
+    bond_rows.block_lo.push_back(block_of(a));
+    bond_rows.block_hi.push_back(block_of(b));
+  }
+  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
+    if (bonds_.walls.state[k].broken()) continue;
+    const int i = bonds_.walls.a[k];
+    bond_rows.recs.push_back({nbr::wall_bond_key(bodies_.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
+                              bonds_.walls.state[k]});
+    bond_rows.block_lo.push_back(block_of(i));
+    bond_rows.block_hi.push_back(block_of(i));
+  }
+  sc.halo_width = halo_width_;
+  sc.bonds_created = bonds_created_ ? 1 : 0;
+  sc.critical_size = glue_.layer.critical;
+  long long broken_all = 0;
+  PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  sc.bonds_broken = broken_all;
+  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, opt_.checkpoint.debug_stall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -44,12 +44,50 @@ phys::ContactHistory row_to_hist(const double* r) {
   return h;
 }
 
+// A bond state as one row of doubles (type and flags are small integers: exact as doubles).
+constexpr int kBondCols = 27;
+void bond_to_row(const phys::BondState& b, double* r) {
+  r[0] = b.type; r[1] = b.flags; r[2] = b.area; r[3] = b.radius; r[4] = b.kn; r[5] = b.ks; r[6] = b.inertia;
+  r[7] = b.polar; r[8] = b.gap0; r[9] = b.fn; r[10] = b.mt; r[11] = b.dashpot_energy;
+  for (int k = 0; k < 3; ++k) {
+    r[12 + k] = b.offset_body[k]; r[15 + k] = b.fs[k]; r[18 + k] = b.mb[k]; r[21 + k] = b.normal_old[k]; r[24 + k] = b.damp_force[k];
+  }
+}
+phys::BondState row_to_bond(const double* r) {
+  phys::BondState b{};
+  b.type = (std::int32_t)r[0]; b.flags = (std::uint32_t)r[1]; b.area = r[2]; b.radius = r[3]; b.kn = r[4]; b.ks = r[5];
+  b.inertia = r[6]; b.polar = r[7]; b.gap0 = r[8]; b.fn = r[9]; b.mt = r[10]; b.dashpot_energy = r[11];
+  for (int k = 0; k < 3; ++k) {
+    b.offset_body[k] = r[12 + k]; b.fs[k] = r[15 + k]; b.mb[k] = r[18 + k]; b.normal_old[k] = r[21 + k]; b.damp_force[k] = r[24 + k];
+  }
+  return b;
+}
+
+void key_to_row(const nbr::ContactKey& key, std::int64_t& lo, std::int64_t& hi, std::int32_t* parts) {
+  lo = key.lo;
+  hi = key.hi;
+  parts[0] = key.part_lo;
+  parts[1] = key.part_hi;
+  parts[2] = (std::int32_t)key.kind;
+  parts[3] = key.sub;
+}
+nbr::ContactKey row_to_key(std::int64_t lo, std::int64_t hi, const std::int32_t* parts) {
+  nbr::ContactKey key;
+  key.lo = lo;
+  key.hi = hi;
+  key.part_lo = parts[0];
+  key.part_hi = parts[1];
+  key.kind = (nbr::ContactKind)parts[2];
+  key.sub = (std::uint16_t)parts[3];
+  return key;
+}
+
 }  // namespace
 
 PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
                                      BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
                                      const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
-                                     const std::vector<Wall>& walls, double debug_stall) {
+                                     const BondRows& bonds, const std::vector<Wall>& walls, double debug_stall) {
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -71,6 +109,10 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_attr_write_array(file, "grid_lo", sc.grid_lo.data(), 3));
   PetscCall(h5_attr_write_array(file, "grid_hi", sc.grid_hi.data(), 3));
   PetscCall(h5_attr_write_array(file, "grid_n", sc.grid_n.data(), 3));
+  PetscCall(h5_attr_write(file, "halo_width", sc.halo_width));
+  PetscCall(h5_attr_write(file, "bonds_created", sc.bonds_created));
+  PetscCall(h5_attr_write(file, "critical_size", sc.critical_size));
+  PetscCall(h5_attr_write(file, "bonds_broken", sc.bonds_broken));
 
   PetscCall(h5_group(file, "bodies"));
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
@@ -98,13 +140,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   std::vector<std::int32_t> parts(nr * 4);  // part_lo, part_hi, kind, sub
   std::vector<double> hist(nr * kHistCols);
   for (std::size_t k = 0; k < nr; ++k) {
-    const nbr::ContactKey& key = recs[k].key;
-    lo[k] = key.lo;
-    hi[k] = key.hi;
-    parts[4 * k] = key.part_lo;
-    parts[4 * k + 1] = key.part_hi;
-    parts[4 * k + 2] = (std::int32_t)key.kind;
-    parts[4 * k + 3] = key.sub;
+    key_to_row(recs[k].key, lo[k], hi[k], &parts[4 * k]);
     hist_to_row(recs[k].h, &hist[k * kHistCols]);
   }
   PetscCall(h5_write_rows(comm, g, "lo", lo.data(), nr, 1));
@@ -113,6 +149,26 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_write_rows(comm, g, "block_lo", block_lo.data(), nr, 1));
   PetscCall(h5_write_rows(comm, g, "block_hi", block_hi.data(), nr, 1));
   PetscCall(h5_write_rows(comm, g, "history", hist.data(), nr, kHistCols));
+  H5Gclose(g);
+
+  PetscCall(h5_group(file, "bonds"));
+  g = H5Gopen2(file, "bonds", H5P_DEFAULT);
+  {
+    const std::size_t nbd = bonds.recs.size();
+    std::vector<std::int64_t> blo(nbd), bhi(nbd);
+    std::vector<std::int32_t> bparts(nbd * 4);
+    std::vector<double> state(nbd * kBondCols);
+    for (std::size_t k = 0; k < nbd; ++k) {
+      key_to_row(bonds.recs[k].key, blo[k], bhi[k], &bparts[4 * k]);
+      bond_to_row(bonds.recs[k].s, &state[k * kBondCols]);
+    }
+    PetscCall(h5_write_rows(comm, g, "lo", blo.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "hi", bhi.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "parts_kind_sub", bparts.data(), nbd, 4));
+    PetscCall(h5_write_rows(comm, g, "block_lo", bonds.block_lo.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "block_hi", bonds.block_hi.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "state", state.data(), nbd, kBondCols));
+  }
   H5Gclose(g);
 
   PetscCall(h5_group(file, "walls"));
@@ -144,7 +200,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
 
 PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
                                     std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
-                                    std::vector<std::int64_t>& block_hi, std::vector<Wall>& walls) {
+                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls) {
   PetscFunctionBeginUser;
   int rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -170,6 +226,10 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_attr_read_array(file, "grid_lo", sc.grid_lo.data(), 3));
   PetscCall(h5_attr_read_array(file, "grid_hi", sc.grid_hi.data(), 3));
   PetscCall(h5_attr_read_array(file, "grid_n", sc.grid_n.data(), 3));
+  PetscCall(h5_attr_read(file, "halo_width", sc.halo_width));
+  PetscCall(h5_attr_read(file, "bonds_created", sc.bonds_created));
+  PetscCall(h5_attr_read(file, "critical_size", sc.critical_size));
+  PetscCall(h5_attr_read(file, "bonds_broken", sc.bonds_broken));
 
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
   std::size_t n = 0;
@@ -211,15 +271,26 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_read_rows(comm, g, "block_hi", rf, rc, 1, block_hi));
   PetscCall(h5_read_rows(comm, g, "history", rf, rc, kHistCols, hist));
   recs.resize(rc);
-  for (std::size_t k = 0; k < rc; ++k) {
-    nbr::ContactKey key;
-    key.lo = lo[k];
-    key.hi = hi[k];
-    key.part_lo = parts[4 * k];
-    key.part_hi = parts[4 * k + 1];
-    key.kind = (nbr::ContactKind)parts[4 * k + 2];
-    key.sub = (std::uint16_t)parts[4 * k + 3];
-    recs[k] = {key, row_to_hist(&hist[k * kHistCols])};
+  for (std::size_t k = 0; k < rc; ++k) recs[k] = {row_to_key(lo[k], hi[k], &parts[4 * k]), row_to_hist(&hist[k * kHistCols])};
+  H5Gclose(g);
+
+  g = H5Gopen2(file, "bonds", H5P_DEFAULT);
+  {
+    std::size_t nbd = 0;
+    PetscCall(h5_rows(g, "lo", nbd));
+    const std::size_t bf = nbd * rank / size, bc = nbd * (rank + 1) / size - bf;
+    std::vector<std::int64_t> blo, bhi;
+    std::vector<std::int32_t> bparts;
+    std::vector<double> state;
+    PetscCall(h5_read_rows(comm, g, "lo", bf, bc, 1, blo));
+    PetscCall(h5_read_rows(comm, g, "hi", bf, bc, 1, bhi));
+    PetscCall(h5_read_rows(comm, g, "parts_kind_sub", bf, bc, 4, bparts));
+    PetscCall(h5_read_rows(comm, g, "block_lo", bf, bc, 1, bonds.block_lo));
+    PetscCall(h5_read_rows(comm, g, "block_hi", bf, bc, 1, bonds.block_hi));
+    PetscCall(h5_read_rows(comm, g, "state", bf, bc, kBondCols, state));
+    bonds.recs.resize(bc);
+    for (std::size_t k = 0; k < bc; ++k)
+      bonds.recs[k] = {row_to_key(blo[k], bhi[k], &bparts[4 * k]), row_to_bond(&state[k * kBondCols])};
   }
   H5Gclose(g);
 

@@ -198,6 +198,68 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(s.size.minCoeff() > 0, comm, "Option -sleeper_size must be > 0 on every axis");
   DEM_CHECK_COLLECTIVE(std::strspn(s.free.c_str(), "xyzXYZ") == s.free.size(), comm,
                        "Option -sleeper_free: '%s' has characters other than xyzXYZ", s.free.c_str());
+
+  auto& b = o.bond;
+  PetscOptionsBegin(comm, nullptr, "Glue bonds (parallel bond models)", nullptr);
+  PetscCall(enum_option(PetscOptionsObject, "-bond_model", "Bond model", {"none", "revised", "classic"}, b.model));
+  PetscCall(enum_option(PetscOptionsObject, "-bond_create", "When bonds form", {"start", "step", "never"}, b.create));
+  PetscCall(PetscOptionsInt("-bond_create_step", "Step at which bonds form (-bond_create step)", nullptr, b.create_step, &b.create_step, nullptr));
+  PetscCall(real_option(PetscOptionsObject, "-bond_modulus", "Bond modulus E* [Pa]", b.modulus));
+  PetscCall(real_option(PetscOptionsObject, "-bond_stiffness_ratio", "Normal-to-shear bond stiffness ratio eta", b.stiffness_ratio));
+  PetscCall(PetscOptionsBool("-bond_refine_bsn", "Seven sub-bonds for ballast-sleeper noncontact bonds", nullptr, b.refine_bsn, &b.refine_bsn, nullptr));
+  PetscCall(enum_option(PetscOptionsObject, "-bond_radius_source", "Radii in the bond geometry", {"particle", "pebble"}, b.radius_source));
+  PetscCall(enum_option(PetscOptionsObject, "-bond_section", "Bond cross-section", {"disk", "annulus"}, b.section));
+  PetscCall(real_option(PetscOptionsObject, "-bond_classic_radius_factor", "Classic model: radius multiplier lambda_bar", b.classic_radius_factor));
+  PetscCall(real_option(PetscOptionsObject, "-bond_classic_modulus", "Classic model: bond modulus Ebar [Pa], 0 = -bond_modulus", b.classic_modulus));
+  PetscCall(real_option(PetscOptionsObject, "-bond_classic_stiffness_ratio", "Classic model: kappa_bar, 0 = -bond_stiffness_ratio", b.classic_stiffness_ratio));
+  {
+    // Strengths default to infinity (unbreakable, spec A19); PETSc reads "inf" as well.
+    PetscReal v = b.strength.tensile;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsReal("-bond_tensile_strength", "Tensile strength [Pa] (default: unbreakable)", nullptr, v, &v, &set));
+    if (set) b.strength.tensile = v;
+    v = b.strength.cohesion;
+    PetscCall(PetscOptionsReal("-bond_cohesion", "Shear strength (cohesion) [Pa] (default: unbreakable)", nullptr, v, &v, &set));
+    if (set) b.strength.cohesion = v;
+    double deg = b.strength.friction_angle * 180.0 / M_PI;
+    PetscCall(real_option(PetscOptionsObject, "-bond_friction_angle", "Friction angle of the bond shear strength [deg]", deg));
+    b.strength.friction_angle = deg * M_PI / 180.0;
+  }
+  PetscCall(real_option(PetscOptionsObject, "-bond_moment_factor", "Moment contribution factor beta_bar", b.strength.moment_factor));
+  PetscOptionsEnd();
+  if (b.classic_modulus == 0.0) b.classic_modulus = b.modulus;
+  if (b.classic_stiffness_ratio == 0.0) b.classic_stiffness_ratio = b.stiffness_ratio;
+  DEM_CHECK_COLLECTIVE(b.modulus > 0, comm, "Option -bond_modulus must be > 0, got %g", b.modulus);
+  DEM_CHECK_COLLECTIVE(b.stiffness_ratio > 0, comm, "Option -bond_stiffness_ratio must be > 0, got %g", b.stiffness_ratio);
+  DEM_CHECK_COLLECTIVE(b.classic_modulus > 0, comm, "Option -bond_classic_modulus must be > 0, got %g", b.classic_modulus);
+  DEM_CHECK_COLLECTIVE(b.classic_stiffness_ratio > 0, comm, "Option -bond_classic_stiffness_ratio must be > 0, got %g", b.classic_stiffness_ratio);
+  DEM_CHECK_COLLECTIVE(b.classic_radius_factor > 0, comm, "Option -bond_classic_radius_factor must be > 0, got %g", b.classic_radius_factor);
+  DEM_CHECK_COLLECTIVE(b.create_step >= 0, comm, "Option -bond_create_step must be >= 0, got %d", (int)b.create_step);
+  DEM_CHECK_COLLECTIVE(!(b.strength.tensile <= 0) && !(b.strength.cohesion <= 0), comm,
+                       "Options -bond_tensile_strength %g / -bond_cohesion %g must be > 0", b.strength.tensile, b.strength.cohesion);
+  DEM_CHECK_COLLECTIVE(b.strength.friction_angle >= 0 && b.strength.friction_angle < 0.5 * M_PI, comm,
+                       "Option -bond_friction_angle must be in [0, 90) degrees, got %g", b.strength.friction_angle * 180.0 / M_PI);
+  DEM_CHECK_COLLECTIVE(b.strength.moment_factor >= 0 && b.strength.moment_factor <= 1, comm,
+                       "Option -bond_moment_factor must be in [0, 1], got %g", b.strength.moment_factor);
+
+  auto& gl = o.glue;
+  PetscOptionsBegin(comm, nullptr, "Glue layer", nullptr);
+  PetscCall(real_option(PetscOptionsObject, "-glue_amount", "Glue per m^3 of ballast bed [kg/m^3]", gl.amount));
+  PetscCall(real_option(PetscOptionsObject, "-glue_density", "Density of the cured glue [kg/m^3]", gl.density));
+  PetscCall(real_option(PetscOptionsObject, "-glue_bed_volume", "Bed volume [m^3], 0 = from the box and the bed top", gl.bed_volume));
+  PetscCall(real_option(PetscOptionsObject, "-glue_bed_top", "Height of the bed surface [m], 0 = top of the highest sphere", gl.bed_top));
+  PetscCall(real_option(PetscOptionsObject, "-glue_critical_size", "Critical bonding size D [m] (overrides the glue layer)", gl.critical_size));
+  PetscCall(real_option(PetscOptionsObject, "-glue_max_relative_size", "Largest accepted D / smallest radius", gl.max_relative_size));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(gl.amount >= 0, comm, "Option -glue_amount must be >= 0 kg/m^3, got %g", gl.amount);
+  DEM_CHECK_COLLECTIVE(gl.density > 0, comm, "Option -glue_density must be > 0, got %g", gl.density);
+  DEM_CHECK_COLLECTIVE(gl.bed_volume >= 0, comm, "Option -glue_bed_volume must be >= 0, got %g", gl.bed_volume);
+  DEM_CHECK_COLLECTIVE(gl.critical_size >= 0, comm, "Option -glue_critical_size must be >= 0, got %g", gl.critical_size);
+  DEM_CHECK_COLLECTIVE(gl.max_relative_size > 0 && gl.max_relative_size <= 1, comm,
+                       "Option -glue_max_relative_size must be in (0, 1], got %g", gl.max_relative_size);
+  DEM_CHECK_COLLECTIVE(b.model != dem::phys::BondModel::None || (gl.amount == 0.0 && gl.critical_size == 0.0), comm,
+                       "Option -glue_amount %g / -glue_critical_size %g given with -bond_model none: choose revised or classic",
+                       gl.amount, gl.critical_size);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -119,6 +119,29 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.contact_dashpot.data(), nc, 1));
     H5Gclose(g);
   }
+  if (s.with_bonds) {
+    PetscCall(h5_group(file, "bonds"));
+    g = H5Gopen2(file, "bonds", H5P_DEFAULT);
+    const std::size_t nbd = s.bond_lo.size();
+    PetscCall(h5_write_rows(comm, g, "lo", s.bond_lo.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "hi", s.bond_hi.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "type", s.bond_type.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "sub", s.bond_sub.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "face", s.bond_face.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "point", s.bond_point.data(), nbd, 3));
+    PetscCall(h5_write_rows(comm, g, "normal", s.bond_normal.data(), nbd, 3));
+    PetscCall(h5_write_rows(comm, g, "area", s.bond_area.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "radius", s.bond_radius.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "normal_stiffness", s.bond_kn.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "shear_stiffness", s.bond_ks.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "normal_force", s.bond_fn.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "shear_force", s.bond_fs.data(), nbd, 3));
+    PetscCall(h5_write_rows(comm, g, "twisting_moment", s.bond_mt.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "bending_moment", s.bond_mb.data(), nbd, 3));
+    PetscCall(h5_write_rows(comm, g, "strain_energy", s.bond_strain.data(), nbd, 1));
+    PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.bond_dashpot.data(), nbd, 1));
+    H5Gclose(g);
+  }
   {
     int rank;
     MPI_Comm_rank(comm, &rank);

@@ -4,15 +4,18 @@
  * (docs/ARCHITECTURE.md):
  *   1. kick (half) + drift of owned bodies and dynamic walls
  *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists; else halo forward
- *   3. forces: gravity, pairs in canonical order, walls, local damping; exact wall-force reduction
+ *   3. forces: gravity, pairs in canonical order, bonds in canonical order, walls, local damping;
+ *      exact wall-force reduction
  *   4. the second half kick is left pending (merged into the next step's first: leapfrog form)
  *   5. series / snapshots / checkpoint / progress
  * It is the only class that calls every layer.
  */
+#include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/io/options.hpp"
+#include "dem/neighbor/bond_list.hpp"
 #include "dem/neighbor/pair_list.hpp"
 #include "dem/parallel/decomposition.hpp"
 #include "dem/parallel/halo.hpp"
@@ -46,12 +49,22 @@ class Simulation {
   PetscErrorCode write_text_dump(const std::string& path);
   /// Write a snapshot file (bodies and per-contact fields). Collective.
   PetscErrorCode write_snapshot();
+  /// Glue the bed now (spec §4.2, §6): compute D, bond every pair and sphere-face pair with gap
+  /// < D, log the glue layer and the bond counts, re-estimate the time step. Once per run. Collective.
+  PetscErrorCode create_bonds();
 
   // Read access for tests and output.
   const BodyStore& bodies() const { return bodies_; }
   const std::vector<Wall>& walls() const { return walls_; }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
+  const nbr::BondLists& bonds() const { return bonds_; }
+  bool bonds_created() const { return bonds_created_; }
+  /// Critical bonding size D of the glue, 0 before bonds are created [m].
+  double critical_size() const { return glue_.layer.critical; }
+  const GlueReport& glue() const { return glue_; }
+  /// Global bond census (each bond once). Collective.
+  PetscErrorCode count_bonds(BondCensus& c, long long& broken);
   const par::BlockGrid& grid() const { return grid_; }
   const std::vector<int>& block_owner() const { return block_owner_; }
   const io::RunOptions& options() const { return opt_; }
@@ -85,13 +98,19 @@ class Simulation {
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
   PetscErrorCode rebuild(bool reset_reference);
-  PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records);
+  PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records);
   /// Repartition if the imbalance exceeds the threshold (checked every -domain_check_every
-  /// rebuilds, or now with check_now; always with force). Migrates bodies and `records`.
-  PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, bool force, bool check_now);
+  /// rebuilds, or now with check_now; always with force). Migrates bodies and the records.
+  PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
+                                   bool force, bool check_now);
+  /// D from the glue layer (spec §6) or -glue_critical_size, with its inputs. Collective.
+  PetscErrorCode glue_layer(GlueReport& g);
+  /// The glue layer for a bed of total surface `area` whose surface is at height `top`.
+  void glue_from(double area, double top, GlueReport& g) const;
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
+  template <bool kTrack> void bond_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
@@ -111,6 +130,10 @@ class Simulation {
   par::HaloPlan halo_;
   nbr::PairList pairs_;
   nbr::WallPairList wall_pairs_;
+  nbr::BondLists bonds_;                            ///< empty unless the glue bonded the bed
+  bool bonds_created_ = false;
+  long long bonds_broken_local_ = 0;                ///< bonds broken on this rank (each once)
+  GlueReport glue_;
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;
@@ -127,6 +150,7 @@ class Simulation {
   double dt_next_ = 0.0;                            ///< time step from the next step on
   double pending_half_dt_ = 0.0;                    ///< velocities lack this much of a kick by the last forces
   std::vector<nbr::HistoryRecord> restart_records_; ///< history to seed a rebuild(false)
+  std::vector<nbr::BondRecord> restart_bond_records_; ///< bonds to seed a rebuild(false)
   long long moved_total_local_ = 0;
   std::vector<Vec3> wall_dx_;                       ///< wall displacement of the current step
   std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums

@@ -9,6 +9,7 @@
  */
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
+#include "dem/neighbor/bond_list.hpp"
 #include "dem/neighbor/pair_list.hpp"
 
 #include <petscsys.h>
@@ -20,7 +21,7 @@
 
 namespace dem::io {
 
-constexpr std::int64_t kCheckpointVersion = 2;  ///< 2: contact keys carry parts, kind, sub
+constexpr std::int64_t kCheckpointVersion = 3;  ///< 2: contact keys carry parts, kind, sub; 3: bonds, halo width
 
 struct CheckpointScalars {
   std::int64_t step = 0;
@@ -32,6 +33,16 @@ struct CheckpointScalars {
   double work_scale = 0.0;
   std::array<double, 3> grid_lo{}, grid_hi{};
   std::array<double, 3> grid_n{};
+  double halo_width = 0.0;          ///< block grid and order-key scale of the run
+  std::int64_t bonds_created = 0;   ///< the glue has bonded the bed (never again in this run)
+  double critical_size = 0.0;       ///< D of the glue [m]
+  std::int64_t bonds_broken = 0;    ///< bonds broken so far
+};
+
+/// Bonds of one rank for a checkpoint: each bond once over all ranks, with the blocks of its ends.
+struct BondRows {
+  std::vector<nbr::BondRecord> recs;
+  std::vector<std::int64_t> block_lo, block_hi;
 };
 
 /// Collective. `bodies` rows [0, n_owned) are written; `recs` are this rank's records (each
@@ -39,12 +50,12 @@ struct CheckpointScalars {
 PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
                                      BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
                                      const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
-                                     const std::vector<Wall>& walls, double debug_stall);
+                                     const BondRows& bonds, const std::vector<Wall>& walls, double debug_stall);
 
 /// Collective. Each rank receives a contiguous slice of bodies (as owned, unsorted) and records;
 /// wall states are restored into `walls` (which must be built from the same options).
 PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
                                     std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
-                                    std::vector<std::int64_t>& block_hi, std::vector<Wall>& walls);
+                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls);
 
 }  // namespace dem::io

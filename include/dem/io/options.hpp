@@ -8,6 +8,8 @@
  */
 #include "dem/core/types.hpp"
 #include "dem/parallel/decomposition.hpp"
+#include "dem/physics/bond_geometry.hpp"
+#include "dem/physics/bond_law.hpp"
 #include "dem/physics/contact_law.hpp"
 
 #include <petscsys.h>
@@ -98,6 +100,39 @@ struct SleeperOptions {
   PetscBool bondable = PETSC_TRUE;        ///< -sleeper_bondable: its faces accept glue bonds
 };
 
+/// When the glue turns near-contacts into bonds (spec A13: after preparation, at rest).
+enum class BondCreate : int {
+  Start = 0,  ///< at the start of this run (fresh, or a restart from a prepared bed)
+  Step = 1,   ///< when the run reaches -bond_create_step
+  Never = 2,  ///< only when the driver calls Simulation::create_bonds() (the load-case protocol)
+};
+/// Which radii enter the bond geometry (spec A11).
+enum class BondRadiusSource : int { Particle = 0, Pebble = 1 };
+
+struct BondOptions {
+  dem::phys::BondModel model = dem::phys::BondModel::None;  ///< -bond_model none|revised|classic
+  BondCreate create = BondCreate::Start;           ///< -bond_create start|step|never
+  PetscInt create_step = 0;                        ///< -bond_create_step
+  double modulus = 39e6;                           ///< -bond_modulus: E* [Pa] (Table 2: 19 / 39 MPa)
+  double stiffness_ratio = 1.5;                    ///< -bond_stiffness_ratio: eta = kbar_n / kbar_s
+  PetscBool refine_bsn = PETSC_TRUE;               ///< -bond_refine_bsn: 7 sub-bonds for BS-N (spec §4.3)
+  BondRadiusSource radius_source = BondRadiusSource::Particle;  ///< -bond_radius_source particle|pebble
+  dem::phys::BondSection section = dem::phys::BondSection::Disk; ///< -bond_section disk|annulus
+  double classic_radius_factor = 1.0;              ///< -bond_classic_radius_factor: lambda_bar
+  double classic_modulus = 0.0;                    ///< -bond_classic_modulus: Ebar [Pa], 0 = -bond_modulus
+  double classic_stiffness_ratio = 0.0;            ///< -bond_classic_stiffness_ratio: kappa_bar, 0 = eta
+  dem::phys::BondStrength strength;                ///< -bond_tensile_strength, -bond_cohesion, ... (inf: unbreakable)
+};
+
+struct GlueOptions {
+  double amount = 0.0;          ///< -glue_amount: kg of glue per m^3 of bed (spec §6)
+  double density = 1100.0;      ///< -glue_density [kg/m^3]
+  double bed_volume = 0.0;      ///< -glue_bed_volume [m^3]; 0 = box footprint x bed height - sleeper
+  double bed_top = 0.0;         ///< -glue_bed_top: height of the bed surface [m]; 0 = top of the highest sphere
+  double critical_size = 0.0;   ///< -glue_critical_size: D [m] given directly (overrides the glue layer)
+  double max_relative_size = 0.25;  ///< -glue_max_relative_size: largest accepted D / R_min
+};
+
 struct RunOptions {
   InputOptions input;
   BoxOptions box;
@@ -109,6 +144,12 @@ struct RunOptions {
   OutputOptions output;
   CheckpointOptions checkpoint;
   SleeperOptions sleeper;
+  BondOptions bond;
+  GlueOptions glue;
+  /// Bonds will be created in this run (a model is chosen and there is glue).
+  bool bonds_requested() const {
+    return bond.model != dem::phys::BondModel::None && (glue.amount > 0.0 || glue.critical_size > 0.0);
+  }
 };
 
 /// Read every module's options (collective). Checks values and names the option in errors.

@@ -22,8 +22,8 @@
 
 namespace dem::nbr {
 
-/// What a contact record joins. Bonds (the glue) will add their four types here.
-enum class ContactKind : std::uint16_t { SphereSphere = 0, SphereWall = 1 };
+/// What a contact record joins: a linear contact or a glue bond, sphere-sphere or sphere-wall.
+enum class ContactKind : std::uint16_t { SphereSphere = 0, SphereWall = 1, BondSphereSphere = 2, BondSphereWall = 3 };
 
 /// Identity of a contact, independent of ranks and of list positions: the two ends as
 /// (body id, part) with part = sphere index in the body (0 for a one-sphere body) or, for a wall

@@ -1,0 +1,45 @@
+#pragma once
+/*
+ * Bond creation (physics spec §4.2, §6, A11-A13): which sphere pairs and sphere-face pairs the glue
+ * bonds, and with which geometry. Called once per run at the chosen moment (-bond_create), on the
+ * current positions, after a neighbour rebuild so that every partner within the critical size D is
+ * present (owned or ghost). Each rank creates the bonds that have an owned end; a boundary bond is
+ * created identically on both ranks (same bits in, same bits out).
+ */
+#include "dem/app/walls.hpp"
+#include "dem/core/body_store.hpp"
+#include "dem/io/options.hpp"
+#include "dem/neighbor/bond_list.hpp"
+
+#include <array>
+#include <vector>
+
+namespace dem {
+
+/// How many bonds of each type a rank created (each bond once: pairs by their lower-id end's owner).
+struct BondCensus {
+  std::array<long long, 4> by_type{};  ///< BB-C, BB-N, BS-C, BS-N (a BS-N group counts once)
+  long long entries = 0;               ///< stored (sub-)bonds, a BS-N group counts 7 when refined
+  double stiffness = 0.0;              ///< sum of K_n [N/m] (diagnostic)
+};
+
+/// Glue-layer inputs and result (spec §6), global values.
+struct GlueReport {
+  double bed_volume = 0.0;    ///< V_bed [m^3]
+  double surface_area = 0.0;  ///< sum of the true particle surface areas [m^2]
+  double bed_top = 0.0;       ///< height of the bed surface [m]
+  phys::GlueLayer layer{};    ///< mass, t_g, D
+  bool direct = false;        ///< D given by -glue_critical_size
+};
+
+/// Radius of body i as the bond geometry sees it (spec A11): the particle's volume-equivalent
+/// radius or the pebble's radius. Every body is one sphere in this version, so both are the
+/// sphere radius; the switch is honoured where clumps make them differ.
+inline double bond_radius(const BodyStore& bodies, std::size_t i, io::BondRadiusSource) { return bodies.radius[i]; }
+
+/// Bond records for the candidate pairs (sphere pairs with an owned end, any distance; only
+/// those with gap < D bond) and for owned spheres near bondable wall faces. Appends to `out`.
+void create_bond_records(const BodyStore& bodies, const nbr::PairList& candidates, const std::vector<Wall>& walls,
+                         const io::BondOptions& opt, double D, std::vector<nbr::BondRecord>& out, BondCensus& census);
+
+}  // namespace dem

@@ -1,0 +1,82 @@
+#pragma once
+/*
+ * Glue bonds as the time loop sees them: two lists (sphere-sphere, sphere-wall) of local indices
+ * and bond states, built at every neighbour rebuild from BondRecords keyed by global ids.
+ *
+ * Unlike contacts, a bond does not come and go with distance: it lives until it breaks. A rank
+ * lists every bond with an owned end (a boundary bond is listed, and evaluated identically, on
+ * both ranks, like a boundary pair), so every body sums its bond contributions in canonical
+ * partner-key order whatever the rank count. A record whose owned end finds no partner in the
+ * halo is an error (the partner has moved further than the halo width).
+ * A BS-N bond is seven entries with the same ends and sub = 0..6 (spec §4.3).
+ */
+#include "dem/core/body_store.hpp"
+#include "dem/neighbor/pair_list.hpp"
+#include "dem/physics/bond_law.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace dem::nbr {
+
+/// A bond in transit (migration, rebuild, checkpoint).
+struct BondRecord {
+  ContactKey key;
+  phys::BondState s;
+};
+inline bool operator<(const BondRecord& a, const BondRecord& b) { return a.key < b.key; }
+
+inline ContactKey bond_key(GlobalId lo, GlobalId hi, int sub) {
+  ContactKey k;
+  k.lo = lo;
+  k.hi = hi;
+  k.kind = ContactKind::BondSphereSphere;
+  k.sub = (std::uint16_t)sub;
+  return k;
+}
+inline ContactKey wall_bond_key(GlobalId body, int wall, int face, int sub) {
+  ContactKey k;
+  k.lo = body;
+  k.hi = wall_key(wall);
+  k.part_hi = face;
+  k.kind = ContactKind::BondSphereWall;
+  k.sub = (std::uint16_t)sub;
+  return k;
+}
+
+struct BondList {
+  std::vector<std::int32_t> a;     ///< local index of end A (the lower global id; the sphere of a wall bond)
+  std::vector<std::int32_t> b;     ///< local index of end B, or the wall index of a wall bond
+  std::vector<std::int32_t> face;  ///< wall face of a wall bond (0 for sphere-sphere)
+  std::vector<std::uint16_t> sub;  ///< sub-bond number
+  std::vector<double> meff;        ///< effective mass of the pair (its dashpot)
+  std::vector<phys::BondState> state;
+  std::size_t size() const { return a.size(); }
+  std::size_t bytes() const {
+    return a.capacity() * 12 + sub.capacity() * 2 + meff.capacity() * 8 + state.capacity() * sizeof(phys::BondState);
+  }
+  void clear() {
+    a.clear(); b.clear(); face.clear(); sub.clear(); meff.clear(); state.clear();
+  }
+};
+
+struct BondLists {
+  BondList pairs;  ///< sphere-sphere
+  BondList walls;  ///< sphere-wall (sleeper faces)
+  bool empty() const { return pairs.size() == 0 && walls.size() == 0; }
+  std::size_t bytes() const { return pairs.bytes() + walls.bytes(); }
+};
+
+/// Records of every listed, unbroken bond (copies from two ranks are identical).
+void collect_bond_records(const BodyStore& bodies, const BondLists& lists, std::vector<BondRecord>& out);
+
+/// Sort by key and drop repeated keys.
+void sort_unique(std::vector<BondRecord>& recs);
+
+/// Build the lists from `recs` (sorted by key) for the bodies present (owned + ghosts, with
+/// order_key set). Broken bonds are dropped. Returns false and the ids of the first bond whose
+/// owned end has no partner in the halo.
+bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_mass, const std::vector<BondRecord>& recs,
+                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner);
+
+}  // namespace dem::nbr

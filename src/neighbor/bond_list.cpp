@@ -1,0 +1,107 @@
+#include "dem/neighbor/bond_list.hpp"
+
+#include "dem/neighbor/order_key.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <unordered_map>
+
+namespace dem::nbr {
+
+void collect_bond_records(const BodyStore& bodies, const BondLists& lists, std::vector<BondRecord>& out) {
+  out.clear();
+  const BondList& p = lists.pairs;
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (!p.state[k].broken()) out.push_back({bond_key(bodies.gid[p.a[k]], bodies.gid[p.b[k]], p.sub[k]), p.state[k]});
+  const BondList& w = lists.walls;
+  for (std::size_t k = 0; k < w.size(); ++k)
+    if (!w.state[k].broken()) out.push_back({wall_bond_key(bodies.gid[w.a[k]], w.b[k], w.face[k], w.sub[k]), w.state[k]});
+}
+
+void sort_unique(std::vector<BondRecord>& recs) {
+  std::sort(recs.begin(), recs.end());
+  recs.erase(std::unique(recs.begin(), recs.end(), [](const BondRecord& x, const BondRecord& y) { return x.key == y.key; }),
+             recs.end());
+}
+
+namespace {
+
+struct Entry {
+  std::uint64_t k1, k2;  // canonical keys of the ends (wall bonds: the body's, then the wall index)
+  GlobalId g1, g2;
+  std::int32_t a, b, face;
+  std::uint16_t sub;
+  std::size_t rec;
+};
+
+bool entry_less(const Entry& p, const Entry& q) {
+  if (p.k1 != q.k1 || p.g1 != q.g1) return key_less(p.k1, p.g1, q.k1, q.g1);
+  if (p.k2 != q.k2 || p.g2 != q.g2) return key_less(p.k2, p.g2, q.k2, q.g2);
+  if (p.face != q.face) return p.face < q.face;
+  return p.sub < q.sub;
+}
+
+}  // namespace
+
+bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_mass, const std::vector<BondRecord>& recs,
+                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner) {
+  out.pairs.clear();
+  out.walls.clear();
+  if (recs.empty()) return true;
+  std::unordered_map<GlobalId, std::int32_t> local;
+  local.reserve(bodies.size() * 2);
+  for (std::size_t i = 0; i < bodies.size(); ++i) local.emplace(bodies.gid[i], (std::int32_t)i);
+  const auto find = [&](GlobalId g) {
+    auto it = local.find(g);
+    return it == local.end() ? -1 : it->second;
+  };
+  std::vector<Entry> pairs, walls;
+  for (std::size_t r = 0; r < recs.size(); ++r) {
+    const BondRecord& rec = recs[r];
+    if (rec.s.broken()) continue;
+    const std::int32_t ia = find(rec.key.lo);
+    const bool a_owned = ia >= 0 && (std::size_t)ia < bodies.n_owned;
+    if (rec.key.kind == ContactKind::BondSphereWall) {
+      if (!a_owned) continue;
+      const int wall = (int)(-rec.key.hi - 1);
+      walls.push_back({bodies.order_key[ia], (std::uint64_t)wall, rec.key.lo, rec.key.hi, ia, wall, rec.key.part_hi, rec.key.sub, r});
+      continue;
+    }
+    const std::int32_t ib = find(rec.key.hi);
+    const bool b_owned = ib >= 0 && (std::size_t)ib < bodies.n_owned;
+    if (!a_owned && !b_owned) continue;  // not ours (a copy that came along with a migrating body)
+    if (ia < 0 || ib < 0) {
+      orphan_body = a_owned ? rec.key.lo : rec.key.hi;
+      orphan_partner = a_owned ? rec.key.hi : rec.key.lo;
+      return false;
+    }
+    const std::uint64_t ka = bodies.order_key[ia], kb = bodies.order_key[ib];
+    if (key_less(ka, rec.key.lo, kb, rec.key.hi))
+      pairs.push_back({ka, kb, rec.key.lo, rec.key.hi, ia, ib, 0, rec.key.sub, r});
+    else
+      pairs.push_back({kb, ka, rec.key.hi, rec.key.lo, ia, ib, 0, rec.key.sub, r});
+  }
+  // Canonical order (as pairs): every body meets its bonds in ascending partner key.
+  std::sort(pairs.begin(), pairs.end(), entry_less);
+  std::sort(walls.begin(), walls.end(), entry_less);
+  const double inf = std::numeric_limits<double>::infinity();
+  auto fill = [&](const std::vector<Entry>& es, BondList& l, bool wall) {
+    const std::size_t n = es.size();
+    l.a.resize(n); l.b.resize(n); l.face.resize(n); l.sub.resize(n); l.meff.resize(n); l.state.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Entry& e = es[k];
+      l.a[k] = e.a;
+      l.b[k] = e.b;
+      l.face[k] = e.face;
+      l.sub[k] = e.sub;
+      const double mb = wall ? (wall_mass[e.b] > 0.0 ? wall_mass[e.b] : inf) : bodies.mass[e.b];
+      l.meff[k] = phys::effective_mass(bodies.mass[e.a], mb);
+      l.state[k] = recs[e.rec].s;
+    }
+  };
+  fill(pairs, out.pairs, false);
+  fill(walls, out.walls, true);
+  return true;
+}
+
+}  // namespace dem::nbr
