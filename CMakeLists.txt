@@ -11,7 +11,7 @@ endif()
 option(DEM_ENABLE_SANITIZERS "Build with AddressSanitizer and UBSan" OFF)
 option(DEM_BUILD_TESTS "Build the GoogleTest/ctest suite" ON)
 option(DEM_ARCH_NATIVE "Optimise for the build machine's CPU (-march=native); off for heterogeneous clusters" ON)
-set(DEM_TEST_MAX_NP 4 CACHE STRING "Largest rank count used by the MPI tests")
+set(DEM_TEST_MAX_NP 8 CACHE STRING "Largest rank count used by the MPI tests (more ranks than cores run oversubscribed)")
 
 # ---- dependencies (all from Debian packages) -------------------------------
 find_package(MPI REQUIRED COMPONENTS C CXX)

@@ -33,9 +33,11 @@ set(DEM_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out)
 dem_add_test(test_contact_law unit/test_contact_law.cpp NP 1 LABELS physics)
 dem_add_test(test_parallel comm/test_parallel.cpp NP 1 2 4 LABELS comm)
+dem_add_test(test_bonds comm/test_bonds.cpp NP 1 2 4 8 LABELS comm)
 
 dem_add_test(test_walls unit/test_walls.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_geometry unit/test_bond_geometry.cpp NP 1 LABELS physics)
+dem_add_test(test_bond_law unit/test_bond_law.cpp NP 1 LABELS physics)
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with

@@ -106,6 +106,11 @@ setup_overlap() {
   printf '%s\n' '0.0 0.0 0.05 0.01' '0.015 0.0 0.05 0.01' >overlap.txt
 }
 
+setup_torn() {
+  # id x y z r vx vy vz: two spheres 0.1 mm apart flying apart at 5 m/s each, on two ranks.
+  printf '%s\n' '# id x y z r vx vy vz' '1 -0.01005 0.0 0.05 0.01 -5 0 0' '2 0.01005 0.0 0.05 0.01 5 0 0' >torn.txt
+}
+
 echo "ballast_dem: $BIN"
 echo "work folder: $WORK"
 
@@ -126,7 +131,20 @@ for np in 1 2; do
   run_case malformed_line "$np" fail "malformed\.txt:3: malformed line '0\.0 0\.03 abc 0\.01'" setup_malformed -- \
     -input_file malformed.txt
 
-  if [[ $np -gt 1 ]]; then continue; fi
+  if [[ $np -gt 1 ]]; then
+    # A bond (of a glue too weak to hold) torn further apart than the halo: named, with the step.
+    run_case torn_bond 2 fail 'bond between bodies 1 and 2 at step [0-9]+: body [12] is owned by rank [01] but its partner is not in the halo' \
+      setup_torn -- -input_file torn.txt -bond_model revised -glue_critical_size 0.0005 -bond_modulus 1e-3 \
+      -contact_damping_ratio 0 -domain_partition grid -domain_grid 2,1,1 -time_gravity 0,0,0 -time_steps 6000
+    continue
+  fi
+
+  # Glue needs a bond model; a glue layer thicker than a quarter radius is refused.
+  run_case glue_without_model 1 fail "Option -glue_amount 48\\.? / -glue_critical_size 0\\.? given with -bond_model none" \
+    setup_valid -- -input_file valid.txt -glue_amount 48
+  run_case glue_too_thick 1 fail 'critical size D = 0\.005 m, more than 0\.25 of the smallest radius 0\.01 m' \
+    setup_valid -- -input_file valid.txt -bond_model revised -glue_critical_size 0.005
+  run_case bond_model_unknown 1 fail 'bond_model' setup_valid -- -input_file valid.txt -bond_model glued
 
   run_case negative_friction 1 fail 'Option -contact_friction must be >= 0, got -0\.1' setup_valid -- \
     -input_file valid.txt -contact_friction -0.1

@@ -200,14 +200,24 @@ PetscErrorCode Simulation::setup_fresh() {
   dt_next_ = dt_;
   PetscCall(PetscInfo(nullptr, "time step %g s (f=1 estimate %g s)\n", dt_, dt_f1));
   // Initial forces, as LAMMPS's setup: the shear history is not advanced by this evaluation, but
-  // touching contacts stay active (their normal springs store strain energy at t0).
-  PetscCall(compute_forces(false, true));
+  // touching contacts stay active (their normal springs store strain energy at t0). It runs with
+  // energy tracking so that each contact keeps its t0 dashpot force, whose work during the first
+  // half kick is booked at step 1 (otherwise a start with overlaps and velocities loses it: 25 %
+  // of the budget at damping ratio 1); the accumulators themselves start at zero.
+  wall_dx_.assign(walls_.size(), Vec3::Zero());
+  const EnergyAccumulators before = acc_;
+  PetscCall(compute_forces(true, true));
+  acc_ = before;
   auto restart_history = [](phys::ContactHistory& h) {
     const std::uint32_t active = h.active;
-    double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
+    const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
+    const double fd[3] = {h.damp_force[0], h.damp_force[1], h.damp_force[2]};
     h = phys::ContactHistory{};
     h.active = active;
-    for (int d = 0; d < 3; ++d) h.normal_old[d] = n[d];
+    for (int d = 0; d < 3; ++d) {
+      h.normal_old[d] = n[d];
+      h.damp_force[d] = fd[d];
+    }
   };
   for (auto& h : pairs_.hist) restart_history(h);
   for (auto& h : wall_pairs_.hist) restart_history(h);
@@ -546,19 +556,26 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     s[i].k_rot += law.ks * arm * arm;
     ++wall_contacts[wall_pairs_.wall[k]];
   }
-  // Bonds (spec T12): K_n into k_tran; K_s |r_c|^2 + max(kbar_n I, kbar_s J) into k_rot.
+  // Bonds (spec T12): K_n into k_tran; K_s |r_c|^2 + max(kbar_n I, kbar_s J) into k_rot, over the
+  // bond points. A bonded pair is an active contact (spec §1) whose dashpot is sized by the linear
+  // k_n, k_s: where the spheres do not touch, the loop above has not counted it, so it is counted
+  // here once per pair (its dashpot is as stiff a mode as the contact it stands for).
   std::vector<double> wall_bond_k(walls_.size(), 0.0);
-  auto add_bond = [&](int e, const phys::BondState& b, double arm2) {
+  auto add_bond = [&](int e, const phys::BondState& b, double arm2, bool touching) {
     s[e].k_tran += b.Kn();
     s[e].k_rot += b.Ks() * arm2 + std::max(b.Kbend(), b.Ktwist());
+    if (!touching && (b.flags & phys::kBondCarriesDashpot)) {
+      s[e].k_tran += law.kn;
+      s[e].k_rot += law.ks * arm2;
+    }
   };
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
     const phys::BondState& b = bonds_.pairs.state[k];
     if (b.broken()) continue;
     const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
     const double gap = (bodies_.x[c] - bodies_.x[a]).norm() - bodies_.radius[a] - bodies_.radius[c];
-    add_bond(a, b, std::pow(bodies_.radius[a] + 0.5 * gap, 2));
-    add_bond(c, b, std::pow(bodies_.radius[c] + 0.5 * gap, 2));
+    add_bond(a, b, std::pow(bodies_.radius[a] + 0.5 * gap, 2), gap < 0.0);
+    add_bond(c, b, std::pow(bodies_.radius[c] + 0.5 * gap, 2), gap < 0.0);
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
     const phys::BondState& b = bonds_.walls.state[k];
@@ -566,8 +583,8 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const int i = bonds_.walls.a[k];
     const double gap = walls_[bonds_.walls.b[k]].closest(bodies_.x[i]).distance - bodies_.radius[i];
     const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
-    add_bond(i, b, std::pow(bodies_.radius[i] + 0.5 * gap, 2) + off2);
-    wall_bond_k[bonds_.walls.b[k]] += b.Kn();
+    add_bond(i, b, std::pow(bodies_.radius[i] + 0.5 * gap, 2) + off2, gap < 0.0);
+    wall_bond_k[bonds_.walls.b[k]] += b.Kn() + (gap >= 0.0 && (b.flags & phys::kBondCarriesDashpot) ? law.kn : 0.0);
   }
   double local = kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -605,8 +622,10 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
       if (w.shape != phys::WallShape::Box) continue;
       const Eigen::Matrix3d R = w.q.toRotationMatrix();
       const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
-      const double z0 = std::max(lo.z(), w.x.z() - e.z()), z1 = std::min(g.bed_top, w.x.z() + e.z());
-      if (z1 > z0) v -= 4.0 * e.x() * e.y() * (z1 - z0);
+      // Its part inside the box below the surface.
+      double inside = std::max(0.0, std::min(g.bed_top, w.x.z() + e.z()) - std::max(lo.z(), w.x.z() - e.z()));
+      for (int d = 0; d < 2; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
+      v -= inside;
     }
     g.bed_volume = std::max(0.0, v);
   }
@@ -776,10 +795,12 @@ double Simulation::kick_drift(double kick_dt) {
     const Vec3 x = xs[i] + dx;
     xs[i] = x;
     if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
-      // First-order quaternion update, renormalised: a sphere's orientation does not feed back
-      // into its contacts, so no trigonometry is spent on it.
+      // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation feeds
+      // back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
+      // trigonometry is spent on it.
       Quat& q = qs[i];
-      const Quat dq = Quat(0.0, half_dt * w.x(), half_dt * w.y(), half_dt * w.z()) * q;
+      const double h = 0.5 * dt;
+      const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
       q.coeffs() += dq.coeffs();
       q.normalize();
     }
@@ -966,10 +987,13 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     }
     return booked;
   };
-  auto maybe_break = [&](phys::BondState& s, phys::BondLoad& load) {
+  // A bond that fails at this step applies no force now. Its strain energy before the step's
+  // increment was paid for in full; the increment only half (the force that would have paid the
+  // other half is never applied): book the mean of the two, which keeps the balance second order.
+  auto maybe_break = [&](phys::BondState& s, phys::BondLoad& load, double e_before) {
     if (!breakable || phys::bond_failure(s, strength) == phys::BondFailure::None) return 0.0;
     load.force_on_b = load.moment_on_b = Vec3::Zero();
-    return phys::break_bond(s);
+    return 0.5 * (e_before + phys::break_bond(s));
   };
 
   nbr::BondList& bp = bonds_.pairs;
@@ -986,8 +1010,9 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const Vec3 arm_a = xc - x[a], arm_b = xc - x[b];
     const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
     const Vec3 wbar_dt = (0.5 * dt * (w[a] + w[b]).dot(n)) * n;
+    const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
     phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (w[b] - w[a]) * dt, wbar_dt);
-    const double released = maybe_break(s, load);
+    const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bp.meff[k], dist2 < reach * reach, load.force_on_b);
     const Vec3& F = load.force_on_b;
     f[b] += F;
@@ -1019,8 +1044,9 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const Vec3 arm_a = xk - x[i], arm_b = xk - wall.x;
     const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
     const Vec3 wbar_dt = (0.5 * dt * (w[i] + wall.w).dot(n)) * n;
+    const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
     phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (wall.w - w[i]) * dt, wbar_dt);
-    const double released = maybe_break(s, load);
+    const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
     const Vec3& F = load.force_on_b;
     f[i] -= F;

@@ -115,8 +115,14 @@ __attribute__((always_inline)) inline Vec3 rotate_tangential(const Vec3& v, cons
   const double mag2 = v.squaredNorm();
   if (mag2 == 0.0) return v;
   const double mag = std::sqrt(mag2);
-  // 1. tilt (PFC3D 3.x form), project onto the new plane, rescale.
-  Vec3 v1 = v - v.cross(n_old.cross(n));
+  // 1. tilt: the exact rotation taking n_old onto n (spec §2.3's "exact alternative"), written
+  //    without trigonometry: with w = n_old x n and c = n_old . n, R v = c v + w x v + (w.v) w/(1+c).
+  //    The PFC3D 3.x form v - v x (n_old x n) stretches the component along the tilt by
+  //    1 + alpha^2/2 per step and fails T9 (4.6e-4 in direction after 90 deg in 1000 steps,
+  //    test_bond_law). Then project onto the new plane and rescale (rounding only).
+  const Vec3 w = n_old.cross(n);
+  const double c = n_old.dot(n);
+  Vec3 v1 = c > -0.5 ? Vec3(c * v + w.cross(v) + (w.dot(v) / (1.0 + c)) * w) : Vec3(v);
   v1 -= v1.dot(n) * n;
   double m1 = v1.norm();
   if (m1 == 0.0) return v1;
