@@ -945,29 +945,35 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const bool breakable = strength.breakable();
   const std::size_t no = bodies_.n_owned;
   const double dt = dt_;
-  const Vec3* x = bodies_.x.data();
-  const Vec3* v = bodies_.v.data();
-  const Vec3* w = bodies_.w.data();
-  const Quat* q = bodies_.q.data();
-  const double* r = bodies_.radius.data();
-  Vec3* f = bodies_.force.data();
-  Vec3* t = bodies_.torque.data();
+  // Restrict: bond states, body fields and sums never alias, so the compiler may keep values in
+  // registers across the stores.
+  const Vec3* __restrict x = bodies_.x.data();
+  const Vec3* __restrict v = bodies_.v.data();
+  const Vec3* __restrict w = bodies_.w.data();
+  const Quat* __restrict q = bodies_.q.data();
+  const double* __restrict r = bodies_.radius.data();
+  Vec3* __restrict f = bodies_.force.data();
+  Vec3* __restrict t = bodies_.torque.data();
   double dash = 0.0, brk = 0.0;
   long long broken = 0;
   // The pair dashpot stays on while bonded (spec A14). While the spheres touch the pair loop applies
   // it; otherwise the entry that carries it (the centre of a BS-N group) does, here. Its energy is
   // booked as in the contact law (half with this step's velocity, half with the next one's).
+  // A flag in the hot part of the state says whether damp_force (cold) holds an unbooked force, so
+  // touching bonds never read the cold cache lines.
   auto dashpot = [&](phys::BondState& s, const Vec3& n, const Vec3& v_rel, double mc, bool touching, Vec3& force) {
-    const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
     double booked = 0.0;
     if (touching || s.broken() || !(s.flags & phys::kBondCarriesDashpot)) {
-      if (kTrack && (fd_old.x() != 0.0 || fd_old.y() != 0.0 || fd_old.z() != 0.0)) {
+      if (kTrack && (s.flags & phys::kBondDashpotPending)) {
+        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
         booked = -0.5 * dt * fd_old.dot(v_rel);
         s.damp_force[0] = s.damp_force[1] = s.damp_force[2] = 0.0;
         s.dashpot_energy += booked;
+        s.flags &= ~phys::kBondDashpotPending;
       }
       return booked;
     }
+    const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
     double cn, cs;
     if (law.dashpot == phys::DashpotForm::Ratio) {
       cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
@@ -984,6 +990,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       booked = 0.5 * dt * ((cn * vn * vn + cs * vt.squaredNorm()) - fd_old.dot(v_rel));
       for (int d = 0; d < 3; ++d) s.damp_force[d] = fd[d];
       s.dashpot_energy += booked;
+      s.flags |= phys::kBondDashpotPending;
     }
     return booked;
   };
@@ -997,10 +1004,15 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   };
 
   nbr::BondList& bp = bonds_.pairs;
-  for (std::size_t k = 0; k < bp.size(); ++k) {
-    phys::BondState& s = bp.state[k];
+  phys::BondState* __restrict states = bp.state.data();
+  const std::int32_t* __restrict ia = bp.a.data();
+  const std::int32_t* __restrict ib = bp.b.data();
+  const double* __restrict meff = bp.meff.data();
+  const std::size_t nb = bp.size();
+  for (std::size_t k = 0; k < nb; ++k) {
+    phys::BondState& s = states[k];
     if (s.broken()) continue;
-    const int a = bp.a[k], b = bp.b[k];
+    const int a = ia[k], b = ib[k];
     const Vec3 d = x[b] - x[a];
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();
@@ -1009,11 +1021,12 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const Vec3 xc = x[a] + (r[a] + 0.5 * (dist - reach)) * n;
     const Vec3 arm_a = xc - x[a], arm_b = xc - x[b];
     const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
-    const Vec3 wbar_dt = (0.5 * dt * (w[a] + w[b]).dot(n)) * n;
+    const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
+                                  (0.5 * dt * (w[a] + w[b]).dot(n)) * n);
     const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
-    phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (w[b] - w[a]) * dt, wbar_dt);
+    phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (w[b] - w[a]) * dt);
     const double released = maybe_break(s, load, e_before);
-    const double booked = dashpot(s, n, v_rel, bp.meff[k], dist2 < reach * reach, load.force_on_b);
+    const double booked = dashpot(s, n, v_rel, meff[k], dist2 < reach * reach, load.force_on_b);
     const Vec3& F = load.force_on_b;
     f[b] += F;
     f[a] -= F;
@@ -1043,9 +1056,10 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const Vec3 xk = xc + off;
     const Vec3 arm_a = xk - x[i], arm_b = xk - wall.x;
     const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
-    const Vec3 wbar_dt = (0.5 * dt * (w[i] + wall.w).dot(n)) * n;
+    const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
+                                  (0.5 * dt * (w[i] + wall.w).dot(n)) * n);
     const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
-    phys::BondLoad load = phys::update_bond(s, n, v_rel * dt, (wall.w - w[i]) * dt, wbar_dt);
+    phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (wall.w - w[i]) * dt);
     const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
     const Vec3& F = load.force_on_b;

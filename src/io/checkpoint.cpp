@@ -60,6 +60,7 @@ phys::BondState row_to_bond(const double* r) {
   for (int k = 0; k < 3; ++k) {
     b.offset_body[k] = r[12 + k]; b.fs[k] = r[15 + k]; b.mb[k] = r[18 + k]; b.normal_old[k] = r[21 + k]; b.damp_force[k] = r[24 + k];
   }
+  b.set_totals();  // the same products as at creation: bit for bit
   return b;
 }
 

@@ -43,32 +43,46 @@ struct BondStrength {
 enum BondFlag : std::uint32_t {
   kBondCarriesDashpot = 1u << 0,  ///< this entry carries the pair's dashpot while the spheres do not touch
   kBondBroken = 1u << 1,          ///< broken: no force, kept only until the next list build
+  kBondDashpotPending = 1u << 2,  ///< damp_force holds a dashpot force whose second half is not booked yet
 };
 
 /// One bond (or BS-N sub-bond): constants from creation, then its incremental state. A POD: it
-/// migrates and checkpoints as bytes.
-struct BondState {
+/// migrates and checkpoints as bytes. Laid out for the time loop: what every update reads and
+/// writes (state and total stiffnesses) fills the first two cache lines; what only output, the
+/// strength test or a bonded gap's dashpot reads comes after (200k bonds of a glued bed then move
+/// half the bytes per step).
+struct alignas(64) BondState {
   std::int32_t type;       ///< BondType
   std::uint32_t flags;     ///< BondFlag bits
+  double fn;               ///< normal force, tension-positive [N]
+  double fs[3];            ///< shear force on B [N]
+  double mt;               ///< twisting moment about n [N m]
+  double mb[3];            ///< bending moment on B [N m]
+  double normal_old[3];    ///< contact normal of the last update
+  double k_normal, k_shear, k_bend, k_twist;  ///< kbar_n A, kbar_s A, kbar_n I, kbar_s J (set_totals)
+  // ---- cold
   double area;             ///< A [m^2]
   double radius;           ///< r_bar [m]
   double kn, ks;           ///< stiffness per unit area [Pa/m]
   double inertia, polar;   ///< I, J [m^4]
   double offset_body[3];   ///< sub-bond offset from the contact point, in A's body frame [m] (0: single bond)
   double gap0;             ///< surface gap at creation [m] (< 0: overlap)
-  double fn;               ///< normal force, tension-positive [N]
-  double fs[3];            ///< shear force on B [N]
-  double mt;               ///< twisting moment about n [N m]
-  double mb[3];            ///< bending moment on B [N m]
-  double normal_old[3];    ///< contact normal of the last update
   double damp_force[3];    ///< the pair dashpot force of the last step, when this entry carried it [N]
   double dashpot_energy;   ///< dashpot energy dissipated by this entry while the spheres did not touch [J]
-  double Kn() const { return kn * area; }
-  double Ks() const { return ks * area; }
-  double Kbend() const { return kn * inertia; }
-  double Ktwist() const { return ks * polar; }
+  double Kn() const { return k_normal; }
+  double Ks() const { return k_shear; }
+  double Kbend() const { return k_bend; }
+  double Ktwist() const { return k_twist; }
+  /// Derive the total stiffnesses from the section and the stiffness per area.
+  void set_totals() {
+    k_normal = kn * area;
+    k_shear = ks * area;
+    k_bend = kn * inertia;
+    k_twist = ks * polar;
+  }
   bool broken() const { return (flags & kBondBroken) != 0; }
 };
+static_assert(sizeof(BondState) == 256, "BondState: two hot and two cold cache lines");
 
 /// A bond at rest (zero force and moment, spec A13) with the given geometry and normal.
 inline BondState make_bond(const BondGeometry& g, const Vec3& n, double gap, const Vec3& offset_body) {
@@ -85,6 +99,7 @@ inline BondState make_bond(const BondGeometry& g, const Vec3& n, double gap, con
     s.normal_old[d] = n[d];
   }
   s.gap0 = gap;
+  s.set_totals();
   return s;
 }
 
@@ -114,27 +129,33 @@ struct BondLoad {
   Vec3 moment_on_b;
 };
 
-/// Advance a bond by one step (spec §2.2-2.3). n: current unit normal; du = v_rel(x_k) dt at the
-/// bond point; dtheta = (w_B - w_A) dt; wbar_dt = dt ((w_A + w_B).n / 2) n (the spin about n).
-__attribute__((always_inline)) inline BondLoad update_bond(BondState& s, const Vec3& n, const Vec3& du,
-                                                           const Vec3& dtheta, const Vec3& wbar_dt) {
-  const Vec3 n_old(s.normal_old[0], s.normal_old[1], s.normal_old[2]);
-  const Vec3 fs_old = rotate_tangential(Vec3(s.fs[0], s.fs[1], s.fs[2]), n_old, n, wbar_dt);
-  const Vec3 mb_old = rotate_tangential(Vec3(s.mb[0], s.mb[1], s.mb[2]), n_old, n, wbar_dt);
+/// Advance a bond by one step (spec §2.2-2.3) with the frame rotation `rot` from its stored normal
+/// to the current unit normal n; du = v_rel(x_k) dt at the bond point; dtheta = (w_B - w_A) dt.
+/// The sub-bonds of a BS-N group share one normal: they share one FrameRotation.
+__attribute__((always_inline)) inline BondLoad update_bond(BondState& s, const FrameRotation& rot, const Vec3& n,
+                                                           const Vec3& du, const Vec3& dtheta) {
+  const Vec3 fs_old = rot.apply(Vec3(s.fs[0], s.fs[1], s.fs[2]));
+  const Vec3 mb_old = rot.apply(Vec3(s.mb[0], s.mb[1], s.mb[2]));
   const double du_n = du.dot(n);
   const Vec3 du_s = du - du_n * n;
   const double dth_t = dtheta.dot(n);
   const Vec3 dth_b = dtheta - dth_t * n;
-  s.fn += s.kn * s.area * du_n;
-  const Vec3 fs = fs_old - (s.ks * s.area) * du_s;
-  s.mt -= s.ks * s.polar * dth_t;
-  const Vec3 mb = mb_old - (s.kn * s.inertia) * dth_b;
+  s.fn += s.k_normal * du_n;
+  const Vec3 fs = fs_old - s.k_shear * du_s;
+  s.mt -= s.k_twist * dth_t;
+  const Vec3 mb = mb_old - s.k_bend * dth_b;
   for (int d = 0; d < 3; ++d) {
     s.fs[d] = fs[d];
     s.mb[d] = mb[d];
     s.normal_old[d] = n[d];
   }
   return {-s.fn * n + fs, s.mt * n + mb};
+}
+
+/// The same with the rotation built from the bond's stored normal; wbar_dt = dt ((w_A + w_B).n / 2) n.
+inline BondLoad update_bond(BondState& s, const Vec3& n, const Vec3& du, const Vec3& dtheta, const Vec3& wbar_dt) {
+  const FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n, wbar_dt);
+  return update_bond(s, rot, n, du, dtheta);
 }
 
 /// Force and moment on B of the bond's present state (no update), e.g. for output.

@@ -109,28 +109,46 @@ inline double effective_mass(double ma, double mb) {
   return ma * mb / (ma + mb);
 }
 
-/// Rotate a stored tangential vector from the old contact plane (normal n_old) to the new one
-/// (normal n), then spin it by wbar_dt = dt*wbar about n; magnitude preserved (spec §2.3).
+/// The rotation of stored tangential vectors from the last step's contact frame to this one
+/// (spec §2.3), built once per contact and applied to each stored vector (shear force, bending
+/// moment):
+/// 1. tilt: the exact rotation taking n_old onto n (the spec's "exact alternative"), without
+///    trigonometry: with w = n_old x n and c = n_old . n, R v = c v + w x v + (w.v) w/(1+c). The
+///    PFC3D 3.x form v - v x (n_old x n) stretches the component along the tilt by 1 + alpha^2/2
+///    per step and fails T9 (4.6e-4 in direction after 90 deg in 1000 steps, test_bond_law).
+/// 2. projection onto the new plane (it removes rounding only).
+/// 3. spin about n by a = dt wbar (wbar = the mean spin about n), in the Cayley form
+///    ((1 - |a|^2/4) v + a x v) / (1 + |a|^2/4): exactly length-preserving for v in the plane, no
+///    square root, angle 2 atan(|a|/2) = |a| - |a|^3/12 (3e-10 rad per step in T9).
+/// Every step is orthogonal, so no rescale is needed: magnitudes are kept to rounding.
+struct FrameRotation {
+  Vec3 n, w, a;
+  double c = 1.0, tilt_k = 0.0, spin_c = 1.0, spin_inv = 1.0;
+  bool tilt = false;
+  __attribute__((always_inline)) FrameRotation(const Vec3& n_old, const Vec3& n_new, const Vec3& wbar_dt)
+      : n(n_new), w(n_old.cross(n_new)), a(wbar_dt) {
+    c = n_old.dot(n_new);
+    // A normal that turned by more than 120 deg in one step is not a rotating contact: keep v.
+    tilt = c > -0.5;
+    // 1/(1+c) and 1/(1+t) by their series where the step's rotation is small (always, in practice:
+    // the terms left out are below 1e-16 relative), saving two divisions per contact and step.
+    const double e = 1.0 - c;  // = |w|^2/(1+c): the tilt angle^2/2
+    tilt_k = !tilt ? 0.0 : (e < 1e-6 ? 0.5 + e * (0.25 + 0.125 * e) : 1.0 / (1.0 + c));
+    const double t = 0.25 * a.squaredNorm();
+    spin_c = 1.0 - t;
+    spin_inv = t < 1e-6 ? 1.0 - t * (1.0 - t) : 1.0 / (1.0 + t);
+  }
+  __attribute__((always_inline)) Vec3 apply(const Vec3& v) const {
+    Vec3 v1 = tilt ? Vec3(c * v + w.cross(v) + (tilt_k * w.dot(v)) * w) : v;
+    v1 -= v1.dot(n) * n;
+    return (spin_c * v1 + a.cross(v1)) * spin_inv;
+  }
+};
+
+/// Rotate one stored tangential vector from the old contact plane (normal n_old) to the new one
+/// (normal n) and spin it by wbar_dt about n (spec §2.3; see FrameRotation).
 __attribute__((always_inline)) inline Vec3 rotate_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n, const Vec3& wbar_dt) {
-  const double mag2 = v.squaredNorm();
-  if (mag2 == 0.0) return v;
-  const double mag = std::sqrt(mag2);
-  // 1. tilt: the exact rotation taking n_old onto n (spec §2.3's "exact alternative"), written
-  //    without trigonometry: with w = n_old x n and c = n_old . n, R v = c v + w x v + (w.v) w/(1+c).
-  //    The PFC3D 3.x form v - v x (n_old x n) stretches the component along the tilt by
-  //    1 + alpha^2/2 per step and fails T9 (4.6e-4 in direction after 90 deg in 1000 steps,
-  //    test_bond_law). Then project onto the new plane and rescale (rounding only).
-  const Vec3 w = n_old.cross(n);
-  const double c = n_old.dot(n);
-  Vec3 v1 = c > -0.5 ? Vec3(c * v + w.cross(v) + (w.dot(v) / (1.0 + c)) * w) : Vec3(v);
-  v1 -= v1.dot(n) * n;
-  double m1 = v1.norm();
-  if (m1 == 0.0) return v1;
-  v1 *= mag / m1;
-  // 2. spin about the normal, rescale again (without it T9 fails by ~1e-3 per 90 deg).
-  Vec3 v2 = v1 + wbar_dt.cross(v1);
-  const double m2 = v2.norm();
-  return v2 * (mag / m2);
+  return FrameRotation(n_old, n, wbar_dt).apply(v);
 }
 
 /// Law switches read at run time (any combination).
