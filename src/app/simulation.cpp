@@ -474,7 +474,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   rebuilds_since_check_ = 0;
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
-  // Block weights: 10 per body plus 1 per contact or bond (contacts dominate in dense beds).
+  // Block weights: 10 per body plus 1 per contact and 2 per bond (contacts dominate in dense beds).
   std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
   std::unordered_map<GlobalId, std::int64_t> block_by_gid;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -486,9 +486,10 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     auto it = block_by_gid.find(r.key.lo);
     if (it != block_by_gid.end()) w[it->second] += 1;
   }
+  // A bond costs about 2.3 contacts per step (docs/benchmarks.md, glued S2): weight 2.
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(r.key.lo);
-    if (it != block_by_gid.end()) w[it->second] += 1;
+    if (it != block_by_gid.end()) w[it->second] += 2;
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
   const double before = par::partition_imbalance(size_, wsum, block_owner_);
@@ -692,6 +693,20 @@ PetscErrorCode Simulation::create_bonds() {
              "bond creation: partner %lld of body %lld missing", (long long)partner, (long long)orphan);
   bonds_created_ = true;
   glue_ = g;
+  // The bonds are new work that the partition has not seen: rebalance now if it is needed.
+  if (size_ > 1) {
+    std::vector<nbr::HistoryRecord> contact_records;
+    std::vector<nbr::BondRecord> bond_records;
+    nbr::collect_records(bodies_, pairs_, wall_pairs_, contact_records);
+    nbr::collect_bond_records(bodies_, bonds_, bond_records);
+    const long long before = repartitions_;
+    PetscCall(maybe_repartition(contact_records, bond_records, false, true));
+    if (repartitions_ > before) {
+      restart_records_ = std::move(contact_records);
+      restart_bond_records_ = std::move(bond_records);
+      PetscCall(rebuild(false));
+    }
+  }
   BondCensus all;
   long long broken = 0;
   PetscCall(count_bonds(all, broken));
