@@ -55,6 +55,19 @@ add_library(dem_physics STATIC
 dem_target_defaults(dem_physics)
 target_link_libraries(dem_physics PUBLIC Eigen3::Eigen)
 
+# ---- dem_shapes: stone templates (meshes, STL, hulls, generator, sphere filling). Eigen only.
+add_library(dem_shapes STATIC
+  src/shapes/mesh.cpp
+  src/shapes/stl.cpp
+  src/shapes/convex_hull.cpp
+  src/shapes/stone_generator.cpp
+  src/shapes/sphere_fill.cpp
+  src/shapes/stone_template.cpp
+  src/shapes/gradation.cpp
+)
+dem_target_defaults(dem_shapes)
+target_link_libraries(dem_shapes PUBLIC Eigen3::Eigen)
+
 # ---- dem: the parallel engine ------------------------------------------------
 add_library(dem STATIC
   src/core/body_store.cpp
@@ -79,7 +92,7 @@ add_library(dem STATIC
 dem_target_defaults(dem)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})
 target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})
-target_link_libraries(dem PUBLIC dem_physics MPI::MPI_CXX PkgConfig::PETSC ${HDF5_C_LIBRARIES} ${METIS_LIBRARY})
+target_link_libraries(dem PUBLIC dem_physics dem_shapes MPI::MPI_CXX PkgConfig::PETSC ${HDF5_C_LIBRARIES} ${METIS_LIBRARY})
 
 add_executable(ballast_dem src/app/main.cpp)
 dem_target_defaults(ballast_dem)

@@ -38,6 +38,9 @@ dem_add_test(test_bonds comm/test_bonds.cpp NP 1 2 4 8 LABELS comm)
 dem_add_test(test_walls unit/test_walls.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_geometry unit/test_bond_geometry.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_law unit/test_bond_law.cpp NP 1 LABELS physics)
+dem_add_test(test_train_load unit/test_train_load.cpp NP 1 LABELS physics)
+dem_add_test(test_shapes unit/test_shapes.cpp NP 1 LABELS physics)
+dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with

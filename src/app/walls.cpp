@@ -5,8 +5,10 @@
 namespace dem {
 
 Vec3 Wall::applied_force(double t) const {
-  if (load_freq == 0.0) return load_const;
-  return load_const + load_amp * std::sin(2.0 * M_PI * load_freq * t);
+  Vec3 f = load_const;
+  if (load_freq != 0.0) f += load_amp * std::sin(2.0 * M_PI * load_freq * t);
+  if (train_loaded) f.z() -= train.force(t);
+  return f;
 }
 
 double Wall::moved_since_reference() const {
@@ -49,6 +51,8 @@ std::vector<Wall> make_walls(const io::RunOptions& o) {
     w.load_const = s.force;
     w.load_amp = s.force_amplitude;
     w.load_freq = s.force_frequency;
+    w.train_loaded = o.train.enable == PETSC_TRUE;
+    w.train = o.train.load;
     if (!w.dynamic()) w.v = s.velocity;
     w.bondable.fill(s.bondable == PETSC_TRUE);
     w.x_ref = w.x;

@@ -199,6 +199,43 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(std::strspn(s.free.c_str(), "xyzXYZ") == s.free.size(), comm,
                        "Option -sleeper_free: '%s' has characters other than xyzXYZ", s.free.c_str());
 
+  auto& tr = o.train.load;
+  PetscOptionsBegin(comm, nullptr, "Train load on the sleeper", nullptr);
+  PetscCall(PetscOptionsBool("-train_load", "Apply the train load to the sleeper", nullptr, o.train.enable, &o.train.enable, nullptr));
+  PetscCall(real_option(PetscOptionsObject, "-train_axle_load", "Axle load P0 [N]", tr.axle_load));
+  PetscCall(real_option(PetscOptionsObject, "-train_speed", "Train speed v [m/s]", tr.speed));
+  PetscCall(real_option(PetscOptionsObject, "-train_amplitude", "Gaussian amplitude factor A", tr.amplitude));
+  PetscCall(real_option(PetscOptionsObject, "-train_width", "Gaussian width W = 2 w^2 [m^2]", tr.width));
+  {
+    PetscReal centres[2] = {tr.centre1, tr.centre2};
+    PetscInt n = 2;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsRealArray("-train_centres", "Axle positions c1,c2 [m]", nullptr, centres, &n, &set));
+    PetscCheck(!set || n == 2, comm, PETSC_ERR_USER_INPUT, "Option -train_centres needs 2 values, got %d", (int)n);
+    tr.centre1 = centres[0];
+    tr.centre2 = centres[1];
+  }
+  PetscCall(real_option(PetscOptionsObject, "-train_length", "Loaded length: one cycle lasts length / speed [m]", tr.length));
+  PetscCall(real_option(PetscOptionsObject, "-train_fconst", "Constant part f_const [N]", tr.f_const));
+  {
+    PetscInt n = (PetscInt)tr.cycles;
+    PetscCall(PetscOptionsInt("-train_cycles", "Number of cycles (0: no limit)", nullptr, n, &n, nullptr));
+    tr.cycles = n;
+  }
+  PetscCall(real_option(PetscOptionsObject, "-train_ramp", "Ramp from 0 to f(0) [s]", tr.ramp));
+  PetscCall(real_option(PetscOptionsObject, "-train_hold", "Hold f(0) before the first cycle [s]", tr.hold));
+  PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(tr.speed > 0 && tr.length > 0 && tr.width > 0, comm,
+                       "Options -train_speed %g, -train_length %g, -train_width %g must be > 0", tr.speed, tr.length, tr.width);
+  DEM_CHECK_COLLECTIVE(tr.axle_load >= 0 && tr.f_const >= 0 && tr.amplitude >= 0, comm,
+                       "Options -train_axle_load %g, -train_fconst %g, -train_amplitude %g must be >= 0", tr.axle_load,
+                       tr.f_const, tr.amplitude);
+  DEM_CHECK_COLLECTIVE(tr.cycles >= 0 && tr.ramp >= 0 && tr.hold >= 0, comm,
+                       "Options -train_cycles %lld, -train_ramp %g, -train_hold %g must be >= 0", tr.cycles, tr.ramp, tr.hold);
+  DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.enable, comm, "Option -train_load needs the sleeper (-sleeper_enable)");
+  DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.mass > 0, comm,
+                       "Option -train_load needs a dynamic sleeper (-sleeper_mass > 0, got %g)", o.sleeper.mass);
+
   auto& b = o.bond;
   PetscOptionsBegin(comm, nullptr, "Glue bonds (parallel bond models)", nullptr);
   PetscCall(enum_option(PetscOptionsObject, "-bond_model", "Bond model", {"none", "revised", "classic"}, b.model));

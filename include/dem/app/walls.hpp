@@ -6,6 +6,7 @@
  */
 #include "dem/core/types.hpp"
 #include "dem/io/options.hpp"
+#include "dem/physics/train_load.hpp"
 #include "dem/physics/wall_geometry.hpp"
 #include "dem/util/fixed_point.hpp"
 
@@ -26,9 +27,11 @@ struct Wall {
   double mass = 0.0;                ///< 0 = infinite (kinematic: moves with `v` prescribed)
   Vec3 inertia = Vec3::Zero();      ///< principal inertia (box frame)
   std::array<bool, 6> free{};       ///< free DOFs: tx ty tz rx ry rz (dynamic walls)
-  Vec3 load_const = Vec3::Zero();   ///< applied force f(t) = c + a sin(2 pi nu t)
+  Vec3 load_const = Vec3::Zero();   ///< applied force f(t) = c + a sin(2 pi nu t) ...
   Vec3 load_amp = Vec3::Zero();
   double load_freq = 0.0;
+  bool train_loaded = false;        ///< ... plus, if set, the train load downwards (spec §7)
+  phys::TrainLoad train;
   std::array<bool, 6> bondable{};   ///< per face; box walls: never (spec A12)
   // State of the last force evaluation:
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();  ///< contact force and torque on the wall

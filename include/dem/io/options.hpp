@@ -11,6 +11,7 @@
 #include "dem/physics/bond_geometry.hpp"
 #include "dem/physics/bond_law.hpp"
 #include "dem/physics/contact_law.hpp"
+#include "dem/physics/train_load.hpp"
 
 #include <petscsys.h>
 #include "dem/util/error.hpp"
@@ -109,6 +110,12 @@ enum class BondCreate : int {
 /// Which radii enter the bond geometry (spec A11).
 enum class BondRadiusSource : int { Particle = 0, Pebble = 1 };
 
+/// The train load on the sleeper (spec §7, eqs 54-57).
+struct TrainOptions {
+  PetscBool enable = PETSC_FALSE;  ///< -train_load: apply it to the sleeper (downwards, -z)
+  dem::phys::TrainLoad load;       ///< -train_axle_load, -train_speed, ... (physics/train_load.hpp)
+};
+
 struct BondOptions {
   dem::phys::BondModel model = dem::phys::BondModel::None;  ///< -bond_model none|revised|classic
   BondCreate create = BondCreate::Start;           ///< -bond_create start|step|never
@@ -146,6 +153,7 @@ struct RunOptions {
   SleeperOptions sleeper;
   BondOptions bond;
   GlueOptions glue;
+  TrainOptions train;
   /// Bonds will be created in this run (a model is chosen and there is glue).
   bool bonds_requested() const {
     return bond.model != dem::phys::BondModel::None && (glue.amount > 0.0 || glue.critical_size > 0.0);
