@@ -41,6 +41,7 @@ dem_add_test(test_bond_law unit/test_bond_law.cpp NP 1 LABELS physics)
 dem_add_test(test_train_load unit/test_train_load.cpp NP 1 LABELS physics)
 dem_add_test(test_shapes unit/test_shapes.cpp NP 1 LABELS physics)
 dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
+dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with

@@ -46,81 +46,218 @@ struct Candidate {
   std::int32_t a, b; // local indices, a = lower global id (the physics orientation)
 };
 
+/*
+ * Hierarchical cell grid (after Ogarko & Luding 2012, "A fast multilevel algorithm for contact
+ * detection of arbitrarily polydisperse objects").
+ *
+ * Why: one uniform grid needs cells as large as the largest reach 2 r_max + skin. With radii from
+ * 1 mm to 100 mm in one scene a single 100 mm stone makes every cell 200 mm wide, each holding
+ * thousands of small spheres, and the search degrades to all pairs.
+ *
+ * How: every body gets the level of its own cell need 2r + skin, by octave above the smallest need
+ * (level k: need in [2^k, 2^(k+1)) x the smallest; empty octaves are dropped). Each level has its
+ * own grid of edge >= 2 (largest radius in the level) + skin over the bounding box of its members,
+ * so a pair within one level lies in neighbouring cells (the 27-cell stencil of the uniform grid).
+ * A pair across levels is searched from the finer level only: the finer body scans, in each
+ * coarser level, the cells its reach r + r_max(level) + skin overlaps. That reach is below twice
+ * the coarser edge, so at most 3 cells per axis (27 cells) per coarser level: the work per body is
+ * bounded by the local density and the number of levels (log2 of the size ratio), not by the size
+ * of the largest body. Every pair is met once: within a level from its owned end (an owned-owned
+ * pair from its lower index), across levels from its finer end, owned or ghost (a ghost end only
+ * takes owned partners). With one level (uniform or mildly polydisperse radii: the largest
+ * 2r + skin below twice the smallest) this is exactly the former single grid.
+ *
+ * Memory stays O(n): each level's dense cell array is capped at 8 n_level + 64 cells (the edge
+ * grows by 1.3 until it fits, as the single grid did), and the members are stored once, sorted by
+ * cell (counting sort), with a copy of what the distance test reads so that the inner loops scan
+ * memory contiguously. The search structure does not affect the result: the pairs are sorted into
+ * the canonical order afterwards.
+ */
+struct Slot {
+  Vec3 x;            // x_ref of the member
+  double r;          // its radius
+  std::int32_t idx;  // its local index
+};
+
+struct Level {
+  double rmax = 0.0;          // largest radius of the members
+  double edge = 0.0;          // cell edge, >= 2 rmax + skin
+  Vec3 lo, hi;                // bounding box of the members' x_ref
+  long long nc[3] = {1, 1, 1};
+  std::size_t n = 0, n_owned = 0;
+  std::vector<std::int32_t> start;  // the slots of cell c are [start[c], start[c + 1])
+  std::vector<Slot> slots;
+
+  /// Cell coordinate of position p along d, clamped to the grid.
+  long long coord(double p, int d) const {
+    const double q = std::floor((p - lo[d]) / edge);
+    return q <= 0.0 ? 0 : (q >= (double)(nc[d] - 1) ? nc[d] - 1 : (long long)q);
+  }
+  long long id(long long x, long long y, long long z) const { return (z * nc[1] + y) * nc[0] + x; }
+};
+
+// Relative margin on cell edges and search boxes: a pair that passes the distance test within a
+// few ulps of its reach must not be lost to the rounding of the cell coordinates.
+constexpr double kMargin = 1.0 + 1e-9;
+constexpr int kMaxOctaves = 64;
+
 }  // namespace
 
-void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out) {
+void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const std::vector<HistoryRecord>& recs,
+                 PairList& out, PairSearchStats* stats) {
   const std::size_t n = bodies.size();
   out.a.clear();
   out.b.clear();
   out.hist.clear();
   out.meff.clear();
+  if (stats) *stats = PairSearchStats{};
   if (bodies.n_owned == 0 || n < 2) return;
-  Vec3 lo = bodies.x_ref[0], hi = bodies.x_ref[0];
-  for (std::size_t i = 1; i < n; ++i) {
-    lo = lo.cwiseMin(bodies.x_ref[i]);
-    hi = hi.cwiseMax(bodies.x_ref[i]);
-  }
-  // Cells no smaller than the reach, and not many more cells than bodies.
-  double edge = cell;
-  long long nc[3];
-  for (;;) {
-    long long total = 1;
-    for (int d = 0; d < 3; ++d) {
-      nc[d] = std::max(1LL, (long long)std::floor((hi[d] - lo[d]) / edge) + 1);
-      total *= nc[d];
+  const std::size_t n_owned = bodies.n_owned;
+
+  // --- levels: octave of each body's cell need 2r + skin above the smallest need.
+  double need_min = 2.0 * bodies.radius[0] + skin;
+  for (std::size_t i = 1; i < n; ++i) need_min = std::min(need_min, 2.0 * bodies.radius[i] + skin);
+  std::vector<std::uint8_t> level_of(n, 0);
+  int octave_count[kMaxOctaves] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    int o = 0;
+    if (need_min > 0.0) {
+      o = std::ilogb((2.0 * bodies.radius[i] + skin) / need_min);
+      o = o < 0 ? 0 : (o >= kMaxOctaves ? kMaxOctaves - 1 : o);
     }
-    if (total <= 8 * (long long)n + 64) break;
-    edge *= 1.3;
+    level_of[i] = (std::uint8_t)o;
+    ++octave_count[o];
   }
-  auto cell_of = [&](const Vec3& p, long long c[3]) {
-    for (int d = 0; d < 3; ++d) {
-      long long k = (long long)std::floor((p[d] - lo[d]) / edge);
-      c[d] = k < 0 ? 0 : (k >= nc[d] ? nc[d] - 1 : k);
+  int level_of_octave[kMaxOctaves];
+  int n_levels = 0;
+  for (int o = 0; o < kMaxOctaves; ++o) level_of_octave[o] = octave_count[o] > 0 ? n_levels++ : -1;
+  std::vector<Level> lv(n_levels);
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& L = lv[level_of_octave[level_of[i]]];
+    level_of[i] = (std::uint8_t)level_of_octave[level_of[i]];
+    const Vec3& p = bodies.x_ref[i];
+    if (L.n == 0) L.lo = L.hi = p;
+    L.lo = L.lo.cwiseMin(p);
+    L.hi = L.hi.cwiseMax(p);
+    L.rmax = std::max(L.rmax, bodies.radius[i]);
+    ++L.n;
+    if (i < n_owned) ++L.n_owned;
+  }
+
+  // --- grids: cells no smaller than the level's reach, and not many more cells than members.
+  std::size_t cells_total = 0;
+  for (Level& L : lv) {
+    L.edge = (2.0 * L.rmax + skin) * kMargin;
+    if (!(L.edge > 0.0)) L.edge = 1.0;  // zero reach: no pair can pass, any grid will do
+    for (;;) {
+      double total = 1.0;
+      for (int d = 0; d < 3; ++d) total *= std::floor((L.hi[d] - L.lo[d]) / L.edge) + 1.0;
+      if (total <= 8.0 * (double)L.n + 64.0) break;
+      L.edge *= 1.3;
     }
-  };
-  const long long ncell = nc[0] * nc[1] * nc[2];
-  std::vector<std::int32_t> head(ncell, -1), next(n, -1);
-  for (std::size_t i = n; i-- > 0;) {
-    long long c[3];
-    cell_of(bodies.x_ref[i], c);
-    const long long id = (c[2] * nc[1] + c[1]) * nc[0] + c[0];
-    next[i] = head[id];
-    head[id] = (std::int32_t)i;
+    for (int d = 0; d < 3; ++d) L.nc[d] = (long long)std::floor((L.hi[d] - L.lo[d]) / L.edge) + 1;
+    L.start.assign(L.nc[0] * L.nc[1] * L.nc[2] + 1, 0);
+    L.slots.resize(L.n);
+    cells_total += L.start.size() - 1;
   }
+  // Counting sort of every level's members by cell (members of one cell in ascending index).
+  std::vector<long long> cell_id(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& L = lv[level_of[i]];
+    const Vec3& p = bodies.x_ref[i];
+    cell_id[i] = L.id(L.coord(p[0], 0), L.coord(p[1], 1), L.coord(p[2], 2));
+    ++L.start[cell_id[i] + 1];
+  }
+  for (Level& L : lv)
+    for (std::size_t c = 1; c < L.start.size(); ++c) L.start[c] += L.start[c - 1];
+  {
+    std::vector<std::vector<std::int32_t>> fill(n_levels);
+    for (int k = 0; k < n_levels; ++k) fill[k].assign(lv[k].start.begin(), lv[k].start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int k = level_of[i];
+      lv[k].slots[fill[k][cell_id[i]]++] = Slot{bodies.x_ref[i], bodies.radius[i], (std::int32_t)i};
+    }
+  }
+
+  // --- search
   std::vector<Candidate> cand;
-  cand.reserve(bodies.n_owned * 8);
-  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
-    long long c[3];
-    cell_of(bodies.x_ref[i], c);
+  cand.reserve(n_owned * 8);
+  std::size_t tests = 0;
+  auto add = [&](std::size_t i, std::int32_t j) {
+    const GlobalId gi = bodies.gid[i], gj = bodies.gid[j];
+    const std::int32_t lo_idx = gi < gj ? (std::int32_t)i : j, hi_idx = gi < gj ? j : (std::int32_t)i;
+    const std::uint64_t ki = bodies.order_key[i], kj = bodies.order_key[j];
+    if (key_less(ki, gi, kj, gj)) cand.push_back({ki, kj, gi, gj, lo_idx, hi_idx});
+    else cand.push_back({kj, ki, gj, gi, lo_idx, hi_idx});
+  };
+  // Body i (of level k) against the members of every coarser level; a ghost i only looks for
+  // owned partners (a pair needs one owned end).
+  auto search_coarser = [&](std::size_t i, int k) {
+    const bool owned = i < n_owned;
     const Vec3 xi = bodies.x_ref[i];
     const double ri = bodies.radius[i];
-    const GlobalId gi = bodies.gid[i];
-    for (long long dz = -1; dz <= 1; ++dz) {
-      const long long z = c[2] + dz;
-      if (z < 0 || z >= nc[2]) continue;
-      for (long long dy = -1; dy <= 1; ++dy) {
-        const long long y = c[1] + dy;
-        if (y < 0 || y >= nc[1]) continue;
-        for (long long dx = -1; dx <= 1; ++dx) {
-          const long long x = c[0] + dx;
-          if (x < 0 || x >= nc[0]) continue;
-          for (std::int32_t j = head[(z * nc[1] + y) * nc[0] + x]; j >= 0; j = next[j]) {
-            if ((std::size_t)j == i) continue;
-            const GlobalId gj = bodies.gid[j];
-            // An owned-owned pair is found twice: keep it once (from its lower id).
-            if ((std::size_t)j < bodies.n_owned && gj < gi) continue;
-            const double reach = ri + bodies.radius[j] + skin;
-            if ((bodies.x_ref[j] - xi).squaredNorm() >= reach * reach) continue;
-            const std::int32_t lo_idx = gi < gj ? (std::int32_t)i : j, hi_idx = gi < gj ? j : (std::int32_t)i;
-            const std::uint64_t ki = bodies.order_key[i], kj = bodies.order_key[j];
-            if (key_less(ki, gi, kj, gj)) cand.push_back({ki, kj, gi, gj, lo_idx, hi_idx});
-            else cand.push_back({kj, ki, gj, gi, lo_idx, hi_idx});
+    for (int K = k + 1; K < n_levels; ++K) {
+      const Level& C = lv[K];
+      if (!owned && C.n_owned == 0) continue;
+      const double reach = (ri + C.rmax + skin) * kMargin;
+      long long c0[3], c1[3];
+      bool outside = false;
+      for (int d = 0; d < 3; ++d) {
+        const double q0 = std::floor((xi[d] - reach - C.lo[d]) / C.edge);
+        const double q1 = std::floor((xi[d] + reach - C.lo[d]) / C.edge);
+        if (q1 < 0.0 || q0 > (double)(C.nc[d] - 1)) {
+          outside = true;
+          break;
+        }
+        c0[d] = q0 <= 0.0 ? 0 : (long long)q0;
+        c1[d] = q1 >= (double)(C.nc[d] - 1) ? C.nc[d] - 1 : (long long)q1;
+      }
+      if (outside) continue;
+      for (long long z = c0[2]; z <= c1[2]; ++z)
+        for (long long y = c0[1]; y <= c1[1]; ++y) {
+          const std::int32_t s1 = C.start[C.id(c1[0], y, z) + 1];
+          for (std::int32_t s = C.start[C.id(c0[0], y, z)]; s < s1; ++s) {
+            const Slot& o = C.slots[s];
+            if (!owned && (std::size_t)o.idx >= n_owned) continue;
+            ++tests;
+            const double rr = ri + o.r + skin;
+            if ((o.x - xi).squaredNorm() >= rr * rr) continue;
+            add(i, o.idx);
           }
         }
-      }
     }
+  };
+  for (std::size_t i = 0; i < n_owned; ++i) {
+    const int k = level_of[i];
+    const Level& L = lv[k];
+    const Vec3 xi = bodies.x_ref[i];
+    const double ri = bodies.radius[i];
+    const long long cx = L.coord(xi[0], 0), cy = L.coord(xi[1], 1), cz = L.coord(xi[2], 2);
+    const long long x0 = std::max(cx - 1, 0LL), x1 = std::min(cx + 1, L.nc[0] - 1);
+    for (long long z = std::max(cz - 1, 0LL); z <= std::min(cz + 1, L.nc[2] - 1); ++z)
+      for (long long y = std::max(cy - 1, 0LL); y <= std::min(cy + 1, L.nc[1] - 1); ++y) {
+        // The three cells x0..x1 of a row are contiguous in the slots.
+        const std::int32_t s1 = L.start[L.id(x1, y, z) + 1];
+        for (std::int32_t s = L.start[L.id(x0, y, z)]; s < s1; ++s) {
+          const Slot& o = L.slots[s];
+          // Same level: from the owned end; an owned-owned pair only from its lower index.
+          if ((std::size_t)o.idx <= i) continue;
+          ++tests;
+          const double rr = ri + o.r + skin;
+          if ((o.x - xi).squaredNorm() >= rr * rr) continue;
+          add(i, o.idx);
+        }
+      }
+    search_coarser(i, k);
   }
+  if (n_levels > 1)
+    for (std::size_t i = n_owned; i < n; ++i) search_coarser(i, level_of[i]);
+  if (stats) {
+    stats->distance_tests = tests;
+    stats->levels = n_levels;
+    stats->cells = cells_total;
+  }
+
   // Canonical order: lexicographic in (key of the first end, key of the second end), so every body
   // meets its partners in ascending key order whatever the rank count.
   std::sort(cand.begin(), cand.end(), [](const Candidate& p, const Candidate& q) {

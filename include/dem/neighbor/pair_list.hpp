@@ -94,10 +94,20 @@ void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::v
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
 
-/// Build the pair list over owned and ghost bodies; `cell` >= largest 2r + skin. Needs
-/// bodies.order_key set for every body and `recs` sorted by key.
+/// Work counters of one build_pairs call (tests and diagnostics; counting costs one increment).
+struct PairSearchStats {
+  std::size_t distance_tests = 0;  ///< sphere-sphere distance evaluations
+  int levels = 0;                  ///< non-empty levels of the hierarchical grid
+  std::size_t cells = 0;           ///< cells allocated over all levels
+};
+
+/// Build the pair list over owned and ghost bodies. Needs bodies.order_key set for every body and
+/// `recs` sorted by key. The search is a hierarchical grid (one level per octave of 2r + skin) whose
+/// cell edges follow from the radii and `skin`, so polydisperse scenes stay O(n); `cell` (>= the
+/// largest 2r + skin) is no longer needed by it and kept for the callers. The result does not depend
+/// on the search structure.
 void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out);
+                 PairList& out, PairSearchStats* stats = nullptr);
 
 /// Build the wall list for owned bodies (walls at their reference pose).
 void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,

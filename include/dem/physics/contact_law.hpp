@@ -116,7 +116,10 @@ inline double effective_mass(double ma, double mb) {
 ///    trigonometry: with w = n_old x n and c = n_old . n, R v = c v + w x v + (w.v) w/(1+c). The
 ///    PFC3D 3.x form v - v x (n_old x n) stretches the component along the tilt by 1 + alpha^2/2
 ///    per step and fails T9 (4.6e-4 in direction after 90 deg in 1000 steps, test_bond_law).
-/// 2. projection onto the new plane (it removes rounding only).
+/// 2. no projection onto the new plane: the rotation maps the old plane onto the new one, and the
+///    increments added afterwards lie in it, so a stored vector leaves the plane by rounding only
+///    (a random walk of 1e-16 per step); a projection would lengthen every update's critical path.
+///    (Only the fallback below, a normal that flipped, projects.)
 /// 3. spin about n by a = dt wbar (wbar = the mean spin about n), in the Cayley form
 ///    ((1 - |a|^2/4) v + a x v) / (1 + |a|^2/4): exactly length-preserving for v in the plane, no
 ///    square root, angle 2 atan(|a|/2) = |a| - |a|^3/12 (3e-10 rad per step in T9).
@@ -139,8 +142,12 @@ struct FrameRotation {
     spin_inv = t < 1e-6 ? 1.0 - t * (1.0 - t) : 1.0 / (1.0 + t);
   }
   __attribute__((always_inline)) Vec3 apply(const Vec3& v) const {
-    Vec3 v1 = tilt ? Vec3(c * v + w.cross(v) + (tilt_k * w.dot(v)) * w) : v;
-    v1 -= v1.dot(n) * n;
+    Vec3 v1;
+    if (tilt) {
+      v1 = c * v + w.cross(v) + (tilt_k * w.dot(v)) * w;
+    } else {
+      v1 = v - v.dot(n) * n;
+    }
     return (spin_c * v1 + a.cross(v1)) * spin_inv;
   }
 };
