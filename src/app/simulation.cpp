@@ -1074,8 +1074,9 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     }
   };
   // Two bonds side by side: each update is a long chain of dependent operations, so evaluating two
-  // independent ones together lets the core overlap them (30 % faster per update in isolation).
-  // Their results are added in list order, as one at a time would: the sums keep their bits.
+  // independent ones together lets the core overlap them (30 % faster per update in a kernel-only
+  // loop; inside this loop no gain was measurable on the noisy host, docs/benchmarks.md). Their
+  // results are added in list order, as one at a time would: the sums keep their bits.
   std::size_t pair_k = 0;
   for (; pair_k + 1 < nb; pair_k += 2) {
     const PairBondStep p0 = evaluate(pair_k);
