@@ -98,6 +98,11 @@ add_executable(ballast_dem src/app/main.cpp)
 dem_target_defaults(ballast_dem)
 target_link_libraries(ballast_dem PRIVATE dem)
 
+# Stone templates from the generator or from scanned STL files (serial tool, docs/stones.md).
+add_executable(ballast_templates src/tools/make_templates.cpp)
+dem_target_defaults(ballast_templates)
+target_link_libraries(ballast_templates PRIVATE dem_shapes)
+
 if(DEM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
