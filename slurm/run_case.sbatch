@@ -1,25 +1,39 @@
 #!/bin/bash
 # One ballastdem case as a batch job. Submit from the repository root:
 #   sbatch --ntasks=8 --time=02:00:00 slurm/run_case.sbatch inputs/demo.opts [extra options]
-# The run writes a checkpoint and stops cleanly a few minutes before the time limit
-# (-checkpoint_walltime), so a follow-up job can continue it:
+# or run it without Slurm (plain `mpirun -np $BALLAST_NP`, default nproc ranks):
+#   bash slurm/run_case.sbatch inputs/demo.opts [extra options]
+# The options file may be `-` (no file: everything on the command line). Extra options come after
+# the file and win over it (also over the -checkpoint_walltime set here).
+#
+# The run writes a checkpoint and stops cleanly BALLAST_MARGIN seconds (default 300) before the
+# time limit (-checkpoint_walltime = time left from `squeue -o %L` minus the margin), so a
+# follow-up job can continue it:
 #   sbatch --dependency=afterok:<jobid> slurm/run_case.sbatch inputs/demo.opts -checkpoint_restart out/demo/checkpoint.h5
+# (slurm/chain_submit.sh automates such chains). SIGTERM to the batch shell (the --signal below,
+# `scancel --signal=TERM --batch`) is passed on to the ranks: checkpoint and clean stop.
+# Environment: BALLAST_DEM (executable, default build/ballast_dem), BALLAST_NP, BALLAST_MARGIN,
+# BALLAST_TIME_LIMIT, BALLAST_WALLTIME, BALLAST_LAUNCHER=mpirun|srun (slurm/lib.sh, docs/slurm.md).
 #SBATCH --job-name=ballastdem
 #SBATCH --output=ballastdem-%j.out
-#SBATCH --signal=TERM@120
-set -euo pipefail
-opts=${1:?options file}
-shift
-# Leave 5 minutes of the allocation for the final checkpoint and output.
-limit_s=0
-if [ -n "${SLURM_JOB_ID:-}" ]; then
-  end=$(squeue -h -j "$SLURM_JOB_ID" -o %e 2>/dev/null || true)
-  if [ -n "$end" ] && [ "$end" != "N/A" ]; then
-    limit_s=$(( $(date -d "$end" +%s) - $(date +%s) - 300 ))
-  fi
+#SBATCH --signal=B:TERM@120
+set -uo pipefail
+# Find slurm/lib.sh (sbatch runs a copy of this script from slurmd's spool folder).
+_d=${BALLAST_ROOT:+$BALLAST_ROOT/slurm}
+[[ -n $_d && -f $_d/lib.sh ]] || _d=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+if [[ ! -f $_d/lib.sh && -n ${SLURM_JOB_ID:-} ]]; then
+  _d=$(dirname "$(scontrol show job "$SLURM_JOB_ID" 2>/dev/null | sed -n 's/^ *Command=\([^ ]*\).*/\1/p' | head -n 1)")
 fi
-launcher=(mpirun)
-command -v srun > /dev/null && [ -n "${SLURM_JOB_ID:-}" ] && launcher=(srun)
-# srun delivers SIGTERM to every rank (the ranks then checkpoint and stop together); mpirun would
-# kill the ranks about a second after forwarding it, so under mpirun rely on -checkpoint_walltime.
-exec "${launcher[@]}" build/ballast_dem -options_file "$opts" -checkpoint_walltime "$limit_s" -log_view "$@"
+[[ -f $_d/lib.sh ]] || _d=${SLURM_SUBMIT_DIR:-.}/slurm
+# shellcheck source=lib.sh
+. "$_d/lib.sh" || { echo "ERROR: slurm/lib.sh not found; set BALLAST_ROOT to the repository" >&2; exit 2; }
+
+opts=${1:?usage: run_case.sbatch <options_file|-> [ballast_dem options...]}
+shift
+file_opt=()
+if [[ $opts != - ]]; then
+  [[ -r $opts ]] || die "options file $opts not readable"
+  file_opt=(-options_file "$opts")
+fi
+log "job ${SLURM_JOB_ID:-(no Slurm)} on $(hostname -s): $(ballast_np) ranks, options ${opts}"
+launch "$(ballast_np)" "${file_opt[@]}" -checkpoint_walltime "$(walltime_s)" -log_view "$@"

@@ -1,0 +1,72 @@
+#!/bin/bash
+# The three-case campaign as a job array: array index i runs the i-th options file (0-based) of the
+# list given as arguments, or of the default list inputs/box_*.opts (sorted; the glued-box cases of
+# the box-test issue, not in the repository yet). The script takes any list of any length; give
+# --array=0-(n-1) for n files.
+#   sbatch --ntasks=2 --time=04:00:00 slurm/campaign.sbatch                  # inputs/box_*.opts, array 0-2
+#   sbatch --array=0-2 --ntasks=2 slurm/campaign.sbatch [--out DIR] a.opts b.opts c.opts [-- extra options]
+# Without Slurm (or in a job that is not an array) the cases run one after the other:
+#   bash slurm/campaign.sbatch [--out DIR] a.opts b.opts c.opts [-- extra options]
+# (BALLAST_CASE=i runs case i only).
+#   --out DIR   each case writes to DIR/<name of its options file without .opts> (-output_dir; the
+#               checkpoint goes there too). Without --out the options files' own -output_dir count.
+#   -- ...      ballast_dem options for every case, after the file (they win over it).
+# Each case stops cleanly BALLAST_MARGIN s (default 300) before the time limit with a checkpoint
+# (-checkpoint_walltime), like run_case.sbatch. Environment as in slurm/lib.sh.
+#SBATCH --job-name=ballast-campaign
+#SBATCH --output=ballastdem-campaign-%A_%a.out
+#SBATCH --array=0-2
+#SBATCH --signal=B:TERM@120
+set -uo pipefail
+# Find slurm/lib.sh (sbatch runs a copy of this script from slurmd's spool folder).
+_d=${BALLAST_ROOT:+$BALLAST_ROOT/slurm}
+[[ -n $_d && -f $_d/lib.sh ]] || _d=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+if [[ ! -f $_d/lib.sh && -n ${SLURM_JOB_ID:-} ]]; then
+  _d=$(dirname "$(scontrol show job "$SLURM_JOB_ID" 2>/dev/null | sed -n 's/^ *Command=\([^ ]*\).*/\1/p' | head -n 1)")
+fi
+[[ -f $_d/lib.sh ]] || _d=${SLURM_SUBMIT_DIR:-.}/slurm
+# shellcheck source=lib.sh
+. "$_d/lib.sh" || { echo "ERROR: slurm/lib.sh not found; set BALLAST_ROOT to the repository" >&2; exit 2; }
+
+out=""
+cases=()
+extra=()
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --out) out=${2:?--out needs a folder}; shift 2 ;;
+    --) shift; extra=("$@"); break ;;
+    *) cases+=("$1"); shift ;;
+  esac
+done
+if [[ ${#cases[@]} -eq 0 ]]; then
+  shopt -s nullglob
+  cases=("$BALLAST_ROOT"/inputs/box_*.opts)
+  shopt -u nullglob
+  [[ ${#cases[@]} -gt 0 ]] || die "no options files given and no default $BALLAST_ROOT/inputs/box_*.opts"
+fi
+
+# run_one <index>: one case; returns ballast_dem's exit code.
+run_one() {
+  local i=$1 f=${cases[$1]} name dir_opt=()
+  [[ -r $f ]] || { echo "ERROR: case $i: options file $f not readable" >&2; return 2; }
+  name=$(basename "$f" .opts)
+  if [[ -n $out ]]; then
+    mkdir -p "$out/$name"
+    dir_opt=(-output_dir "$out/$name")
+  fi
+  log "case $i of ${#cases[@]}: $f${out:+ -> $out/$name} (job ${SLURM_JOB_ID:-(no Slurm)})"
+  launch "$(ballast_np)" -options_file "$f" "${dir_opt[@]}" -checkpoint_walltime "$(walltime_s)" "${extra[@]}"
+}
+
+if [[ -n ${BALLAST_CASE:-${SLURM_ARRAY_TASK_ID:-}} ]]; then
+  i=${BALLAST_CASE:-$SLURM_ARRAY_TASK_ID}
+  [[ $i =~ ^[0-9]+$ && $i -lt ${#cases[@]} ]] || die "array index $i: only ${#cases[@]} cases (${cases[*]})"
+  run_one "$i"
+  exit
+fi
+failed=0
+for i in "${!cases[@]}"; do
+  run_one "$i" || failed=$((failed + 1))
+done
+log "$((${#cases[@]} - failed)) of ${#cases[@]} cases succeeded"
+[[ $failed -eq 0 ]]
