@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -102,6 +103,30 @@ inline bool all_ranks(bool ok, MPI_Comm comm) {
   int v = ok ? 1 : 0, r = 0;
   MPI_Allreduce(&v, &r, 1, MPI_INT, MPI_LAND, comm);
   return r != 0;
+}
+
+inline int world_rank() {
+  int r;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
+  return r;
+}
+inline int world_size() {
+  int s;
+  MPI_Comm_size(PETSC_COMM_WORLD, &s);
+  return s;
+}
+
+/// A gathered state to and from a binary file (runs on sub-communicators compare through files).
+inline void save_state(const std::vector<double>& s, const std::string& path) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
+}
+inline std::vector<double> load_state(const std::string& path) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  std::vector<double> s((std::size_t)f.tellg() / sizeof(double));
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
+  return s;
 }
 
 inline std::string tmp_dir(const std::string& name) {

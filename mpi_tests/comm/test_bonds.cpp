@@ -15,16 +15,11 @@ using namespace dem;
 
 namespace {
 
-int world_rank() {
-  int r;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
-  return r;
-}
-int world_size() {
-  int s;
-  MPI_Comm_size(PETSC_COMM_WORLD, &s);
-  return s;
-}
+using test::load_state;
+using test::save_state;
+using test::world_rank;
+using test::world_size;
+
 int comm_size(MPI_Comm c) {
   int s;
   MPI_Comm_size(c, &s);
@@ -80,17 +75,6 @@ std::string cube_opts(const std::string& file, const std::string& dir, int P, in
          " -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
 }
 
-void save_state(const std::vector<double>& s, const std::string& path) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
-}
-std::vector<double> load_state(const std::string& path) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  std::vector<double> s((std::size_t)f.tellg() / sizeof(double));
-  f.seekg(0);
-  f.read(reinterpret_cast<char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
-  return s;
-}
 
 /// State of bodies (ids, x, v, w, force, torque) plus the sleeper's position, velocity and force.
 std::vector<double> state_with_walls(const Simulation& sim) {

@@ -11,16 +11,11 @@ using namespace dem;
 
 namespace {
 
-int world_rank() {
-  int r;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
-  return r;
-}
-int world_size() {
-  int s;
-  MPI_Comm_size(PETSC_COMM_WORLD, &s);
-  return s;
-}
+using test::load_state;
+using test::save_state;
+using test::world_rank;
+using test::world_size;
+
 
 /// Split the world into groups of the given sizes (in order); ranks beyond get MPI_COMM_NULL.
 MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
@@ -35,17 +30,6 @@ MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
   return c;
 }
 
-void save_state(const std::vector<double>& s, const std::string& path) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
-}
-std::vector<double> load_state(const std::string& path) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  std::vector<double> s((std::size_t)f.tellg() / sizeof(double));
-  f.seekg(0);
-  f.read(reinterpret_cast<char*>(s.data()), (std::streamsize)(s.size() * sizeof(double)));
-  return s;
-}
 
 /// Run `opts` on a communicator, save the final state to `path` from its rank 0.
 void run_and_save(MPI_Comm comm, const std::string& opts, const std::string& path, long long* rebuilds = nullptr,

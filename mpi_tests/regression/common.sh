@@ -10,3 +10,18 @@ MPIRUN=${MPIEXEC:-mpirun}
 # Open MPI as root and more ranks than cores (harmless when already set by ctest).
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
 export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
+
+# PASS/FAIL bookkeeping shared by the scripts: check <name> <command...> passes if the command succeeds.
+PASS=0
+FAIL=0
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    PASS=$((PASS + 1))
+    echo "PASS $name"
+  else
+    FAIL=$((FAIL + 1))
+    echo "FAIL $name"
+  fi
+}

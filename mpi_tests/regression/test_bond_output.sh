@@ -11,13 +11,6 @@ set -u
 (cd "$WORK" && rm -rf revised classic ./*.log)
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 
-PASS=0
-FAIL=0
-check() {  # check <name> <command...>
-  local name=$1
-  shift
-  if "$@"; then PASS=$((PASS + 1)); echo "PASS $name"; else FAIL=$((FAIL + 1)); echo "FAIL $name"; fi
-}
 
 # 6 x 6 x 3 spheres of radius 10 mm, 0.1 mm apart (BB-N bonds), a sleeper 0.2 mm above the top
 # layer (BS-N groups), D = 0.5 mm, gravity, damping 0.15.

@@ -32,19 +32,6 @@ SCENE=(-input_generate lattice -input_lattice 10,8,6 -input_spacing 0.0101 -inpu
 
 IGNORE=${DEM_KILL_RESTART_IGNORE-}  # nothing is ignored: the restart reproduces every checkpoint field
 
-PASS=0
-FAIL=0
-check() {  # check <name> <command...>: PASS if the command succeeds
-  local name=$1
-  shift
-  if "$@"; then
-    PASS=$((PASS + 1))
-    echo "PASS $name"
-  else
-    FAIL=$((FAIL + 1))
-    echo "FAIL $name"
-  fi
-}
 finish() {
   echo "$PASS passed, $FAIL failed"
   [[ $FAIL -eq 0 ]]

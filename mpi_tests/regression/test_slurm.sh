@@ -33,19 +33,6 @@ SL=$REPO/slurm
 PATH=$PATH:/usr/sbin:/sbin
 T_START=$SECONDS
 
-PASS=0
-FAIL=0
-check() {  # check <name> <command...>: PASS if the command succeeds
-  local name=$1
-  shift
-  if "$@"; then
-    PASS=$((PASS + 1))
-    echo "PASS $name"
-  else
-    FAIL=$((FAIL + 1))
-    echo "FAIL $name"
-  fi
-}
 finish() {
   stop_cluster
   echo "total time: $((SECONDS - T_START)) s"
@@ -491,12 +478,13 @@ check run_case_completed all_completed "$rid"
 check run_case_output test "$(last_step run_case/series.csv)" = 1000
 # SIGTERM to the batch shell (what --signal=B:TERM@... sends): passed on to the ranks, which write a
 # checkpoint and stop; the job ends COMPLETED.
+# The run is far longer than the test, so that it is still running when the signal comes however
+# fast or slow the host is; the signal goes out once it has reached step 1000 (or after 90 s).
 tid=$(sbatch --parsable --ntasks=2 --time=$LIMIT $SIG --output="$WORK/sigterm-%j.out" "$SL/run_case.sbatch" scene.opts \
-  -output_dir "$WORK/sigterm" -output_progress_every 1000)
+  -output_dir "$WORK/sigterm" -output_progress_every 1000 -time_steps 100000000)
 tid=${tid%%;*}
-if wait_for 90 grep -qs '^step 1000 ' "$WORK/sigterm-$tid.out"; then
-  timeout 10 scancel --batch --signal=TERM "$tid"
-fi
+wait_for 90 grep -qs '^step 1000 ' "$WORK/sigterm-$tid.out"
+timeout 10 scancel --batch --signal=TERM "$tid"
 wait_jobs 90 "$tid"
 check sigterm_job_completed all_completed "$tid"
 check sigterm_checkpoint_and_stop bash -c "grep -q '^termination signal at step [0-9]*: writing checkpoint' '$WORK/sigterm-$tid.out' && test -s '$WORK/sigterm/checkpoint.h5'"
