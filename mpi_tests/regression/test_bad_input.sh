@@ -106,6 +106,10 @@ setup_overlap() {
   printf '%s\n' '0.0 0.0 0.05 0.01' '0.015 0.0 0.05 0.01' >overlap.txt
 }
 
+setup_bonded_pair() {
+  # Two spheres 0.2 mm apart, to be bonded (BB-N, K_n = 1.04e6 N/m: dt_c = 2 sqrt(m*/K_n) = 1.46e-4 s).
+  printf '%s\n' '# x y z r vx vy vz' '-0.0101 0.0 0.05 0.01 -0.001 0 0' '0.0101 0.0 0.05 0.01 0.001 0 0' >pair.txt
+}
 setup_torn() {
   # id x y z r vx vy vz: two spheres 0.1 mm apart flying apart at 5 m/s each, on two ranks.
   printf '%s\n' '# id x y z r vx vy vz' '1 -0.01005 0.0 0.05 0.01 -5 0 0' '2 0.01005 0.0 0.05 0.01 5 0 0' >torn.txt
@@ -138,6 +142,12 @@ for np in 1 2; do
       -contact_damping_ratio 0 -domain_partition grid -domain_grid 2,1,1 -time_gravity 0,0,0 -time_steps 6000
     continue
   fi
+
+  # Above the critical step of a bonded pair (1.1 dt_c, forced past the refusal): the divergence is
+  # detected and named, with the body and the step, long before the 5000 steps are done.
+  run_case dt_above_critical_diverges 1 fail 'body [12] (has a non-finite state|left the domain) at step [0-9]+' \
+    setup_bonded_pair -- -input_file pair.txt -bond_model revised -glue_critical_size 0.0005 -contact_damping_ratio 0 \
+    -time_gravity 0,0,0 -time_dt 1.61e-4 -time_force_dt -time_steps 5000
 
   # Glue needs a bond model; a glue layer thicker than a quarter radius is refused.
   run_case glue_without_model 1 fail "Option -glue_amount 48\\.? / -glue_critical_size 0\\.? given with -bond_model none" \
