@@ -1073,18 +1073,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       broken += p.broke;
     }
   };
-  // Two bonds side by side: each update is a long chain of dependent operations, so evaluating two
-  // independent ones together lets the core overlap them (30 % faster per update in a kernel-only
-  // loop; inside this loop no gain was measurable on the noisy host, docs/benchmarks.md). Their
-  // results are added in list order, as one at a time would: the sums keep their bits.
-  std::size_t pair_k = 0;
-  for (; pair_k + 1 < nb; pair_k += 2) {
-    const PairBondStep p0 = evaluate(pair_k);
-    const PairBondStep p1 = evaluate(pair_k + 1);
-    add(p0);
-    add(p1);
-  }
-  if (pair_k < nb) add(evaluate(pair_k));
+  for (std::size_t pair_k = 0; pair_k < nb; ++pair_k) add(evaluate(pair_k));
 
   nbr::BondList& bw = bonds_.walls;
   for (std::size_t k = 0; k < bw.size(); ++k) {
