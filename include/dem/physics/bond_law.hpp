@@ -131,7 +131,7 @@ struct BondLoad {
 
 /// Advance a bond by one step (spec §2.2-2.3) with the frame rotation `rot` from its stored normal
 /// to the current unit normal n; du = v_rel(x_k) dt at the bond point; dtheta = (w_B - w_A) dt.
-/// The sub-bonds of a BS-N group share one normal: they share one FrameRotation.
+/// (The sub-bonds of a BS-N group share one normal, so they could share one FrameRotation.)
 __attribute__((always_inline)) inline BondLoad update_bond(BondState& s, const FrameRotation& rot, const Vec3& n,
                                                            const Vec3& du, const Vec3& dtheta) {
   const Vec3 fs_old = rot.apply(Vec3(s.fs[0], s.fs[1], s.fs[2]));
