@@ -272,7 +272,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(b.classic_stiffness_ratio > 0, comm, "Option -bond_classic_stiffness_ratio must be > 0, got %g", b.classic_stiffness_ratio);
   DEM_CHECK_COLLECTIVE(b.classic_radius_factor > 0, comm, "Option -bond_classic_radius_factor must be > 0, got %g", b.classic_radius_factor);
   DEM_CHECK_COLLECTIVE(b.create_step >= 0, comm, "Option -bond_create_step must be >= 0, got %d", (int)b.create_step);
-  DEM_CHECK_COLLECTIVE(!(b.strength.tensile <= 0) && !(b.strength.cohesion <= 0), comm,
+  DEM_CHECK_COLLECTIVE(b.strength.tensile > 0 && b.strength.cohesion > 0, comm,  // NaN fails too
                        "Options -bond_tensile_strength %g / -bond_cohesion %g must be > 0", b.strength.tensile, b.strength.cohesion);
   DEM_CHECK_COLLECTIVE(b.strength.friction_angle >= 0 && b.strength.friction_angle < 0.5 * M_PI, comm,
                        "Option -bond_friction_angle must be in [0, 90) degrees, got %g", b.strength.friction_angle * 180.0 / M_PI);
