@@ -371,19 +371,21 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   nbr::build_pairs(bodies_, halo_width_, opt_.neighbor.skin, records, pairs_);
   nbr::build_wall_pairs(bodies_, walls_, opt_.neighbor.skin, records, wall_pairs_);
-  if (!bond_records.empty() || !bonds_.empty()) {
-    nbr::sort_unique(bond_records);
-    std::vector<double> wall_mass(walls_.size());
-    for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
-    GlobalId orphan = -1, partner = -1;
-    if (!nbr::build_bond_lists(bodies_, wall_mass, bond_records, bonds_, orphan, partner))
-      DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
-                "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
-                (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
-                halo_width_);
-  }
+  if (!bond_records.empty() || !bonds_.empty()) list_bonds(bond_records);
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
+  nbr::sort_unique(records);
+  std::vector<double> wall_mass(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
+  GlobalId orphan = -1, partner = -1;
+  if (!nbr::build_bond_lists(bodies_, wall_mass, records, bonds_, orphan, partner))
+    DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
+              "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
+              (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
+              halo_width_);
 }
 
 PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records,
@@ -685,12 +687,7 @@ PetscErrorCode Simulation::create_bonds() {
     nbr::build_pairs(bodies_, 2.0 * r_max_ + D, D, {}, candidates);
     create_bond_records(bodies_, candidates, walls_, opt_.bond, D, recs, mine);
   }
-  nbr::sort_unique(recs);
-  std::vector<double> wall_mass(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
-  GlobalId orphan = -1, partner = -1;
-  PetscCheck(nbr::build_bond_lists(bodies_, wall_mass, recs, bonds_, orphan, partner), PETSC_COMM_SELF, PETSC_ERR_PLIB,
-             "bond creation: partner %lld of body %lld missing", (long long)partner, (long long)orphan);
+  list_bonds(recs);
   bonds_created_ = true;
   glue_ = g;
   // The bonds are new work that the partition has not seen: rebalance now if it is needed.
@@ -1076,12 +1073,20 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   for (std::size_t pair_k = 0; pair_k < nb; ++pair_k) add(evaluate(pair_k));
 
   nbr::BondList& bw = bonds_.walls;
+  // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share
+  // its closest feature, found once per group.
+  phys::ClosestFeature cf{};
+  int cf_body = -1, cf_wall = -1;
   for (std::size_t k = 0; k < bw.size(); ++k) {
     phys::BondState& s = bw.state[k];
     if (s.broken()) continue;
     const int i = bw.a[k];
     const Wall& wall = walls_[bw.b[k]];
-    const phys::ClosestFeature cf = wall.closest(x[i]);
+    if (i != cf_body || bw.b[k] != cf_wall) {
+      cf = wall.closest(x[i]);
+      cf_body = i;
+      cf_wall = bw.b[k];
+    }
     const Vec3& n = cf.normal;
     const Vec3 xc = x[i] + (r[i] + 0.5 * (cf.distance - r[i])) * n;
     // A sub-bond's offset is fixed in the stone's frame and kept in the contact plane.

@@ -103,6 +103,9 @@ class Simulation {
   /// rebuilds, or now with check_now; always with force). Migrates bodies and the records.
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
                                    bool force, bool check_now);
+  /// Build the bond lists from `records` (sorted here); a bond whose owned end finds no partner in
+  /// the halo aborts the run with both ids and the step.
+  void list_bonds(std::vector<nbr::BondRecord>& records);
   /// D from the glue layer (spec §6) or -glue_critical_size, with its inputs. Collective.
   PetscErrorCode glue_layer(GlueReport& g);
   /// The glue layer for a bed of total surface `area` whose surface is at height `top`.
