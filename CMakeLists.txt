@@ -64,6 +64,7 @@ add_library(dem_shapes STATIC
   src/shapes/sphere_fill.cpp
   src/shapes/stone_template.cpp
   src/shapes/gradation.cpp
+  src/shapes/bed_insertion.cpp
 )
 dem_target_defaults(dem_shapes)
 target_link_libraries(dem_shapes PUBLIC Eigen3::Eigen)
@@ -102,6 +103,10 @@ target_link_libraries(ballast_dem PRIVATE dem)
 add_executable(ballast_templates src/tools/make_templates.cpp)
 dem_target_defaults(ballast_templates)
 target_link_libraries(ballast_templates PRIVATE dem_shapes)
+# Random non-overlapping insertion of the stones into the box: the stone file the engine reads.
+add_executable(ballast_bed src/tools/make_bed.cpp)
+dem_target_defaults(ballast_bed)
+target_link_libraries(ballast_bed PRIVATE dem_shapes)
 
 if(DEM_BUILD_TESTS)
   enable_testing()

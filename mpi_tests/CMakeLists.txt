@@ -39,9 +39,11 @@ dem_add_test(test_extremes comm/test_extremes.cpp NP 1 LABELS physics)
 dem_add_test(test_walls unit/test_walls.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_geometry unit/test_bond_geometry.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_law unit/test_bond_law.cpp NP 1 LABELS physics)
+dem_add_test(test_rigid_rotation unit/test_rigid_rotation.cpp NP 1 LABELS physics)
 dem_add_test(test_train_load unit/test_train_load.cpp NP 1 LABELS physics)
 dem_add_test(test_shapes unit/test_shapes.cpp NP 1 LABELS physics)
 dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
+dem_add_test(test_bed_insertion unit/test_bed_insertion.cpp NP 1 LABELS physics)
 dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
 
 # --- regression scripts ---

@@ -1,0 +1,92 @@
+#pragma once
+/*
+ * Torque-free rotation of an asymmetric rigid body (multi-sphere clump). Pure: no MPI, no PETSc.
+ *
+ * State: orientation q (body -> world) and world-frame angular momentum L_world; `inertia` holds
+ * the principal moments on the body axes. The caller's leapfrog is
+ *     L_world += h * T;  w_half = rotate_free(q, L_world, inertia, dt);  L_world += h * T;
+ * (or one full kick per step), so torques never enter rotate_free.
+ *
+ * Why this scheme: the body-frame Euler equation dL/dt = L x w, w = I^-1 L, is advanced by the
+ * implicit midpoint rule, which conserves every quadratic invariant exactly, here |L|^2 and the
+ * kinetic energy L.I^-1 L; it is symmetric, hence second order. It is solved in its Cayley form
+ * L1 = cay(wm) L0, so every fixed-point iterate keeps |L| to round-off. The orientation is advanced
+ * by the same Cayley rotation (the inverse one, in the body frame), so q_new L1 == q L0: L_world
+ * is untouched, and the energy evaluated from (q, L_world) is the midpoint-conserved one.
+ * Explicit schemes (e.g. w = I^-1 L then a plain rotation) drift in energy for asymmetric bodies.
+ *
+ * Sign convention: a body-frame vector fixed in the world turns by -w, so
+ *     L1 = rotation of L0 about wm by -2 atan(dt |wm| / 2),
+ *     q_new = q * rotation about wm (body frame) by +2 atan(dt |wm| / 2).
+ *
+ * Spheres (isotropic inertia) do not need this: w = L/I is constant through the drift, and the
+ * update reduces to a plain rotation about w (the iteration exits after one pass).
+ */
+#include "dem/core/types.hpp"
+
+#include <cmath>
+
+namespace dem::phys {
+
+/// w_body = I^-1 L_body (principal axes).
+inline Vec3 body_spin_from_momentum(const Vec3& L_body, const Vec3& inertia) {
+  return L_body.cwiseQuotient(inertia);
+}
+
+/// World-frame spin of a body with orientation q and world-frame momentum L_world.
+inline Vec3 world_spin(const Quat& q, const Vec3& inertia, const Vec3& L_world) {
+  return q * body_spin_from_momentum(q.conjugate() * L_world, inertia);
+}
+
+/// World-frame momentum of a body spinning at w_world (the inverse of world_spin).
+inline Vec3 world_momentum(const Quat& q, const Vec3& inertia, const Vec3& w_world) {
+  return q * (q.conjugate() * w_world).cwiseProduct(inertia);
+}
+
+/// 0.5 L_b . I^-1 L_b with L_b = q^-1 L_world.
+inline double rotational_energy(const Quat& q, const Vec3& inertia, const Vec3& L_world) {
+  const Vec3 Lb = q.conjugate() * L_world;
+  return 0.5 * Lb.dot(body_spin_from_momentum(Lb, inertia));
+}
+
+/// Cayley transform of a = dt wm / 2 applied to v with the implicit-midpoint sign:
+/// (1 + [a]x)^-1 (1 - [a]x) v, a rotation of v about a by -2 atan(|a|).
+inline Vec3 cayley_midpoint_apply(const Vec3& a, const Vec3& v) {
+  const Vec3 axv = a.cross(v);
+  return v - 2.0 / (1.0 + a.squaredNorm()) * (axv - a.cross(axv));
+}
+
+/// One implicit-midpoint step of the body-frame Euler equation.
+struct EulerMidpointStep {
+  Vec3 L1;         ///< body-frame momentum at the end of the step
+  Vec3 wm;         ///< midpoint body-frame spin I^-1 (L0 + L1) / 2
+  int iterations;  ///< fixed-point passes used
+};
+
+/// Solves L1 = L0 + dt (Lm x wm) by fixed-point iteration on the Cayley form, from L1 = L0, until
+/// the max-abs change is <= 1e-15 |L0| (cap 50 passes; the contraction factor is ~dt |w| I_max/I_min).
+inline EulerMidpointStep euler_midpoint(const Vec3& L0, const Vec3& inertia, double dt) {
+  const double tol = 1e-15 * L0.norm();
+  EulerMidpointStep s{L0, body_spin_from_momentum(L0, inertia), 0};
+  while (s.iterations < 50) {
+    ++s.iterations;
+    const Vec3 L1 = cayley_midpoint_apply(0.5 * dt * s.wm, L0);
+    const double change = (L1 - s.L1).cwiseAbs().maxCoeff();
+    s.L1 = L1;
+    s.wm = body_spin_from_momentum(0.5 * (L0 + L1), inertia);
+    if (change <= tol) break;
+  }
+  return s;
+}
+
+/// Torque-free drift over dt: advances q (renormalised), leaves L_world unchanged, and returns the
+/// world-frame spin of the rotation performed over the step (the half-step spin for contact
+/// kinematics; its axis is the same in the q and q_new frames).
+inline Vec3 rotate_free(Quat& q, const Vec3& L_world, const Vec3& inertia, double dt) {
+  const EulerMidpointStep s = euler_midpoint(q.conjugate() * L_world, inertia, dt);
+  const Vec3 a = 0.5 * dt * s.wm;
+  q = (q * Quat(1.0, a.x(), a.y(), a.z()).normalized()).normalized();
+  return q * s.wm;
+}
+
+}  // namespace dem::phys
