@@ -72,6 +72,7 @@ target_link_libraries(dem_shapes PUBLIC Eigen3::Eigen)
 # ---- dem: the parallel engine ------------------------------------------------
 add_library(dem STATIC
   src/core/body_store.cpp
+  src/core/pebble_store.cpp
   src/util/error.cpp
   src/util/log_events.cpp
   src/util/fixed_point.cpp

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <petscsys.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -83,6 +84,42 @@ inline std::vector<double> gather_state(const Simulation& sim) {
   std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[16 * p] < all[16 * q]; });
   std::vector<double> out(all.size());
   for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[16 * k], &all[16 * order[k]], 16 * sizeof(double));
+  return out;
+}
+
+/// Pose and motion of every body of a clump scene, sorted by id, on rank 0: id, x, v, w, q (w x y z),
+/// angular momentum, force, torque (23 doubles per body).
+inline std::vector<double> gather_pose(const Simulation& sim) {
+  constexpr int kCols = 23;
+  const BodyStore& b = sim.bodies();
+  std::vector<double> mine;
+  for (std::size_t i = 0; i < b.n_owned; ++i) {
+    mine.push_back((double)b.gid[i]);
+    for (const Vec3* v : {&b.x[i], &b.v[i], &b.w[i]})
+      for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
+    for (double c : {b.q[i].w(), b.q[i].x(), b.q[i].y(), b.q[i].z()}) mine.push_back(c);
+    for (const Vec3* v : {&b.angmom[i], &b.force[i], &b.torque[i]})
+      for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
+  }
+  int size, rank;
+  MPI_Comm_size(sim.comm(), &size);
+  MPI_Comm_rank(sim.comm(), &rank);
+  int n = (int)mine.size();
+  std::vector<int> counts(size), displs(size, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, sim.comm());
+  std::vector<double> all;
+  if (rank == 0) {
+    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    all.resize((std::size_t)displs[size - 1] + counts[size - 1]);
+  }
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, sim.comm());
+  if (rank != 0) return {};
+  const std::size_t nb = all.size() / kCols;
+  std::vector<std::size_t> order(nb);
+  for (std::size_t k = 0; k < nb; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[kCols * p] < all[kCols * q]; });
+  std::vector<double> out(all.size());
+  for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[kCols * k], &all[kCols * order[k]], kCols * sizeof(double));
   return out;
 }
 

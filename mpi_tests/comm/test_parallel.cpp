@@ -33,9 +33,10 @@ MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
 
 /// Run `opts` on a communicator, save the final state to `path` from its rank 0.
 void run_and_save(MPI_Comm comm, const std::string& opts, const std::string& path, long long* rebuilds = nullptr,
-                  long long* repartitions = nullptr, long long* contacts = nullptr) {
+                  long long* repartitions = nullptr, long long* contacts = nullptr, long long* start_step = nullptr) {
   auto sim = test::make_sim(comm, opts);
   ASSERT_TRUE(sim);
+  if (start_step) *start_step = sim->step_index();
   ASSERT_EQ(sim->run(), 0);
   if (contacts) {
     long long np, nw;
@@ -104,14 +105,17 @@ TEST(Parallel, RestartOnAnotherRankCountIsBitwiseIdentical) {
   const std::string dir = test::tmp_dir("restart_np" + std::to_string(P));
   const int steps = 6000;
   // Uninterrupted run on the world, writing a checkpoint half way.
-  run_and_save(PETSC_COMM_WORLD, settle_opts(dir + "_full", steps) + " -checkpoint_every 3000 -checkpoint_file " + dir + "_ckpt.h5",
+  run_and_save(PETSC_COMM_WORLD, settle_opts(dir + "_full", steps) + " -checkpoint_every 3500 -checkpoint_file " + dir + "_ckpt.h5",
                dir + "_full.bin");
   // Restart from it on a different rank count: 1 rank when P > 1, else the world.
   int color;
   MPI_Comm sub = P > 1 ? group_of({1}, color) : PETSC_COMM_WORLD;
   if (sub != MPI_COMM_NULL) {
+    long long start = -1;
     run_and_save(sub, settle_opts(dir + "_rest", steps) + " -checkpoint_restart " + dir + "_ckpt.h5 -checkpoint_file " + dir + "_ckpt2.h5",
-                 dir + "_rest.bin");
+                 dir + "_rest.bin", nullptr, nullptr, nullptr, &start);
+    // The checkpoint is the one of step 3500 (not the last step): the restart really runs 2500 steps.
+    EXPECT_EQ(start, 3500);
     if (sub != PETSC_COMM_WORLD) MPI_Comm_free(&sub);
   }
   MPI_Barrier(PETSC_COMM_WORLD);

@@ -115,12 +115,65 @@ setup_torn() {
   printf '%s\n' '# id x y z r vx vy vz' '1 -0.01005 0.0 0.05 0.01 -5 0 0' '2 0.01005 0.0 0.05 0.01 5 0 0' >torn.txt
 }
 
+# Stone files (-input_stones, docs/stones.md) over one hand-written two-pebble template.
+write_stone_template() {
+  cat >pair.tmpl <<'EOF'
+ballastdem-stone-template 1
+name pair
+source hand-written test template
+class cubic
+volume 2.5e-05
+area 0.0045
+sphericity 0.8
+dimensions 0.05 0.03 0.028
+inertia_per_mass 0.00012 0.00025 0.00026
+fill 2 20 0.6 0 1 0 2.5e-05
+spheres 2
+-0.01 0 0 0.014
+0.01 0 0 0.014
+end
+EOF
+}
+stone_file() {  # stone_file <name> <stone lines...>: header naming pair.tmpl, then the lines
+  local name=$1
+  shift
+  write_stone_template
+  { printf '%s\n' 'ballastdem-stones 1' 'template pair.tmpl' 'density 2650' "stones $#"; printf '%s\n' "$@"; } >"$name"
+}
+setup_stones_valid() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 0 0.03 0 0 0.07 0.7071067811865476 0 0.7071067811865476 0'; }
+setup_stones_version() { write_stone_template; printf '%s\n' 'ballastdem-stones 2' >stones.txt; }
+setup_stones_template_index() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 3 0.03 0 0 0.07 1 0 0 0'; }
+setup_stones_quaternion() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 0 0.03 0 0 0.07 1 1 0 0'; }
+setup_stones_sieve() { stone_file stones.txt '1 0 -0.03 0 0 0.03 1 0 0 0'; }
+setup_stones_count() {
+  write_stone_template
+  printf '%s\n' 'ballastdem-stones 1' 'template pair.tmpl' 'density 2650' 'stones 3' '1 0 0.03 0 0 0.03 1 0 0 0' >stones.txt
+}
+setup_stones_missing_template() {
+  printf '%s\n' 'ballastdem-stones 1' 'template nowhere.tmpl' 'density 2650' 'stones 1' '1 0 0.03 0 0 0.03 1 0 0 0' >stones.txt
+}
+
 echo "ballast_dem: $BIN"
 echo "work folder: $WORK"
 
 for np in 1 2; do
   # The positive control: a valid tiny run exits 0 and reports its 50 steps.
   run_case valid_run "$np" ok 'done: 50 steps' setup_valid -- -input_file valid.txt
+
+  # Stone files: a valid two-stone clump scene runs; each defect names the file, the line and the value.
+  run_case stones_valid "$np" ok 'done: 50 steps' setup_stones_valid -- -input_stones stones.txt
+  run_case stones_version "$np" fail "stones\.txt:1: expected 'ballastdem-stones 1', found 'ballastdem-stones 2'" \
+    setup_stones_version -- -input_stones stones.txt
+  run_case stones_template_index "$np" fail 'stones\.txt:6: template 3 is not one of the 1 templates' \
+    setup_stones_template_index -- -input_stones stones.txt
+  run_case stones_quaternion "$np" fail 'stones\.txt:6: quaternion \(qw qx qy qz\) must be unit within 1e-6, its norm is 1\.414' \
+    setup_stones_quaternion -- -input_stones stones.txt
+  run_case stones_sieve "$np" fail 'stones\.txt:5: sieve size must be positive' setup_stones_sieve -- -input_stones stones.txt
+  run_case stones_count "$np" fail "'stones\.txt' announces 3 stones but has 1 stone lines" setup_stones_count -- \
+    -input_stones stones.txt
+  run_case stones_missing_template "$np" fail "Option -input_stones 'stones\.txt': .*nowhere\.tmpl" \
+    setup_stones_missing_template -- -input_stones stones.txt
+  run_case stones_and_file "$np" fail 'input_stones' setup_stones_valid -- -input_stones stones.txt -input_file stones.txt
 
   # Misspelled option: stopped before step 1, the message names it.
   run_case misspelled_option "$np" fail 'unknown option -contact_frictoin' setup_valid -- \

@@ -1,5 +1,8 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/physics/rigid_rotation.hpp"
+#include "dem/shapes/stone_template.hpp"
+
 #include "dem/io/checkpoint.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
@@ -96,8 +99,11 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
   std::vector<io::BodySeed> seeds;
-  const bool generated = opt_.input.file.empty();
-  if (!generated) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
+  const bool stones = !opt_.input.stones.empty();
+  const bool generated = opt_.input.file.empty() && !stones;
+  double stone_density = 0.0;
+  if (stones) PetscCall(read_stones(seeds, stone_density));
+  else if (!generated) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
   else {
     DEM_CHECK_COLLECTIVE(opt_.input.generate == "lattice", comm_, "No bodies: give -input_file <path> or -input_generate lattice");
     PetscCall(io::generate_lattice(comm_, opt_.input, seeds, nullptr));
@@ -160,12 +166,26 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.q[i] = Quat::Identity();
     bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
     bodies_.radius[i] = s.radius;
-    bodies_.mass[i] = opt_.input.density * 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
-    const double inertia = 0.4 * bodies_.mass[i] * s.radius * s.radius;
-    bodies_.inertia[i] = Vec3::Constant(inertia);
+    bodies_.shape[i] = s.shape;
+    bodies_.q_ref[i] = bodies_.q[i] = s.q;
+    bodies_.angmom[i] = Vec3::Zero();
+    if (s.shape < 0) {
+      bodies_.scale[i] = 1.0;
+      bodies_.mass[i] = opt_.input.density * 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
+      const double inertia = 0.4 * bodies_.mass[i] * s.radius * s.radius;
+      bodies_.inertia[i] = Vec3::Constant(inertia);
+      // A locked rotation is an infinite moment of inertia for the kicks.
+      bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / inertia;
+    } else {
+      // Mass and inertia of the true stone (its mesh), not of the sphere union (spec §8).
+      const ClumpShape& shape = shapes_[(std::size_t)s.shape];
+      const double c = s.sieve_size / shape.intermediate;
+      bodies_.scale[i] = c;
+      bodies_.mass[i] = stone_density * shape.volume * c * c * c;
+      bodies_.inertia[i] = (bodies_.mass[i] * c * c) * shape.inertia_per_mass;
+      bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / bodies_.inertia[i].minCoeff();
+    }
     bodies_.inv_mass[i] = 1.0 / bodies_.mass[i];
-    // A locked rotation is an infinite moment of inertia for the kicks.
-    bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / inertia;
   }
   std::vector<io::BodySeed>().swap(seeds);
   if (!generated) {
@@ -178,7 +198,7 @@ PetscErrorCode Simulation::setup_fresh() {
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> records;
     std::vector<nbr::BondRecord> no_bonds;
-    nbr::collect_contact_keys(bodies_, pairs_, records);
+    nbr::collect_contact_keys(rows(), pairs_, records);
     const long long before = repartitions_;
     PetscCall(maybe_repartition(records, no_bonds, false, true));
     if (repartitions_ > before) {
@@ -226,6 +246,51 @@ PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double& density) {
+  PetscFunctionBeginUser;
+  io::StoneFileHeader header;
+  PetscCall(io::read_stone_file(comm_, opt_.input.stones, header, seeds));
+  density = header.density;
+  // Every rank loads the templates (a few kB each): shapes are replicated read-only data.
+  shapes_.clear();
+  std::string why;
+  for (std::size_t t = 0; t < header.templates.size() && why.empty(); ++t) {
+    shapes::StoneTemplate tmpl;
+    if (!shapes::load_template(header.templates[t], tmpl, why)) break;
+    if (tmpl.spheres.empty() || (GlobalId)tmpl.spheres.size() > kPebbleStride) {
+      why = header.templates[t] + ": " + std::to_string(tmpl.spheres.size()) + " spheres (a clump needs 1 to " +
+            std::to_string(kPebbleStride) + ")";
+      break;
+    }
+    ClumpShape c;
+    for (const shapes::Sphere& p : tmpl.spheres) {
+      c.center.push_back(p.centre);
+      c.radius.push_back(p.radius);
+    }
+    c.volume = tmpl.volume;
+    c.area = tmpl.area;
+    c.inertia_per_mass = tmpl.inertia_per_mass;
+    c.intermediate = tmpl.I;
+    shapes_.push_back(std::move(c));
+  }
+  int bad = why.empty() ? 0 : 1, any = 0;
+  PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, comm_));
+  char msg[1024] = {0};
+  std::snprintf(msg, sizeof msg, "%s", why.empty() ? "a template failed to load on another rank" : why.c_str());
+  DEM_CHECK_COLLECTIVE(!any, comm_, "Option -input_stones '%s': %s", opt_.input.stones.c_str(), msg);
+  DEM_CHECK_COLLECTIVE(opt_.contact.arm == phys::TorqueArm::ContactPoint, comm_,
+                       "Option -contact_torque_arm radius: a pebble's lever arm reaches from its clump's centroid; "
+                       "use contact_point with -input_stones");
+  clumps_ = true;
+  for (io::BodySeed& b : seeds) b.radius = b.sieve_size / shapes_[(std::size_t)b.shape].intermediate * shapes_[(std::size_t)b.shape].bounding_radius();
+  // Glue on clumps needs the bond geometry per pebble with the stones' true areas (issue 4):
+  // refused until it is built, rather than run with sphere areas.
+  DEM_CHECK_COLLECTIVE(!opt_.bonds_requested(), comm_,
+                       "Option -glue_amount/-glue_critical_size: glue bonds on clumps (-input_stones) are not built yet; "
+                       "run the stones unglued or glue a sphere bed");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions) {
   PetscFunctionBeginUser;
   std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
@@ -244,7 +309,8 @@ PetscErrorCode Simulation::setup_restart() {
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
   io::BondRows bond_rows;
-  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_));
+  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
+  clumps_ = !shapes_.empty();
   bonds_created_ = sc.bonds_created != 0;
   glue_.layer.critical = sc.critical_size;
   if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
@@ -331,13 +397,16 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   if (reset_reference) {
-    for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+      bodies_.x_ref[i] = bodies_.x[i];
+      bodies_.q_ref[i] = bodies_.q[i];
+    }
     for (Wall& w : walls_) {
       w.x_ref = w.x;
       w.q_ref = w.q;
     }
-    nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
-    nbr::collect_bond_records(bodies_, bonds_, bond_records);
+    nbr::collect_records(rows(), pairs_, wall_pairs_, records);
+    nbr::collect_bond_records(rows(), bonds_, bond_records);
   } else {
     records = std::move(restart_records_);
     restart_records_.clear();
@@ -369,8 +438,14 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, bodies_, halo_));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
-  nbr::build_pairs(bodies_, halo_width_, opt_.neighbor.skin, records, pairs_);
-  nbr::build_wall_pairs(bodies_, walls_, opt_.neighbor.skin, records, wall_pairs_);
+  if (clumps_) {
+    // Contacts join pebbles: expand every owned and ghost body into its rows, keyed like spheres.
+    pebbles_.build(bodies_, shapes_);
+    BodyStore& pr = pebbles_.rows;
+    for (std::size_t k = 0; k < pr.size(); ++k) pr.order_key[k] = nbr::morton_key(pr.x_ref[k], grid_.lo, key_cell);
+  }
+  nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride());
+  nbr::build_wall_pairs(rows(), walls_, opt_.neighbor.skin, records, wall_pairs_);
   if (!bond_records.empty() || !bonds_.empty()) list_bonds(bond_records);
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -424,15 +499,16 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
     rec_count_at[k] = send[k].size();
     put(send[k], 0LL);
   }
-  // Contact history and bonds travel with each leaving end.
+  // Contact history and bonds travel with each leaving end (keys hold pebble ids: map to bodies).
+  const GlobalId stride = pebble_stride();
   auto send_with_ends = [&](const auto& recs, std::vector<long long>& counts) {
     if (leaving.empty()) return;
     for (const auto& r : recs) {
-      auto a = leaving.find(r.key.lo);
+      auto a = leaving.find(body_of_pebble(r.key.lo, stride));
       int sa = a == leaving.end() ? -1 : a->second;
       if (sa >= 0) { put(send[sa], r); ++counts[sa]; }
       if (r.key.hi >= 0) {
-        auto b = leaving.find(r.key.hi);
+        auto b = leaving.find(body_of_pebble(r.key.hi, stride));
         if (b != leaving.end() && b->second != sa) { put(send[b->second], r); ++counts[b->second]; }
       }
     }
@@ -484,13 +560,14 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     w[b] += 10;
     block_by_gid[bodies_.gid[i]] = b;
   }
+  const GlobalId stride = pebble_stride();
   for (const nbr::HistoryRecord& r : records) {
-    auto it = block_by_gid.find(r.key.lo);
+    auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
     if (it != block_by_gid.end()) w[it->second] += 1;
   }
   // A bond costs about 2.3 contacts per step (docs/benchmarks.md, glued S2): weight 2.
   for (const nbr::BondRecord& r : bond_records) {
-    auto it = block_by_gid.find(r.key.lo);
+    auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
     if (it != block_by_gid.end()) w[it->second] += 2;
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
@@ -518,11 +595,14 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
 
 PetscErrorCode Simulation::repartition_now() {
   PetscFunctionBeginUser;
-  for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.x_ref[i] = bodies_.x[i];
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    bodies_.x_ref[i] = bodies_.x[i];
+    bodies_.q_ref[i] = bodies_.q[i];
+  }
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
-  nbr::collect_records(bodies_, pairs_, wall_pairs_, records);
-  nbr::collect_bond_records(bodies_, bonds_, bond_records);
+  nbr::collect_records(rows(), pairs_, wall_pairs_, records);
+  nbr::collect_bond_records(rows(), bonds_, bond_records);
   PetscCall(maybe_repartition(records, bond_records, true, true));
   restart_records_ = std::move(records);
   restart_bond_records_ = std::move(bond_records);
@@ -536,15 +616,20 @@ PetscErrorCode Simulation::repartition_now() {
 PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
   PetscFunctionBeginUser;
   const auto& law = opt_.contact;
-  std::vector<phys::BodyStiffness> s(bodies_.size());
+  const BodyStore& S = rows();
+  const Vec3* cen = centroids();
+  // Stiffness per contact row; pebbles' sums go to their bodies below (a clump is rigid: only its
+  // mass and inertia count, spec T12).
+  std::vector<phys::BodyStiffness> s(S.size());
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
-    const double reach = bodies_.radius[a] + bodies_.radius[b];
-    const double dist = (bodies_.x[b] - bodies_.x[a]).norm();
+    const double reach = S.radius[a] + S.radius[b];
+    const double dist = (S.x[b] - S.x[a]).norm();
     if (dist >= reach) continue;
     const double delta = reach - dist;
+    const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (S.x[b] - S.x[a]);
     for (int e : {a, b}) {
-      const double arm = bodies_.radius[e] - 0.5 * delta;
+      const double arm = clumps_ ? (xc - cen[e]).norm() : S.radius[e] - 0.5 * delta;
       s[e].k_tran += law.kn;
       s[e].k_rot += law.ks * arm * arm;
     }
@@ -552,9 +637,10 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
   std::vector<long long> wall_contacts(walls_.size(), 0);
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     const int i = wall_pairs_.body[k];
-    const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]);
-    if (f.distance >= bodies_.radius[i]) continue;
-    const double arm = bodies_.radius[i] - 0.5 * (bodies_.radius[i] - f.distance);
+    const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
+    if (f.distance >= S.radius[i]) continue;
+    const double arm = clumps_ ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - cen[i]).norm()
+                               : S.radius[i] - 0.5 * (S.radius[i] - f.distance);
     s[i].k_tran += law.kn;
     s[i].k_rot += law.ks * arm * arm;
     ++wall_contacts[wall_pairs_.wall[k]];
@@ -576,18 +662,27 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const phys::BondState& b = bonds_.pairs.state[k];
     if (b.broken()) continue;
     const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
-    const double gap = (bodies_.x[c] - bodies_.x[a]).norm() - bodies_.radius[a] - bodies_.radius[c];
-    add_bond(a, b, std::pow(bodies_.radius[a] + 0.5 * gap, 2), gap < 0.0);
-    add_bond(c, b, std::pow(bodies_.radius[c] + 0.5 * gap, 2), gap < 0.0);
+    const double gap = (S.x[c] - S.x[a]).norm() - S.radius[a] - S.radius[c];
+    add_bond(a, b, std::pow(S.radius[a] + 0.5 * gap, 2), gap < 0.0);
+    add_bond(c, b, std::pow(S.radius[c] + 0.5 * gap, 2), gap < 0.0);
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
     const phys::BondState& b = bonds_.walls.state[k];
     if (b.broken()) continue;
     const int i = bonds_.walls.a[k];
-    const double gap = walls_[bonds_.walls.b[k]].closest(bodies_.x[i]).distance - bodies_.radius[i];
+    const double gap = walls_[bonds_.walls.b[k]].closest(S.x[i]).distance - S.radius[i];
     const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
-    add_bond(i, b, std::pow(bodies_.radius[i] + 0.5 * gap, 2) + off2, gap < 0.0);
+    add_bond(i, b, std::pow(S.radius[i] + 0.5 * gap, 2) + off2, gap < 0.0);
     wall_bond_k[bonds_.walls.b[k]] += b.Kn() + (gap >= 0.0 && (b.flags & phys::kBondCarriesDashpot) ? law.kn : 0.0);
+  }
+  if (clumps_) {
+    std::vector<phys::BodyStiffness> sb(bodies_.n_owned);
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+      for (std::int32_t k = pebbles_.first[i]; k < pebbles_.first[i + 1]; ++k) {
+        sb[i].k_tran += s[k].k_tran;
+        sb[i].k_rot += s[k].k_rot;
+      }
+    s.swap(sb);
   }
   double local = kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -773,6 +868,7 @@ void Simulation::kick_walls(double half_dt) {
   }
 }
 
+template <bool kClumps>
 double Simulation::kick_drift(double kick_dt) {
   // One pass over the owned bodies: first half kick, drift, orientation, energy of body forces,
   // fault checks, the displacement for the rebuild decision, and the reset of the force to gravity
@@ -796,25 +892,38 @@ double Simulation::kick_drift(double kick_dt) {
   const double* __restrict ms = bodies_.mass.data();
   const double* __restrict im = bodies_.inv_mass.data();
   const double* __restrict ii = bodies_.inv_inertia.data();
+  const std::int64_t* __restrict shape = bodies_.shape.data();
+  Vec3* __restrict am = bodies_.angmom.data();
+  const Vec3* __restrict inertia = bodies_.inertia.data();
   const Vec3 lo = grid_.lo, hi = grid_.hi;
   long long bad = -1;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
-    const Vec3 w = ws[i] + (half_dt * ii[i]) * ts[i];
     vs[i] = v;
-    ws[i] = w;
     const Vec3 dx = dt * v;
     const Vec3 x = xs[i] + dx;
     xs[i] = x;
-    if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
-      // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation feeds
-      // back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
-      // trigonometry is spent on it.
-      Quat& q = qs[i];
-      const double h = 0.5 * dt;
-      const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
-      q.coeffs() += dq.coeffs();
-      q.normalize();
+    Vec3 w;
+    if (kClumps && shape[i] >= 0) {
+      // An asymmetric body: kick the world angular momentum, then the torque-free rotation of the
+      // step (implicit midpoint + Cayley, physics/rigid_rotation.hpp) gives the spin it used.
+      const Vec3 L = ii[i] == 0.0 ? Vec3::Zero() : Vec3(am[i] + half_dt * ts[i]);
+      am[i] = L;
+      w = phys::rotate_free(qs[i], L, inertia[i], dt);
+      ws[i] = w;
+    } else {
+      w = ws[i] + (half_dt * ii[i]) * ts[i];
+      ws[i] = w;
+      if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
+        // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation
+        // feeds back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
+        // trigonometry is spent on it.
+        Quat& q = qs[i];
+        const double h = 0.5 * dt;
+        const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
+        q.coeffs() += dq.coeffs();
+        q.normalize();
+      }
     }
     if (track) {
       body_work += ms[i] * g.dot(dx);
@@ -854,6 +963,8 @@ double Simulation::kick_drift(double kick_dt) {
     wall_dx_[&w - walls_.data()] = dx;
   }
   time_ += dt;
+  // With clumps the rebuild watches the pebbles, rotation included.
+  if (kClumps) disp2 = pebbles_.update(bodies_, 0, n);
   acc_.body_work += acc_mask_[0] * body_work;
   acc_.boundary_work += acc_mask_[1] * boundary;
   acc_.local_damping += acc_mask_[4] * local_damp;
@@ -862,22 +973,24 @@ double Simulation::kick_drift(double kick_dt) {
 
 template <bool kTrack, class Variant>
 void Simulation::pair_forces(double* inc) {
+  BodyStore& S = rows();
+  const Vec3* c = centroids();
   // A local copy: the compiler may keep the law's constants in registers across the stores below.
   const phys::ContactLaw law = opt_.contact;
   const std::size_t np = pairs_.size();
-  const std::size_t no = bodies_.n_owned;
+  const std::size_t no = S.n_owned;
   const double dt = dt_;
   const std::int32_t* pa = pairs_.a.data();
   const std::int32_t* pb = pairs_.b.data();
   phys::ContactHistory* hist = pairs_.hist.data();
   const double* meff = pairs_.meff.data();
-  const Vec3* x = bodies_.x.data();
-  const Vec3* v = bodies_.v.data();
-  const Vec3* w = bodies_.w.data();
-  const double* r = bodies_.radius.data();
-  const double* m = bodies_.mass.data();
-  Vec3* f = bodies_.force.data();
-  Vec3* t = bodies_.torque.data();
+  const Vec3* x = S.x.data();
+  const Vec3* v = S.v.data();
+  const Vec3* w = S.w.data();
+  const double* r = S.radius.data();
+  const double* m = S.mass.data();
+  Vec3* f = S.force.data();
+  Vec3* t = S.torque.data();
   double slip = 0.0, dash = 0.0, rel = 0.0;
   for (std::size_t k = 0; k < np; ++k) {
     const int a = pa[k], b = pb[k];
@@ -887,8 +1000,8 @@ void Simulation::pair_forces(double* inc) {
     phys::ContactHistory& h = hist[k];
     if (dist2 >= reach * reach) {
       if (h.active) {
-        const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
-        const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
+        const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
+        const phys::ContactEnd eb{x[b], c[b], v[b], w[b], r[b], m[b]};
         double tail = 0.0;
         const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
         if (kTrack && (std::size_t)a < no) {
@@ -899,8 +1012,8 @@ void Simulation::pair_forces(double* inc) {
       continue;
     }
     const double dist = std::sqrt(dist2);
-    const phys::ContactEnd ea{x[a], x[a], v[a], w[a], r[a], m[a]};
-    const phys::ContactEnd eb{x[b], x[b], v[b], w[b], r[b], m[b]};
+    const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
+    const phys::ContactEnd eb{x[b], c[b], v[b], w[b], r[b], m[b]};
     const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
@@ -918,15 +1031,17 @@ void Simulation::pair_forces(double* inc) {
 
 template <bool kTrack>
 void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
+  BodyStore& S = rows();
+  const Vec3* c = centroids();
   const phys::ContactLaw& law = opt_.contact;
   double slip = 0.0, dash = 0.0, rel = 0.0;
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     const int i = wall_pairs_.body[k];
     const Wall& wall = walls_[wall_pairs_.wall[k]];
     phys::ContactHistory& h = wall_pairs_.hist[k];
-    const phys::ClosestFeature cf = wall.closest(bodies_.x[i]);
-    const double overlap = bodies_.radius[i] - cf.distance;
-    const phys::ContactEnd ea{bodies_.x[i], bodies_.x[i], bodies_.v[i], bodies_.w[i], bodies_.radius[i], bodies_.mass[i]};
+    const phys::ClosestFeature cf = wall.closest(S.x[i]);
+    const double overlap = S.radius[i] - cf.distance;
+    const phys::ContactEnd ea{S.x[i], c[i], S.v[i], S.w[i], S.radius[i], S.mass[i]};
     const phys::ContactEnd eb{cf.point, wall.x, wall.v, wall.w, 0.0, wall.dynamic() ? wall.mass : kInf};
     if (overlap <= 0.0) {
       if (h.active) {
@@ -938,8 +1053,8 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     }
     const phys::ContactResult res =
         phys::evaluate_touching<kTrack, phys::RuntimeVariant>(law, ea, eb, cf.normal, overlap, phys::effective_mass(ea.mass, eb.mass), dt_, h);
-    bodies_.force[i] -= res.force_on_b;
-    bodies_.torque[i] += res.torque_on_a;
+    S.force[i] -= res.force_on_b;
+    S.torque[i] += res.torque_on_a;
     wf[wall_pairs_.wall[k]].add(res.force_on_b);
     wt[wall_pairs_.wall[k]].add(res.torque_on_b);
     slip += res.d_slip;
@@ -952,20 +1067,22 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
 
 template <bool kTrack>
 void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
+  BodyStore& S = rows();
+  const Vec3* __restrict c = centroids();
   const phys::ContactLaw law = opt_.contact;
   const phys::BondStrength strength = opt_.bond.strength;
   const bool breakable = strength.breakable();
-  const std::size_t no = bodies_.n_owned;
+  const std::size_t no = S.n_owned;
   const double dt = dt_;
   // Restrict: bond states, body fields and sums never alias, so the compiler may keep values in
   // registers across the stores.
-  const Vec3* __restrict x = bodies_.x.data();
-  const Vec3* __restrict v = bodies_.v.data();
-  const Vec3* __restrict w = bodies_.w.data();
-  const Quat* __restrict q = bodies_.q.data();
-  const double* __restrict r = bodies_.radius.data();
-  Vec3* __restrict f = bodies_.force.data();
-  Vec3* __restrict t = bodies_.torque.data();
+  const Vec3* __restrict x = S.x.data();
+  const Vec3* __restrict v = S.v.data();
+  const Vec3* __restrict w = S.w.data();
+  const Quat* __restrict q = S.q.data();
+  const double* __restrict r = S.radius.data();
+  Vec3* __restrict f = S.force.data();
+  Vec3* __restrict t = S.torque.data();
   double dash = 0.0, brk = 0.0;
   long long broken = 0;
   // The pair dashpot stays on while bonded (spec A14). While the spheres touch the pair loop applies
@@ -1042,7 +1159,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const double dist = std::sqrt(dist2);
     const Vec3 n = d * (1.0 / dist);
     const Vec3 xc = x[a] + (r[a] + 0.5 * (dist - reach)) * n;
-    const Vec3 arm_a = xc - x[a], arm_b = xc - x[b];
+    const Vec3 arm_a = xc - c[a], arm_b = xc - c[b];
     const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
     const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
                                   (0.5 * dt * (w[a] + w[b]).dot(n)) * n);
@@ -1093,7 +1210,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     Vec3 off = q[i] * Vec3(s.offset_body[0], s.offset_body[1], s.offset_body[2]);
     off -= off.dot(n) * n;
     const Vec3 xk = xc + off;
-    const Vec3 arm_a = xk - x[i], arm_b = xk - wall.x;
+    const Vec3 arm_a = xk - c[i], arm_b = xk - wall.x;
     const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
     const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
                                   (0.5 * dt * (w[i] + wall.w).dot(n)) * n);
@@ -1127,6 +1244,8 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     bodies_.force[i] = i < no ? Vec3(bodies_.mass[i] * g) : Vec3::Zero();
     bodies_.torque[i] = Vec3::Zero();
   }
+  // Pebbles sum their own contacts; reduce() below adds them onto the bodies.
+  if (clumps_) pebbles_.clear_forces();
   const bool track = accumulate && opt_.energy.track;
   double inc[4] = {0, 0, 0, 0};  // slip, dashpot, release, bond break
   {
@@ -1159,6 +1278,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     if (track) wall_forces<true>(inc, wf, wt);
     else wall_forces<false>(inc, wf, wt);
   }
+  if (clumps_) pebbles_.reduce(bodies_);
   // Local (Cundall) damping: F_ld = -alpha |F| sign(v), per component (spec §1; preparation only).
   const double alpha = opt_.time.local_damping;
   if (alpha > 0.0) {
@@ -1217,7 +1337,7 @@ PetscErrorCode Simulation::step() {
   double local[2] = {0.0, termination_requested() ? 1.0 : 0.0};
   {
     ScopedEvent e(ev.integrate);
-    local[0] = kick_drift(pending_half_dt_ + 0.5 * dt_);
+    local[0] = clumps_ ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
   for (const Wall& w : walls_) {
@@ -1237,7 +1357,12 @@ PetscErrorCode Simulation::step() {
     }
   } else {
     ScopedEvent e(ev.halo);
-    PetscCall(par::forward_halo(comm_, halo_, bodies_));
+    if (clumps_) {
+      PetscCall(par::forward_halo(comm_, halo_, bodies_, kForward | kForwardClump));
+      pebbles_.update(bodies_, bodies_.n_owned, bodies_.size());
+    } else {
+      PetscCall(par::forward_halo(comm_, halo_, bodies_));
+    }
   }
   PetscCall(compute_forces(true, false));
   // The second half kick is left pending: velocities stay at the half step between steps and
@@ -1256,8 +1381,15 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   PetscFunctionBeginUser;
   double loc[3] = {0, 0, 0};
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm();
+    if (clumps_ && bodies_.shape[i] >= 0) {
+      const Vec3 L = bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
+      loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() +
+                phys::rotational_energy(bodies_.q[i], bodies_.inertia[i], L);
+    } else {
+      loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm();
+    }
   }
+  const BodyStore& S = rows();
   if (rank_ == 0)
     for (const Wall& w : walls_)
       if (w.dynamic()) {
@@ -1267,18 +1399,18 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   const auto& law = opt_.contact;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
-    if ((std::size_t)a >= bodies_.n_owned || !pairs_.hist[k].active) continue;
-    const double overlap = bodies_.radius[a] + bodies_.radius[b] - (bodies_.x[b] - bodies_.x[a]).norm();
+    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+    const double overlap = S.radius[a] + S.radius[b] - (S.x[b] - S.x[a]).norm();
     loc[1] += phys::strain_energy(law, pairs_.hist[k], overlap);
   }
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     if (!wall_pairs_.hist[k].active) continue;
     const int i = wall_pairs_.body[k];
-    const double overlap = bodies_.radius[i] - walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]).distance;
+    const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
     loc[1] += phys::strain_energy(law, wall_pairs_.hist[k], overlap);
   }
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
-    if ((std::size_t)bonds_.pairs.a[k] < bodies_.n_owned) loc[2] += phys::bond_strain_energy(bonds_.pairs.state[k]);
+    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += phys::bond_strain_energy(bonds_.pairs.state[k]);
   for (const phys::BondState& b : bonds_.walls.state) loc[2] += phys::bond_strain_energy(b);
   double glob[3];
   PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
@@ -1305,7 +1437,7 @@ PetscErrorCode Simulation::count_contacts(long long& npair, long long& nwall, do
   long long loc[2] = {0, 0};
   double fmax = 0.0;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if ((std::size_t)pairs_.a[k] >= bodies_.n_owned || !pairs_.hist[k].active) continue;
+    if ((std::size_t)pairs_.a[k] >= rows().n_owned || !pairs_.hist[k].active) continue;
     ++loc[0];
     const auto& h = pairs_.hist[k];
     const double f2 = h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
@@ -1344,7 +1476,13 @@ Vec3 Simulation::full_velocity(std::size_t i) const {
   return bodies_.v[i] + (pending_half_dt_ * bodies_.inv_mass[i]) * bodies_.force[i];
 }
 Vec3 Simulation::full_spin(std::size_t i) const {
+  if (clumps_ && bodies_.shape[i] >= 0)
+    return phys::world_spin(bodies_.q[i], bodies_.inertia[i], bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i]);
   return bodies_.w[i] + (pending_half_dt_ * bodies_.inv_inertia[i]) * bodies_.torque[i];
+}
+Vec3 Simulation::full_angular_momentum(std::size_t i) const {
+  if (clumps_ && bodies_.shape[i] >= 0) return bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
+  return bodies_.inertia[i].cwiseProduct(full_spin(i));  // a sphere: isotropic inertia
 }
 Vec3 Simulation::wall_full_velocity(const Wall& w) const {
   Vec3 v = w.v;
@@ -1361,7 +1499,7 @@ Vec3 Simulation::wall_full_spin(const Wall& w) const {
 }
 
 double Simulation::bytes_per_body() {
-  const double b = (double)bodies_.bytes() + (double)pairs_.bytes() + (double)bonds_.bytes() +
+  const double b = (double)bodies_.bytes() + (clumps_ ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() + (double)bonds_.bytes() +
                    (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }
@@ -1415,13 +1553,34 @@ PetscErrorCode Simulation::write_snapshot() {
       s.spin[3 * i + d] = full_spin(i)[d];
     }
   }
+  s.with_clumps = clumps_;
+  if (clumps_) {
+    s.orientation.resize(4 * n);
+    s.shape.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Quat& q = bodies_.q[i];
+      s.orientation[4 * i] = q.w();
+      s.orientation[4 * i + 1] = q.x();
+      s.orientation[4 * i + 2] = q.y();
+      s.orientation[4 * i + 3] = q.z();
+      s.shape[i] = bodies_.shape[i];
+    }
+  }
   s.with_contacts = opt_.output.contacts;
+  const BodyStore& S = rows();
+  const GlobalId stride = pebble_stride();
+  const std::size_t nr = S.n_owned;
   if (s.with_contacts) {
     const auto& law = opt_.contact;
     auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
                    double overlap) {
-      s.contact_lo.push_back(lo);
-      s.contact_hi.push_back(hi);
+      // Keys hold pebble ids: written as body id + pebble index.
+      s.contact_lo.push_back(body_of_pebble(lo, stride));
+      s.contact_hi.push_back(body_of_pebble(hi, stride));
+      if (clumps_) {
+        s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
+        s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
+      }
       for (int d = 0; d < 3; ++d) {
         s.contact_point.push_back(point[d]);
         s.contact_normal.push_back(normal[d]);
@@ -1434,19 +1593,19 @@ PetscErrorCode Simulation::write_snapshot() {
     };
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
       const int a = pairs_.a[k], b = pairs_.b[k];
-      if ((std::size_t)a >= n || !pairs_.hist[k].active) continue;
-      const Vec3 d = bodies_.x[b] - bodies_.x[a];
+      if ((std::size_t)a >= nr || !pairs_.hist[k].active) continue;
+      const Vec3 d = S.x[b] - S.x[a];
       const double dist = d.norm();
-      const double overlap = bodies_.radius[a] + bodies_.radius[b] - dist;
+      const double overlap = S.radius[a] + S.radius[b] - dist;
       const Vec3 nrm = d / dist;
-      add(bodies_.gid[a], bodies_.gid[b], bodies_.x[a] + (bodies_.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
+      add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
     }
     for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
       if (!wall_pairs_.hist[k].active) continue;
       const int i = wall_pairs_.body[k];
-      const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(bodies_.x[i]);
-      const double overlap = bodies_.radius[i] - f.distance;
-      add(bodies_.gid[i], nbr::wall_key(wall_pairs_.wall[k]), bodies_.x[i] + (bodies_.radius[i] - 0.5 * overlap) * f.normal,
+      const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
+      const double overlap = S.radius[i] - f.distance;
+      add(S.gid[i], nbr::wall_key(wall_pairs_.wall[k]), S.x[i] + (S.radius[i] - 0.5 * overlap) * f.normal,
           f.normal, wall_pairs_.hist[k], overlap);
     }
   }
@@ -1477,22 +1636,22 @@ PetscErrorCode Simulation::write_snapshot() {
     for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
       const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
       const phys::BondState& st = bonds_.pairs.state[k];
-      if ((std::size_t)a >= n || st.broken()) continue;
-      const Vec3 d = bodies_.x[b] - bodies_.x[a];
+      if ((std::size_t)a >= nr || st.broken()) continue;
+      const Vec3 d = S.x[b] - S.x[a];
       const double dist = d.norm();
       const Vec3 nrm = d / dist;
-      const Vec3 xc = bodies_.x[a] + (bodies_.radius[a] + 0.5 * (dist - bodies_.radius[a] - bodies_.radius[b])) * nrm;
-      add_bond(bodies_.gid[a], bodies_.gid[b], 0, bonds_.pairs.sub[k], xc, st);
+      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * (dist - S.radius[a] - S.radius[b])) * nrm;
+      add_bond(S.gid[a], S.gid[b], 0, bonds_.pairs.sub[k], xc, st);
     }
     for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
       const int i = bonds_.walls.a[k];
       const phys::BondState& st = bonds_.walls.state[k];
       if (st.broken()) continue;
-      const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(bodies_.x[i]);
-      Vec3 off = bodies_.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
+      const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(S.x[i]);
+      Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
       off -= off.dot(f.normal) * f.normal;
-      const Vec3 xk = bodies_.x[i] + (bodies_.radius[i] + 0.5 * (f.distance - bodies_.radius[i])) * f.normal + off;
-      add_bond(bodies_.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
+      const Vec3 xk = S.x[i] + (S.radius[i] + 0.5 * (f.distance - S.radius[i])) * f.normal + off;
+      add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
     }
   }
   PetscCall(reduce_wall_forces());
@@ -1538,15 +1697,22 @@ PetscErrorCode Simulation::reduce_wall_forces() {
 PetscErrorCode Simulation::write_text_dump(const std::string& path) {
   PetscFunctionBeginUser;
   // Gather to rank 0 in chunks is enough for benchmark sizes (10^5 bodies); rows sorted by id.
-  const std::size_t n = bodies_.n_owned;
-  std::vector<double> rows(n * 8);
+  // Clump scenes add the orientation (qw qx qy qz): a stone's pose is not its centroid alone.
+  const std::size_t n = bodies_.n_owned, nc = clumps_ ? 12 : 8;
+  std::vector<double> rows(n * nc);
   for (std::size_t i = 0; i < n; ++i) {
-    double* r = &rows[8 * i];
+    double* r = &rows[nc * i];
     r[0] = (double)bodies_.gid[i];
     r[1] = bodies_.radius[i];
     for (int d = 0; d < 3; ++d) {
       r[2 + d] = bodies_.x[i][d];
       r[5 + d] = full_velocity(i)[d];
+    }
+    if (clumps_) {
+      r[8] = bodies_.q[i].w();
+      r[9] = bodies_.q[i].x();
+      r[10] = bodies_.q[i].y();
+      r[11] = bodies_.q[i].z();
     }
   }
   int cnt = (int)rows.size();
@@ -1560,21 +1726,23 @@ PetscErrorCode Simulation::write_text_dump(const std::string& path) {
   PetscCallMPI(MPI_Gatherv(rows.data(), cnt, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_));
   int ok = 1;
   if (rank_ == 0) {
-    const std::size_t nb = all.size() / 8;
+    const std::size_t nb = all.size() / nc;
     std::vector<std::size_t> order(nb);
     for (std::size_t k = 0; k < nb; ++k) order[k] = k;
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[8 * a] < all[8 * b]; });
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[nc * a] < all[nc * b]; });
     const std::string tmp = path + ".tmp";
     std::FILE* f = std::fopen(tmp.c_str(), "w");
     if (!f) ok = 0;
     else {
       std::fprintf(f, "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS ff ff ff\n", step_, nb);
       for (int d = 0; d < 3; ++d) std::fprintf(f, "%.10e %.10e\n", opt_.box.lo[d], opt_.box.hi[d]);
-      std::fprintf(f, "ITEM: ATOMS id radius x y z vx vy vz\n");
+      std::fprintf(f, clumps_ ? "ITEM: ATOMS id radius x y z vx vy vz qw qx qy qz\n" : "ITEM: ATOMS id radius x y z vx vy vz\n");
       for (std::size_t k : order) {
-        const double* r = &all[8 * k];
-        std::fprintf(f, "%lld %.10e %.10e %.10e %.10e %.10e %.10e %.10e\n", (long long)r[0], r[1], r[2], r[3], r[4], r[5],
+        const double* r = &all[nc * k];
+        std::fprintf(f, "%lld %.10e %.10e %.10e %.10e %.10e %.10e %.10e", (long long)r[0], r[1], r[2], r[3], r[4], r[5],
                      r[6], r[7]);
+        if (clumps_) std::fprintf(f, " %.10e %.10e %.10e %.10e", r[8], r[9], r[10], r[11]);
+        std::fprintf(f, "\n");
       }
       ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;
     }
@@ -1607,39 +1775,40 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
     sc.grid_hi[d] = grid_.hi[d];
     sc.grid_n[d] = grid_.n[d];
   }
+  const BodyStore& S = rows();
   // Each contact once: by the rank owning its lower end (wall contacts by the body's owner).
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
-    if ((std::size_t)a >= bodies_.n_owned || !pairs_.hist[k].active) continue;
-    recs.push_back({nbr::sphere_key(bodies_.gid[a], bodies_.gid[b]), pairs_.hist[k]});
-    blo.push_back(block_of(a));
-    bhi.push_back(block_of(b));
+    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+    recs.push_back({nbr::sphere_key(S.gid[a], S.gid[b]), pairs_.hist[k]});
+    blo.push_back(block_of(body_of_row(a)));
+    bhi.push_back(block_of(body_of_row(b)));
   }
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     if (!wall_pairs_.hist[k].active) continue;
     const int i = wall_pairs_.body[k];
-    recs.push_back({nbr::wall_contact_key(bodies_.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
-    blo.push_back(block_of(i));
-    bhi.push_back(block_of(i));
+    recs.push_back({nbr::wall_contact_key(S.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
+    blo.push_back(block_of(body_of_row(i)));
+    bhi.push_back(block_of(body_of_row(i)));
   }
   // Each bond once: sphere-sphere bonds by the owner of their lower-id end, wall bonds by the body's.
   io::BondRows bond_rows;
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
     const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
-    if ((std::size_t)a >= bodies_.n_owned || bonds_.pairs.state[k].broken()) continue;
-    bond_rows.recs.push_back({nbr::bond_key(bodies_.gid[a], bodies_.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.state[k]});
-    bond_rows.block_lo.push_back(block_of(a));
-    bond_rows.block_hi.push_back(block_of(b));
+    if ((std::size_t)a >= S.n_owned || bonds_.pairs.state[k].broken()) continue;
+    bond_rows.recs.push_back({nbr::bond_key(S.gid[a], S.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.state[k]});
+    bond_rows.block_lo.push_back(block_of(body_of_row(a)));
+    bond_rows.block_hi.push_back(block_of(body_of_row(b)));
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
     if (bonds_.walls.state[k].broken()) continue;
     const int i = bonds_.walls.a[k];
-    bond_rows.recs.push_back({nbr::wall_bond_key(bodies_.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
+    bond_rows.recs.push_back({nbr::wall_bond_key(S.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
                               bonds_.walls.state[k]});
-    bond_rows.block_lo.push_back(block_of(i));
-    bond_rows.block_hi.push_back(block_of(i));
+    bond_rows.block_lo.push_back(block_of(body_of_row(i)));
+    bond_rows.block_hi.push_back(block_of(body_of_row(i)));
   }
   sc.halo_width = halo_width_;
   sc.bonds_created = bonds_created_ ? 1 : 0;
@@ -1647,7 +1816,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   long long broken_all = 0;
   PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   sc.bonds_broken = broken_all;
-  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, opt_.checkpoint.debug_stall));
+  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_, opt_.checkpoint.debug_stall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

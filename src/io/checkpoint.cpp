@@ -88,7 +88,8 @@ nbr::ContactKey row_to_key(std::int64_t lo, std::int64_t hi, const std::int32_t*
 PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
                                      BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
                                      const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
-                                     const BondRows& bonds, const std::vector<Wall>& walls, double debug_stall) {
+                                     const BondRows& bonds, const std::vector<Wall>& walls, const ShapeTable& shapes,
+                                     double debug_stall) {
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -185,6 +186,27 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   }
   PetscCall(h5_write_rows(comm, g, "state", wbuf.data(), nw, kWallCols));
   H5Gclose(g);
+
+  // Clump templates (rank 0 writes the replicated table): one row per shape, one per pebble.
+  PetscCall(h5_group(file, "shapes"));
+  g = H5Gopen2(file, "shapes", H5P_DEFAULT);
+  {
+    std::vector<double> props, pebbles;
+    if (rank == 0)
+      for (std::size_t t = 0; t < shapes.size(); ++t) {
+        const ClumpShape& c = shapes[t];
+        const double row[7] = {(double)c.center.size(), c.volume, c.area, c.inertia_per_mass.x(), c.inertia_per_mass.y(),
+                               c.inertia_per_mass.z(), c.intermediate};
+        props.insert(props.end(), row, row + 7);
+        for (std::size_t p = 0; p < c.center.size(); ++p) {
+          const double pr[4] = {c.center[p].x(), c.center[p].y(), c.center[p].z(), c.radius[p]};
+          pebbles.insert(pebbles.end(), pr, pr + 4);
+        }
+      }
+    PetscCall(h5_write_rows(comm, g, "properties", props.data(), props.size() / 7, 7));
+    PetscCall(h5_write_rows(comm, g, "pebbles", pebbles.data(), pebbles.size() / 4, 4));
+  }
+  H5Gclose(g);
   PetscCall(h5_close(file));
   if (debug_stall > 0) {
     // Tests kill the run here to show that a crash during a write leaves the last checkpoint intact.
@@ -201,7 +223,8 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
 
 PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
                                     std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
-                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls) {
+                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls,
+                                    ShapeTable& shapes) {
   PetscFunctionBeginUser;
   int rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -309,6 +332,32 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     Wall& w = walls[k];
     unflatten(r, w.x); unflatten(r + 3, w.v); unflatten(r + 6, w.w); unflatten(r + 9, w.force); unflatten(r + 12, w.torque);
     unflatten(r + 15, w.x_ref); unflatten(r + 18, w.q); unflatten(r + 22, w.q_ref);
+  }
+  H5Gclose(g);
+
+  g = H5Gopen2(file, "shapes", H5P_DEFAULT);
+  {
+    std::size_t nt = 0, np = 0;
+    PetscCall(h5_rows(g, "properties", nt));
+    PetscCall(h5_rows(g, "pebbles", np));
+    std::vector<double> props, pebbles;
+    PetscCall(h5_read_rows(comm, g, "properties", 0, nt, 7, props));
+    PetscCall(h5_read_rows(comm, g, "pebbles", 0, np, 4, pebbles));
+    shapes.assign(nt, ClumpShape{});
+    std::size_t at = 0;
+    for (std::size_t t = 0; t < nt; ++t) {
+      const double* r = &props[7 * t];
+      ClumpShape& c = shapes[t];
+      c.volume = r[1];
+      c.area = r[2];
+      c.inertia_per_mass = Vec3(r[3], r[4], r[5]);
+      c.intermediate = r[6];
+      for (std::size_t p = 0; p < (std::size_t)r[0]; ++p, ++at) {
+        PetscCheck(at < np, comm, PETSC_ERR_FILE_UNEXPECTED, "Checkpoint '%s': shapes/pebbles has too few rows", path.c_str());
+        c.center.emplace_back(pebbles[4 * at], pebbles[4 * at + 1], pebbles[4 * at + 2]);
+        c.radius.push_back(pebbles[4 * at + 3]);
+      }
+    }
   }
   H5Gclose(g);
   PetscCall(h5_close(file));

@@ -72,6 +72,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(vec3_option(PetscOptionsObject, "-input_velocity", "Initial velocity of every body [m/s]", o.input.gen_velocity));
   PetscCall(real_option(PetscOptionsObject, "-input_velocity_noise", "Random initial velocity, +- per axis [m/s]", o.input.gen_velocity_noise));
   PetscCall(real_option(PetscOptionsObject, "-input_density", "Solid density [kg/m^3]", o.input.density));
+  PetscCall(string_option(PetscOptionsObject, "-input_stones", "Stone file (ballast_bed): clump templates and one stone a line, id template sieve_size x y z qw qx qy qz", o.input.stones));
   PetscCall(PetscOptionsBool("-input_lock_rotation", "Lock the rotation of every body", nullptr, o.input.lock_rotation, &o.input.lock_rotation, nullptr));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
@@ -79,6 +80,9 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                        "Options -input_radius_min %g / -input_radius_max %g: need 0 < min <= max", o.input.gen_rmin, o.input.gen_rmax);
   DEM_CHECK_COLLECTIVE(o.input.generate.empty() || o.input.generate == "lattice", comm,
                        "Option -input_generate: unknown generator '%s' (known: lattice)", o.input.generate.c_str());
+  DEM_CHECK_COLLECTIVE((int)!o.input.file.empty() + (int)!o.input.stones.empty() + (int)!o.input.generate.empty() <= 1, comm,
+                       "Options -input_file '%s', -input_stones '%s', -input_generate '%s': give only one source of bodies",
+                       o.input.file.c_str(), o.input.stones.c_str(), o.input.generate.c_str());
 
   PetscOptionsBegin(comm, nullptr, "Box walls", nullptr);
   PetscCall(PetscOptionsBool("-box_walls", "Six planar walls on the box faces", nullptr, o.box.walls, &o.box.walls, nullptr));

@@ -103,6 +103,10 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
   PetscCall(h5_write_rows(comm, g, "spin", s.spin.data(), nb, 3));
   PetscCall(h5_write_rows(comm, g, "radius", s.radius.data(), nb, 1));
   PetscCall(h5_write_rows(comm, g, "rank", s.rank.data(), nb, 1));
+  if (s.with_clumps) {
+    PetscCall(h5_write_rows(comm, g, "orientation", s.orientation.data(), nb, 4));
+    PetscCall(h5_write_rows(comm, g, "shape", s.shape.data(), nb, 1));
+  }
   H5Gclose(g);
   if (s.with_contacts) {
     PetscCall(h5_group(file, "contacts"));
@@ -110,6 +114,10 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     const std::size_t nc = s.contact_lo.size();
     PetscCall(h5_write_rows(comm, g, "lo", s.contact_lo.data(), nc, 1));
     PetscCall(h5_write_rows(comm, g, "hi", s.contact_hi.data(), nc, 1));
+    if (s.with_clumps) {
+      PetscCall(h5_write_rows(comm, g, "pebble_lo", s.contact_pebble_lo.data(), nc, 1));
+      PetscCall(h5_write_rows(comm, g, "pebble_hi", s.contact_pebble_hi.data(), nc, 1));
+    }
     PetscCall(h5_write_rows(comm, g, "point", s.contact_point.data(), nc, 3));
     PetscCall(h5_write_rows(comm, g, "normal", s.contact_normal.data(), nc, 3));
     PetscCall(h5_write_rows(comm, g, "normal_force", s.contact_fn.data(), nc, 1));

@@ -104,7 +104,7 @@ constexpr int kMaxOctaves = 64;
 }  // namespace
 
 void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out, PairSearchStats* stats) {
+                 PairList& out, PairSearchStats* stats, GlobalId pebble_stride) {
   const std::size_t n = bodies.size();
   out.a.clear();
   out.b.clear();
@@ -185,6 +185,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   std::size_t tests = 0;
   auto add = [&](std::size_t i, std::int32_t j) {
     const GlobalId gi = bodies.gid[i], gj = bodies.gid[j];
+    if (pebble_stride > 1 && gi / pebble_stride == gj / pebble_stride) return;  // one rigid body
     const std::int32_t lo_idx = gi < gj ? (std::int32_t)i : j, hi_idx = gi < gj ? j : (std::int32_t)i;
     const std::uint64_t ki = bodies.order_key[i], kj = bodies.order_key[j];
     if (key_less(ki, gi, kj, gj)) cand.push_back({ki, kj, gi, gj, lo_idx, hi_idx});

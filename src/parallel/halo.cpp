@@ -95,12 +95,12 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies) {
+PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies, unsigned roles) {
   PetscFunctionBeginUser;
   const std::size_t np = plan.peers.size();
   if (np == 0) PetscFunctionReturn(PETSC_SUCCESS);
   // Fixed-size messages: counts are known from the plan, so one round of Isend/Irecv suffices.
-  const std::size_t per = bodies.packed_size(kForward);
+  const std::size_t per = bodies.packed_size(roles);
   static thread_local std::vector<std::vector<char>> sendbuf, recvbuf;
   sendbuf.resize(np);
   recvbuf.resize(np);
@@ -116,7 +116,7 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   for (std::size_t k = 0; k < np; ++k) {
     sendbuf[k].clear();
     sendbuf[k].reserve(plan.send[k].size() * per);
-    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, kForward, sendbuf[k]);
+    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, roles, sendbuf[k]);
     if (!sendbuf[k].empty()) {
       req.emplace_back();
       PetscCallMPI(MPI_Isend(sendbuf[k].data(), (int)sendbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
@@ -125,7 +125,7 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   if (!req.empty()) PetscCallMPI(MPI_Waitall((int)req.size(), req.data(), MPI_STATUSES_IGNORE));
   for (std::size_t k = 0; k < np; ++k) {
     const char* p = recvbuf[k].data();
-    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, kForward, p);
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, roles, p);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

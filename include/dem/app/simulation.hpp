@@ -14,7 +14,10 @@
 #include "dem/app/energy.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
+#include "dem/core/clump_shapes.hpp"
+#include "dem/core/pebble_store.hpp"
 #include "dem/io/options.hpp"
+#include "dem/io/particle_input.hpp"
 #include "dem/neighbor/bond_list.hpp"
 #include "dem/neighbor/pair_list.hpp"
 #include "dem/parallel/decomposition.hpp"
@@ -55,6 +58,12 @@ class Simulation {
 
   // Read access for tests and output.
   const BodyStore& bodies() const { return bodies_; }
+  /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
+  const BodyStore& contact_rows() const { return clumps_ ? pebbles_.rows : bodies_; }
+  bool has_clumps() const { return clumps_; }
+  const ShapeTable& shapes() const { return shapes_; }
+  /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
+  GlobalId pebble_stride() const { return clumps_ ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
@@ -85,6 +94,8 @@ class Simulation {
   /// Full-step velocity and spin of owned body i (stored velocities are at the half step).
   Vec3 full_velocity(std::size_t i) const;
   Vec3 full_spin(std::size_t i) const;
+  /// Angular momentum of owned body i about its centroid, world frame, at the full step.
+  Vec3 full_angular_momentum(std::size_t i) const;
   Vec3 wall_full_velocity(const Wall& w) const;
   Vec3 wall_full_spin(const Wall& w) const;
   /// The energy report of the last series row.
@@ -111,11 +122,18 @@ class Simulation {
   /// The glue layer for a bed of total surface `area` whose surface is at height `top`.
   void glue_from(double area, double top, GlueReport& g) const;
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
+  /// Bodies from the -input_stones file (templates into shapes_). Collective.
+  PetscErrorCode read_stones(std::vector<io::BodySeed>& seeds, double& density);
+  BodyStore& rows() { return clumps_ ? pebbles_.rows : bodies_; }
+  /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
+  const Vec3* centroids() const { return clumps_ ? pebbles_.centroid.data() : bodies_.x.data(); }
+  /// Local body of contact row k.
+  std::size_t body_of_row(std::size_t k) const { return clumps_ ? (std::size_t)pebbles_.body[k] : k; }
   template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   template <bool kTrack> void bond_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
-  double kick_drift(double kick_dt);
+  template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
   PetscErrorCode write_series_row();
@@ -126,6 +144,9 @@ class Simulation {
   int rank_ = 0, size_ = 1;
   io::RunOptions opt_;
   BodyStore bodies_;
+  bool clumps_ = false;                             ///< some body is a multi-sphere clump
+  ShapeTable shapes_;                               ///< clump templates (replicated)
+  PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;

@@ -5,9 +5,11 @@
  * migration, the halo, HDF5 output and checkpoints all iterate that list (LAMMPS `fields_*` style).
  *
  * A body is a rigid body: mass, centroid, orientation, principal inertia, velocity and spin. The
- * spheres fixed in its frame are described separately: in this version every body carries exactly
- * one sphere at its centroid (`radius`); multi-sphere stones add a pebble table keyed by body without
- * changing this table's meaning.
+ * spheres (pebbles) fixed in its frame are described by its `shape`: -1 is one sphere of `radius` at
+ * the centroid; a shape id >= 0 is a clump template of the replicated ShapeTable (clump_shapes.hpp),
+ * scaled by `scale`, whose pebbles the PebbleStore expands for the contact loops. A clump's
+ * `radius` is its bounding radius (halo width, cell sizes), its rotation state the world angular
+ * momentum `angmom` (an asymmetric body's spin is not a state: w = R I^-1 R^T L).
  */
 #include "dem/core/types.hpp"
 
@@ -24,6 +26,7 @@ enum FieldRole : unsigned {
   kForward = 1u << 2,   ///< refreshed on ghosts every step
   kRestart = 1u << 3,   ///< written to and read from checkpoints
   kOutput = 1u << 4,    ///< written in snapshots
+  kForwardClump = 1u << 5,  ///< refreshed on ghosts every step only when the scene has clumps
 };
 
 struct BodyStore {
@@ -44,6 +47,10 @@ struct BodyStore {
   std::vector<double> inv_mass;     ///< 1/mass (the kicks multiply; divisions dominate otherwise)
   std::vector<double> inv_inertia;  ///< 1/I of a sphere's isotropic inertia
   std::vector<std::uint64_t> order_key;  ///< Morton code of x_ref (nbr/order_key.hpp), set at rebuilds
+  std::vector<std::int64_t> shape;  ///< clump template id, -1 = a single sphere
+  std::vector<double> scale;        ///< length scale of the template (clumps; 1 for spheres)
+  std::vector<Vec3> angmom;         ///< world angular momentum at the half step (clumps only) [kg m^2/s]
+  std::vector<Quat> q_ref;          ///< orientation at the last neighbour build (clumps' pebble references)
 
   std::size_t size() const { return gid.size(); }
   std::size_t n_ghost() const { return gid.size() - n_owned; }
@@ -55,8 +62,8 @@ struct BodyStore {
     visit("position", x, kExchange | kGhost | kForward | kRestart | kOutput);
     visit("velocity", v, kExchange | kGhost | kForward | kRestart | kOutput);
     visit("spin", w, kExchange | kGhost | kForward | kRestart | kOutput);
-    // Orientation is not forwarded: a sphere's contacts do not depend on it. Clumps will add it.
-    visit("orientation", q, kExchange | kGhost | kRestart | kOutput);
+    // A sphere's contacts do not depend on its orientation: it is forwarded only for clumps.
+    visit("orientation", q, kExchange | kGhost | kForwardClump | kRestart | kOutput);
     visit("force", force, kExchange | kRestart);
     visit("torque", torque, kExchange | kRestart);
     // Local (Cundall) damping force of the last evaluation: the trapezoidal work of the next drift.
@@ -70,6 +77,10 @@ struct BodyStore {
     visit("inverse_inertia", inv_inertia, kExchange | kRestart);
     // Derived from x_ref at every rebuild on every rank (owned and ghosts): never communicated.
     visit("order_key", order_key, 0u);
+    visit("shape", shape, kExchange | kGhost | kRestart | kOutput);
+    visit("scale", scale, kExchange | kGhost | kRestart | kOutput);
+    visit("angular_momentum", angmom, kExchange | kRestart);
+    visit("orientation_reference", q_ref, kExchange | kGhost | kRestart);
   }
 
   void resize(std::size_t n) {

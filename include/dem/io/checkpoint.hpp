@@ -4,11 +4,13 @@
  * on any rank count continues bit for bit: every kRestart body field (positions, velocities,
  * orientation, the last forces, the Verlet reference positions, ...), the contact history of
  * every contact (with the blocks of both ends, so a restart can route each record to the owners),
- * wall states, energy accumulators, step, time and time step. Written under a temporary name and
+ * wall states, energy accumulators, step, time and time step, and the clump templates (a restart
+ * needs no template file). Written under a temporary name and
  * renamed, so a crash during the write leaves the previous checkpoint intact.
  */
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
+#include "dem/core/clump_shapes.hpp"
 #include "dem/neighbor/bond_list.hpp"
 #include "dem/neighbor/pair_list.hpp"
 
@@ -21,7 +23,7 @@
 
 namespace dem::io {
 
-constexpr std::int64_t kCheckpointVersion = 3;  ///< 2: contact keys carry parts, kind, sub; 3: bonds, halo width
+constexpr std::int64_t kCheckpointVersion = 4;  ///< 2: contact keys carry parts, kind, sub; 3: bonds, halo width; 4: clumps
 
 struct CheckpointScalars {
   std::int64_t step = 0;
@@ -50,12 +52,14 @@ struct BondRows {
 PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, const CheckpointScalars& sc,
                                      BodyStore& bodies, const std::vector<nbr::HistoryRecord>& recs,
                                      const std::vector<std::int64_t>& block_lo, const std::vector<std::int64_t>& block_hi,
-                                     const BondRows& bonds, const std::vector<Wall>& walls, double debug_stall);
+                                     const BondRows& bonds, const std::vector<Wall>& walls, const ShapeTable& shapes,
+                                     double debug_stall);
 
 /// Collective. Each rank receives a contiguous slice of bodies (as owned, unsorted) and records;
 /// wall states are restored into `walls` (which must be built from the same options).
 PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, CheckpointScalars& sc, BodyStore& bodies,
                                     std::vector<nbr::HistoryRecord>& recs, std::vector<std::int64_t>& block_lo,
-                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls);
+                                    std::vector<std::int64_t>& block_hi, BondRows& bonds, std::vector<Wall>& walls,
+                                    ShapeTable& shapes);
 
 }  // namespace dem::io

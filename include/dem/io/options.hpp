@@ -22,6 +22,7 @@ namespace dem::io {
 
 struct InputOptions {
   std::string file;             ///< -input_file: text file "x y z r" or "id x y z r" per line
+  std::string stones;           ///< -input_stones: stone file (clumps; see particle_input.hpp)
   std::string generate;         ///< -input_generate lattice
   std::array<PetscInt, 3> gen_n{10, 10, 10};  ///< -input_lattice nx,ny,nz
   double gen_spacing = 0.011;   ///< -input_spacing [m]

@@ -44,8 +44,12 @@ struct SnapshotData {
   std::vector<double> position, velocity, spin;  // 3 per body
   std::vector<double> radius;
   std::vector<std::int32_t> rank;
+  bool with_clumps = false;  // the scene has clumps (same on every rank): orientation, shape, pebble ids
+  std::vector<double> orientation;          // 4 per body (w x y z), clumps only
+  std::vector<std::int64_t> shape;          // template id, -1 = sphere; clumps only
   bool with_contacts = true;
-  std::vector<std::int64_t> contact_lo, contact_hi;  // hi < 0: wall -(hi+1)
+  std::vector<std::int64_t> contact_lo, contact_hi;  // body ids; hi < 0: wall -(hi+1)
+  std::vector<std::int32_t> contact_pebble_lo, contact_pebble_hi;  // pebble index in each body (clumps only)
   std::vector<double> contact_point, contact_normal, contact_fs;  // 3 per contact
   std::vector<double> contact_fn, contact_strain, contact_slip, contact_dashpot;
   bool with_bonds = false;  // the run has bonds (same on every rank)

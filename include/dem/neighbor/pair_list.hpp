@@ -106,8 +106,10 @@ struct PairSearchStats {
 /// cell edges follow from the radii and `skin`, so polydisperse scenes stay O(n); `cell` (>= the
 /// largest 2r + skin) is no longer needed by it and kept for the callers. The result does not depend
 /// on the search structure.
+/// `pebble_stride` > 1: rows are pebbles with ids gid * stride + index (clump_shapes.hpp), and two
+/// pebbles of one body never pair.
 void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out, PairSearchStats* stats = nullptr);
+                 PairList& out, PairSearchStats* stats = nullptr, GlobalId pebble_stride = 1);
 
 /// Build the wall list for owned bodies (walls at their reference pose).
 void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,

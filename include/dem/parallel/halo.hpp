@@ -31,7 +31,8 @@ std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& 
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, BodyStore& bodies, HaloPlan& plan);
 
-/// Refresh the kForward fields of every ghost. Collective over the peers.
-PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies);
+/// Refresh the fields with any of `roles` (kForward, plus kForwardClump in clump scenes) of every
+/// ghost. Collective over the peers.
+PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies, unsigned roles = kForward);
 
 }  // namespace dem::par

@@ -193,8 +193,10 @@ inline double open_contact(const ContactLaw& law, ContactHistory& h, const Vec3&
 /// when a contact opens, to book the tail of its dashpot work).
 inline Vec3 opening_velocity(const ContactEnd& a, const ContactEnd& b, const ContactHistory& h) {
   const Vec3 n(h.normal_old[0], h.normal_old[1], h.normal_old[2]);
-  const Vec3 arm_a = a.radius * n;
-  const Vec3 arm_b = b.radius > 0.0 ? Vec3(-b.radius * n) : Vec3(a.x + a.radius * n - b.centroid);
+  // A sphere's arm is r n exactly; a pebble's reaches from its body's centroid.
+  const Vec3 arm_a = a.centroid == a.x ? Vec3(a.radius * n) : Vec3(a.x + a.radius * n - a.centroid);
+  const Vec3 arm_b = b.radius > 0.0 ? (b.centroid == b.x ? Vec3(-b.radius * n) : Vec3(b.x - b.radius * n - b.centroid))
+                                    : Vec3(a.x + a.radius * n - b.centroid);
   return (b.v + b.w.cross(arm_b)) - (a.v + a.w.cross(arm_a));
 }
 
