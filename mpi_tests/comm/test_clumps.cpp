@@ -289,3 +289,126 @@ TEST(Clumps, CollidingFreeClumpsConserveLinearAndAngularMomentum) {
   EXPECT_LT((p1 - p0).norm(), 1e-12 * m) << "linear momentum drift " << (p1 - p0).transpose();
   EXPECT_LT((j1 - j0).norm(), 1e-12 * m * 0.1) << "angular momentum drift " << (j1 - j0).transpose() << " of " << j0.transpose();
 }
+
+namespace {
+
+std::string glued_opts(const std::string& dir, const std::string& grid) {
+  // The bed of lattice_bed falls for 10000 steps under a sleeper pressed onto it, then the glue
+  // (48 kg/m^3, the paper's E* = 39 MPa) bonds pebbles of different stones and the sleeper's faces.
+  return "-input_stones " + dir + "/bed.txt -box_lo 0,0,0 -box_hi 0.18,0.135,0.4 -contact_kn 2e6 -contact_ks 1.4e6 "
+         "-contact_damping_ratio 0.2 -contact_friction 0.6 -time_gravity 0,0,-60 -time_dt 8e-6 -time_steps 14000 "
+         "-bond_model revised -glue_amount 48 -bond_modulus 39e6 -bond_create step -bond_create_step 10000 "
+         "-sleeper_enable -sleeper_center 0.09,0.0675,0.25 -sleeper_size 0.07,0.12,0.03 -sleeper_mass 0.5 -sleeper_free z "
+         "-sleeper_force 0,0,-30 -sleeper_velocity 0,0,-2.5 -domain_partition grid -domain_grid " + grid +
+         " -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
+}
+
+/// Pose of every stone plus the sleeper's position, velocity and force, on the communicator's rank 0.
+std::vector<double> glued_state(Simulation& sim) {
+  auto st = test::gather_pose(sim);
+  for (const Wall& w : sim.walls())
+    for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
+  return st;
+}
+
+}  // namespace
+
+TEST(Clumps, GluedBedUnderASleeperIsBitwiseIdenticalOnAnyRankCountAndAcrossRestart) {
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("clumps_glued_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  write_templates(dir);
+  const auto stones = lattice_bed();
+  write_stone_file(dir + "/bed.txt", stones);
+  {
+    auto sim = test::make_sim(PETSC_COMM_WORLD, glued_opts(dir, grid_for(P)) + " -checkpoint_every 12000 -checkpoint_file " + dir + "/ckpt.h5");
+    ASSERT_TRUE(sim);
+    ASSERT_EQ(sim->run(), 0);
+    BondCensus census;
+    long long broken = -1;
+    ASSERT_EQ(sim->count_bonds(census, broken), 0);
+    EXPECT_GT(census.by_type[0] + census.by_type[1], 40) << "pebbles of different stones must be bonded";
+    EXPECT_GE(census.by_type[2] + census.by_type[3], 1) << "the sleeper must be bonded to the bed";
+    // The glue layer spreads over the stones' true (mesh) area, spec A21, not the pebbles'.
+    double area = 0.0;
+    for (const StoneLine& s : stones) {
+      shapes::StoneTemplate t;
+      std::string why;
+      const char* names[3] = {"cubic", "long", "flat"};
+      ASSERT_TRUE(shapes::load_template(dir + "/" + names[s.tmpl] + ".tmpl", t, why)) << why;
+      area += t.area * (s.sieve / t.I) * (s.sieve / t.I);
+    }
+    EXPECT_NEAR(sim->glue().surface_area, area, 1e-9 * area);  // summed in 2^-40 m^2 fixed point
+    EnergyReport e;
+    ASSERT_EQ(sim->energy_report(e), 0);
+    EXPECT_LT(e.relative_residual, 1e-2);
+    const auto st = glued_state(*sim);
+    if (world_rank() == 0) save_state(st, dir + "/world.bin");
+  }
+  int color;
+  MPI_Comm sub = group_of(P >= 3 ? std::vector<int>{1, 2} : std::vector<int>{1}, color);
+  if (sub != MPI_COMM_NULL) {
+    int n;
+    MPI_Comm_size(sub, &n);
+    auto sim = test::make_sim(sub, glued_opts(dir, grid_for(n)) + " -output_dir " + dir + "/g" + std::to_string(color));
+    ASSERT_TRUE(sim);
+    ASSERT_EQ(sim->run(), 0);
+    const auto st = glued_state(*sim);
+    int r;
+    MPI_Comm_rank(sub, &r);
+    if (r == 0) save_state(st, dir + "/g" + std::to_string(color) + ".bin");
+    MPI_Comm_free(&sub);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  // The restart from step 12000 (after bonding) on one rank.
+  MPI_Comm one = group_of({1}, color);
+  if (one != MPI_COMM_NULL) {
+    auto sim = test::make_sim(one, glued_opts(dir, "1,1,1") + " -checkpoint_restart " + dir + "/ckpt.h5 -output_dir " + dir + "/rest");
+    ASSERT_TRUE(sim);
+    EXPECT_EQ(sim->step_index(), 12000);
+    EXPECT_TRUE(sim->bonds_created());
+    ASSERT_EQ(sim->run(), 0);
+    save_state(glued_state(*sim), dir + "/rest.bin");
+    MPI_Comm_free(&one);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (world_rank() == 0) {
+    const auto ref = load_state(dir + "/world.bin");
+    ASSERT_EQ(ref.size(), 23u * 48 + 9u * 7);  // 6 box walls and the sleeper
+    for (const std::string g : {std::string("g0"), std::string(P >= 3 ? "g1" : ""), std::string("rest")}) {
+      if (g.empty()) continue;
+      long long first = -1;
+      EXPECT_EQ(test::bit_differences(ref, load_state(dir + "/" + g + ".bin"), &first), 0) << g << ": first difference at " << first;
+    }
+  }
+}
+
+TEST(Clumps, BedPreparationEndsAtRestWithItsPorosityAndACheckpoint) {
+  // Issue 4 item 4: the bed settles until E_kin < 1e-6 of its potential energy; the run then ends
+  // like after its last step (checkpoint written) and reports the surface and porosity.
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("clumps_rest_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  write_templates(dir);
+  write_stone_file(dir + "/bed.txt", lattice_bed());
+  auto sim = test::make_sim(PETSC_COMM_WORLD, bed_opts(dir, 400000, grid_for(P)) +
+                                                  " -time_stop_at_rest 1e-6 -checkpoint_at_end true -checkpoint_file " + dir + "/bed.h5");
+  ASSERT_TRUE(sim);
+  ASSERT_EQ(sim->run(), 0);
+  EXPECT_LT(sim->step_index(), 400000) << "the bed must come to rest";
+  EXPECT_GT(sim->step_index(), 20000) << "not before it has fallen";
+  EXPECT_EQ(sim->step_index() % 200, 0) << "checked every -time_rest_check_every steps";
+  BedReport bed;
+  ASSERT_EQ(sim->bed_report(bed), 0);
+  EXPECT_LT(bed.kinetic, 1e-6 * bed.potential);
+  EXPECT_GT(bed.potential, 0.0);
+  // 48 stones of 26-32 mm in 0.18 x 0.135 m settle into about two layers: surface 4-8 cm up.
+  EXPECT_GT(bed.surface, 0.04);
+  EXPECT_LT(bed.surface, 0.08);
+  EXPECT_GT(bed.porosity, 0.3);
+  EXPECT_LT(bed.porosity, 0.8);
+  // The prepared bed is the checkpoint a load case restarts from.
+  auto again = test::make_sim(PETSC_COMM_WORLD, bed_opts(dir, 400000, grid_for(P)) + " -checkpoint_restart " + dir + "/bed.h5");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->step_index(), sim->step_index());
+}

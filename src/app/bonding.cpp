@@ -32,13 +32,15 @@ void count(BondCensus& c, const phys::BondGeometry& g, bool counted) {
 
 }  // namespace
 
-void create_bond_records(const BodyStore& bodies, const nbr::PairList& candidates, const std::vector<Wall>& walls,
-                         const io::BondOptions& opt, double D, std::vector<nbr::BondRecord>& out, BondCensus& census) {
+void create_bond_records(const BodyStore& bodies, const double* particle_radius, const nbr::PairList& candidates,
+                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D,
+                         std::vector<nbr::BondRecord>& out, BondCensus& census) {
   for (std::size_t k = 0; k < candidates.size(); ++k) {
     const int a = candidates.a[k], b = candidates.b[k];
     const Vec3 d = bodies.x[b] - bodies.x[a];
     const double dist = d.norm();
-    const double ra = bond_radius(bodies, a, opt.radius_source), rb = bond_radius(bodies, b, opt.radius_source);
+    const double ra = bond_radius(bodies, particle_radius, a, opt.radius_source);
+    const double rb = bond_radius(bodies, particle_radius, b, opt.radius_source);
     // The gap is measured between the spheres that touch (spec A11), whichever radii shape the bond.
     const double gap = dist - bodies.radius[a] - bodies.radius[b];
     if (!(gap < D) || dist == 0.0) continue;
@@ -57,7 +59,7 @@ void create_bond_records(const BodyStore& bodies, const nbr::PairList& candidate
       if (cf.face < 0 || cf.face >= (int)wall.bondable.size() || !wall.bondable[cf.face]) continue;
       const double gap = cf.distance - bodies.radius[i];
       if (!(gap < D)) continue;
-      const double r1 = bond_radius(bodies, i, opt.radius_source);
+      const double r1 = bond_radius(bodies, particle_radius, i, opt.radius_source);
       const phys::BondGeometry g = geometry_for(opt, r1, 0.0, gap, D, true);
       const Quat q_inv = bodies.q[i].conjugate();
       if (g.sub_bonds == 7) {

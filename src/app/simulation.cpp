@@ -20,6 +20,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <unordered_map>
 
 namespace dem {
@@ -117,16 +118,26 @@ PetscErrorCode Simulation::setup_fresh() {
   if (opt_.bonds_requested()) {
     // Bond creation needs every partner within D in the halo: make room for the D this bed
     // would get now (a settled bed is lower, so its D is smaller), with 10 % to spare.
-    double area = 0.0, top = -kInf;
+    // Exact sums: the halo width fixes the block grid and the order keys, so its bits must not
+    // depend on how the bodies are spread over ranks.
+    Fixed128 area = 0;
+    double top = -kInf;
     for (const io::BodySeed& b : seeds) {
-      area += 4.0 * M_PI * b.radius * b.radius;
+      if (b.shape >= 0) {
+        // A stone: its template's true area scaled by the size squared (spec A21).
+        const ClumpShape& c = shapes_[(std::size_t)b.shape];
+        const double scale = b.sieve_size / c.intermediate;
+        area += to_fixed(c.area * scale * scale);
+      } else {
+        area += to_fixed(4.0 * M_PI * b.radius * b.radius);
+      }
       top = std::max(top, b.x.z() + b.radius);
     }
-    double sums[2] = {area, -top}, glob[2];
-    PetscCallMPI(MPI_Allreduce(&sums[0], &glob[0], 1, MPI_DOUBLE, MPI_SUM, comm_));
-    PetscCallMPI(MPI_Allreduce(&sums[1], &glob[1], 1, MPI_DOUBLE, MPI_MIN, comm_));
+    double area_all = 0.0, top_all = 0.0;
+    PetscCallMPI(allreduce_exact(comm_, area, area_all));
+    PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
     GlueReport estimate;
-    glue_from(glob[0], -glob[1], estimate);
+    glue_from(area_all, top_all, estimate);
     halo_width_ = 2.0 * r_max_ + std::max(opt_.neighbor.skin, 1.1 * estimate.layer.critical);
   }
   const Vec3 margin = Vec3::Constant(opt_.domain.margin);
@@ -283,11 +294,6 @@ PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double&
                        "use contact_point with -input_stones");
   clumps_ = true;
   for (io::BodySeed& b : seeds) b.radius = b.sieve_size / shapes_[(std::size_t)b.shape].intermediate * shapes_[(std::size_t)b.shape].bounding_radius();
-  // Glue on clumps needs the bond geometry per pebble with the stones' true areas (issue 4):
-  // refused until it is built, rather than run with sphere areas.
-  DEM_CHECK_COLLECTIVE(!opt_.bonds_requested(), comm_,
-                       "Option -glue_amount/-glue_critical_size: glue bonds on clumps (-input_stones) are not built yet; "
-                       "run the stones unglued or glue a sphere bed");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -456,7 +462,7 @@ void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
   std::vector<double> wall_mass(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
   GlobalId orphan = -1, partner = -1;
-  if (!nbr::build_bond_lists(bodies_, wall_mass, records, bonds_, orphan, partner))
+  if (!nbr::build_bond_lists(rows(), wall_mass, records, bonds_, orphan, partner))
     DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
               "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
               (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
@@ -662,17 +668,27 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const phys::BondState& b = bonds_.pairs.state[k];
     if (b.broken()) continue;
     const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
-    const double gap = (S.x[c] - S.x[a]).norm() - S.radius[a] - S.radius[c];
-    add_bond(a, b, std::pow(S.radius[a] + 0.5 * gap, 2), gap < 0.0);
-    add_bond(c, b, std::pow(S.radius[c] + 0.5 * gap, 2), gap < 0.0);
+    const double dist = (S.x[c] - S.x[a]).norm();
+    const double gap = dist - S.radius[a] - S.radius[c];
+    if (clumps_) {
+      // A pebble's lever arm reaches from its stone's centroid to the bond point.
+      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * gap) / dist * (S.x[c] - S.x[a]);
+      add_bond(a, b, (xc - cen[a]).squaredNorm(), gap < 0.0);
+      add_bond(c, b, (xc - cen[c]).squaredNorm(), gap < 0.0);
+    } else {
+      add_bond(a, b, std::pow(S.radius[a] + 0.5 * gap, 2), gap < 0.0);
+      add_bond(c, b, std::pow(S.radius[c] + 0.5 * gap, 2), gap < 0.0);
+    }
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
     const phys::BondState& b = bonds_.walls.state[k];
     if (b.broken()) continue;
     const int i = bonds_.walls.a[k];
-    const double gap = walls_[bonds_.walls.b[k]].closest(S.x[i]).distance - S.radius[i];
+    const phys::ClosestFeature cf = walls_[bonds_.walls.b[k]].closest(S.x[i]);
+    const double gap = cf.distance - S.radius[i];
     const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
-    add_bond(i, b, std::pow(S.radius[i] + 0.5 * gap, 2) + off2, gap < 0.0);
+    const double arm2 = clumps_ ? (S.x[i] + (S.radius[i] + 0.5 * gap) * cf.normal - cen[i]).squaredNorm() : std::pow(S.radius[i] + 0.5 * gap, 2);
+    add_bond(i, b, arm2 + off2, gap < 0.0);
     wall_bond_k[bonds_.walls.b[k]] += b.Kn() + (gap >= 0.0 && (b.flags & phys::kBondCarriesDashpot) ? law.kn : 0.0);
   }
   if (clumps_) {
@@ -710,23 +726,8 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
   const io::GlueOptions& o = opt_.glue;
   g.surface_area = area;
   g.bed_top = o.bed_top > 0.0 ? o.bed_top : top;
-  if (o.bed_volume > 0.0) g.bed_volume = o.bed_volume;
-  else {
-    // V_bed = box footprint x bed height - the sleeper below the surface (spec §6, A20).
-    const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
-    const double height = std::max(0.0, g.bed_top - lo.z());
-    double v = (hi.x() - lo.x()) * (hi.y() - lo.y()) * height;
-    for (const Wall& w : walls_) {
-      if (w.shape != phys::WallShape::Box) continue;
-      const Eigen::Matrix3d R = w.q.toRotationMatrix();
-      const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
-      // Its part inside the box below the surface.
-      double inside = std::max(0.0, std::min(g.bed_top, w.x.z() + e.z()) - std::max(lo.z(), w.x.z() - e.z()));
-      for (int d = 0; d < 2; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
-      v -= inside;
-    }
-    g.bed_volume = std::max(0.0, v);
-  }
+  // V_bed = box footprint x bed height - the sleeper below the surface (spec §6, A20).
+  g.bed_volume = o.bed_volume > 0.0 ? o.bed_volume : bed_volume_below(g.bed_top);
   g.layer = phys::glue_layer(o.amount, g.bed_volume, o.density, area);
   g.direct = o.critical_size > 0.0;
   if (g.direct) {
@@ -735,16 +736,86 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
   }
 }
 
+double Simulation::bed_volume_below(double top) const {
+  const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
+  const double height = std::max(0.0, top - lo.z());
+  double v = (hi.x() - lo.x()) * (hi.y() - lo.y()) * height;
+  for (const Wall& w : walls_) {
+    if (w.shape != phys::WallShape::Box) continue;
+    const Eigen::Matrix3d R = w.q.toRotationMatrix();
+    const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
+    // Its part inside the box below the surface.
+    double inside = std::max(0.0, std::min(top, w.x.z() + e.z()) - std::max(lo.z(), w.x.z() - e.z()));
+    for (int d = 0; d < 2; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
+    v -= inside;
+  }
+  return std::max(0.0, v);
+}
+
+PetscErrorCode Simulation::bed_report(BedReport& r) {
+  PetscFunctionBeginUser;
+  EnergyStored e;
+  PetscCall(stored_energy(e));
+  r = BedReport{};
+  r.kinetic = e.kinetic;
+  const Vec3 g = opt_.time.gravity, lo = opt_.box.lo, hi = opt_.box.hi;
+  double loc[3] = {0, 0, 0};  // potential, solid volume, radius sum
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    loc[0] -= bodies_.mass[i] * g.dot(bodies_.x[i] - lo);
+    if (clumps_ && bodies_.shape[i] >= 0)
+      loc[1] += shapes_[(std::size_t)bodies_.shape[i]].volume * std::pow(bodies_.scale[i], 3);
+    else
+      loc[1] += 4.0 / 3.0 * M_PI * std::pow(bodies_.radius[i], 3);
+    loc[2] += bodies_.radius[i];
+  }
+  double glob[3];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  r.potential = glob[0];
+  r.solid_volume = glob[1];
+  // The surface: columns of edge 2 x mean radius over the footprint, the highest top in each, averaged
+  // over the columns that hold any stone (a single stone sticking out does not lift it).
+  const double cell = n_global_ > 0 ? std::max(1e-6, 2.0 * glob[2] / (double)n_global_) : 1.0;
+  const int nx = std::max(1, (int)std::floor((hi.x() - lo.x()) / cell)), ny = std::max(1, (int)std::floor((hi.y() - lo.y()) / cell));
+  std::vector<double> top((std::size_t)nx * ny, -kInf);
+  const BodyStore& S = rows();
+  for (std::size_t k = 0; k < S.n_owned; ++k) {
+    const int cx = std::min(nx - 1, std::max(0, (int)std::floor((S.x[k].x() - lo.x()) / (hi.x() - lo.x()) * nx)));
+    const int cy = std::min(ny - 1, std::max(0, (int)std::floor((S.x[k].y() - lo.y()) / (hi.y() - lo.y()) * ny)));
+    double& t = top[(std::size_t)cy * nx + cx];
+    t = std::max(t, S.x[k].z() + S.radius[k]);
+  }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, top.data(), (int)top.size(), MPI_DOUBLE, MPI_MAX, comm_));
+  double sum = 0.0;
+  long long filled = 0;
+  for (double t : top)
+    if (t > -kInf) {
+      sum += t;
+      ++filled;
+    }
+  r.surface = filled ? sum / (double)filled : lo.z();
+  r.bulk_volume = bed_volume_below(r.surface);
+  r.porosity = r.bulk_volume > 0.0 ? 1.0 - r.solid_volume / r.bulk_volume : 0.0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::glue_layer(GlueReport& g) {
   PetscFunctionBeginUser;
-  // True surface of the stones: a sphere's own (clump templates will bring their mesh area, A21).
-  double area = 0.0, top = -kInf;
+  // True surface of the stones (spec A21): a sphere's own, a clump's template mesh area scaled by
+  // the size squared. The bed surface is the highest sphere or pebble top.
+  // The area is summed exactly (fixed point): D shapes every bond, so its bits must not depend on
+  // the rank count.
+  Fixed128 area = 0;
+  double top = -kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    area += 4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i];
-    top = std::max(top, bodies_.x[i].z() + bodies_.radius[i]);
+    if (clumps_ && bodies_.shape[i] >= 0)
+      area += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].area * bodies_.scale[i] * bodies_.scale[i]);
+    else
+      area += to_fixed(4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i]);
   }
+  const BodyStore& S = rows();
+  for (std::size_t k = 0; k < S.n_owned; ++k) top = std::max(top, S.x[k].z() + S.radius[k]);
   double area_all = 0.0, top_all = 0.0;
-  PetscCallMPI(MPI_Allreduce(&area, &area_all, 1, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(allreduce_exact(comm_, area, area_all));
   PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
   glue_from(area_all, top_all, g);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -761,8 +832,12 @@ PetscErrorCode Simulation::create_bonds() {
   GlueReport g;
   PetscCall(glue_layer(g));
   const double D = g.layer.critical;
+  // Bonds join contact rows: spheres, or pebbles of different stones (spec A11: each bonded pebble
+  // contact carries its own bond; the radii of its geometry follow -bond_radius_source).
+  const BodyStore& S = rows();
+  const double* particle_radius = clumps_ ? pebbles_.particle_radius.data() : nullptr;
   double rmin = kInf;
-  for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmin = std::min(rmin, bodies_.radius[i]);
+  for (std::size_t k = 0; k < S.n_owned; ++k) rmin = std::min(rmin, bond_radius(S, particle_radius, k, opt_.bond.radius_source));
   double rmin_all = kInf;
   PetscCallMPI(MPI_Allreduce(&rmin, &rmin_all, 1, MPI_DOUBLE, MPI_MIN, comm_));
   PetscCheck(D <= opt_.glue.max_relative_size * rmin_all, comm_, PETSC_ERR_USER_INPUT,
@@ -779,8 +854,8 @@ PetscErrorCode Simulation::create_bonds() {
   BondCensus mine;
   if (D > 0.0) {
     nbr::PairList candidates;
-    nbr::build_pairs(bodies_, 2.0 * r_max_ + D, D, {}, candidates);
-    create_bond_records(bodies_, candidates, walls_, opt_.bond, D, recs, mine);
+    nbr::build_pairs(S, 2.0 * r_max_ + D, D, {}, candidates, nullptr, pebble_stride());
+    create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, recs, mine);
   }
   list_bonds(recs);
   bonds_created_ = true;
@@ -789,8 +864,8 @@ PetscErrorCode Simulation::create_bonds() {
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> contact_records;
     std::vector<nbr::BondRecord> bond_records;
-    nbr::collect_records(bodies_, pairs_, wall_pairs_, contact_records);
-    nbr::collect_bond_records(bodies_, bonds_, bond_records);
+    nbr::collect_records(rows(), pairs_, wall_pairs_, contact_records);
+    nbr::collect_bond_records(rows(), bonds_, bond_records);
     const long long before = repartitions_;
     PetscCall(maybe_repartition(contact_records, bond_records, false, true));
     if (repartitions_ > before) {
@@ -814,6 +889,26 @@ PetscErrorCode Simulation::create_bonds() {
                         "bonds (%s model) at step %lld: BB-C %lld, BB-N %lld, BS-C %lld, BS-N %lld (%lld stored bonds, sum K_n %.6g N/m)\n",
                         opt_.bond.model == phys::BondModel::Revised ? "revised" : "classic", step_, all.by_type[0], all.by_type[1],
                         all.by_type[2], all.by_type[3], all.entries, all.stiffness));
+  if (clumps_) {
+    // Spec A11 diagnostic: each bonded pebble contact carries its own bond, so a stone pair may hold
+    // several. Bond groups (a refined BS-N group once) per bonded stone pair, from the owner of the
+    // lower stone (its pebble ids are the lower ones).
+    const GlobalId stride = pebble_stride();
+    std::map<std::pair<GlobalId, GlobalId>, long long> per_pair;
+    for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
+      if ((std::size_t)bonds_.pairs.a[k] < pebbles_.rows.n_owned && bonds_.pairs.sub[k] == 0)
+        ++per_pair[{body_of_pebble(pebbles_.rows.gid[bonds_.pairs.a[k]], stride),
+                    body_of_pebble(pebbles_.rows.gid[bonds_.pairs.b[k]], stride)}];
+    long long loc[2] = {(long long)per_pair.size(), 0}, most = 0, glob[2];
+    for (const auto& e : per_pair) {
+      loc[1] += e.second;
+      most = std::max(most, e.second);
+    }
+    PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_LONG_LONG, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &most, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+    PetscCall(PetscPrintf(comm_, "bonds between stones: %lld stone pairs bonded, %.3g pebble bonds per bonded stone pair (max %lld)\n",
+                          glob[0], glob[0] ? (double)glob[1] / (double)glob[0] : 0.0, most));
+  }
   // Bonds are stiff: the time step follows at once.
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
@@ -833,7 +928,7 @@ PetscErrorCode Simulation::count_bonds(BondCensus& c, long long& broken) {
   double k = 0.0;
   auto visit = [&](const nbr::BondList& l, bool pairs) {
     for (std::size_t j = 0; j < l.size(); ++j) {
-      if (pairs && (std::size_t)l.a[j] >= bodies_.n_owned) continue;
+      if (pairs && (std::size_t)l.a[j] >= contact_rows().n_owned) continue;
       const phys::BondState& s = l.state[j];
       if (s.broken()) continue;
       ++loc[4];
@@ -1613,8 +1708,13 @@ PetscErrorCode Simulation::write_snapshot() {
   if (s.with_bonds) {
     // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
     auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
-      s.bond_lo.push_back(lo);
-      s.bond_hi.push_back(hi);
+      // Keys hold pebble ids: written as body id + pebble index, like the contacts.
+      s.bond_lo.push_back(body_of_pebble(lo, stride));
+      s.bond_hi.push_back(body_of_pebble(hi, stride));
+      if (clumps_) {
+        s.bond_pebble_lo.push_back((std::int32_t)(lo % stride));
+        s.bond_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
+      }
       s.bond_type.push_back(b.type);
       s.bond_sub.push_back(sub);
       s.bond_face.push_back(face);
@@ -1840,8 +1940,19 @@ PetscErrorCode Simulation::run() {
   first_step_ = step_;
   const auto& o = opt_.output;
   bool stopped_early = false;
+  // -time_stop_at_rest: armed once the bed has moved (E_kin >= r E_pot at a check), so that a bed
+  // that starts at rest is not declared settled before it has fallen.
+  const double rest_ratio = opt_.time.stop_at_rest;
+  bool rest_armed = false, at_rest = false;
   while (step_ < opt_.time.steps) {
     PetscCall(step());
+    if (rest_ratio > 0.0 && step_ % opt_.time.rest_check_every == 0) {
+      BedReport bed;
+      PetscCall(bed_report(bed));
+      const bool below = bed.potential > 0.0 && bed.kinetic < rest_ratio * bed.potential;
+      if (!below) rest_armed = true;
+      else if (rest_armed) at_rest = true;
+    }
     if (step_ % o.series_every == 0) PetscCall(write_series_row());
     if (o.snapshots && o.snapshot_every > 0 && step_ % o.snapshot_every == 0) PetscCall(write_snapshot());
     if (opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0) PetscCall(write_checkpoint(opt_.checkpoint.file));
@@ -1852,6 +1963,7 @@ PetscErrorCode Simulation::run() {
       over = rank_ == 0 && wall_clock() - t0 > opt_.checkpoint.walltime;
       PetscCallMPI(MPI_Bcast(&over, 1, MPI_INT, 0, comm_));
     }
+    if (at_rest) break;  // a normal end: final series row, snapshot and checkpoint as after the last step
     if (stop_requested_ || over) {
       PetscCall(PetscPrintf(comm_, "%s at step %lld: writing checkpoint %s and stopping\n",
                             over ? "wall-clock limit reached" : "termination signal", step_, opt_.checkpoint.file.c_str()));
@@ -1861,6 +1973,16 @@ PetscErrorCode Simulation::run() {
   }
   PetscCall(PetscLogStagePop());
   if (step_ % o.series_every != 0) PetscCall(write_series_row());
+  if (rest_ratio > 0.0) {
+    BedReport bed;
+    PetscCall(bed_report(bed));
+    PetscCall(PetscPrintf(comm_,
+                          "bed %s at step %lld (t = %.6g s): E_kin %.4e J = %.3e of the potential energy %.6g J (-time_stop_at_rest %g); "
+                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f\n",
+                          at_rest ? "at rest" : "NOT at rest", step_, time_, bed.kinetic,
+                          bed.potential > 0 ? bed.kinetic / bed.potential : 0.0, bed.potential, rest_ratio, bed.surface,
+                          bed.solid_volume, bed.bulk_volume, bed.porosity));
+  }
   const bool snapshot_done = o.snapshot_every > 0 && step_ % o.snapshot_every == 0 && step_ > first_step_;
   if (o.snapshots && !stopped_early && !snapshot_done) PetscCall(write_snapshot());
   if (!o.final_dump.empty()) PetscCall(write_text_dump(o.final_dump));

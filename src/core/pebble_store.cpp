@@ -17,6 +17,7 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
   body.resize(n);
   offset.resize(n);
   centroid.resize(n);
+  particle_radius.resize(n);
   for (std::size_t i = 0; i < nb; ++i) {
     const ClumpShape* s = b.shape[i] < 0 ? nullptr : &shapes[(std::size_t)b.shape[i]];
     const double c = b.scale[i];
@@ -25,6 +26,7 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
       body[k] = (std::int32_t)i;
       offset[k] = s ? Vec3(c * s->center[p]) : Vec3::Zero();
       rows.radius[k] = s ? c * s->radius[p] : b.radius[i];
+      particle_radius[k] = s ? c * s->equivalent_radius() : b.radius[i];
       rows.gid[k] = b.gid[i] * kPebbleStride + p;
       rows.x_ref[k] = b.x_ref[i] + b.q_ref[i] * offset[k];
       rows.mass[k] = b.mass[i];

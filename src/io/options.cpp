@@ -146,12 +146,20 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(PetscOptionsBool("-time_force_dt", "Accept a time step above the f = 1 estimate", nullptr, o.time.force_dt, &o.time.force_dt, nullptr));
   PetscCall(PetscOptionsInt("-time_steps", "Number of steps", nullptr, o.time.steps, &o.time.steps, nullptr));
   PetscCall(real_option(PetscOptionsObject, "-time_local_damping", "Local (Cundall) damping coefficient", o.time.local_damping));
+  PetscCall(real_option(PetscOptionsObject, "-time_stop_at_rest",
+                        "End the run when the kinetic energy falls below this fraction of the bed's potential energy (0 = off)",
+                        o.time.stop_at_rest));
+  PetscCall(PetscOptionsInt("-time_rest_check_every", "Steps between the checks of -time_stop_at_rest", nullptr, o.time.rest_check_every,
+                            &o.time.rest_check_every, nullptr));
   PetscCall(vec3_option(PetscOptionsObject, "-time_gravity", "Gravity [m/s^2]", o.time.gravity));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.time.dt >= 0, comm, "Option -time_dt must be >= 0 (0 = automatic), got %g", o.time.dt);
   DEM_CHECK_COLLECTIVE(o.time.safety > 0 && o.time.safety <= 1, comm, "Option -time_safety must be in (0, 1], got %g", o.time.safety);
   DEM_CHECK_COLLECTIVE(o.time.steps >= 0, comm, "Option -time_steps must be >= 0, got %d", (int)o.time.steps);
   DEM_CHECK_COLLECTIVE(o.time.local_damping >= 0 && o.time.local_damping < 1, comm, "Option -time_local_damping must be in [0, 1), got %g", o.time.local_damping);
+  DEM_CHECK_COLLECTIVE(o.time.stop_at_rest >= 0 && o.time.stop_at_rest < 1, comm, "Option -time_stop_at_rest must be in [0, 1), got %g",
+                       o.time.stop_at_rest);
+  DEM_CHECK_COLLECTIVE(o.time.rest_check_every >= 1, comm, "Option -time_rest_check_every must be >= 1, got %d", (int)o.time.rest_check_every);
 
   PetscOptionsBegin(comm, nullptr, "Neighbour search", nullptr);
   PetscCall(real_option(PetscOptionsObject, "-neighbor_skin", "Verlet skin [m]", o.neighbor.skin));

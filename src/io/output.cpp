@@ -133,6 +133,10 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     const std::size_t nbd = s.bond_lo.size();
     PetscCall(h5_write_rows(comm, g, "lo", s.bond_lo.data(), nbd, 1));
     PetscCall(h5_write_rows(comm, g, "hi", s.bond_hi.data(), nbd, 1));
+    if (s.with_clumps) {
+      PetscCall(h5_write_rows(comm, g, "pebble_lo", s.bond_pebble_lo.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "pebble_hi", s.bond_pebble_hi.data(), nbd, 1));
+    }
     PetscCall(h5_write_rows(comm, g, "type", s.bond_type.data(), nbd, 1));
     PetscCall(h5_write_rows(comm, g, "sub", s.bond_sub.data(), nbd, 1));
     PetscCall(h5_write_rows(comm, g, "face", s.bond_face.data(), nbd, 1));

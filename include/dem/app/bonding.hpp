@@ -32,14 +32,18 @@ struct GlueReport {
   bool direct = false;        ///< D given by -glue_critical_size
 };
 
-/// Radius of body i as the bond geometry sees it (spec A11): the particle's volume-equivalent
-/// radius or the pebble's radius. Every body is one sphere in this version, so both are the
-/// sphere radius; the switch is honoured where clumps make them differ.
-inline double bond_radius(const BodyStore& bodies, std::size_t i, io::BondRadiusSource) { return bodies.radius[i]; }
+/// Radius of contact row k as the bond geometry sees it (spec A11): the particle's
+/// volume-equivalent radius (`particle_radius`, the stone's; nullptr in sphere scenes, where it is
+/// the sphere's own) or the pebble's radius. The gap is always measured between the pebbles.
+inline double bond_radius(const BodyStore& rows, const double* particle_radius, std::size_t k, io::BondRadiusSource source) {
+  return (source == io::BondRadiusSource::Particle && particle_radius) ? particle_radius[k] : rows.radius[k];
+}
 
-/// Bond records for the candidate pairs (sphere pairs with an owned end, any distance; only
-/// those with gap < D bond) and for owned spheres near bondable wall faces. Appends to `out`.
-void create_bond_records(const BodyStore& bodies, const nbr::PairList& candidates, const std::vector<Wall>& walls,
-                         const io::BondOptions& opt, double D, std::vector<nbr::BondRecord>& out, BondCensus& census);
+/// Bond records for the candidate pairs of contact rows (spheres or pebbles of different bodies
+/// with an owned end, any distance; only those with gap < D bond) and for owned rows near bondable
+/// wall faces. Appends to `out`. `particle_radius`: per row, nullptr for sphere scenes.
+void create_bond_records(const BodyStore& rows, const double* particle_radius, const nbr::PairList& candidates,
+                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D,
+                         std::vector<nbr::BondRecord>& out, BondCensus& census);
 
 }  // namespace dem

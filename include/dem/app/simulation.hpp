@@ -33,6 +33,16 @@ namespace dem {
 
 namespace io { class SeriesWriter; }
 
+/// The bed as bed preparation sees it (Simulation::bed_report).
+struct BedReport {
+  double kinetic = 0.0;       ///< E_kin of bodies and dynamic walls [J]
+  double potential = 0.0;     ///< sum m |g| h, h the centroid height above the box floor along gravity [J]
+  double surface = 0.0;       ///< mean over a grid of columns (edge 2 x mean body radius) of the highest sphere or pebble top [m]
+  double solid_volume = 0.0;  ///< true volume of the stones (template mesh; spheres 4/3 pi r^3) [m^3]
+  double bulk_volume = 0.0;   ///< footprint x (surface - floor) minus the sleeper below the surface [m^3]
+  double porosity = 0.0;      ///< 1 - solid / bulk
+};
+
 class Simulation {
  public:
   Simulation();
@@ -46,6 +56,9 @@ class Simulation {
   PetscErrorCode step();
   /// Global energy report now. Collective.
   PetscErrorCode energy_report(EnergyReport& r);
+  /// State of the bed for preparation (collective): kinetic and potential energy (above the box
+  /// floor, along gravity), the surface height, solid and bulk volume and porosity.
+  PetscErrorCode bed_report(BedReport& r);
   /// Write a checkpoint to `path` (temporary name, then rename). Collective.
   PetscErrorCode write_checkpoint(const std::string& path);
   /// Write the final text dump "id radius x y z vx vy vz" (rank 0 gathers in id order). Collective.
@@ -136,6 +149,8 @@ class Simulation {
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
+  /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
+  double bed_volume_below(double top) const;
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
   std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }

@@ -12,6 +12,7 @@
  */
 #include "dem/core/types.hpp"
 
+#include <cmath>
 #include <vector>
 
 namespace dem {
@@ -28,6 +29,9 @@ struct ClumpShape {
   double area = 0.0;            ///< true surface area (scale 1)
   Vec3 inertia_per_mass = Vec3::Zero();  ///< principal moments / mass (scale 1)
   double intermediate = 0.0;    ///< intermediate dimension I (the sieve size, spec A26) at scale 1
+
+  /// Radius of the sphere of the stone's true volume at scale 1: the bond radius R of spec A11.
+  double equivalent_radius() const { return std::cbrt(3.0 * volume / (4.0 * M_PI)); }
 
   /// Largest |centre| + radius: the bounding radius at scale 1.
   double bounding_radius() const {

@@ -22,6 +22,7 @@ struct PebbleStore {
   std::vector<std::int32_t> body;    ///< local body index of each row
   std::vector<Vec3> offset;          ///< body-frame centre (scaled template centre)
   std::vector<Vec3> centroid;        ///< world centroid of the row's body (copy)
+  std::vector<double> particle_radius;  ///< volume-equivalent radius of the row's stone (spec A11; a sphere's own radius)
   std::vector<std::int32_t> first;   ///< rows of body i are [first[i], first[i + 1])
 
   /// Rows for every body of `bodies` (owned, then ghosts): positions from (x, q), references from
@@ -34,7 +35,7 @@ struct PebbleStore {
   void clear_forces();
   /// Add each owned body's pebble forces and torques (about the centroid) onto the body.
   void reduce(BodyStore& bodies) const;
-  std::size_t bytes() { return rows.bytes() + body.capacity() * 4 + offset.capacity() * 48 + first.capacity() * 4; }
+  std::size_t bytes() { return rows.bytes() + body.capacity() * 4 + offset.capacity() * 48 + first.capacity() * 4 + particle_radius.capacity() * 8; }
 };
 
 }  // namespace dem

@@ -58,6 +58,8 @@ struct TimeOptions {
   PetscInt steps = 1000;        ///< -time_steps
   double local_damping = 0.0;   ///< -time_local_damping: Cundall alpha in [0, 1)
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< -time_gravity [m/s^2]
+  double stop_at_rest = 0.0;    ///< -time_stop_at_rest r: end the run when E_kin < r * the bed's potential energy (0 = off)
+  PetscInt rest_check_every = 200;  ///< -time_rest_check_every: steps between the checks of -time_stop_at_rest
 };
 
 struct NeighborOptions {

@@ -53,7 +53,8 @@ struct SnapshotData {
   std::vector<double> contact_point, contact_normal, contact_fs;  // 3 per contact
   std::vector<double> contact_fn, contact_strain, contact_slip, contact_dashpot;
   bool with_bonds = false;  // the run has bonds (same on every rank)
-  std::vector<std::int64_t> bond_lo, bond_hi;        // hi < 0: wall -(hi+1)
+  std::vector<std::int64_t> bond_lo, bond_hi;        // body ids; hi < 0: wall -(hi+1)
+  std::vector<std::int32_t> bond_pebble_lo, bond_pebble_hi;  // pebble index in each body (clumps only)
   std::vector<std::int32_t> bond_type, bond_sub, bond_face;  // type: 0 BB-C, 1 BB-N, 2 BS-C, 3 BS-N
   std::vector<double> bond_point, bond_normal, bond_fs, bond_mb;  // 3 per bond
   std::vector<double> bond_area, bond_radius, bond_kn, bond_ks, bond_fn, bond_mt, bond_strain, bond_dashpot;

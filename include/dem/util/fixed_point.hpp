@@ -33,4 +33,13 @@ struct FixedVec3 {
 /// Sum `n` Fixed128 values over all ranks of comm, in place (exact). Collective.
 int allreduce_fixed(MPI_Comm comm, Fixed128* values, int n);
 
+/// The sum over all ranks of per-rank Fixed128 accumulators, as a double: the same bits on any rank
+/// count and partition (for sums that decide the physics, e.g. the stones' area that sets the glue
+/// layer). Collective; returns an MPI error code.
+inline int allreduce_exact(MPI_Comm comm, Fixed128 local, double& sum) {
+  const int err = allreduce_fixed(comm, &local, 1);
+  sum = from_fixed(local);
+  return err;
+}
+
 }  // namespace dem
