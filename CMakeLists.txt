@@ -88,6 +88,7 @@ add_library(dem STATIC
   src/neighbor/bond_list.cpp
   src/app/walls.cpp
   src/app/bonding.cpp
+  src/app/sleeper_faces.cpp
   src/app/simulation.cpp
   src/app/energy.cpp
 )

@@ -338,7 +338,7 @@ TEST(Clumps, GluedBedUnderASleeperIsBitwiseIdenticalOnAnyRankCountAndAcrossResta
       ASSERT_TRUE(shapes::load_template(dir + "/" + names[s.tmpl] + ".tmpl", t, why)) << why;
       area += t.area * (s.sieve / t.I) * (s.sieve / t.I);
     }
-    EXPECT_NEAR(sim->glue().surface_area, area, 1e-9 * area);  // summed in 2^-40 m^2 fixed point
+    EXPECT_NEAR(sim->glue().surface_area, area, 1e-12 * area);  // summed in 2^-60 m^2 fixed point
     EnergyReport e;
     ASSERT_EQ(sim->energy_report(e), 0);
     EXPECT_LT(e.relative_residual, 1e-2);

@@ -82,6 +82,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
+  sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
@@ -90,6 +91,8 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   for (const char* c : energy_column_names()) cols.push_back(c);
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
     cols.push_back(c);
+  if (sleeper_faces_.enabled())
+    for (const std::string& c : sleeper_face_column_names()) cols.push_back(c);
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
@@ -127,14 +130,14 @@ PetscErrorCode Simulation::setup_fresh() {
         // A stone: its template's true area scaled by the size squared (spec A21).
         const ClumpShape& c = shapes_[(std::size_t)b.shape];
         const double scale = b.sieve_size / c.intermediate;
-        area += to_fixed(c.area * scale * scale);
+        area += to_fixed(c.area * scale * scale, kAreaFixedScale);
       } else {
-        area += to_fixed(4.0 * M_PI * b.radius * b.radius);
+        area += to_fixed(4.0 * M_PI * b.radius * b.radius, kAreaFixedScale);
       }
       top = std::max(top, b.x.z() + b.radius);
     }
     double area_all = 0.0, top_all = 0.0;
-    PetscCallMPI(allreduce_exact(comm_, area, area_all));
+    PetscCallMPI(allreduce_exact(comm_, area, kAreaFixedScale, area_all));
     PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
     GlueReport estimate;
     glue_from(area_all, top_all, estimate);
@@ -239,6 +242,7 @@ PetscErrorCode Simulation::setup_fresh() {
   const EnergyAccumulators before = acc_;
   PetscCall(compute_forces(true, true));
   acc_ = before;
+  sleeper_faces_.clear();
   auto restart_history = [](phys::ContactHistory& h) {
     const std::uint32_t active = h.active;
     const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
@@ -329,6 +333,14 @@ PetscErrorCode Simulation::setup_restart() {
   n_global_ = sc.n_global;
   rebuilds_ = sc.rebuilds;
   if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
+  if (sleeper_faces_.enabled() && sc.sleeper_bins_u > 0) {
+    // The face bins continue from the global totals, held by rank 0 (the others start from zero).
+    const SleeperFaceGrid& bins = sleeper_faces_.grid();
+    DEM_CHECK_COLLECTIVE(sc.sleeper_bins_u == bins.nu && sc.sleeper_bins_v == bins.nv && sc.sleeper_slip.size() == bins.slots(),
+                         comm_, "Option -sleeper_bins %d,%d: the checkpoint '%s' has %lld,%lld bins; restart with the same bins",
+                         bins.nu, bins.nv, opt_.checkpoint.restart.c_str(), (long long)sc.sleeper_bins_u, (long long)sc.sleeper_bins_v);
+    if (rank_ == 0) sleeper_faces_.assign(sc.sleeper_slip, sc.sleeper_dashpot);
+  }
   std::copy(sc.baseline.begin(), sc.baseline.end(), baseline_.data());
   work_scale_ = sc.work_scale;
   double rmax = 0.0;
@@ -808,14 +820,14 @@ PetscErrorCode Simulation::glue_layer(GlueReport& g) {
   double top = -kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     if (clumps_ && bodies_.shape[i] >= 0)
-      area += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].area * bodies_.scale[i] * bodies_.scale[i]);
+      area += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].area * bodies_.scale[i] * bodies_.scale[i], kAreaFixedScale);
     else
-      area += to_fixed(4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i]);
+      area += to_fixed(4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i], kAreaFixedScale);
   }
   const BodyStore& S = rows();
   for (std::size_t k = 0; k < S.n_owned; ++k) top = std::max(top, S.x[k].z() + S.radius[k]);
   double area_all = 0.0, top_all = 0.0;
-  PetscCallMPI(allreduce_exact(comm_, area, area_all));
+  PetscCallMPI(allreduce_exact(comm_, area, kAreaFixedScale, area_all));
   PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
   glue_from(area_all, top_all, g);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -1129,6 +1141,8 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   BodyStore& S = rows();
   const Vec3* c = centroids();
   const phys::ContactLaw& law = opt_.contact;
+  // Energy of sleeper contacts also goes into its face bins (output only; -1: nothing to bin).
+  const int sleeper = kTrack ? sleeper_faces_.wall() : -1;
   double slip = 0.0, dash = 0.0, rel = 0.0;
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     const int i = wall_pairs_.body[k];
@@ -1143,6 +1157,7 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
         double tail = 0.0;
         rel += phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt_, tail);
         dash += tail;
+        if (wall_pairs_.wall[k] == sleeper) sleeper_faces_.add(wall, cf.face, cf.point, 0.0, tail);
       }
       continue;
     }
@@ -1154,6 +1169,7 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     wt[wall_pairs_.wall[k]].add(res.torque_on_b);
     slip += res.d_slip;
     dash += res.d_dashpot;
+    if (wall_pairs_.wall[k] == sleeper) sleeper_faces_.add(wall, cf.face, res.point, res.d_slip, res.d_dashpot);
   }
   inc[0] += slip;
   inc[1] += dash;
@@ -1289,6 +1305,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
+  const int sleeper = kTrack ? sleeper_faces_.wall() : -1;  // its bonds' dashpot energy is binned by face too
   for (std::size_t k = 0; k < bw.size(); ++k) {
     phys::BondState& s = bw.state[k];
     if (s.broken()) continue;
@@ -1313,6 +1330,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (wall.w - w[i]) * dt);
     const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
+    if (bw.b[k] == sleeper) sleeper_faces_.add(wall, bw.face[k], xk, 0.0, booked);
     const Vec3& F = load.force_on_b;
     f[i] -= F;
     t[i] -= arm_a.cross(F) + load.moment_on_b;
@@ -1602,6 +1620,15 @@ double Simulation::bytes_per_body() {
 /* ------------------------------------------------------------------------------------------ */
 /* output                                                                                     */
 
+PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
+  PetscFunctionBeginUser;
+  t = SleeperFaceTable{};
+  if (!sleeper_faces_.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
+  const SleeperFaceCensus mine = census_sleeper_faces(rows(), wall_pairs_, bonds_.walls, walls_, sleeper_faces_.wall());
+  PetscCall(reduce_sleeper_faces(comm_, sleeper_faces_, mine, t));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::write_series_row() {
   PetscFunctionBeginUser;
   EnergyReport r;
@@ -1617,6 +1644,11 @@ PetscErrorCode Simulation::write_series_row() {
   const long long nbonds = census.by_type[0] + census.by_type[1] + census.by_type[2] + census.by_type[3];
   for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_, (double)nbonds, (double)broken})
     row.push_back(c);
+  if (sleeper_faces_.enabled()) {
+    SleeperFaceTable faces;
+    PetscCall(sleeper_face_table(faces));
+    for (double c : sleeper_face_columns(faces)) row.push_back(c);
+  }
   PetscCall(series_->append(row));
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
   // often progress lines or tests ask for a report), at least the stored energy at t0.
@@ -1761,6 +1793,11 @@ PetscErrorCode Simulation::write_snapshot() {
       s.wall_position.push_back(w.x[d]);
       s.wall_force.push_back(w.force[d]);
     }
+  }
+  SleeperFaceTable faces;
+  if (sleeper_faces_.enabled()) {
+    PetscCall(sleeper_face_table(faces));
+    s.sleeper_faces = &faces;
   }
   std::string path;
   PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));
@@ -1916,6 +1953,15 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   long long broken_all = 0;
   PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   sc.bonds_broken = broken_all;
+  if (sleeper_faces_.enabled()) {
+    // The bins' global totals (rank 0 writes them; a restart gives them back to its rank 0).
+    SleeperFaceTable faces;
+    PetscCall(sleeper_face_table(faces));
+    sc.sleeper_bins_u = faces.grid.nu;
+    sc.sleeper_bins_v = faces.grid.nv;
+    sc.sleeper_slip = std::move(faces.slip);
+    sc.sleeper_dashpot = std::move(faces.dashpot);
+  }
   PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_, opt_.checkpoint.debug_stall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

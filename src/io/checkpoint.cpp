@@ -207,6 +207,18 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     PetscCall(h5_write_rows(comm, g, "pebbles", pebbles.data(), pebbles.size() / 4, 4));
   }
   H5Gclose(g);
+
+  // Sleeper face bins: output-only accumulators, kept so that the maps continue across a restart.
+  if (sc.sleeper_bins_u > 0) {
+    PetscCall(h5_group(file, "sleeper_faces"));
+    g = H5Gopen2(file, "sleeper_faces", H5P_DEFAULT);
+    PetscCall(h5_attr_write(g, "bins_u", sc.sleeper_bins_u));
+    PetscCall(h5_attr_write(g, "bins_v", sc.sleeper_bins_v));
+    const std::size_t ns = rank == 0 ? sc.sleeper_slip.size() : 0;
+    PetscCall(h5_write_rows(comm, g, "slip_energy", sc.sleeper_slip.data(), ns, 1));
+    PetscCall(h5_write_rows(comm, g, "dashpot_energy", sc.sleeper_dashpot.data(), ns, 1));
+    H5Gclose(g);
+  }
   PetscCall(h5_close(file));
   if (debug_stall > 0) {
     // Tests kill the run here to show that a crash during a write leaves the last checkpoint intact.
@@ -360,6 +372,18 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     }
   }
   H5Gclose(g);
+
+  sc.sleeper_bins_u = sc.sleeper_bins_v = 0;
+  if (H5Lexists(file, "sleeper_faces", H5P_DEFAULT) > 0) {
+    g = H5Gopen2(file, "sleeper_faces", H5P_DEFAULT);
+    PetscCall(h5_attr_read(g, "bins_u", sc.sleeper_bins_u));
+    PetscCall(h5_attr_read(g, "bins_v", sc.sleeper_bins_v));
+    std::size_t ns = 0;
+    PetscCall(h5_rows(g, "slip_energy", ns));
+    PetscCall(h5_read_rows(comm, g, "slip_energy", 0, ns, 1, sc.sleeper_slip));
+    PetscCall(h5_read_rows(comm, g, "dashpot_energy", 0, ns, 1, sc.sleeper_dashpot));
+    H5Gclose(g);
+  }
   PetscCall(h5_close(file));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

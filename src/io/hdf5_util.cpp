@@ -135,6 +135,34 @@ PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::siz
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <class T>
+PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T* data, const std::vector<hsize_t>& dims) {
+  PetscFunctionBeginUser;
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  hid_t fspace = H5Screate_simple((int)dims.size(), dims.data(), nullptr);
+  hid_t dset = H5Dcreate2(loc, name, h5_type<T>(), fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create dataset '%s'", name);
+  hid_t mspace = H5Screate_simple((int)dims.size(), dims.data(), nullptr);
+  if (rank != 0) {
+    H5Sselect_none(fspace);
+    H5Sselect_none(mspace);
+  }
+  hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
+  DEM_H5(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
+  static const T dummy{};
+  if (total > 0) DEM_H5(H5Dwrite(dset, h5_type<T>(), mspace, fspace, xfer, rank == 0 ? data : &dummy), name);
+  H5Pclose(xfer);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  H5Dclose(dset);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template PetscErrorCode h5_write_root<double>(MPI_Comm, hid_t, const char*, const double*, const std::vector<hsize_t>&);
+template PetscErrorCode h5_write_root<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, const std::vector<hsize_t>&);
 template PetscErrorCode h5_write_rows<double>(MPI_Comm, hid_t, const char*, const double*, std::size_t, int);
 template PetscErrorCode h5_write_rows<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, std::size_t, int);
 template PetscErrorCode h5_write_rows<std::int32_t>(MPI_Comm, hid_t, const char*, const std::int32_t*, std::size_t, int);

@@ -194,6 +194,8 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   if (o.checkpoint.file.empty()) o.checkpoint.file = o.output.dir + "/checkpoint.h5";
 
   auto& s = o.sleeper;
+  PetscInt nbins = 2;
+  PetscBool bins_set = PETSC_FALSE;
   PetscOptionsBegin(comm, nullptr, "Sleeper (finite box wall)", nullptr);
   PetscCall(PetscOptionsBool("-sleeper_enable", "Add the sleeper", nullptr, s.enable, &s.enable, nullptr));
   PetscCall(vec3_option(PetscOptionsObject, "-sleeper_center", "Centre [m]", s.center));
@@ -205,7 +207,12 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(real_option(PetscOptionsObject, "-sleeper_force_frequency", "Frequency of the sinusoidal force [Hz]", s.force_frequency));
   PetscCall(vec3_option(PetscOptionsObject, "-sleeper_velocity", "Prescribed velocity when kinematic [m/s]", s.velocity));
   PetscCall(PetscOptionsBool("-sleeper_bondable", "Faces accept glue bonds", nullptr, s.bondable, &s.bondable, nullptr));
+  PetscCall(PetscOptionsIntArray("-sleeper_bins", "Energy bins per face: nu (along the sleeper, y), nv (across: x on the bottom, z on the sides)",
+                                 nullptr, s.bins.data(), &nbins, &bins_set));
   PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(!bins_set || nbins == 2, comm, "Option -sleeper_bins needs 2 comma-separated integers nu,nv, got %d values", (int)nbins);
+  DEM_CHECK_COLLECTIVE(s.bins[0] > 0 && s.bins[1] > 0 && s.bins[0] <= 10000 && s.bins[1] <= 10000, comm,
+                       "Option -sleeper_bins %d,%d: both counts must be in [1, 10000]", (int)s.bins[0], (int)s.bins[1]);
   DEM_CHECK_COLLECTIVE(s.mass >= 0, comm, "Option -sleeper_mass must be >= 0 (0 = infinite), got %g", s.mass);
   DEM_CHECK_COLLECTIVE(s.size.minCoeff() > 0, comm, "Option -sleeper_size must be > 0 on every axis");
   DEM_CHECK_COLLECTIVE(std::strspn(s.free.c_str(), "xyzXYZ") == s.free.size(), comm,

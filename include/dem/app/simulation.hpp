@@ -12,6 +12,7 @@
  */
 #include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
+#include "dem/app/sleeper_faces.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
@@ -113,6 +114,9 @@ class Simulation {
   Vec3 wall_full_spin(const Wall& w) const;
   /// The energy report of the last series row.
   const EnergyReport& last_report() const { return last_report_; }
+  /// Sleeper contacts, bonds and accumulated energy bins by face, global (app/sleeper_faces.hpp);
+  /// an empty table without a sleeper. Collective.
+  PetscErrorCode sleeper_face_table(SleeperFaceTable& t);
 
  private:
   PetscErrorCode setup_fresh();
@@ -197,6 +201,7 @@ class Simulation {
   bool stop_requested_ = false;
   long long first_step_ = 0;
   EnergyReport last_report_;
+  SleeperFaceEnergy sleeper_faces_;                 ///< rank-local energy bins of the sleeper faces (output only)
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.

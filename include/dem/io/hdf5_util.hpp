@@ -32,6 +32,11 @@ PetscErrorCode h5_group(hid_t loc, const char* name);
 template <class T>
 PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T* data, std::size_t rows, int cols);
 
+/// Write a dataset of shape `dims` whose whole content rank 0 holds (a replicated table such as
+/// the sleeper face bins); the other ranks' `data` is not read. Collective.
+template <class T>
+PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T* data, const std::vector<hsize_t>& dims);
+
 /// Read rows [first, first+count) of a dataset with `cols` columns. Collective.
 template <class T>
 PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::size_t first, std::size_t count, int cols,

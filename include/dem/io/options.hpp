@@ -102,6 +102,7 @@ struct SleeperOptions {
   double force_frequency = 0.0;           ///< -sleeper_force_frequency [Hz]
   Vec3 velocity = Vec3::Zero();           ///< -sleeper_velocity: prescribed velocity if kinematic [m/s]
   PetscBool bondable = PETSC_TRUE;        ///< -sleeper_bondable: its faces accept glue bonds
+  std::array<PetscInt, 2> bins{12, 6};    ///< -sleeper_bins nu,nv: energy bins per face (app/sleeper_faces.hpp)
 };
 
 /// When the glue turns near-contacts into bonds (spec A13: after preparation, at rest).

@@ -16,6 +16,10 @@
 #include <string>
 #include <vector>
 
+namespace dem {
+struct SleeperFaceTable;
+}
+
 namespace dem::io {
 
 class SeriesWriter {
@@ -60,6 +64,7 @@ struct SnapshotData {
   std::vector<double> bond_area, bond_radius, bond_kn, bond_ks, bond_fn, bond_mt, bond_strain, bond_dashpot;
   std::vector<std::string> wall_names;
   std::vector<double> wall_position, wall_force;  // 3 per wall (identical on every rank)
+  const SleeperFaceTable* sleeper_faces = nullptr;  // group /sleeper_faces (a run with a sleeper; global, every rank)
 };
 
 /// Write dir/snap_<step>.h5 (temporary name, then rename). Collective.

@@ -33,12 +33,17 @@ struct FixedVec3 {
 /// Sum `n` Fixed128 values over all ranks of comm, in place (exact). Collective.
 int allreduce_fixed(MPI_Comm comm, Fixed128* values, int n);
 
-/// The sum over all ranks of per-rank Fixed128 accumulators, as a double: the same bits on any rank
-/// count and partition (for sums that decide the physics, e.g. the stones' area that sets the glue
-/// layer). Collective; returns an MPI error code.
-inline int allreduce_exact(MPI_Comm comm, Fixed128 local, double& sum) {
+/// Fixed point with a resolution chosen for the quantity: 2^-60 m^2 for surface areas keeps 1e-16
+/// relative on a 1 mm grain and still holds 1e20 m^2 in total.
+constexpr double kAreaFixedScale = 1152921504606846976.0;  // 2^60
+inline Fixed128 to_fixed(double x, double scale) { return (Fixed128)(x * scale); }
+
+/// The sum over all ranks of per-rank Fixed128 accumulators (made with to_fixed(x, scale)), as a
+/// double: the same bits on any rank count and partition (for sums that decide the physics, e.g.
+/// the stones' area that sets the glue layer). Collective; returns an MPI error code.
+inline int allreduce_exact(MPI_Comm comm, Fixed128 local, double scale, double& sum) {
   const int err = allreduce_fixed(comm, &local, 1);
-  sum = from_fixed(local);
+  sum = (double)local / scale;
   return err;
 }
 
