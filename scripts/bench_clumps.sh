@@ -14,7 +14,7 @@ BUILD=${BUILD:-build}
 NP=${NP:-2}
 STEPS=${STEPS:-20000}
 NS=${NS:-"1 5 10 20"}
-BOX=${BOX:-0.3,0.175,0.25}
+BOX=${BOX:-0.3,0.175,0.35}
 HEIGHT=${HEIGHT:-0.15}
 OUT=${OUT:-/tmp/bench_clumps}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
