@@ -55,6 +55,30 @@ inline void write_particles(MPI_Comm comm, const std::string& path, const std::v
   MPI_Barrier(comm);
 }
 
+/// Rows of `cols` doubles (column 0 = the body id) from every rank, sorted by id, on rank 0 of comm.
+inline std::vector<double> gather_sorted_rows(MPI_Comm comm, const std::vector<double>& mine, int cols) {
+  int size, rank;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
+  int n = (int)mine.size();
+  std::vector<int> counts(size), displs(size, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  std::vector<double> all;
+  if (rank == 0) {
+    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    all.resize((std::size_t)displs[size - 1] + counts[size - 1]);
+  }
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  if (rank != 0) return {};
+  const std::size_t nb = all.size() / cols;
+  std::vector<std::size_t> order(nb);
+  for (std::size_t k = 0; k < nb; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[cols * p] < all[cols * q]; });
+  std::vector<double> out(all.size());
+  for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[cols * k], &all[cols * order[k]], cols * sizeof(double));
+  return out;
+}
+
 /// Full state of every body, sorted by id, on rank 0 of the simulation's communicator:
 /// id, x, v, w, force, torque (16 doubles per body, id as double).
 inline std::vector<double> gather_state(const Simulation& sim) {
@@ -65,32 +89,12 @@ inline std::vector<double> gather_state(const Simulation& sim) {
     for (const Vec3* v : {&b.x[i], &b.v[i], &b.w[i], &b.force[i], &b.torque[i]})
       for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
   }
-  int size, rank;
-  MPI_Comm_size(sim.comm(), &size);
-  MPI_Comm_rank(sim.comm(), &rank);
-  int n = (int)mine.size();
-  std::vector<int> counts(size), displs(size, 0);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, sim.comm());
-  std::vector<double> all;
-  if (rank == 0) {
-    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-    all.resize((std::size_t)displs[size - 1] + counts[size - 1]);
-  }
-  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, sim.comm());
-  if (rank != 0) return {};
-  const std::size_t nb = all.size() / 16;
-  std::vector<std::size_t> order(nb);
-  for (std::size_t k = 0; k < nb; ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[16 * p] < all[16 * q]; });
-  std::vector<double> out(all.size());
-  for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[16 * k], &all[16 * order[k]], 16 * sizeof(double));
-  return out;
+  return gather_sorted_rows(sim.comm(), mine, 16);
 }
 
 /// Pose and motion of every body of a clump scene, sorted by id, on rank 0: id, x, v, w, q (w x y z),
 /// angular momentum, force, torque (23 doubles per body).
 inline std::vector<double> gather_pose(const Simulation& sim) {
-  constexpr int kCols = 23;
   const BodyStore& b = sim.bodies();
   std::vector<double> mine;
   for (std::size_t i = 0; i < b.n_owned; ++i) {
@@ -101,26 +105,7 @@ inline std::vector<double> gather_pose(const Simulation& sim) {
     for (const Vec3* v : {&b.angmom[i], &b.force[i], &b.torque[i]})
       for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
   }
-  int size, rank;
-  MPI_Comm_size(sim.comm(), &size);
-  MPI_Comm_rank(sim.comm(), &rank);
-  int n = (int)mine.size();
-  std::vector<int> counts(size), displs(size, 0);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, sim.comm());
-  std::vector<double> all;
-  if (rank == 0) {
-    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-    all.resize((std::size_t)displs[size - 1] + counts[size - 1]);
-  }
-  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, sim.comm());
-  if (rank != 0) return {};
-  const std::size_t nb = all.size() / kCols;
-  std::vector<std::size_t> order(nb);
-  for (std::size_t k = 0; k < nb; ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return all[kCols * p] < all[kCols * q]; });
-  std::vector<double> out(all.size());
-  for (std::size_t k = 0; k < nb; ++k) std::memcpy(&out[kCols * k], &all[kCols * order[k]], kCols * sizeof(double));
-  return out;
+  return gather_sorted_rows(sim.comm(), mine, 23);
 }
 
 /// Number of bit differences between two states (and the first differing index in `first`).
@@ -151,6 +136,20 @@ inline int world_size() {
   int s;
   MPI_Comm_size(PETSC_COMM_WORLD, &s);
   return s;
+}
+
+/// Split the world into groups of the given sizes (in order); ranks beyond get MPI_COMM_NULL, and
+/// `color` is the group index (-1 outside). Runs on sub-communicators compare rank counts in one launch.
+inline MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
+  int r = world_rank(), start = 0;
+  color = -1;
+  for (std::size_t k = 0; k < sizes.size(); ++k) {
+    if (r >= start && r < start + sizes[k]) color = (int)k;
+    start += sizes[k];
+  }
+  MPI_Comm c;
+  MPI_Comm_split(PETSC_COMM_WORLD, color < 0 ? MPI_UNDEFINED : color, r, &c);
+  return c;
 }
 
 /// A gathered state to and from a binary file (runs on sub-communicators compare through files).

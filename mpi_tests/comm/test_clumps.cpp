@@ -20,18 +20,8 @@ using test::load_state;
 using test::save_state;
 using test::world_rank;
 using test::world_size;
+using test::group_of;
 
-MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
-  int r = world_rank(), start = 0;
-  color = -1;
-  for (std::size_t k = 0; k < sizes.size(); ++k) {
-    if (r >= start && r < start + sizes[k]) color = (int)k;
-    start += sizes[k];
-  }
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, color < 0 ? MPI_UNDEFINED : color, r, &c);
-  return c;
-}
 
 /// Three generated templates (cubic, long, flat; 6 pebbles each) in `dir`, written by world rank 0.
 void write_templates(const std::string& dir) {

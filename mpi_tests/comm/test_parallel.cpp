@@ -15,20 +15,9 @@ using test::load_state;
 using test::save_state;
 using test::world_rank;
 using test::world_size;
+using test::group_of;
 
 
-/// Split the world into groups of the given sizes (in order); ranks beyond get MPI_COMM_NULL.
-MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
-  int r = world_rank(), start = 0;
-  color = -1;
-  for (std::size_t k = 0; k < sizes.size(); ++k) {
-    if (r >= start && r < start + sizes[k]) color = (int)k;
-    start += sizes[k];
-  }
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, color < 0 ? MPI_UNDEFINED : color, r, &c);
-  return c;
-}
 
 
 /// Run `opts` on a communicator, save the final state to `path` from its rank 0.

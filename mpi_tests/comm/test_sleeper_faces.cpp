@@ -19,6 +19,7 @@ namespace {
 
 using test::world_rank;
 using test::world_size;
+using test::group_of;
 
 // A kinematic (fixed) sleeper 0.3 x 0.35 x 0.2 m centred at (0.3, 0.175, 0.3): x in [0.15, 0.45],
 // y in [0, 0.35], z in [0.2, 0.4]. Bins 12 x 6: u = y (0.35/12 m), v = x on the bottom (0.05 m).
@@ -43,17 +44,6 @@ double body_x(const Simulation& sim, GlobalId id) {
   return g;
 }
 
-MPI_Comm group_of(const std::vector<int>& sizes, int& color) {
-  int r = world_rank(), start = 0;
-  color = -1;
-  for (std::size_t k = 0; k < sizes.size(); ++k) {
-    if (r >= start && r < start + sizes[k]) color = (int)k;
-    start += sizes[k];
-  }
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, color < 0 ? MPI_UNDEFINED : color, r, &c);
-  return c;
-}
 
 }  // namespace
 
