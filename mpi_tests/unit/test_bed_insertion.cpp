@@ -5,6 +5,7 @@
 // target; the placed curve within 2 percentage points at every sieve for a box bed; the stone file
 // round trip and its errors; a column too small counts the stones it could not place and gives the
 // tool's message; invalid input; a class without a template. No MPI, no PETSc.
+#include "../scratch_dir.hpp"
 #include "dem/shapes/bed_insertion.hpp"
 #include "dem/shapes/stone_generator.hpp"
 
@@ -28,25 +29,7 @@ namespace {
 
 const double mm = 1e-3;
 
-struct TmpDir {
-  std::string path;
-  explicit TmpDir(const std::string& name) {
-    std::string tmpl = "/tmp/dem_bed_" + name + "_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    const char* d = mkdtemp(buf.data());
-    EXPECT_NE(d, nullptr) << "mkdtemp " << tmpl;
-    path = d ? std::string(d) : std::string("/tmp");
-  }
-  ~TmpDir() {
-    if (path != "/tmp") {
-      std::error_code ec;
-      std::filesystem::remove_all(path, ec);
-    }
-  }
-  TmpDir(const TmpDir&) = delete;
-  TmpDir& operator=(const TmpDir&) = delete;
-};
+using dem::test::TmpDir;
 
 std::string read_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -222,7 +205,7 @@ TEST(BedInsertion, DefaultBoxCurveWithinTwoPointsAtEverySieve) {
 }
 
 TEST(BedInsertion, SameSeedSameFileOtherSeedOtherFile) {
-  const TmpDir tmp("seed");
+  const TmpDir tmp("bed_seed");
   auto file_of = [&](std::uint64_t seed, const std::string& name) {
     const BedInsertionResult r = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), small_box(seed));
     EXPECT_TRUE(r.ok) << r.error;
@@ -256,7 +239,7 @@ TEST(BedInsertion, SameSeedSameFileOtherSeedOtherFile) {
 }
 
 TEST(BedInsertion, StoneFileRoundTripIsExact) {
-  const TmpDir tmp("file");
+  const TmpDir tmp("bed_file");
   const BedInsertionResult r = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), small_box(3));
   ASSERT_TRUE(r.ok) << r.error;
   StoneFile f, back;

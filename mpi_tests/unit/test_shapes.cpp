@@ -3,6 +3,7 @@
 // hulls, the synthetic stone generator (class rules, sphericity window, angularity, determinism),
 // sphere filling (volume against the mesh, convergence with the sphere count) and template files
 // (bit-exact round trip, errors with file and line, scaling laws). No MPI, no PETSc.
+#include "../scratch_dir.hpp"
 #include "dem/shapes/convex_hull.hpp"
 #include "dem/shapes/mesh.hpp"
 #include "dem/shapes/sphere_fill.hpp"
@@ -34,26 +35,7 @@ namespace {
 
 const double kPhi = 0.5 * (1.0 + std::sqrt(5.0));
 
-/// A fresh directory under /tmp for the files of one test, removed with its files at the end.
-struct TmpDir {
-  std::string path;
-  explicit TmpDir(const std::string& name) {
-    std::string tmpl = "/tmp/dem_shapes_" + name + "_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    const char* d = mkdtemp(buf.data());
-    EXPECT_NE(d, nullptr) << "mkdtemp " << tmpl;
-    path = d ? std::string(d) : std::string("/tmp");
-  }
-  ~TmpDir() {
-    if (path != "/tmp") {
-      std::error_code ec;
-      std::filesystem::remove_all(path, ec);
-    }
-  }
-  TmpDir(const TmpDir&) = delete;
-  TmpDir& operator=(const TmpDir&) = delete;
-};
+using dem::test::TmpDir;
 
 /// Box [0,a] x [0,b] x [0,c], 12 triangles wound counter-clockwise seen from outside.
 TriangleMesh box_mesh(double a, double b, double c) {
@@ -381,7 +363,7 @@ TEST(ShapeClass, RulesOfSpec7) {
 // ---- STL --------------------------------------------------------------------------------------
 
 TEST(Stl, AsciiCubeAndIcosahedronExact) {
-  const TmpDir tmp("stl_ascii");
+  const TmpDir tmp("shapes_stl_ascii");
   const std::string& dir = tmp.path;
   const double rho = 2650.0;
   struct Case {
@@ -412,7 +394,7 @@ TEST(Stl, AsciiCubeAndIcosahedronExact) {
 }
 
 TEST(Stl, BinaryCubeAndIcosahedron) {
-  const TmpDir tmp("stl_binary");
+  const TmpDir tmp("shapes_stl_binary");
   const std::string& dir = tmp.path;
   // The cube, packed by hand, with a header that begins with "solid" as some exporters write:
   // the size (84 + 50 n) still marks it as binary. Its coordinates are exact in float32.
@@ -452,7 +434,7 @@ TEST(Stl, BinaryCubeAndIcosahedron) {
 }
 
 TEST(Stl, ErrorsNameTheFileAndTheReason) {
-  const TmpDir tmp("stl_errors");
+  const TmpDir tmp("shapes_stl_errors");
   const std::string& dir = tmp.path;
   TriangleMesh m;
   std::string error;
@@ -753,7 +735,7 @@ TEST(StoneTemplate, BoxTemplatesCarryMeshPropertiesAndClass) {
 }
 
 TEST(StoneTemplate, SaveLoadRoundTripIsBitExact) {
-  const TmpDir tmp("template");
+  const TmpDir tmp("shapes_template");
   const std::string& dir = tmp.path;
   GeneratedStone st;
   std::string why;
@@ -794,7 +776,7 @@ TEST(StoneTemplate, SaveLoadRoundTripIsBitExact) {
 }
 
 TEST(StoneTemplate, MalformedFilesNameFileAndLine) {
-  const TmpDir tmp("template_errors");
+  const TmpDir tmp("shapes_template_errors");
   const std::string& dir = tmp.path;
   const std::string good =
       "ballastdem-stone-template 1\n"  // 1
