@@ -29,6 +29,24 @@ double counter_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t i
 
 namespace {
 
+/// The blank-separated numbers of a data line (a '#' ends it) into v[0..max): their count, or -1 if
+/// a token is not a finite-range number or there are more than `max`.
+int parse_numbers(const std::string& text, double* v, int max) {
+  int nv = 0;
+  const char* c = text.c_str();
+  char* endp = nullptr;
+  while (true) {
+    while (*c == ' ' || *c == '\t' || *c == '\r') ++c;
+    if (*c == '\0' || *c == '#') return nv;
+    if (nv == max) return -1;
+    errno = 0;
+    v[nv] = std::strtod(c, &endp);
+    if (endp == c || errno == ERANGE || !(*endp == '\0' || *endp == ' ' || *endp == '\t' || *endp == '\r' || *endp == '#')) return -1;
+    ++nv;
+    c = endp;
+  }
+}
+
 /// A number as the user wrote it (shortest form that reads back, e.g. "3", "0.5", "1.0000002").
 std::string number_text(double v) {
   char buf[32];
@@ -180,24 +198,8 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
       if (first == std::string::npos || text[first] == '#') continue;
       ++data;
       double v[9];
-      int nv = 0;
-      const char* s = text.c_str();
-      char* endp = nullptr;
-      bool bad = false;
-      while (true) {
-        while (*s == ' ' || *s == '\t' || *s == '\r') ++s;
-        if (*s == '\0' || *s == '#') break;
-        if (nv == 9) { bad = true; break; }
-        errno = 0;
-        v[nv] = std::strtod(s, &endp);
-        if (endp == s || errno == ERANGE || !(*endp == '\0' || *endp == ' ' || *endp == '\t' || *endp == '\r' || *endp == '#')) {
-          bad = true;
-          break;
-        }
-        ++nv;
-        s = endp;
-      }
-      if (bad || (nv != 4 && nv != 5 && nv != 7 && nv != 8) || (ncols_seen && nv != ncols_seen)) {
+      const int nv = parse_numbers(text, v, 9);
+      if (nv < 0 || (nv != 4 && nv != 5 && nv != 7 && nv != 8) || (ncols_seen && nv != ncols_seen)) {
         err_line = line;
         err = path + ":" + std::to_string(line) + ": malformed line '" + text.substr(0, 120) +
               "' (expected 'x y z r', 'id x y z r', 'x y z r vx vy vz' or 'id x y z r vx vy vz', every line alike)";
@@ -354,25 +356,9 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
     const std::size_t first = text.find_first_not_of(" \t\r");
     if (first == std::string::npos || text[first] == '#') continue;
     double v[13];
-    int nv = 0;
-    const char* c = text.c_str();
-    char* endp = nullptr;
-    bool bad = false;
-    while (true) {
-      while (*c == ' ' || *c == '\t' || *c == '\r') ++c;
-      if (*c == '\0' || *c == '#') break;
-      if (nv == 13) { bad = true; break; }
-      errno = 0;
-      v[nv] = std::strtod(c, &endp);
-      if (endp == c || errno == ERANGE || !(*endp == '\0' || *endp == ' ' || *endp == '\t' || *endp == '\r' || *endp == '#')) {
-        bad = true;
-        break;
-      }
-      ++nv;
-      c = endp;
-    }
+    const int nv = parse_numbers(text, v, 13);
     const std::string at = path + ":" + std::to_string(line) + ": ";
-    if (bad || (nv != 10 && nv != 13)) {
+    if (nv != 10 && nv != 13) {
       err_line = line;
       err = at + "malformed stone line '" + text.substr(0, 120) +
             "' (expected 'id template sieve_size x y z qw qx qy qz', optionally followed by 'vx vy vz')";

@@ -1,5 +1,6 @@
 // Random non-overlapping insertion of ballast stones and the stone file (see bed_insertion.hpp).
 #include "dem/shapes/bed_insertion.hpp"
+#include "dem/shapes/text_format.hpp"
 
 #include "dem/shapes/stone_generator.hpp"
 
@@ -30,15 +31,6 @@ constexpr std::uint64_t kStreamTemplate = 0x7e3;
 // The overlap grid's head array costs 4 bytes a cell; this bounds it at 16 MB for tall columns.
 constexpr double kMaxCells = 4e6;
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  return buf;
-}
 
 std::string num(double v) {
   char b[40];

@@ -1,4 +1,5 @@
 #include "dem/shapes/gradation.hpp"
+#include "dem/shapes/text_format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,15 +18,6 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::uint64_t kStreamSize = 1, kStreamClassTie = 2;
 constexpr std::uint64_t kMaxDraws = 10000000;  // guard against a mass model that returns tiny masses
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
-  char buf[512];
-  va_list ap;
-  va_start(ap, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  return buf;
-}
 
 double mm(double metres) { return metres * 1e3; }
 

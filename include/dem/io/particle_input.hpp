@@ -38,7 +38,9 @@ struct StoneFileHeader {
 /// malformed line with its number, radius <= 0, duplicate ids) are raised on every rank.
 PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::vector<BodySeed>& out);
 
-/// Read this rank's share of a stone file (bed_insertion.hpp writes it):
+/// Read this rank's share of a stone file (bed_insertion.hpp writes it). shapes::read_stone_file
+/// reads the same format whole on one process (the tools); this reader splits the stone lines over
+/// the ranks by byte range, so no rank holds a full-track file:
 ///   ballastdem-stones 1 / template <path> (one per template, index order) / density <kg/m^3> /
 ///   stones <n> / n lines "id template sieve_size x y z qw qx qy qz [vx vy vz]".
 /// Collective; errors name the file, the line and the value (unknown template index, sieve size
