@@ -12,6 +12,21 @@
 #     --np P               MPI ranks                        (default 2)
 #     --prep-friction MU   friction while settling          (default 0.5 = Table 2; lower packs denser)
 #     --max-steps N        give up after N steps            (default 3000000)
+#     --sleeper            the box-test sleeper (spec §7, A28): 0.3 x (box width) x 0.2 m, 46 kg,
+#                          centred in x, seated during settling by --seat-force; the stones stay out
+#                          of its place and the space above it; --bed-height is then the crib top
+#                          (default: the box top) and --depth-under the ballast below the sleeper
+#     --depth-under D      ballast below the sleeper [m]    (default 0.3)
+#     --seat-force F       downward force on the sleeper while settling [N] (default 451 = 46 kg x g)
+#     --shake AX,AY,AZ     compaction: amplitude of the box's shaking acceleration [m/s^2]
+#                          (default 15,0,15: about 1.5 g across and 1.5 g up and down)
+#     --shake-frequency NU shaking frequency [Hz]           (default 30)
+#     --shake-start T0     start shaking at T0 [s], once the stones have landed (default 0.5)
+#     --shake-time T       shake for T seconds; 0 = no shaking (default 0.6: 18 cycles); the bed
+#                          then settles to rest unshaken
+#     --porosity-guess P   settled bulk porosity (walls and surface included) the stone count and the
+#                          sleeper start height assume with --sleeper
+#                          (default 0.5)
 #     -- ...               further ballast_dem options (e.g. -contact_kn, -time_safety)
 # Writes OUT_DIR/templates/, OUT_DIR/stones.txt (+ insertion report), OUT_DIR/bed.h5 (the prepared
 # bed), OUT_DIR/settle.log (the engine's log with the "bed at rest" line) and OUT_DIR/bed.txt (a
@@ -20,7 +35,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/prepare_bed.sh OUT_DIR [options]}
 shift
-box=0.6,0.35,0.5 height=0.3 spheres=10 templates=3,1,1 seed=1 np=2 friction=0.5 max_steps=3000000
+box=0.6,0.35,0.5 height= spheres=10 templates=3,1,1 seed=1 np=2 friction=0.5 max_steps=3000000
+sleeper=0 depth_under=0.3 seat_force=451 porosity=0.5 shake=15,0,15 shake_frequency=30 shake_start=0.5 shake_time=0.6
 extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -32,6 +48,14 @@ while [ $# -gt 0 ]; do
     --np) np=$2; shift 2 ;;
     --prep-friction) friction=$2; shift 2 ;;
     --max-steps) max_steps=$2; shift 2 ;;
+    --sleeper) sleeper=1; shift ;;
+    --depth-under) depth_under=$2; shift 2 ;;
+    --seat-force) seat_force=$2; shift 2 ;;
+    --porosity-guess) porosity=$2; shift 2 ;;
+    --shake) shake=$2; shift 2 ;;
+    --shake-frequency) shake_frequency=$2; shift 2 ;;
+    --shake-time) shake_time=$2; shift 2 ;;
+    --shake-start) shake_start=$2; shift 2 ;;
     --) shift; extra=("$@"); break ;;
     *) echo "prepare_bed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -45,23 +69,59 @@ mkdir -p "$out"
 t0=$SECONDS
 "$BUILD/ballast_templates" --out "$out/templates" --cubic "$nc" --long "$nl" --flat "$nf" --seed "$seed" \
   --spheres "$spheres" >"$out/templates.log"
-# The loose stones need about 1.6x the settled height; the column may rise above the box top (the
-# engine's domain gets the same margin below).
 IFS=, read -r bx by bz <<<"$box"
-fill=$(python3 -c "print(max($bz, 1.8 * $height))")
-"$BUILD/ballast_bed" --template-dir "$out/templates" --bed-height "$height" --box-hi "$box" --fill-height "$fill" \
-  --seed "$seed" --out "$out/stones.txt" --report "$out/insertion.md" | tee "$out/insertion.log"
+sleeper_opts=() keep_out=() mass_opts=()
+if [ "$sleeper" = 1 ]; then
+  height=${height:-$bz}
+  # The stones start loose at a solid fraction of about 0.30 (random insertion jams near 0.33) and
+  # settle to 1 - porosity: the sleeper starts that much higher than its settled place, and the crib
+  # column is as tall as that loose fraction needs. Stones stay out of the sleeper and the chimney
+  # above it, so none starts on its top.
+  read -r mass z0 fill cx <<<"$(python3 - "$bx" "$by" "$bz" "$height" "$depth_under" "$porosity" <<'PY'
+import sys
+bx, by, bz, height, under, phi = map(float, sys.argv[1:])
+rho, loose = 2650.0, 0.30
+sx, sz = 0.3, 0.2                       # sleeper width (x) and height; it spans the box width
+bed = bx * by * height - sx * by * max(0.0, min(sz, height - under))
+mass = rho * (1 - phi) * bed
+z0 = under * (1 - phi) / loose          # sleeper bottom at the start
+A, Ac = bx * by, sx * by
+fill = (mass / rho / loose - Ac * z0) / (A - Ac)
+print(f"{mass:.6f} {z0:.6f} {max(fill, z0 + sz):.6f} {bx / 2:.6f}")
+PY
+)"
+  keep_out=(--keep-out "$(python3 -c "print(f'{$cx - 0.15},0,$z0,{$cx + 0.15},$by,10')")")
+  mass_opts=(--mass "$mass")
+  sleeper_opts=(-sleeper_enable -sleeper_size "0.3,$by,0.2" -sleeper_center "$cx,$(python3 -c "print($by / 2)"),$(python3 -c "print($z0 + 0.1)")"
+                -sleeper_mass 46 -sleeper_free z -sleeper_force "0,0,-$seat_force")
+else
+  height=${height:-0.3}
+  # The loose stones need about 1.6x the settled height; the column may rise above the box top (the
+  # engine's domain gets the same margin below).
+  fill=$(python3 -c "print(max($bz, 1.8 * $height))")
+  mass_opts=(--bed-height "$height")
+fi
+"$BUILD/ballast_bed" --template-dir "$out/templates" "${mass_opts[@]}" --box-hi "$box" --fill-height "$fill" \
+  "${keep_out[@]}" --seed "$seed" --out "$out/stones.txt" --report "$out/insertion.md" | tee "$out/insertion.log"
 top=$(python3 -c "print(max($bz, $fill) + 0.01)")
+shake_opts=()
+if python3 -c "import sys; sys.exit(0 if $shake_time > 0 else 1)"; then
+  shake_opts=(-time_shake_acceleration "$shake" -time_shake_frequency "$shake_frequency" -time_shake_from "$shake_start"
+              -time_shake_until "$(python3 -c "print($shake_start + $shake_time)")")
+fi
 "$MPIRUN" -np "$np" "$BUILD/ballast_dem" -input_stones "$out/stones.txt" -box_lo 0,0,0 -box_hi "$bx,$by,$top" \
   -contact_kn 5e7 -contact_ks 3.3e7 -contact_friction "$friction" -contact_damping_ratio 0.3 -time_local_damping 0.1 \
   -time_steps "$max_steps" -time_stop_at_rest 1e-6 -time_rest_check_every 500 -output_dir "$out/settle" \
   -output_series_every 5000 -output_progress_every 50000 -output_snapshots false \
-  -checkpoint_at_end true -checkpoint_file "$out/bed.h5" "${extra[@]}" | tee "$out/settle.log"
+  "${shake_opts[@]}" \
+  -checkpoint_at_end true -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" | tee "$out/settle.log"
 grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did not come to rest within $max_steps steps" >&2; exit 1; }
 {
   echo "prepared bed: $out/bed.h5"
-  echo "box $box m, target height $height m, $spheres pebbles per stone, templates $templates, seed $seed, $np ranks, friction $friction"
+  echo "shaken at $shake m/s^2, $shake_frequency Hz, for $shake_time s from t = $shake_start s"
+  echo "box $box m, target height $height m$([ "$sleeper" = 1 ] && echo ", sleeper with $depth_under m below it, seated by $seat_force N"), $spheres pebbles per stone, templates $templates, seed $seed, $np ranks, friction $friction"
   grep "^ballast_bed:" "$out/insertion.log" || true
   grep "^bed at rest" "$out/settle.log"
+  grep "^sleeper bottom" "$out/settle.log" || true
   echo "wall time $((SECONDS - t0)) s"
 } | tee "$out/bed.txt"

@@ -365,7 +365,7 @@ TEST(Clumps, GluedBedUnderASleeperIsBitwiseIdenticalOnAnyRankCountAndAcrossResta
   if (world_rank() == 0) {
     const auto ref = load_state(dir + "/world.bin");
     ASSERT_EQ(ref.size(), 23u * 48 + 9u * 7);  // 6 box walls and the sleeper
-    for (const std::string g : {std::string("g0"), std::string(P >= 3 ? "g1" : ""), std::string("rest")}) {
+    for (const std::string& g : {std::string("g0"), std::string(P >= 3 ? "g1" : ""), std::string("rest")}) {
       if (g.empty()) continue;
       long long first = -1;
       EXPECT_EQ(test::bit_differences(ref, load_state(dir + "/" + g + ".bin"), &first), 0) << g << ": first difference at " << first;
@@ -401,4 +401,126 @@ TEST(Clumps, BedPreparationEndsAtRestWithItsPorosityAndACheckpoint) {
   auto again = test::make_sim(PETSC_COMM_WORLD, bed_opts(dir, 400000, grid_for(P)) + " -checkpoint_restart " + dir + "/bed.h5");
   ASSERT_TRUE(again);
   EXPECT_EQ(again->step_index(), sim->step_index());
+}
+
+TEST(Clumps, LoadedSleeperOnABedReachesEquilibriumWithItsForceCarriedByTheContacts) {
+  // Issue 4, the box-test sleeper: a dynamic sleeper free in z, pushed down by 30 N onto the
+  // settling 48-stone bed, comes to rest with the contact force of the stones on it equal to the
+  // applied force, and the box walls carry the stones' weight plus that force (within 1e-3; the
+  // side walls take part of it by friction, so only the sum over all walls is exact). 142 000
+  // steps: run on 1 and 2 ranks (the same bits; 4 oversubscribed ranks only cost time here).
+  const int P = world_size();
+  if (P > 2) GTEST_SKIP() << "equilibrium checked on 1 and 2 ranks";
+  const std::string dir = test::tmp_dir("clumps_sleeper_eq_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  write_templates(dir);
+  write_stone_file(dir + "/bed.txt", lattice_bed());
+  const double force = 30.0, gravity = 60.0;
+  auto sim = test::make_sim(PETSC_COMM_WORLD, bed_opts(dir, 600000, grid_for(P)) +
+                                                  " -sleeper_enable -sleeper_center 0.09,0.0675,0.3 -sleeper_size 0.17,0.125,0.03"
+                                                  " -sleeper_mass 0.5 -sleeper_free z -sleeper_force 0,0,-30"
+                                                  " -time_local_damping 0.2 -time_stop_at_rest 1e-14");
+  ASSERT_TRUE(sim);
+  ASSERT_EQ(sim->run(), 0);
+  EXPECT_LT(sim->step_index(), 600000) << "the loaded bed must come to rest";
+  double weight = 0.0;
+  {
+    double local = 0.0;
+    const BodyStore& b = sim->bodies();
+    for (std::size_t i = 0; i < b.n_owned; ++i) local += b.mass[i] * gravity;
+    MPI_Allreduce(&local, &weight, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  }
+  const Wall& sleeper = sim->walls().back();
+  ASSERT_EQ(sleeper.name, "sleeper");
+  EXPECT_GT(sleeper.force.z(), 0.0) << "the stones push the sleeper up";
+  EXPECT_NEAR(sleeper.force.z(), force, 1e-3 * force) << "contact force on the sleeper against the applied force";
+  double box_z = 0.0;
+  for (const Wall& w : sim->walls())
+    if (w.name != "sleeper") box_z += w.force.z();
+  EXPECT_NEAR(-box_z, weight + force, 1e-3 * (weight + force)) << "the walls carry the weight " << weight << " N plus the load";
+  if (world_rank() == 0)
+    std::printf("sleeper: contact force %.9g N for %.9g N applied (relative %.2e); walls %.9g N for weight + load %.9g N (relative %.2e)\n",
+                sleeper.force.z(), force, std::abs(sleeper.force.z() / force - 1.0), -box_z, weight + force,
+                std::abs(-box_z / (weight + force) - 1.0));
+  BedReport bed;
+  ASSERT_EQ(sim->bed_report(bed), 0);
+  EXPECT_NEAR(bed.sleeper_bottom, sleeper.x.z() - 0.015, 1e-15);
+  EXPECT_LT(bed.sleeper_bottom, 0.1) << "the sleeper sits on the bed, not where it started";
+}
+
+TEST(Clumps, InteriorPorosityOfASimpleCubicLatticeMatchesItsClosedForm) {
+  // The interior window of bed_report, on 6 x 6 x 6 spheres of r = 5 mm at spacing s = 12 mm with
+  // the first centres at 2r = the window inset: the window's low faces and its x, y high faces pass
+  // through sphere centres (halves count), its top face (surface - 2r = r below the top centres)
+  // touches the top layer. Solid = V (n-1)^2 (n - 1.5); window = ((n-1)s)^2 ((n-1)s - r).
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("clumps_window_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  const int n = 6;
+  const double r = 0.005, s = 0.012;
+  auto sim = test::make_sim(PETSC_COMM_WORLD,
+                            "-input_generate lattice -input_lattice 6,6,6 -input_spacing 0.012 -input_origin 0.01,0.01,0.01 "
+                            "-input_radius_min 0.005 -input_radius_max 0.005 -box_lo 0,0,0 -box_hi 0.08,0.08,0.1 "
+                            "-time_gravity 0,0,0 -time_steps 0 -output_snapshots false -checkpoint_at_end false -output_dir " + dir);
+  ASSERT_TRUE(sim);
+  BedReport bed;
+  ASSERT_EQ(sim->bed_report(bed, true), 0);
+  EXPECT_NEAR(bed.surface, 3 * r + (n - 1) * s, 1e-15);
+  EXPECT_NEAR(bed.window_inset, 2 * r, 1e-15);
+  const double solid = 4.0 / 3.0 * M_PI * r * r * r * (n - 1) * (n - 1) * (n - 1.5);
+  const double window = std::pow((n - 1) * s, 2) * ((n - 1) * s - r);
+  EXPECT_NEAR(bed.window_volume, window, 1e-3 * window) << "the grid of points spans the window to within one spacing";
+  EXPECT_NEAR(bed.window_porosity, 1.0 - solid / window, 0.005);
+  if (world_rank() == 0)
+    std::printf("window porosity %.5f, closed form %.5f\n", bed.window_porosity, 1.0 - solid / window);
+  // The whole-bed porosity: box footprint x surface height.
+  EXPECT_NEAR(bed.porosity, 1.0 - 4.0 / 3.0 * M_PI * r * r * r * n * n * n / (0.08 * 0.08 * bed.surface), 1e-12);
+}
+
+TEST(Clumps, ShakenBoxMovesAFreeSphereByTheClosedFormAndKeepsTheBedsEnergyBalance) {
+  // Compaction by shaking (-time_shake_*): the bodies feel g + A sin(w t) while t < T. A free
+  // sphere then follows x(t) = x0 + g t^2/2 + (A/w) t - (A/w^2) sin(w t) up to T and free fall
+  // with the velocity it had at T after it (velocity Verlet: error O(dt^2)). The shaken 48-stone
+  // bed keeps its energy balance closed: the work of the time-dependent gravity is booked.
+  // Serial physics: the np1 and np2 instances run it.
+  const int P = world_size();
+  if (P > 2) GTEST_SKIP() << "shaking checked on 1 and 2 ranks";
+  const std::string dir = test::tmp_dir("clumps_shake_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  if (world_rank() == 0) std::ofstream(dir + "/one.txt") << "0.5 0.5 0.9 0.01\n";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  const Vec3 x0(0.5, 0.5, 0.9), g(0, 0, -9.81), A(3, -2, 5);
+  const double nu = 20.0, T = 0.2, dt = 1e-5, w = 2 * M_PI * nu;
+  for (int steps : {15000, 30000}) {  // inside the shaking, and 0.1 s after it
+    if (P > 1) break;  // one sphere: serial physics, the np1 instance checks it
+    auto sim = test::make_sim(PETSC_COMM_WORLD, "-input_file " + dir + "/one.txt -box_lo 0,0,0 -box_hi 1,1,1 -time_dt 1e-5 -neighbor_skin 0.01 "
+                                                "-time_steps " + std::to_string(steps) +
+                                                " -time_shake_acceleration 3,-2,5 -time_shake_frequency 20 -time_shake_until 0.2"
+                                                " -output_snapshots false -checkpoint_at_end false -output_dir " + dir);
+    ASSERT_TRUE(sim);
+    ASSERT_EQ(sim->run(), 0);
+    const std::vector<double> st = test::gather_pose(*sim);
+    if (world_rank() != 0) continue;
+    const double t = steps * dt, ts = std::min(t, T);
+    Vec3 x = x0 + 0.5 * g * t * t + A / w * ts - A / (w * w) * std::sin(w * ts);
+    if (t > T) x += (A / w * (1.0 - std::cos(w * T))) * (t - T);  // the shaking's velocity kept after T
+    const Vec3 got(st[1], st[2], st[3]);
+    EXPECT_LT((got - x).norm(), 1e-7) << "t = " << t << ": " << got.transpose() << " vs " << x.transpose();
+    // The stored velocity is the leapfrog half-step one, v(t - dt/2) (the engine adds the pending
+    // half kick when it reports energies).
+    const double th = t - 0.5 * dt, ths = std::min(th, T);
+    const Vec3 v = g * th + A / w * (1.0 - std::cos(w * ths));
+    EXPECT_LT((Vec3(st[4], st[5], st[6]) - v).norm(), 1e-6) << "t = " << t;
+  }
+  write_templates(dir);
+  write_stone_file(dir + "/bed.txt", lattice_bed());
+  auto bed = test::make_sim(PETSC_COMM_WORLD, bed_opts(dir, 20000, grid_for(P)) +
+                                                  " -time_shake_acceleration 15,0,30 -time_shake_frequency 25 -time_shake_until 0.2");
+  ASSERT_TRUE(bed);
+  ASSERT_EQ(bed->run(), 0);
+  EnergyReport e;
+  ASSERT_EQ(bed->energy_report(e), 0);
+  EXPECT_GT(e.acc.body_work, 0.0);
+  EXPECT_LT(std::abs(e.relative_residual), 2e-2) << "residual " << e.residual << " J";
+  if (world_rank() == 0) std::printf("shaken bed: relative residual %.3e\n", e.relative_residual);
 }

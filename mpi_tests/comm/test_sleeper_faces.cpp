@@ -12,6 +12,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <sys/stat.h>
 
 using namespace dem;
 
@@ -285,4 +286,51 @@ TEST(SleeperFaces, OneAndTwoRanksGiveTheSamePerFaceTotals) {
     std::printf("\n");
   }
   MPI_Barrier(PETSC_COMM_WORLD);
+}
+
+TEST(SleeperFaces, TrainLoadCountsFromTheStartOfTheLoadCase) {
+  // A prepared bed (run A, no train load) is restarted as a load case at t0 = 200 dt: its ramp
+  // starts there (the applied force at t is -f(0) (t - t0) / ramp), not at t = 0, and a restart
+  // of the case itself (run C from B's checkpoint) keeps the origin t0.
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("sleeper_train_origin_np" + std::to_string(P));
+  if (world_rank() == 0) mkdir(dir.c_str(), 0755);
+  if (world_rank() == 0) std::ofstream(dir + "/one.txt") << "0.3 0.175 0.185 0.012\n";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  const std::string scene = "-input_file " + dir + "/one.txt -box_lo 0,0,0 -box_hi 0.6,0.35,0.6 -contact_kn 1e5 -contact_ks 1e5 "
+                            "-sleeper_enable -sleeper_center 0.3,0.175,0.3 -sleeper_size 0.3,0.35,0.2 -sleeper_free z "
+                            "-time_dt 1e-5 -output_snapshots false -checkpoint_at_end true -output_series_every 1000000 -output_dir " + dir;
+  const std::string load = " -train_load -train_ramp 0.01 -train_hold 0.005";
+  {
+    auto a = test::make_sim(PETSC_COMM_WORLD, scene + " -sleeper_mass 0 -time_steps 200 -checkpoint_file " + dir + "/bed.h5");
+    ASSERT_TRUE(a);
+    ASSERT_EQ(a->run(), 0);
+  }
+  const double t0 = 200 * 1e-5;
+  phys::TrainLoad L;
+  L.ramp = 0.01;
+  L.hold = 0.005;
+  const double f0 = L.cycle_force(0.0);
+  {
+    auto b = test::make_sim(PETSC_COMM_WORLD, scene + " -sleeper_mass 46 -time_steps 500 -checkpoint_restart " + dir +
+                                                  "/bed.h5 -checkpoint_file " + dir + "/case.h5" + load);
+    ASSERT_TRUE(b);
+    EXPECT_NEAR(b->train_origin(), t0, 1e-15) << "the case starts at the prepared bed's time";
+    const Wall& s = b->walls().back();
+    EXPECT_EQ(s.applied_force(t0).z(), 0.0);
+    EXPECT_NEAR(s.applied_force(t0 + 0.005).z(), -0.5 * f0, 1e-9 * f0) << "half way up the ramp, 0.005 s into the case";
+    ASSERT_EQ(b->run(), 0);
+  }
+  {
+    auto c = test::make_sim(PETSC_COMM_WORLD, scene + " -sleeper_mass 46 -time_steps 600 -checkpoint_restart " + dir +
+                                                  "/case.h5 -checkpoint_file " + dir + "/case2.h5" + load);
+    ASSERT_TRUE(c);
+    EXPECT_NEAR(c->train_origin(), t0, 1e-15) << "a restarted case keeps its origin";
+  }
+  {
+    auto d = test::make_sim(PETSC_COMM_WORLD, scene + " -sleeper_mass 46 -time_steps 600 -checkpoint_restart " + dir +
+                                                  "/case.h5 -checkpoint_file " + dir + "/case3.h5 -train_start 0.5" + load);
+    ASSERT_TRUE(d);
+    EXPECT_EQ(d->train_origin(), 0.5) << "-train_start wins";
+  }
 }

@@ -218,6 +218,8 @@ for np in 1 2; do
   run_case empty_file 1 fail "Option -input_file: 'empty\.txt' is empty" setup_empty -- -input_file empty.txt
   run_case only_comments 1 fail "Option -input_file: 'comments\.txt' has no data lines" setup_comments -- \
     -input_file comments.txt
+  run_case shake_without_frequency 1 fail 'Option -time_shake_until 0\.5 needs -time_shake_frequency > 0' setup_valid -- \
+    -input_file valid.txt -time_shake_until 0.5 -time_shake_acceleration 0,0,10
   run_case dt_above_critical 1 fail 'Option -time_dt 0\.01 s exceeds the critical estimate' setup_valid -- \
     -input_file valid.txt -time_dt 1e-2
   # No walls: body 3 crosses x = 0.05 after (0.05 - 0) / (250 m/s * 2e-6 s) = 100 steps: step 100 or

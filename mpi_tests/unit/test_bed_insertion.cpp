@@ -145,6 +145,50 @@ TEST(BedInsertion, NoOverlapInsideTheColumnUnitQuaternionsLargestFirst) {
   expect_valid_bed(insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), wide), wide);
 }
 
+TEST(BedInsertion, KeepOutBoxStaysFreeAndLowersTheMassTarget) {
+  // The sleeper's place and the space above it: a chimney 0.1 m wide across the full box depth,
+  // from z = 0.17 to the column top. No pebble may come closer than the gap to it (distance from the
+  // centre to the box, computed here by clamping), and the bed-height target loses its volume.
+  BedInsertionOptions o = small_box();
+  o.hi[2] = 0.42;  // a taller column: the chimney takes room
+  const BedInsertionResult plain = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), o);
+  KeepOutBox chimney;
+  chimney.lo = Vec3(0.0, 0.05, 0.17);
+  chimney.hi = Vec3(0.1, 0.25, 0.42);
+  o.keep_out.push_back(chimney);
+  const BedInsertionResult r = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.failed, 0u);
+  expect_valid_bed(r, o);
+  // Footprint 0.3 x 0.2, bed height 0.15 (to z = 0.17): the chimney takes none of it...
+  EXPECT_DOUBLE_EQ(r.mass_target, plain.mass_target);
+  // ...but a 0.2 m bed height reaches 0.05 m into it: 0.1 x 0.2 x 0.05 of 0.3 x 0.2 x 0.2.
+  BedInsertionOptions taller = o;
+  taller.bed_height = 0.2;
+  BedInsertionOptions taller_plain = taller;
+  taller_plain.keep_out.clear();
+  EXPECT_NEAR(bed_target_mass(taller) / bed_target_mass(taller_plain), 1.0 - 0.001 / 0.012, 1e-12);
+  std::size_t near_it = 0;
+  double closest = 1e300;
+  for (const PlacedStone& st : r.stones)
+    for (const Sphere& p : pebbles_via_eigen(st)) {
+      const Vec3 q = p.centre.cwiseMax(chimney.lo).cwiseMin(chimney.hi);
+      const double clearance = (p.centre - q).norm() - p.radius;
+      closest = std::min(closest, clearance);
+      ASSERT_GE(clearance, o.gap - 1e-12) << "a pebble of a stone at " << st.position.transpose() << " enters the keep-out box";
+      if (clearance < 10 * mm) ++near_it;
+    }
+  EXPECT_GT(near_it, 0u) << "stones must still fill up to the box, or the test shows nothing";
+  // The column volume of the loose porosity excludes the chimney: 0.3 x 0.2 x 0.4 - 0.1 x 0.2 x 0.25.
+  EXPECT_NEAR(r.column_volume, 0.024 - 0.005, 1e-12);
+  // Invalid box.
+  BedInsertionOptions bad = o;
+  bad.keep_out[0].hi[2] = 0.1;
+  const BedInsertionResult e = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), bad);
+  EXPECT_FALSE(e.ok);
+  EXPECT_NE(e.error.find("keep-out box 1"), std::string::npos) << e.error;
+}
+
 TEST(BedInsertion, MassWithinOneLargestStoneOfTheTarget) {
   for (std::uint64_t seed : {1, 2, 3}) {
     BedInsertionOptions o = small_box(seed);

@@ -68,6 +68,7 @@ TEST(TrainLoad, RampAndHoldBeforeTheCycles) {
   near_rel(L.force(0.12), f0, 1e-15, "hold");
   near_rel(L.force(0.15 + 0.021610), 34028.57, 1e-6, "first peak after ramp and hold");
   EXPECT_DOUBLE_EQ(L.cycle_of(0.149), -1.0);
+  EXPECT_EQ(L.force(-1e-9), 0.0) << "no load before its time origin";
 }
 
 TEST(TrainLoad, ActsDownwardsOnTheSleeperWithItsConstantForce) {
@@ -79,4 +80,8 @@ TEST(TrainLoad, ActsDownwardsOnTheSleeperWithItsConstantForce) {
   EXPECT_NEAR(f.z(), -10.0 - 12099.15, 1e-2);
   EXPECT_EQ(f.x(), 0.0);
   EXPECT_EQ(f.y(), 0.0);
+  // A load case that starts at t0 = 1.7 s (from a prepared bed) counts its cycles from there.
+  w.train_origin = 1.7;
+  EXPECT_NEAR(w.applied_force(1.7 + 0.5 * w.train.period()).z(), -10.0 - 12099.15, 1e-2);
+  EXPECT_EQ(w.applied_force(1.69).z(), -10.0) << "only the constant force before the origin";
 }

@@ -14,6 +14,7 @@
 #include "dem/util/log_events.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -33,6 +34,7 @@ extern "C" void on_terminate_signal(int) { g_terminate.store(1); }
 constexpr int kTagMigrate = 400;
 constexpr int kTagRestart = 420;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Append a trivially copyable value to a byte buffer.
 template <class T>
@@ -85,14 +87,26 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
+  // The train load's time origin (TrainOptions::start): a load case counts its ramp, hold and cycles
+  // from its own start, also when it restarts from a prepared bed at t > 0.
+  train_origin_ = opt_.train.start >= 0.0 ? opt_.train.start : 0.0;
+  for (Wall& w : walls_) w.train_origin = train_origin_;
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
+  if (!opt_.checkpoint.restart.empty() && opt_.train.start < 0.0) {
+    train_origin_ = restart_train_origin_ >= 0.0 ? restart_train_origin_ : time_;
+    for (Wall& w : walls_) w.train_origin = train_origin_;
+  }
+  if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin_));
   std::vector<std::string> cols = {"step", "time", "dt"};
   for (const char* c : energy_column_names()) cols.push_back(c);
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
     cols.push_back(c);
-  if (sleeper_faces_.enabled())
+  if (sleeper_faces_.enabled()) {
     for (const std::string& c : sleeper_face_column_names()) cols.push_back(c);
+    // The sleeper's motion (settlement = its z against the start of a load case) and the forces on it.
+    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z"}) cols.push_back(c);
+  }
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
@@ -322,6 +336,7 @@ PetscErrorCode Simulation::setup_restart() {
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
   clumps_ = !shapes_.empty();
   bonds_created_ = sc.bonds_created != 0;
+  restart_train_origin_ = sc.train_origin;
   glue_.layer.critical = sc.critical_size;
   if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
   step_ = sc.step;
@@ -750,38 +765,41 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
 
 double Simulation::bed_volume_below(double top) const {
   const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
-  const double height = std::max(0.0, top - lo.z());
-  double v = (hi.x() - lo.x()) * (hi.y() - lo.y()) * height;
+  return box_volume_minus_sleeper(lo, Vec3(hi.x(), hi.y(), std::max(lo.z(), top)));
+}
+
+double Simulation::box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const {
+  double v = (hi - lo).cwiseMax(0.0).prod();
   for (const Wall& w : walls_) {
     if (w.shape != phys::WallShape::Box) continue;
     const Eigen::Matrix3d R = w.q.toRotationMatrix();
     const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
-    // Its part inside the box below the surface.
-    double inside = std::max(0.0, std::min(top, w.x.z() + e.z()) - std::max(lo.z(), w.x.z() - e.z()));
-    for (int d = 0; d < 2; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
+    double inside = 1.0;  // its bounding box's part inside [lo, hi]
+    for (int d = 0; d < 3; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
     v -= inside;
   }
   return std::max(0.0, v);
 }
 
-PetscErrorCode Simulation::bed_report(BedReport& r) {
+PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   PetscFunctionBeginUser;
   EnergyStored e;
   PetscCall(stored_energy(e));
   r = BedReport{};
   r.kinetic = e.kinetic;
   const Vec3 g = opt_.time.gravity, lo = opt_.box.lo, hi = opt_.box.hi;
-  double loc[3] = {0, 0, 0};  // potential, solid volume, radius sum
+  // Exact sums: the rest test and the interior window (its inset) must not depend on the rank count.
+  Fixed128 loc[3] = {0, 0, 0};  // potential, solid volume, radius sum
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    loc[0] -= bodies_.mass[i] * g.dot(bodies_.x[i] - lo);
+    loc[0] += to_fixed(-bodies_.mass[i] * g.dot(bodies_.x[i] - lo), kReportFixedScale);
     if (clumps_ && bodies_.shape[i] >= 0)
-      loc[1] += shapes_[(std::size_t)bodies_.shape[i]].volume * std::pow(bodies_.scale[i], 3);
+      loc[1] += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].volume * std::pow(bodies_.scale[i], 3), kReportFixedScale);
     else
-      loc[1] += 4.0 / 3.0 * M_PI * std::pow(bodies_.radius[i], 3);
-    loc[2] += bodies_.radius[i];
+      loc[1] += to_fixed(4.0 / 3.0 * M_PI * std::pow(bodies_.radius[i], 3), kReportFixedScale);
+    loc[2] += to_fixed(bodies_.radius[i], kReportFixedScale);
   }
   double glob[3];
-  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
   r.potential = glob[0];
   r.solid_volume = glob[1];
   // The surface: columns of edge 2 x mean radius over the footprint, the highest top in each, averaged
@@ -797,16 +815,76 @@ PetscErrorCode Simulation::bed_report(BedReport& r) {
     t = std::max(t, S.x[k].z() + S.radius[k]);
   }
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, top.data(), (int)top.size(), MPI_DOUBLE, MPI_MAX, comm_));
+  // Columns under the sleeper hold the ballast below it, not the bed surface: they are left out (the
+  // bulk volume below subtracts the sleeper instead).
+  r.sleeper_bottom = kNaN;
+  std::vector<Vec3> under_lo, under_hi;
+  for (const Wall& w : walls_) {
+    if (w.shape != phys::WallShape::Box) continue;
+    const Vec3 half = w.q.toRotationMatrix().cwiseAbs() * w.half;
+    under_lo.push_back(w.x - half);
+    under_hi.push_back(w.x + half);
+    r.sleeper_bottom = std::isnan(r.sleeper_bottom) ? w.x.z() - half.z() : std::min(r.sleeper_bottom, w.x.z() - half.z());
+  }
   double sum = 0.0;
   long long filled = 0;
-  for (double t : top)
-    if (t > -kInf) {
+  for (int cy = 0; cy < ny; ++cy)
+    for (int cx = 0; cx < nx; ++cx) {
+      const double t = top[(std::size_t)cy * nx + cx];
+      if (!(t > -kInf)) continue;
+      const double px = lo.x() + (cx + 0.5) * (hi.x() - lo.x()) / nx, py = lo.y() + (cy + 0.5) * (hi.y() - lo.y()) / ny;
+      bool covered = false;
+      for (std::size_t w = 0; w < under_lo.size(); ++w)
+        covered = covered || (px > under_lo[w].x() && px < under_hi[w].x() && py > under_lo[w].y() && py < under_hi[w].y());
+      if (covered) continue;
       sum += t;
       ++filled;
     }
   r.surface = filled ? sum / (double)filled : lo.z();
   r.bulk_volume = bed_volume_below(r.surface);
   r.porosity = r.bulk_volume > 0.0 ? 1.0 - r.solid_volume / r.bulk_volume : 0.0;
+  // Interior window: one mean stone size in from the side walls, the floor and the surface.
+  r.window_inset = n_global_ > 0 ? 2.0 * glob[2] / (double)n_global_ : 0.0;
+  if (!interior || !(r.window_inset > 0.0)) PetscFunctionReturn(PETSC_SUCCESS);
+  const double h = r.window_inset / 20.0;
+  const Vec3 wlo(lo.x() + r.window_inset, lo.y() + r.window_inset, lo.z() + r.window_inset);
+  const Vec3 span = Vec3(hi.x() - r.window_inset, hi.y() - r.window_inset, r.surface - r.window_inset) - wlo;
+  if (span.minCoeff() <= 0.0) PetscFunctionReturn(PETSC_SUCCESS);
+  std::array<long long, 3> n;
+  for (int d = 0; d < 3; ++d) n[d] = (long long)std::floor(span[d] / h);
+  const Vec3 whi = wlo + h * Vec3((double)n[0], (double)n[1], (double)n[2]);
+  long long solid = 0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const std::size_t r0 = clumps_ ? (std::size_t)pebbles_.first[i] : i, r1 = clumps_ ? (std::size_t)pebbles_.first[i + 1] : i + 1;
+    std::array<long long, 3> a, b;  // grid points of the stone's bounding box, clipped to the window
+    bool empty = false;
+    for (int d = 0; d < 3; ++d) {
+      double mn = kInf, mx = -kInf;
+      for (std::size_t k = r0; k < r1; ++k) {
+        mn = std::min(mn, S.x[k][d] - S.radius[k]);
+        mx = std::max(mx, S.x[k][d] + S.radius[k]);
+      }
+      a[d] = std::max(0LL, (long long)std::ceil((mn - wlo[d]) / h - 0.5));
+      b[d] = std::min(n[d] - 1, (long long)std::floor((mx - wlo[d]) / h - 0.5));
+      empty = empty || a[d] > b[d];
+    }
+    if (empty) continue;
+    for (long long iz = a[2]; iz <= b[2]; ++iz)
+      for (long long iy = a[1]; iy <= b[1]; ++iy)
+        for (long long ix = a[0]; ix <= b[0]; ++ix) {
+          const Vec3 p = wlo + h * Vec3(ix + 0.5, iy + 0.5, iz + 0.5);
+          for (std::size_t k = r0; k < r1; ++k)
+            if ((p - S.x[k]).squaredNorm() < S.radius[k] * S.radius[k]) {
+              ++solid;
+              break;
+            }
+        }
+  }
+  long long solid_all = 0;
+  PetscCallMPI(MPI_Allreduce(&solid, &solid_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  r.window_solid = (double)solid_all * h * h * h;
+  r.window_volume = box_volume_minus_sleeper(wlo, whi);
+  r.window_porosity = r.window_volume > 0.0 ? 1.0 - r.window_solid / r.window_volume : 0.0;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -984,7 +1062,9 @@ double Simulation::kick_drift(double kick_dt) {
   // kick_dt = the pending half kick of the last step + half of this one (leapfrog form of velocity
   // Verlet: one pass over the bodies per step instead of two).
   const double dt = dt_, half_dt = kick_dt;
-  const Vec3 g = opt_.time.gravity;
+  // Gravity of this step's kick (its forces were reset to it), and of the next force evaluation;
+  // their mean works on the step's displacement. Equal unless the box is shaken.
+  const Vec3 g = opt_.time.gravity_at(time_), g_next = opt_.time.gravity_at(time_ + dt), g_work = 0.5 * (g + g_next);
   const bool track = opt_.energy.track;
   const bool damped = opt_.time.local_damping > 0.0;
   double body_work = 0.0, local_damp = 0.0, boundary = 0.0, disp2 = 0.0;
@@ -1033,12 +1113,12 @@ double Simulation::kick_drift(double kick_dt) {
       }
     }
     if (track) {
-      body_work += ms[i] * g.dot(dx);
+      body_work += ms[i] * g_work.dot(dx);
       if (damped) local_damp -= 0.5 * fd[i].dot(dx);
     }
     const double d2 = (x - xr[i]).squaredNorm();
     disp2 = d2 > disp2 ? d2 : disp2;
-    fs[i] = ms[i] * g;
+    fs[i] = ms[i] * g_next;
     ts[i] = Vec3::Zero();
     // NaN fails every comparison, so this one test catches non-finite states and lost bodies.
     if (!(x.x() >= lo.x() && x.x() <= hi.x() && x.y() >= lo.y() && x.y() <= hi.y() && x.z() >= lo.z() && x.z() <= hi.z() &&
@@ -1351,7 +1431,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
   const std::size_t n = bodies_.size(), no = bodies_.n_owned;
-  const Vec3 g = opt_.time.gravity;
+  const Vec3 g = opt_.time.gravity_at(time_);
   // Owned bodies start from gravity (kick_drift already reset them inside a step); ghosts from 0.
   for (std::size_t i = reset_owned ? 0 : no; i < n; ++i) {
     bodies_.force[i] = i < no ? Vec3(bodies_.mass[i] * g) : Vec3::Zero();
@@ -1492,14 +1572,17 @@ PetscErrorCode Simulation::step() {
 
 PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   PetscFunctionBeginUser;
-  double loc[3] = {0, 0, 0};
+  // Exact sums (fixed point): -time_stop_at_rest compares these, so their bits must not depend on
+  // the rank count.
+  Fixed128 loc[3] = {0, 0, 0};
+  const auto fx = [](double x) { return to_fixed(x, kReportFixedScale); };
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     if (clumps_ && bodies_.shape[i] >= 0) {
       const Vec3 L = bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
-      loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() +
-                phys::rotational_energy(bodies_.q[i], bodies_.inertia[i], L);
+      loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() +
+                   phys::rotational_energy(bodies_.q[i], bodies_.inertia[i], L));
     } else {
-      loc[0] += 0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm();
+      loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm());
     }
   }
   const BodyStore& S = rows();
@@ -1507,26 +1590,26 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
     for (const Wall& w : walls_)
       if (w.dynamic()) {
         const Vec3 v = wall_full_velocity(w), om = wall_full_spin(w);
-        loc[0] += 0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om));
+        loc[0] += fx(0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om)));
       }
   const auto& law = opt_.contact;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
     if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
     const double overlap = S.radius[a] + S.radius[b] - (S.x[b] - S.x[a]).norm();
-    loc[1] += phys::strain_energy(law, pairs_.hist[k], overlap);
+    loc[1] += fx(phys::strain_energy(law, pairs_.hist[k], overlap));
   }
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     if (!wall_pairs_.hist[k].active) continue;
     const int i = wall_pairs_.body[k];
     const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
-    loc[1] += phys::strain_energy(law, wall_pairs_.hist[k], overlap);
+    loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
   }
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
-    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += phys::bond_strain_energy(bonds_.pairs.state[k]);
-  for (const phys::BondState& b : bonds_.walls.state) loc[2] += phys::bond_strain_energy(b);
+    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.state[k]));
+  for (const phys::BondState& b : bonds_.walls.state) loc[2] += fx(phys::bond_strain_energy(b));
   double glob[3];
-  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
   s.kinetic = glob[0];
   s.strain = glob[1];
   s.bond_strain = glob[2];
@@ -1648,6 +1731,8 @@ PetscErrorCode Simulation::write_series_row() {
     SleeperFaceTable faces;
     PetscCall(sleeper_face_table(faces));
     for (double c : sleeper_face_columns(faces)) row.push_back(c);
+    const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
+    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0}) row.push_back(c);
   }
   PetscCall(series_->append(row));
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
@@ -1949,6 +2034,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   }
   sc.halo_width = halo_width_;
   sc.bonds_created = bonds_created_ ? 1 : 0;
+  sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
   sc.critical_size = glue_.layer.critical;
   long long broken_all = 0;
   PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
@@ -1995,7 +2081,7 @@ PetscErrorCode Simulation::run() {
     if (rest_ratio > 0.0 && step_ % opt_.time.rest_check_every == 0) {
       BedReport bed;
       PetscCall(bed_report(bed));
-      const bool below = bed.potential > 0.0 && bed.kinetic < rest_ratio * bed.potential;
+      const bool below = bed.potential > 0.0 && bed.kinetic < rest_ratio * bed.potential && !opt_.time.shaking(time_);
       if (!below) rest_armed = true;
       else if (rest_armed) at_rest = true;
     }
@@ -2021,13 +2107,17 @@ PetscErrorCode Simulation::run() {
   if (step_ % o.series_every != 0) PetscCall(write_series_row());
   if (rest_ratio > 0.0) {
     BedReport bed;
-    PetscCall(bed_report(bed));
+    PetscCall(bed_report(bed, true));
     PetscCall(PetscPrintf(comm_,
                           "bed %s at step %lld (t = %.6g s): E_kin %.4e J = %.3e of the potential energy %.6g J (-time_stop_at_rest %g); "
-                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f\n",
+                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f; interior (%.3g m in from walls, floor and surface) "
+                          "porosity %.4f\n",
                           at_rest ? "at rest" : "NOT at rest", step_, time_, bed.kinetic,
                           bed.potential > 0 ? bed.kinetic / bed.potential : 0.0, bed.potential, rest_ratio, bed.surface,
-                          bed.solid_volume, bed.bulk_volume, bed.porosity));
+                          bed.solid_volume, bed.bulk_volume, bed.porosity, bed.window_inset, bed.window_porosity));
+    if (!std::isnan(bed.sleeper_bottom))
+      PetscCall(PetscPrintf(comm_, "sleeper bottom at z = %.6g m: %.6g m of ballast below it\n", bed.sleeper_bottom,
+                            bed.sleeper_bottom - opt_.box.lo.z()));
   }
   const bool snapshot_done = o.snapshot_every > 0 && step_ % o.snapshot_every == 0 && step_ > first_step_;
   if (o.snapshots && !stopped_early && !snapshot_done) PetscCall(write_snapshot());

@@ -7,7 +7,7 @@ namespace dem {
 Vec3 Wall::applied_force(double t) const {
   Vec3 f = load_const;
   if (load_freq != 0.0) f += load_amp * std::sin(2.0 * M_PI * load_freq * t);
-  if (train_loaded) f.z() -= train.force(t);
+  if (train_loaded) f.z() -= train.force(t - train_origin);
   return f;
 }
 

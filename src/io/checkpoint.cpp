@@ -113,6 +113,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_attr_write_array(file, "grid_n", sc.grid_n.data(), 3));
   PetscCall(h5_attr_write(file, "halo_width", sc.halo_width));
   PetscCall(h5_attr_write(file, "bonds_created", sc.bonds_created));
+  PetscCall(h5_attr_write(file, "train_origin", sc.train_origin));
   PetscCall(h5_attr_write(file, "critical_size", sc.critical_size));
   PetscCall(h5_attr_write(file, "bonds_broken", sc.bonds_broken));
 
@@ -264,6 +265,8 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_attr_read_array(file, "grid_n", sc.grid_n.data(), 3));
   PetscCall(h5_attr_read(file, "halo_width", sc.halo_width));
   PetscCall(h5_attr_read(file, "bonds_created", sc.bonds_created));
+  sc.train_origin = -1.0;  // written since the train load's origin exists; absent: none
+  if (H5Aexists(file, "train_origin") > 0) PetscCall(h5_attr_read(file, "train_origin", sc.train_origin));
   PetscCall(h5_attr_read(file, "critical_size", sc.critical_size));
   PetscCall(h5_attr_read(file, "bonds_broken", sc.bonds_broken));
 

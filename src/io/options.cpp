@@ -152,6 +152,11 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(PetscOptionsInt("-time_rest_check_every", "Steps between the checks of -time_stop_at_rest", nullptr, o.time.rest_check_every,
                             &o.time.rest_check_every, nullptr));
   PetscCall(vec3_option(PetscOptionsObject, "-time_gravity", "Gravity [m/s^2]", o.time.gravity));
+  PetscCall(vec3_option(PetscOptionsObject, "-time_shake_acceleration", "Amplitude of the box's shaking acceleration [m/s^2]",
+                        o.time.shake_acceleration));
+  PetscCall(real_option(PetscOptionsObject, "-time_shake_frequency", "Frequency of the shaking [Hz]", o.time.shake_frequency));
+  PetscCall(real_option(PetscOptionsObject, "-time_shake_from", "Shake from this time [s]", o.time.shake_from));
+  PetscCall(real_option(PetscOptionsObject, "-time_shake_until", "Shake while t < this [s]; 0 = no shaking", o.time.shake_until));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.time.dt >= 0, comm, "Option -time_dt must be >= 0 (0 = automatic), got %g", o.time.dt);
   DEM_CHECK_COLLECTIVE(o.time.safety > 0 && o.time.safety <= 1, comm, "Option -time_safety must be in (0, 1], got %g", o.time.safety);
@@ -159,6 +164,15 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(o.time.local_damping >= 0 && o.time.local_damping < 1, comm, "Option -time_local_damping must be in [0, 1), got %g", o.time.local_damping);
   DEM_CHECK_COLLECTIVE(o.time.stop_at_rest >= 0 && o.time.stop_at_rest < 1, comm, "Option -time_stop_at_rest must be in [0, 1), got %g",
                        o.time.stop_at_rest);
+  DEM_CHECK_COLLECTIVE(o.time.shake_frequency >= 0 && std::isfinite(o.time.shake_frequency), comm,
+                       "Option -time_shake_frequency must be >= 0, got %g", o.time.shake_frequency);
+  DEM_CHECK_COLLECTIVE(o.time.shake_until >= 0 && std::isfinite(o.time.shake_until), comm,
+                       "Option -time_shake_until must be >= 0, got %g", o.time.shake_until);
+  DEM_CHECK_COLLECTIVE(o.time.shake_from >= 0 && std::isfinite(o.time.shake_from) && (o.time.shake_until == 0 || o.time.shake_from < o.time.shake_until),
+                       comm, "Option -time_shake_from must be >= 0 and below -time_shake_until %g, got %g", o.time.shake_until,
+                       o.time.shake_from);
+  DEM_CHECK_COLLECTIVE(o.time.shake_until == 0 || o.time.shake_frequency > 0, comm,
+                       "Option -time_shake_until %g needs -time_shake_frequency > 0", o.time.shake_until);
   DEM_CHECK_COLLECTIVE(o.time.rest_check_every >= 1, comm, "Option -time_rest_check_every must be >= 1, got %d", (int)o.time.rest_check_every);
 
   PetscOptionsBegin(comm, nullptr, "Neighbour search", nullptr);
@@ -243,6 +257,9 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   }
   PetscCall(real_option(PetscOptionsObject, "-train_ramp", "Ramp from 0 to f(0) [s]", tr.ramp));
   PetscCall(real_option(PetscOptionsObject, "-train_hold", "Hold f(0) before the first cycle [s]", tr.hold));
+  PetscCall(real_option(PetscOptionsObject, "-train_start",
+                        "Simulation time of the load's t = 0 [s]; < 0: when the load case starts (fresh run: 0; restart: see docs)",
+                        o.train.start));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(tr.speed > 0 && tr.length > 0 && tr.width > 0, comm,
                        "Options -train_speed %g, -train_length %g, -train_width %g must be > 0", tr.speed, tr.length, tr.width);

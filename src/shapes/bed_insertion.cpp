@@ -217,7 +217,10 @@ double bed_target_mass(const BedInsertionOptions& o) {
   if (!(std::isfinite(o.bed_height) && o.bed_height > 0.0 && o.porosity_guess >= 0.0 && o.porosity_guess < 1.0))
     return kNaN;
   const double footprint = (o.hi[0] - o.lo[0]) * (o.hi[1] - o.lo[1]);
-  return o.density * (1.0 - o.porosity_guess) * footprint * o.bed_height;
+  const Vec3 top(o.hi[0], o.hi[1], o.lo[2] + o.bed_height);
+  double kept_out = 0.0;
+  for (const KeepOutBox& k : o.keep_out) kept_out += k.volume_in(o.lo, top);
+  return o.density * (1.0 - o.porosity_guess) * std::max(0.0, footprint * o.bed_height - kept_out);
 }
 
 BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const SieveCurve& curve,
@@ -254,6 +257,14 @@ BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const
   r.column_lo = o.lo;
   r.column_hi = Vec3(o.hi[0], o.hi[1], o.lo[2] + fill);
   r.column_volume = (r.column_hi[0] - r.column_lo[0]) * (r.column_hi[1] - r.column_lo[1]) * fill;
+  for (std::size_t i = 0; i < o.keep_out.size(); ++i) {
+    const KeepOutBox& k = o.keep_out[i];
+    if (!finite3(k.lo) || !finite3(k.hi) || !(k.hi[0] > k.lo[0] && k.hi[1] > k.lo[1] && k.hi[2] > k.lo[2]))
+      return fail(format("keep-out box %zu lo (%g, %g, %g) m, hi (%g, %g, %g) m: hi must exceed lo on every axis", i + 1,
+                         k.lo[0], k.lo[1], k.lo[2], k.hi[0], k.hi[1], k.hi[2]));
+    r.column_volume -= k.volume_in(r.column_lo, r.column_hi);
+  }
+  if (!(r.column_volume > 0.0)) return fail("the keep-out boxes fill the whole column");
 
   // Templates per class; a class without one borrows from all (and the report says so).
   std::array<std::vector<int>, kShapeClassCount> pool;
@@ -353,6 +364,8 @@ BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const
         // Explicit wall test: the range above may be off by a rounding.
         for (int k = 0; k < 3; ++k)
           if (world[i][k] - radius[i] < wall_lo[k] || world[i][k] + radius[i] > wall_hi[k]) clear = false;
+        for (const KeepOutBox& k : o.keep_out)
+          if (clear && k.touches(world[i], radius[i], o.gap)) clear = false;
         if (clear && grid.overlaps(world[i], radius[i])) clear = false;
       }
       placed = clear;
@@ -421,6 +434,8 @@ std::string format_bed_report(const BedInsertionResult& r, const BedInsertionOpt
   row("column hi [m]", format("%g, %g, %g", r.column_hi[0], r.column_hi[1], r.column_hi[2]));
   row("box hi [m]", format("%g, %g, %g", o.hi[0], o.hi[1], o.hi[2]));
   row("gap [mm]", format("%g", o.gap * 1e3));
+  for (const KeepOutBox& k : o.keep_out)
+    row("keep-out box [m]", format("%g, %g, %g to %g, %g, %g", k.lo[0], k.lo[1], k.lo[2], k.hi[0], k.hi[1], k.hi[2]));
   row("density [kg/m^3]", format("%g", o.density));
   row("seed", format("%llu", (unsigned long long)o.seed));
   if (o.target_mass > 0.0)

@@ -5,7 +5,8 @@
 //   ballast_bed (--templates A,B,... | --template-dir DIR) (--mass KG | --bed-height H) [--out FILE]
 //               [--box-lo X,Y,Z] [--box-hi X,Y,Z] [--fill-height H] [--density RHO] [--seed S]
 //               [--gap G] [--smallest S] [--curve FILE] [--max-attempts N] [--pick round-robin|random]
-//               [--report FILE]
+//               [--report FILE] [--keep-out XLO,YLO,ZLO,XHI,YHI,ZHI ...]
+// --keep-out (repeatable): a box no stone may enter, e.g. the sleeper and the space above it.
 // Lengths in metres, or with the suffix mm (--gap 0.5mm).
 #include "dem/shapes/bed_insertion.hpp"
 
@@ -30,7 +31,7 @@ int usage(const char* why) {
                "ballast_bed: %s\nusage: ballast_bed (--templates A,B,... | --template-dir DIR) (--mass KG | "
                "--bed-height H) [--out FILE] [--box-lo X,Y,Z] [--box-hi X,Y,Z] [--fill-height H] [--density RHO] "
                "[--seed S] [--gap G] [--smallest S] [--curve FILE] [--max-attempts N] [--pick round-robin|random] "
-               "[--report FILE]\n(lengths in m, or with the suffix mm)\n",
+               "[--report FILE] [--keep-out XLO,YLO,ZLO,XHI,YHI,ZHI ...]\n(lengths in m, or with the suffix mm)\n",
                why);
   return 2;
 }
@@ -156,6 +157,15 @@ int main(int argc, char** argv) {
       else if (v == "random") opt.choice = TemplateChoice::Random;
       else bad_value("--pick", v, "round-robin or random");
     } else if (a == "--report") report = value("--report");
+    else if (a == "--keep-out") {
+      const std::string v = value("--keep-out");
+      const std::vector<std::string> p = split_commas(v);
+      KeepOutBox box;
+      if (p.size() != 6) bad_value("--keep-out", v, "xlo,ylo,zlo,xhi,yhi,zhi in m");
+      for (int i = 0; i < 6; ++i)
+        if (!parse_length(p[i], i < 3 ? box.lo[i] : box.hi[i - 3])) bad_value("--keep-out", v, "xlo,ylo,zlo,xhi,yhi,zhi in m");
+      opt.keep_out.push_back(box);
+    }
     else return usage(("unknown argument '" + a + "'").c_str());
   }
   if (have_list == !dir.empty()) return usage("give either --templates or --template-dir");

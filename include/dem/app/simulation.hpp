@@ -38,10 +38,22 @@ namespace io { class SeriesWriter; }
 struct BedReport {
   double kinetic = 0.0;       ///< E_kin of bodies and dynamic walls [J]
   double potential = 0.0;     ///< sum m |g| h, h the centroid height above the box floor along gravity [J]
-  double surface = 0.0;       ///< mean over a grid of columns (edge 2 x mean body radius) of the highest sphere or pebble top [m]
+  double surface = 0.0;       ///< mean over a grid of columns (edge 2 x mean body radius) of the highest sphere or pebble top, columns under the sleeper left out [m]
+  double sleeper_bottom = 0.0;  ///< lowest point of the sleeper's bounding box [m]; NaN without a sleeper
   double solid_volume = 0.0;  ///< true volume of the stones (template mesh; spheres 4/3 pi r^3) [m^3]
   double bulk_volume = 0.0;   ///< footprint x (surface - floor) minus the sleeper below the surface [m^3]
   double porosity = 0.0;      ///< 1 - solid / bulk
+  /// Interior porosity (with `interior`), away from the loose layers at the walls and the surface:
+  /// the window is the footprint inset by `window_inset` from each side wall, from the floor +
+  /// inset to the surface - inset. Its solid volume is counted on a fixed grid of points (spacing
+  /// window_inset / 20, cell centres from the window's low corner): a point is solid if it lies in
+  /// a pebble (sphere) of a stone, so stones cut by the window count with their part inside, and
+  /// the integer count makes it the same on any rank count. The pebble union is the stone's shape
+  /// as the contacts see it (within 3 % of the template volume at the default resolution).
+  double window_inset = 0.0;     ///< 2 x the mean body radius (a mean stone size) [m]
+  double window_solid = 0.0;     ///< solid volume in the window [m^3]
+  double window_volume = 0.0;    ///< window volume minus the sleeper in it [m^3]
+  double window_porosity = 0.0;  ///< 1 - window_solid / window_volume (0 if the window is empty)
 };
 
 class Simulation {
@@ -59,7 +71,7 @@ class Simulation {
   PetscErrorCode energy_report(EnergyReport& r);
   /// State of the bed for preparation (collective): kinetic and potential energy (above the box
   /// floor, along gravity), the surface height, solid and bulk volume and porosity.
-  PetscErrorCode bed_report(BedReport& r);
+  PetscErrorCode bed_report(BedReport& r, bool interior = false);
   /// Write a checkpoint to `path` (temporary name, then rename). Collective.
   PetscErrorCode write_checkpoint(const std::string& path);
   /// Write the final text dump "id radius x y z vx vy vz" (rank 0 gathers in id order). Collective.
@@ -79,6 +91,8 @@ class Simulation {
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
   GlobalId pebble_stride() const { return clumps_ ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
+  /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
+  double train_origin() const { return train_origin_; }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
   const nbr::BondLists& bonds() const { return bonds_; }
@@ -155,6 +169,8 @@ class Simulation {
   PetscErrorCode stored_energy(EnergyStored& s);
   /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
   double bed_volume_below(double top) const;
+  /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
+  double box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const;
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
   std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }
@@ -167,6 +183,8 @@ class Simulation {
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
+  double train_origin_ = 0.0;           ///< see train_origin()
+  double restart_train_origin_ = -1.0;  ///< the checkpoint's (< 0: it had no train load)
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;

@@ -32,6 +32,7 @@ struct Wall {
   double load_freq = 0.0;
   bool train_loaded = false;        ///< ... plus, if set, the train load downwards (spec §7)
   phys::TrainLoad train;
+  double train_origin = 0.0;        ///< simulation time at which the train load's own time starts (its t = 0) [s]
   std::array<bool, 6> bondable{};   ///< per face; box walls: never (spec A12)
   // State of the last force evaluation:
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();  ///< contact force and torque on the wall

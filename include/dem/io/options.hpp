@@ -16,6 +16,7 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include <cmath>
 #include <string>
 
 namespace dem::io {
@@ -60,6 +61,18 @@ struct TimeOptions {
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< -time_gravity [m/s^2]
   double stop_at_rest = 0.0;    ///< -time_stop_at_rest r: end the run when E_kin < r * the bed's potential energy (0 = off)
   PetscInt rest_check_every = 200;  ///< -time_rest_check_every: steps between the checks of -time_stop_at_rest
+  /// Compaction by shaking (bed preparation): the box frame accelerates, so the stones feel
+  /// g + A sin(2 pi nu (t - from)) while from <= t < until (vibration of the box, seen from the box).
+  Vec3 shake_acceleration = Vec3::Zero();  ///< -time_shake_acceleration A [m/s^2]
+  double shake_frequency = 0.0;  ///< -time_shake_frequency nu [Hz]
+  double shake_from = 0.0;       ///< -time_shake_from [s]
+  double shake_until = 0.0;      ///< -time_shake_until [s]; 0 = no shaking
+  bool shaking(double t) const { return t >= shake_from && t < shake_until && shake_frequency > 0.0; }
+  /// Gravity the bodies feel at time t.
+  Vec3 gravity_at(double t) const {
+    if (!shaking(t)) return gravity;
+    return gravity + shake_acceleration * std::sin(2.0 * M_PI * shake_frequency * (t - shake_from));
+  }
 };
 
 struct NeighborOptions {
@@ -118,6 +131,10 @@ enum class BondRadiusSource : int { Particle = 0, Pebble = 1 };
 struct TrainOptions {
   PetscBool enable = PETSC_FALSE;  ///< -train_load: apply it to the sleeper (downwards, -z)
   dem::phys::TrainLoad load;       ///< -train_axle_load, -train_speed, ... (physics/train_load.hpp)
+  /// -train_start [s]: simulation time of the load's t = 0 (its ramp starts there). < 0 (default):
+  /// when the load case starts — 0 on a fresh run, the checkpoint's time on a restart from a bed
+  /// prepared without the train load, the stored origin on a restart of the case itself.
+  double start = -1.0;
 };
 
 struct BondOptions {

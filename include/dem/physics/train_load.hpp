@@ -41,6 +41,7 @@ struct TrainLoad {
   double cycle_of(double t) const { return std::floor((t - cycles_start()) / period()); }
   /// The force magnitude at simulation time t [N] (it acts downwards on the sleeper).
   double force(double t) const {
+    if (t < 0.0) return 0.0;  // before the load's time origin
     const double f0 = cycle_force(0.0);
     if (t < ramp) return f0 * (t / ramp);
     const double s = t - cycles_start();

@@ -25,7 +25,10 @@
  * standard libraries), so a seed gives the same bed, bit for bit, on any IEEE machine.
  *
  * Column: pebbles lie in [lo, hi'] with hi' = (hi.x, hi.y, lo.z + fill_height) and keep `gap` from
- * its faces. fill_height defaults to the box height (the stones start loose inside the box); a
+ * its faces and out of every keep-out box (by at least `gap`: the sphere's distance to the box
+ * exceeds r + gap). A keep-out box is where the sleeper will be, extended up to the column top so
+ * that no stone starts on its top; a bed height target then fills the footprint minus the keep-out
+ * boxes' volume below that height. fill_height defaults to the box height (the stones start loose inside the box); a
  * taller column is allowed (the engine's domain may be taller than the box).
  *
  * Stone file (text; write_stone_file / read_stone_file), exactly:
@@ -46,6 +49,7 @@
 #include "dem/shapes/gradation.hpp"
 #include "dem/shapes/stone_template.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -54,6 +58,26 @@
 namespace dem::shapes {
 
 enum class TemplateChoice : int { RoundRobin = 0, Random = 1 };
+
+/// An axis-aligned region no pebble may enter [m].
+struct KeepOutBox {
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+  /// Volume of its part in [a, b].
+  double volume_in(const Vec3& a, const Vec3& b) const {
+    double v = 1.0;
+    for (int k = 0; k < 3; ++k) v *= std::max(0.0, std::min(hi[k], b[k]) - std::max(lo[k], a[k]));
+    return v;
+  }
+  /// True if the sphere (c, r) comes closer than `gap` to the box.
+  bool touches(const Vec3& c, double r, double gap) const {
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double e = std::max({lo[k] - c[k], 0.0, c[k] - hi[k]});
+      d2 += e * e;
+    }
+    return d2 < (r + gap) * (r + gap);
+  }
+};
 
 struct BedInsertionOptions {
   Vec3 lo = Vec3(0.0, 0.0, 0.0);     ///< box interior [m]
@@ -69,6 +93,7 @@ struct BedInsertionOptions {
   double smallest = kDefaultSmallestSize;  ///< smallest sampled sieve size [m] (gradation.hpp)
   ClassMix mix;                      ///< class shares by mass
   TemplateChoice choice = TemplateChoice::RoundRobin;
+  std::vector<KeepOutBox> keep_out;  ///< regions the stones stay out of (the sleeper and the space above it)
 };
 
 struct PlacedStone {
@@ -91,7 +116,7 @@ struct BedInsertionResult {
   double mass_placed = 0.0;          ///< [kg]
   double mass_failed = 0.0;          ///< [kg]
   Vec3 column_lo = Vec3::Zero(), column_hi = Vec3::Zero();
-  double column_volume = 0.0;        ///< [m^3]
+  double column_volume = 0.0;        ///< [m^3], minus the keep-out boxes in it
   double solid_volume = 0.0;         ///< sum of the true (mesh) volumes of the placed stones [m^3]
   double porosity = 0.0;             ///< of the loose column: 1 - solid_volume / column_volume
   double top = 0.0;                  ///< highest pebble point [m]

@@ -37,6 +37,9 @@ int allreduce_fixed(MPI_Comm comm, Fixed128* values, int n);
 /// relative on a 1 mm grain and still holds 1e20 m^2 in total.
 constexpr double kAreaFixedScale = 1152921504606846976.0;  // 2^60
 inline Fixed128 to_fixed(double x, double scale) { return (Fixed128)(x * scale); }
+/// 2^-60 J (or m^3, or m) for reported totals whose bits must not depend on the rank count (the
+/// energies that decide -time_stop_at_rest, the bed's volumes): 1e-18 J per term, 1e20 J in total.
+constexpr double kReportFixedScale = kAreaFixedScale;
 
 /// The sum over all ranks of per-rank Fixed128 accumulators (made with to_fixed(x, scale)), as a
 /// double: the same bits on any rank count and partition (for sums that decide the physics, e.g.
@@ -44,6 +47,14 @@ inline Fixed128 to_fixed(double x, double scale) { return (Fixed128)(x * scale);
 inline int allreduce_exact(MPI_Comm comm, Fixed128 local, double scale, double& sum) {
   const int err = allreduce_fixed(comm, &local, 1);
   sum = (double)local / scale;
+  return err;
+}
+
+/// allreduce_exact for n accumulators at once.
+inline int allreduce_exact(MPI_Comm comm, const Fixed128* local, int n, double scale, double* sum) {
+  std::vector<Fixed128> v(local, local + n);
+  const int err = allreduce_fixed(comm, v.data(), n);
+  for (int k = 0; k < n; ++k) sum[k] = (double)v[(std::size_t)k] / scale;
   return err;
 }
 

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Bed preparation end to end (issue 4, docs/stones.md): scripts/prepare_bed.sh builds templates,
+# inserts a graded bed of 10-pebble stones into a 0.3 x 0.175 x 0.25 m box (a quarter of the
+# paper's footprint, 0.15 m of ballast) and settles it on 2 ranks until E_kin < 1e-6 of its
+# potential energy. Checks: it comes to rest; the interior porosity (docs/stones.md) lies in the
+# issue's 0.38-0.45; the same seed on 1 rank gives the same stone file and a bitwise identical
+# prepared bed; another seed gives another stone file; a load case starts from the prepared bed.
+#
+#   bash test_bed_preparation.sh <path/to/ballast_dem> [work_dir]
+set -u
+. "$(dirname "$0")/common.sh"
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
+export BUILD
+BUILD=$(dirname "$BIN")
+export MPIRUN
+(cd "$WORK" && rm -rf np2 np1 seed2)
+box=(--box 0.3,0.175,0.25 --bed-height 0.15)
+
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np2" "${box[@]}" --np 2 --seed 1 >"$WORK/np2.log" 2>&1
+check prepared_on_2_ranks test $? = 0
+check at_rest grep -q "^bed at rest" "$WORK/np2/settle.log"
+porosity=$(sed -n 's/.*interior ([^)]*) porosity \([0-9.]*\).*/\1/p' "$WORK/np2/settle.log" | tail -1)
+echo "interior porosity: ${porosity:-none}"
+check interior_porosity_in_range python3 -c "import sys; p = float('${porosity:-nan}'); sys.exit(0 if 0.38 <= p <= 0.45 else 1)"
+
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np1" "${box[@]}" --np 1 --seed 1 >"$WORK/np1.log" 2>&1
+check prepared_on_1_rank test $? = 0
+# The template lines name each run's own folder; every other line must be the same.
+check same_seed_same_stone_file cmp -s <(grep -v '^template ' "$WORK/np1/stones.txt") <(grep -v '^template ' "$WORK/np2/stones.txt")
+check same_seed_same_bed_on_1_and_2_ranks "$PY" "$HERE/checkpoint_tool.py" compare "$WORK/np1/bed.h5" "$WORK/np2/bed.h5"
+check same_rest_line test "$(grep '^bed at rest' "$WORK/np1/settle.log")" = "$(grep '^bed at rest' "$WORK/np2/settle.log")"
+
+mkdir -p "$WORK/seed2"
+"$BUILD/ballast_bed" --template-dir "$WORK/np2/templates" --bed-height 0.15 --box-hi 0.3,0.175,0.25 --fill-height 0.27 \
+  --seed 2 --out "$WORK/seed2/stones.txt" >"$WORK/seed2.log" 2>&1
+check other_seed_other_stone_file bash -c "! cmp -s <(grep -v '^template ' '$WORK/seed2/stones.txt') <(grep -v '^template ' '$WORK/np2/stones.txt')"
+
+# A load case starts from the prepared bed (here: 2000 more steps under the same settings).
+"$MPIRUN" -np 2 "$BIN" -checkpoint_restart "$WORK/np2/bed.h5" -box_lo 0,0,0 -box_hi 0.3,0.175,0.28 \
+  -contact_kn 5e7 -contact_ks 3.3e7 -contact_damping_ratio 0.3 -time_local_damping 0.1 \
+  -time_steps "$(( $("$PY" "$HERE/checkpoint_tool.py" step "$WORK/np2/bed.h5") + 2000 ))" \
+  -output_dir "$WORK/np2/case" -output_snapshots false -checkpoint_at_end false >"$WORK/case.log" 2>&1
+check load_case_restarts_from_the_bed test $? = 0
+echo "$PASS passed, $FAIL failed"
+[[ $FAIL -eq 0 ]]
