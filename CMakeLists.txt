@@ -89,6 +89,7 @@ add_library(dem STATIC
   src/app/walls.cpp
   src/app/bonding.cpp
   src/app/sleeper_faces.cpp
+  src/app/contact_census.cpp
   src/app/simulation.cpp
   src/app/energy.cpp
 )

@@ -37,6 +37,7 @@ dem_add_test(test_bonds comm/test_bonds.cpp NP 1 2 4 8 LABELS comm)
 dem_add_test(test_extremes comm/test_extremes.cpp NP 1 LABELS physics)
 dem_add_test(test_clumps comm/test_clumps.cpp NP 1 2 4 LABELS comm)
 dem_add_test(test_sleeper_faces comm/test_sleeper_faces.cpp NP 1 2 LABELS comm)
+dem_add_test(test_load_case comm/test_load_case.cpp NP 1 2 4 LABELS comm)
 
 dem_add_test(test_walls unit/test_walls.cpp NP 1 LABELS physics)
 dem_add_test(test_bond_geometry unit/test_bond_geometry.cpp NP 1 LABELS physics)

@@ -17,9 +17,12 @@
 #                          of its place and the space above it; --bed-height is then the crib top
 #                          (default: the box top) and --depth-under the ballast below the sleeper
 #     --depth-under D      ballast below the sleeper [m]    (default 0.3)
+#     --sleeper-size SX,SZ bottom width (x) and height of the sleeper; it spans the box's width y
+#                          [m] (default 0.3,0.2, the paper's box test)
+#     --sleeper-mass M     sleeper mass [kg]                 (default 46)
 #     --seat-force F       downward force on the sleeper while settling [N] (default 451 = 46 kg x g)
 #     --shake AX,AY,AZ     compaction: amplitude of the box's shaking acceleration [m/s^2]
-#                          (default 15,0,15: about 1.5 g across and 1.5 g up and down)
+#                          (default 20,0,20: about 2 g across and 2 g up and down)
 #     --shake-frequency NU shaking frequency [Hz]           (default 30)
 #     --shake-start T0     start shaking at T0 [s], once the stones have landed (default 0.5)
 #     --shake-time T       shake for T seconds; 0 = no shaking (default 0.6: 18 cycles); the bed
@@ -29,14 +32,14 @@
 #                          (default 0.5)
 #     -- ...               further ballast_dem options (e.g. -contact_kn, -time_safety)
 # Writes OUT_DIR/templates/, OUT_DIR/stones.txt (+ insertion report), OUT_DIR/bed.h5 (the prepared
-# bed), OUT_DIR/settle.log (the engine's log with the "bed at rest" line) and OUT_DIR/bed.txt (a
-# summary). Environment: BUILD (default build), MPIRUN (default mpirun).
+# bed), OUT_DIR/bed.opts (the options a load case restarting from it needs), OUT_DIR/settle.log
+# (the engine's log with the "bed at rest" line) and OUT_DIR/bed.txt (a summary). Environment: BUILD (default build), MPIRUN (default mpirun).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/prepare_bed.sh OUT_DIR [options]}
 shift
 box=0.6,0.35,0.5 height= spheres=10 templates=3,1,1 seed=1 np=2 friction=0.5 max_steps=3000000
-sleeper=0 depth_under=0.3 seat_force=451 porosity=0.5 shake=15,0,15 shake_frequency=30 shake_start=0.5 shake_time=0.6
+sleeper=0 depth_under=0.3 sleeper_size=0.3,0.2 sleeper_mass=46 seat_force=451 porosity=0.5 shake=20,0,20 shake_frequency=30 shake_start=0.5 shake_time=0.6
 extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -50,6 +53,8 @@ while [ $# -gt 0 ]; do
     --max-steps) max_steps=$2; shift 2 ;;
     --sleeper) sleeper=1; shift ;;
     --depth-under) depth_under=$2; shift 2 ;;
+    --sleeper-size) sleeper_size=$2; shift 2 ;;
+    --sleeper-mass) sleeper_mass=$2; shift 2 ;;
     --seat-force) seat_force=$2; shift 2 ;;
     --porosity-guess) porosity=$2; shift 2 ;;
     --shake) shake=$2; shift 2 ;;
@@ -77,11 +82,11 @@ if [ "$sleeper" = 1 ]; then
   # settle to 1 - porosity: the sleeper starts that much higher than its settled place, and the crib
   # column is as tall as that loose fraction needs. Stones stay out of the sleeper and the chimney
   # above it, so none starts on its top.
-  read -r mass z0 fill cx <<<"$(python3 - "$bx" "$by" "$bz" "$height" "$depth_under" "$porosity" <<'PY'
+  IFS=, read -r sx sz <<<"$sleeper_size"
+  read -r mass z0 fill cx <<<"$(python3 - "$bx" "$by" "$bz" "$height" "$depth_under" "$porosity" "$sx" "$sz" <<'PY'
 import sys
-bx, by, bz, height, under, phi = map(float, sys.argv[1:])
-rho, loose = 2650.0, 0.30
-sx, sz = 0.3, 0.2                       # sleeper width (x) and height; it spans the box width
+bx, by, bz, height, under, phi, sx, sz = map(float, sys.argv[1:])
+rho, loose = 2650.0, 0.30               # sleeper: width sx (x), height sz, it spans the box width
 bed = bx * by * height - sx * by * max(0.0, min(sz, height - under))
 mass = rho * (1 - phi) * bed
 z0 = under * (1 - phi) / loose          # sleeper bottom at the start
@@ -90,10 +95,10 @@ fill = (mass / rho / loose - Ac * z0) / (A - Ac)
 print(f"{mass:.6f} {z0:.6f} {max(fill, z0 + sz):.6f} {bx / 2:.6f}")
 PY
 )"
-  keep_out=(--keep-out "$(python3 -c "print(f'{$cx - 0.15},0,$z0,{$cx + 0.15},$by,10')")")
+  keep_out=(--keep-out "$(python3 -c "print(f'{$cx - $sx / 2},0,$z0,{$cx + $sx / 2},$by,10')")")
   mass_opts=(--mass "$mass")
-  sleeper_opts=(-sleeper_enable -sleeper_size "0.3,$by,0.2" -sleeper_center "$cx,$(python3 -c "print($by / 2)"),$(python3 -c "print($z0 + 0.1)")"
-                -sleeper_mass 46 -sleeper_free z -sleeper_force "0,0,-$seat_force")
+  sleeper_opts=(-sleeper_enable -sleeper_size "$sx,$by,$sz" -sleeper_center "$cx,$(python3 -c "print($by / 2)"),$(python3 -c "print($z0 + $sz / 2)")"
+                -sleeper_mass "$sleeper_mass" -sleeper_free z -sleeper_force "0,0,-$seat_force")
 else
   height=${height:-0.3}
   # The loose stones need about 1.6x the settled height; the column may rise above the box top (the
@@ -101,8 +106,19 @@ else
   fill=$(python3 -c "print(max($bz, 1.8 * $height))")
   mass_opts=(--bed-height "$height")
 fi
-"$BUILD/ballast_bed" --template-dir "$out/templates" "${mass_opts[@]}" --box-hi "$box" --fill-height "$fill" \
-  "${keep_out[@]}" --seed "$seed" --out "$out/stones.txt" --report "$out/insertion.md" | tee "$out/insertion.log"
+# Small boxes pack looser when loose (more wall per stone): if the stones find no room, the column
+# grows by 20 % and the insertion is tried again (at most three times).
+for attempt in 1 2 3 4; do
+  if "$BUILD/ballast_bed" --template-dir "$out/templates" "${mass_opts[@]}" --box-hi "$box" --fill-height "$fill" \
+       "${keep_out[@]}" --seed "$seed" --out "$out/stones.txt" --report "$out/insertion.md" >"$out/insertion.log" 2>&1; then
+    cat "$out/insertion.log"
+    break
+  fi
+  grep -q "found no place free of overlap" "$out/insertion.log" && [ "$attempt" -lt 4 ] || { cat "$out/insertion.log" >&2; exit 1; }
+  old_fill=$fill
+  fill=$(python3 -c "print(round(1.2 * $fill, 6))")
+  echo "prepare_bed.sh: the loose stones found no room in a $old_fill m column; inserting them into a $fill m column" >&2
+done
 top=$(python3 -c "print(max($bz, $fill) + 0.01)")
 shake_opts=()
 if python3 -c "import sys; sys.exit(0 if $shake_time > 0 else 1)"; then
@@ -116,8 +132,28 @@ fi
   "${shake_opts[@]}" \
   -checkpoint_at_end true -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" | tee "$out/settle.log"
 grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did not come to rest within $max_steps steps" >&2; exit 1; }
+# The options a load case restarting from this bed needs (the box and stiffnesses the bed was made
+# with, the sleeper's shape; the state itself comes from the checkpoint): scripts/run_case.sh reads it.
 {
-  echo "prepared bed: $out/bed.h5"
+  echo "# Written by scripts/prepare_bed.sh: options for a load case restarting from this bed."
+  echo "-checkpoint_restart $(cd "$out" && pwd)/bed.h5"
+  echo "-box_lo 0,0,0"
+  echo "-box_hi $bx,$by,$top"
+  echo "-contact_kn 5e7"
+  echo "-contact_ks 3.3e7"
+  # The glue's bed volume (spec §6, A20) from the measured surface (mean of the column tops), not
+  # from the highest stone top, which sticks out of the rough surface by up to a stone.
+  echo "-glue_bed_top $(sed -n 's/^bed at rest.*surface at z = \([0-9.e+-]*\) m.*/\1/p' "$out/settle.log")"
+  if [ "$sleeper" = 1 ]; then
+    echo "-sleeper_enable"
+    echo "-sleeper_size $sx,$by,$sz"
+    echo "-sleeper_mass $sleeper_mass"
+    echo "-sleeper_free z"
+  fi
+  if [ ${#extra[@]} -gt 0 ]; then echo "# the further options it was prepared with (later ones win)"; echo "${extra[*]}"; fi
+} >"$out/bed.opts"
+{
+  echo "prepared bed: $out/bed.h5 (load cases: -options_file $out/bed.opts)"
   echo "shaken at $shake m/s^2, $shake_frequency Hz, for $shake_time s from t = $shake_start s"
   echo "box $box m, target height $height m$([ "$sleeper" = 1 ] && echo ", sleeper with $depth_under m below it, seated by $seat_force N"), $spheres pebbles per stone, templates $templates, seed $seed, $np ranks, friction $friction"
   grep "^ballast_bed:" "$out/insertion.log" || true

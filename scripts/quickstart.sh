@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One entry point for the README's Quick start and for CI.
 #   scripts/quickstart.sh demo   install what is missing, build (Release), run the demo on 2 ranks
+#                                (scripts/demo_box.sh: a reduced glued box under the train load)
 #   scripts/quickstart.sh test   install what is missing, build (Release), run the whole ctest suite
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,9 +34,7 @@ cmake --build "$build" -j "$(nproc)"
 
 case "$mode" in
   demo)
-    mpirun -np 2 --oversubscribe "$build/ballast_dem" -options_file inputs/demo.opts
-    /usr/bin/python3 postproc/plot_energy.py out/demo/series.h5 out/demo/energy.png
-    echo "demo output: out/demo (series.h5, series.csv, snap_*.h5, snapshots.xmf, energy.png)"
+    BUILD=$build bash scripts/demo_box.sh out
     ;;
   test)
     cd "$build"

@@ -475,6 +475,26 @@ TEST(Clumps, InteriorPorosityOfASimpleCubicLatticeMatchesItsClosedForm) {
     std::printf("window porosity %.5f, closed form %.5f\n", bed.window_porosity, 1.0 - solid / window);
   // The whole-bed porosity: box footprint x surface height.
   EXPECT_NEAR(bed.porosity, 1.0 - 4.0 / 3.0 * M_PI * r * r * r * n * n * n / (0.08 * 0.08 * bed.surface), 1e-12);
+
+  // With a sleeper in the lattice, the window keeps the inset from its faces too. The sleeper
+  // (x 0.056..0.08, all y, z 0.056..0.1) grown by 2r cuts x 0.046..0.07, z 0.046..0.065 out of the
+  // window: faces through the centre planes x = z = 0.046, so it takes (2 x 5 x 1.5) spheres of
+  // solid. The columns under it stay out of the surface, which the other columns keep at 0.075.
+  auto with_sleeper = test::make_sim(PETSC_COMM_WORLD,
+                            "-input_generate lattice -input_lattice 6,6,6 -input_spacing 0.012 -input_origin 0.01,0.01,0.01 "
+                            "-input_radius_min 0.005 -input_radius_max 0.005 -box_lo 0,0,0 -box_hi 0.08,0.08,0.1 "
+                            "-sleeper_enable -sleeper_mass 0 -sleeper_center 0.068,0.04,0.078 -sleeper_size 0.024,0.08,0.044 "
+                            "-time_gravity 0,0,0 -time_steps 0 -output_snapshots false -checkpoint_at_end false -output_dir " + dir);
+  ASSERT_TRUE(with_sleeper);
+  ASSERT_EQ(with_sleeper->bed_report(bed, true), 0);
+  EXPECT_NEAR(bed.surface, 3 * r + (n - 1) * s, 1e-15);
+  EXPECT_NEAR(bed.sleeper_bottom, 0.056, 1e-15);
+  const double V = 4.0 / 3.0 * M_PI * r * r * r;
+  const double cut_window = window - 0.024 * 0.06 * 0.019, cut_solid = solid - 15 * V;
+  EXPECT_NEAR(bed.window_volume, cut_window, 1e-3 * cut_window);
+  EXPECT_NEAR(bed.window_porosity, 1.0 - cut_solid / cut_window, 0.005);
+  if (world_rank() == 0)
+    std::printf("window porosity beside a sleeper %.5f, closed form %.5f\n", bed.window_porosity, 1.0 - cut_solid / cut_window);
 }
 
 TEST(Clumps, ShakenBoxMovesAFreeSphereByTheClosedFormAndKeepsTheBedsEnergyBalance) {

@@ -220,6 +220,10 @@ for np in 1 2; do
     -input_file comments.txt
   run_case shake_without_frequency 1 fail 'Option -time_shake_until 0\.5 needs -time_shake_frequency > 0' setup_valid -- \
     -input_file valid.txt -time_shake_until 0.5 -time_shake_acceleration 0,0,10
+  run_case stop_at_end_without_cycles 1 fail 'Option -train_stop_at_end needs -train_load and -train_cycles > 0 \(got 0 cycles\)' setup_valid -- \
+    -input_file valid.txt -sleeper_enable -sleeper_mass 46 -train_load -train_stop_at_end
+  run_case bond_at_cycles_without_train 1 fail 'Option -bond_create cycles bonds the bed when the train load.s cycles start: it needs -train_load' \
+    setup_valid -- -input_file valid.txt -bond_model revised -glue_amount 48 -bond_create cycles
   run_case dt_above_critical 1 fail 'Option -time_dt 0\.01 s exceeds the critical estimate' setup_valid -- \
     -input_file valid.txt -time_dt 1e-2
   # No walls: body 3 crosses x = 0.05 after (0.05 - 0) / (250 m/s * 2e-6 s) = 100 steps: step 100 or

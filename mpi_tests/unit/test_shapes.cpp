@@ -650,7 +650,7 @@ TEST(SphereFill, GeneratedCubicStoneVolumeAndConvergence) {
   ASSERT_TRUE(generate_stone(StoneClass::Cubic, 1, st, why)) << why;
   const double V = st.mass.volume;
   const SphereFillOptions defaults;
-  ASSERT_EQ(defaults.spheres, 15);
+  ASSERT_EQ(defaults.spheres, 10);
   std::printf("  cubic stone seed 1: V = %.6f, psi = %.3f, L:I:S = %.3f:1:%.3f\n", V, st.sphericity, st.dims.L,
               st.dims.S);
   std::printf("  %8s %12s %12s %12s %12s\n", "spheres", "inscribed", "vol. error", "MC error", "shape error");

@@ -1,5 +1,7 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/contact_census.hpp"
+
 #include "dem/physics/rigid_rotation.hpp"
 #include "dem/shapes/stone_template.hpp"
 
@@ -87,16 +89,8 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
-  // The train load's time origin (TrainOptions::start): a load case counts its ramp, hold and cycles
-  // from its own start, also when it restarts from a prepared bed at t > 0.
-  train_origin_ = opt_.train.start >= 0.0 ? opt_.train.start : 0.0;
-  for (Wall& w : walls_) w.train_origin = train_origin_;
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
-  if (!opt_.checkpoint.restart.empty() && opt_.train.start < 0.0) {
-    train_origin_ = restart_train_origin_ >= 0.0 ? restart_train_origin_ : time_;
-    for (Wall& w : walls_) w.train_origin = train_origin_;
-  }
   if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin_));
   std::vector<std::string> cols = {"step", "time", "dt"};
   for (const char* c : energy_column_names()) cols.push_back(c);
@@ -105,10 +99,14 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   if (sleeper_faces_.enabled()) {
     for (const std::string& c : sleeper_face_column_names()) cols.push_back(c);
     // The sleeper's motion (settlement = its z against the start of a load case) and the forces on it.
-    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z"}) cols.push_back(c);
+    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
+                          "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
+                          "max_force_ballast_ballast", "max_force_sleeper_ballast"})
+      cols.push_back(c);
   }
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
+  PetscCall(maybe_start_cycles());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -116,6 +114,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
+  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
   std::vector<io::BodySeed> seeds;
   const bool stones = !opt_.input.stones.empty();
   const bool generated = opt_.input.file.empty() && !stones;
@@ -336,11 +335,17 @@ PetscErrorCode Simulation::setup_restart() {
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
   clumps_ = !shapes_.empty();
   bonds_created_ = sc.bonds_created != 0;
-  restart_train_origin_ = sc.train_origin;
   glue_.layer.critical = sc.critical_size;
   if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
   step_ = sc.step;
   time_ = sc.time;
+  // A restarted load case keeps the origin its checkpoint stored; a case started from a prepared
+  // bed (no train load in it) counts from its own start, the checkpoint's time.
+  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : sc.train_origin >= 0.0 ? sc.train_origin : time_);
+  // The protocol's state belongs to the load case whose origin the checkpoint stored.
+  const bool same_case = opt_.train.enable && opt_.train.start < 0.0 && sc.train_origin >= 0.0;
+  cycles_started_ = same_case && sc.cycles_started != 0;
+  settlement_reference_ = cycles_started_ ? sc.settlement_reference : kNaN;
   dt_ = sc.dt;
   dt_next_ = sc.dt_next;
   pending_half_dt_ = sc.pending_half_dt;
@@ -763,21 +768,33 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
   }
 }
 
+void Simulation::set_train_origin(double t0) {
+  // The train load's time origin (TrainOptions::start): a load case counts its ramp, hold and cycles
+  // from its own start, also when it restarts from a prepared bed at t > 0.
+  train_origin_ = t0;
+  for (Wall& w : walls_) w.train_origin = t0;
+}
+
 double Simulation::bed_volume_below(double top) const {
   const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
   return box_volume_minus_sleeper(lo, Vec3(hi.x(), hi.y(), std::max(lo.z(), top)));
 }
 
-double Simulation::box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const {
-  double v = (hi - lo).cwiseMax(0.0).prod();
+std::vector<Eigen::AlignedBox3d> Simulation::sleeper_bounds() const {
+  std::vector<Eigen::AlignedBox3d> boxes;
   for (const Wall& w : walls_) {
     if (w.shape != phys::WallShape::Box) continue;
-    const Eigen::Matrix3d R = w.q.toRotationMatrix();
-    const Vec3 e = R.cwiseAbs() * w.half;  // half extents of its axis-aligned bounding box
-    double inside = 1.0;  // its bounding box's part inside [lo, hi]
-    for (int d = 0; d < 3; ++d) inside *= std::max(0.0, std::min(hi[d], w.x[d] + e[d]) - std::max(lo[d], w.x[d] - e[d]));
-    v -= inside;
+    const Vec3 e = w.q.toRotationMatrix().cwiseAbs() * w.half;  // half extents of the rotated box's bounds
+    boxes.emplace_back(w.x - e, w.x + e);
   }
+  return boxes;
+}
+
+double Simulation::box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const {
+  const Eigen::AlignedBox3d region(lo, hi);
+  double v = (hi - lo).cwiseMax(0.0).prod();
+  for (const Eigen::AlignedBox3d& b : sleeper_bounds())
+    if (region.intersects(b)) v -= region.intersection(b).volume();
   return std::max(0.0, v);
 }
 
@@ -817,15 +834,10 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, top.data(), (int)top.size(), MPI_DOUBLE, MPI_MAX, comm_));
   // Columns under the sleeper hold the ballast below it, not the bed surface: they are left out (the
   // bulk volume below subtracts the sleeper instead).
+  const std::vector<Eigen::AlignedBox3d> sleeper = sleeper_bounds();
   r.sleeper_bottom = kNaN;
-  std::vector<Vec3> under_lo, under_hi;
-  for (const Wall& w : walls_) {
-    if (w.shape != phys::WallShape::Box) continue;
-    const Vec3 half = w.q.toRotationMatrix().cwiseAbs() * w.half;
-    under_lo.push_back(w.x - half);
-    under_hi.push_back(w.x + half);
-    r.sleeper_bottom = std::isnan(r.sleeper_bottom) ? w.x.z() - half.z() : std::min(r.sleeper_bottom, w.x.z() - half.z());
-  }
+  for (const Eigen::AlignedBox3d& b : sleeper)
+    r.sleeper_bottom = std::isnan(r.sleeper_bottom) ? b.min().z() : std::min(r.sleeper_bottom, b.min().z());
   double sum = 0.0;
   long long filled = 0;
   for (int cy = 0; cy < ny; ++cy)
@@ -834,8 +846,8 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
       if (!(t > -kInf)) continue;
       const double px = lo.x() + (cx + 0.5) * (hi.x() - lo.x()) / nx, py = lo.y() + (cy + 0.5) * (hi.y() - lo.y()) / ny;
       bool covered = false;
-      for (std::size_t w = 0; w < under_lo.size(); ++w)
-        covered = covered || (px > under_lo[w].x() && px < under_hi[w].x() && py > under_lo[w].y() && py < under_hi[w].y());
+      for (const Eigen::AlignedBox3d& b : sleeper)
+        covered = covered || (px > b.min().x() && px < b.max().x() && py > b.min().y() && py < b.max().y());
       if (covered) continue;
       sum += t;
       ++filled;
@@ -843,7 +855,8 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   r.surface = filled ? sum / (double)filled : lo.z();
   r.bulk_volume = bed_volume_below(r.surface);
   r.porosity = r.bulk_volume > 0.0 ? 1.0 - r.solid_volume / r.bulk_volume : 0.0;
-  // Interior window: one mean stone size in from the side walls, the floor and the surface.
+  // Interior window: one mean stone size in from the side walls, the floor, the surface and the
+  // sleeper's faces.
   r.window_inset = n_global_ > 0 ? 2.0 * glob[2] / (double)n_global_ : 0.0;
   if (!interior || !(r.window_inset > 0.0)) PetscFunctionReturn(PETSC_SUCCESS);
   const double h = r.window_inset / 20.0;
@@ -852,7 +865,36 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   if (span.minCoeff() <= 0.0) PetscFunctionReturn(PETSC_SUCCESS);
   std::array<long long, 3> n;
   for (int d = 0; d < 3; ++d) n[d] = (long long)std::floor(span[d] / h);
-  const Vec3 whi = wlo + h * Vec3((double)n[0], (double)n[1], (double)n[2]);
+  // The sleeper grown by the inset, as ranges of grid points strictly inside it.
+  struct PointRange { std::array<long long, 3> a, b; };
+  std::vector<PointRange> out;
+  for (const Eigen::AlignedBox3d& s : sleeper) {
+    PointRange q;
+    for (int d = 0; d < 3; ++d) {
+      q.a[d] = (long long)std::floor((s.min()[d] - r.window_inset - wlo[d]) / h - 0.5) + 1;
+      q.b[d] = (long long)std::ceil((s.max()[d] + r.window_inset - wlo[d]) / h - 0.5) - 1;
+    }
+    out.push_back(q);
+  }
+  auto excluded = [&out](long long ix, long long iy, long long iz) {
+    for (const PointRange& q : out)
+      if (ix >= q.a[0] && ix <= q.b[0] && iy >= q.a[1] && iy <= q.b[1] && iz >= q.a[2] && iz <= q.b[2]) return true;
+    return false;
+  };
+  // Window volume: the grid points left outside the grown sleeper (every rank counts the same).
+  long long points = n[0] * n[1] * n[2];
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    std::array<long long, 3> a, b;
+    for (int d = 0; d < 3; ++d) a[d] = std::max(0LL, out[j].a[d]), b[d] = std::min(n[d] - 1, out[j].b[d]);
+    for (long long iz = a[2]; iz <= b[2]; ++iz)
+      for (long long iy = a[1]; iy <= b[1]; ++iy)
+        for (long long ix = a[0]; ix <= b[0]; ++ix) {
+          bool earlier = false;  // counted by an earlier box already
+          for (std::size_t i = 0; i < j && !earlier; ++i)
+            earlier = ix >= out[i].a[0] && ix <= out[i].b[0] && iy >= out[i].a[1] && iy <= out[i].b[1] && iz >= out[i].a[2] && iz <= out[i].b[2];
+          if (!earlier) --points;
+        }
+  }
   long long solid = 0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     const std::size_t r0 = clumps_ ? (std::size_t)pebbles_.first[i] : i, r1 = clumps_ ? (std::size_t)pebbles_.first[i + 1] : i + 1;
@@ -872,6 +914,7 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
     for (long long iz = a[2]; iz <= b[2]; ++iz)
       for (long long iy = a[1]; iy <= b[1]; ++iy)
         for (long long ix = a[0]; ix <= b[0]; ++ix) {
+          if (excluded(ix, iy, iz)) continue;
           const Vec3 p = wlo + h * Vec3(ix + 0.5, iy + 0.5, iz + 0.5);
           for (std::size_t k = r0; k < r1; ++k)
             if ((p - S.x[k]).squaredNorm() < S.radius[k] * S.radius[k]) {
@@ -883,7 +926,7 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   long long solid_all = 0;
   PetscCallMPI(MPI_Allreduce(&solid, &solid_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   r.window_solid = (double)solid_all * h * h * h;
-  r.window_volume = box_volume_minus_sleeper(wlo, whi);
+  r.window_volume = (double)points * h * h * h;
   r.window_porosity = r.window_volume > 0.0 ? 1.0 - r.window_solid / r.window_volume : 0.0;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1564,6 +1607,31 @@ PetscErrorCode Simulation::step() {
   ++step_;
   if (!bonds_created_ && opt_.bond.create == io::BondCreate::Step && step_ >= opt_.bond.create_step && opt_.bonds_requested())
     PetscCall(create_bonds());
+  PetscCall(maybe_start_cycles());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::maybe_start_cycles() {
+  PetscFunctionBeginUser;
+  // time_ is the same on every rank, so is the decision. The step that reaches the cycles' start
+  // ends the hold: the bed has equilibrated under f(0) and bonds now form at zero force (A13).
+  if (!opt_.train.enable || cycles_started_ || time_ < train_origin_ + opt_.train.load.cycles_start())
+    PetscFunctionReturn(PETSC_SUCCESS);
+  cycles_started_ = true;
+  if (!bonds_created_ && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());
+  const int s = sleeper_faces_.wall();
+  settlement_reference_ = s >= 0 ? walls_[(std::size_t)s].x.z() : kNaN;
+  if (opt_.train.reset) {
+    // A new budget from the state now: the cycles' energies start at zero, as in the paper's
+    // figures; the residual keeps its meaning (input = stored change + dissipated, from here on).
+    acc_ = EnergyAccumulators{};
+    PetscCall(stored_energy(baseline_));
+    work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+    sleeper_faces_.clear();
+  }
+  PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement measured from the sleeper at z = %.9g m\n",
+                        step_, time_, bonds_created_ ? "the bed is bonded; " : "",
+                        opt_.train.reset ? "energy budget and sleeper-face bins restarted; " : "", settlement_reference_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1732,9 +1800,23 @@ PetscErrorCode Simulation::write_series_row() {
     PetscCall(sleeper_face_table(faces));
     for (double c : sleeper_face_columns(faces)) row.push_back(c);
     const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
-    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0}) row.push_back(c);
+    // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
+    // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
+    const double cycle = opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : kNaN;
+    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, cycle,
+                     settlement_reference_ - w.x.z()})
+      row.push_back(c);
+    // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
+    ContactCensus a29;
+    PetscCall(reduce_contact_census(comm_, census_contacts(rows(), clumps_ ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_,
+                                                           sleeper_faces_.wall()),
+                                    a29));
+    for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast, (double)a29.box_wall,
+                     a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
+      row.push_back(c);
   }
   PetscCall(series_->append(row));
+  last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
   // often progress lines or tests ask for a report), at least the stored energy at t0.
   work_scale_ = std::max(work_scale_, std::abs(r.input));
@@ -2035,6 +2117,8 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.halo_width = halo_width_;
   sc.bonds_created = bonds_created_ ? 1 : 0;
   sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
+  sc.cycles_started = cycles_started_ ? 1 : 0;
+  sc.settlement_reference = settlement_reference_;
   sc.critical_size = glue_.layer.critical;
   long long broken_all = 0;
   PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
@@ -2076,8 +2160,16 @@ PetscErrorCode Simulation::run() {
   // that starts at rest is not declared settled before it has fallen.
   const double rest_ratio = opt_.time.stop_at_rest;
   bool rest_armed = false, at_rest = false;
+  // A series row at the first step of every train cycle (and the first after the last), so that
+  // per-cycle analyses take their increments at the cycle boundaries, not at the series cadence.
+  auto train_cycle = [this]() { return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : 0.0; };
+  double cycle_before = train_cycle();
   while (step_ < opt_.time.steps) {
     PetscCall(step());
+    const double cycle = train_cycle();
+    const long long last_cycle = opt_.train.load.cycles;
+    const bool cycle_row = cycle != cycle_before && cycle >= 0.0 && (last_cycle == 0 || cycle <= (double)last_cycle);
+    cycle_before = cycle;
     if (rest_ratio > 0.0 && step_ % opt_.time.rest_check_every == 0) {
       BedReport bed;
       PetscCall(bed_report(bed));
@@ -2085,7 +2177,7 @@ PetscErrorCode Simulation::run() {
       if (!below) rest_armed = true;
       else if (rest_armed) at_rest = true;
     }
-    if (step_ % o.series_every == 0) PetscCall(write_series_row());
+    if (step_ % o.series_every == 0 || cycle_row) PetscCall(write_series_row());
     if (o.snapshots && o.snapshot_every > 0 && step_ % o.snapshot_every == 0) PetscCall(write_snapshot());
     if (opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0) PetscCall(write_checkpoint(opt_.checkpoint.file));
     if (o.progress_every > 0 && step_ % o.progress_every == 0) PetscCall(progress_line(wall_clock() - t0));
@@ -2094,6 +2186,10 @@ PetscErrorCode Simulation::run() {
     if (opt_.checkpoint.walltime > 0 && step_ % 100 == 0) {
       over = rank_ == 0 && wall_clock() - t0 > opt_.checkpoint.walltime;
       PetscCallMPI(MPI_Bcast(&over, 1, MPI_INT, 0, comm_));
+    }
+    if (cycle_row && opt_.train.stop_at_end && cycle == (double)last_cycle) {
+      PetscCall(PetscPrintf(comm_, "train load: %lld cycles done at step %lld (t = %.9g s)\n", last_cycle, step_, time_));
+      break;  // a normal end, as below
     }
     if (at_rest) break;  // a normal end: final series row, snapshot and checkpoint as after the last step
     if (stop_requested_ || over) {
@@ -2104,13 +2200,13 @@ PetscErrorCode Simulation::run() {
     }
   }
   PetscCall(PetscLogStagePop());
-  if (step_ % o.series_every != 0) PetscCall(write_series_row());
+  if (last_row_step_ != step_) PetscCall(write_series_row());
   if (rest_ratio > 0.0) {
     BedReport bed;
     PetscCall(bed_report(bed, true));
     PetscCall(PetscPrintf(comm_,
                           "bed %s at step %lld (t = %.6g s): E_kin %.4e J = %.3e of the potential energy %.6g J (-time_stop_at_rest %g); "
-                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f; interior (%.3g m in from walls, floor and surface) "
+                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f; interior (%.3g m in from walls, floor, surface and sleeper) "
                           "porosity %.4f\n",
                           at_rest ? "at rest" : "NOT at rest", step_, time_, bed.kinetic,
                           bed.potential > 0 ? bed.kinetic / bed.potential : 0.0, bed.potential, rest_ratio, bed.surface,

@@ -3,6 +3,7 @@
 #include "dem/io/hdf5_util.hpp"
 #include "dem/util/error.hpp"
 
+#include <limits>
 #include <type_traits>
 #include <unistd.h>
 
@@ -114,6 +115,8 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(h5_attr_write(file, "halo_width", sc.halo_width));
   PetscCall(h5_attr_write(file, "bonds_created", sc.bonds_created));
   PetscCall(h5_attr_write(file, "train_origin", sc.train_origin));
+  PetscCall(h5_attr_write(file, "cycles_started", sc.cycles_started));
+  PetscCall(h5_attr_write(file, "settlement_reference", sc.settlement_reference));
   PetscCall(h5_attr_write(file, "critical_size", sc.critical_size));
   PetscCall(h5_attr_write(file, "bonds_broken", sc.bonds_broken));
 
@@ -267,6 +270,10 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCall(h5_attr_read(file, "bonds_created", sc.bonds_created));
   sc.train_origin = -1.0;  // written since the train load's origin exists; absent: none
   if (H5Aexists(file, "train_origin") > 0) PetscCall(h5_attr_read(file, "train_origin", sc.train_origin));
+  sc.cycles_started = 0;  // absent in checkpoints written before the load-case protocol
+  sc.settlement_reference = std::numeric_limits<double>::quiet_NaN();
+  if (H5Aexists(file, "cycles_started") > 0) PetscCall(h5_attr_read(file, "cycles_started", sc.cycles_started));
+  if (H5Aexists(file, "settlement_reference") > 0) PetscCall(h5_attr_read(file, "settlement_reference", sc.settlement_reference));
   PetscCall(h5_attr_read(file, "critical_size", sc.critical_size));
   PetscCall(h5_attr_read(file, "bonds_broken", sc.bonds_broken));
 

@@ -260,6 +260,10 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(real_option(PetscOptionsObject, "-train_start",
                         "Simulation time of the load's t = 0 [s]; < 0: when the load case starts (fresh run: 0; restart: see docs)",
                         o.train.start));
+  PetscCall(PetscOptionsBool("-train_reset", "At the start of the cycles: restart the energy budget, the face bins and the settlement reference",
+                             nullptr, o.train.reset, &o.train.reset, nullptr));
+  PetscCall(PetscOptionsBool("-train_stop_at_end", "End the run after the last cycle (-train_cycles)", nullptr, o.train.stop_at_end,
+                             &o.train.stop_at_end, nullptr));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(tr.speed > 0 && tr.length > 0 && tr.width > 0, comm,
                        "Options -train_speed %g, -train_length %g, -train_width %g must be > 0", tr.speed, tr.length, tr.width);
@@ -268,6 +272,8 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                        tr.f_const, tr.amplitude);
   DEM_CHECK_COLLECTIVE(tr.cycles >= 0 && tr.ramp >= 0 && tr.hold >= 0, comm,
                        "Options -train_cycles %lld, -train_ramp %g, -train_hold %g must be >= 0", tr.cycles, tr.ramp, tr.hold);
+  DEM_CHECK_COLLECTIVE(!o.train.stop_at_end || (o.train.enable && tr.cycles > 0), comm,
+                       "Option -train_stop_at_end needs -train_load and -train_cycles > 0 (got %lld cycles)", tr.cycles);
   DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.enable, comm, "Option -train_load needs the sleeper (-sleeper_enable)");
   DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.mass > 0, comm,
                        "Option -train_load needs a dynamic sleeper (-sleeper_mass > 0, got %g)", o.sleeper.mass);
@@ -275,7 +281,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   auto& b = o.bond;
   PetscOptionsBegin(comm, nullptr, "Glue bonds (parallel bond models)", nullptr);
   PetscCall(enum_option(PetscOptionsObject, "-bond_model", "Bond model", {"none", "revised", "classic"}, b.model));
-  PetscCall(enum_option(PetscOptionsObject, "-bond_create", "When bonds form", {"start", "step", "never"}, b.create));
+  PetscCall(enum_option(PetscOptionsObject, "-bond_create", "When bonds form", {"start", "step", "never", "cycles"}, b.create));
   PetscCall(PetscOptionsInt("-bond_create_step", "Step at which bonds form (-bond_create step)", nullptr, b.create_step, &b.create_step, nullptr));
   PetscCall(real_option(PetscOptionsObject, "-bond_modulus", "Bond modulus E* [Pa]", b.modulus));
   PetscCall(real_option(PetscOptionsObject, "-bond_stiffness_ratio", "Normal-to-shear bond stiffness ratio eta", b.stiffness_ratio));
@@ -308,6 +314,8 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(b.classic_stiffness_ratio > 0, comm, "Option -bond_classic_stiffness_ratio must be > 0, got %g", b.classic_stiffness_ratio);
   DEM_CHECK_COLLECTIVE(b.classic_radius_factor > 0, comm, "Option -bond_classic_radius_factor must be > 0, got %g", b.classic_radius_factor);
   DEM_CHECK_COLLECTIVE(b.create_step >= 0, comm, "Option -bond_create_step must be >= 0, got %d", (int)b.create_step);
+  DEM_CHECK_COLLECTIVE(b.create != BondCreate::Cycles || o.train.enable, comm,
+                       "Option -bond_create cycles bonds the bed when the train load's cycles start: it needs -train_load");
   DEM_CHECK_COLLECTIVE(b.strength.tensile > 0 && b.strength.cohesion > 0, comm,  // NaN fails too
                        "Options -bond_tensile_strength %g / -bond_cohesion %g must be > 0", b.strength.tensile, b.strength.cohesion);
   DEM_CHECK_COLLECTIVE(b.strength.friction_angle >= 0 && b.strength.friction_angle < 0.5 * M_PI, comm,

@@ -27,6 +27,8 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include <Eigen/Geometry>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -45,14 +47,15 @@ struct BedReport {
   double porosity = 0.0;      ///< 1 - solid / bulk
   /// Interior porosity (with `interior`), away from the loose layers at the walls and the surface:
   /// the window is the footprint inset by `window_inset` from each side wall, from the floor +
-  /// inset to the surface - inset. Its solid volume is counted on a fixed grid of points (spacing
+  /// inset to the surface - inset, and without the sleeper grown by the inset (the loose layer at
+  /// its faces, as at the walls). Its volume and solid volume is counted on a fixed grid of points (spacing
   /// window_inset / 20, cell centres from the window's low corner): a point is solid if it lies in
   /// a pebble (sphere) of a stone, so stones cut by the window count with their part inside, and
   /// the integer count makes it the same on any rank count. The pebble union is the stone's shape
   /// as the contacts see it (within 3 % of the template volume at the default resolution).
   double window_inset = 0.0;     ///< 2 x the mean body radius (a mean stone size) [m]
   double window_solid = 0.0;     ///< solid volume in the window [m^3]
-  double window_volume = 0.0;    ///< window volume minus the sleeper in it [m^3]
+  double window_volume = 0.0;    ///< window grid points outside the grown sleeper x spacing^3 [m^3]
   double window_porosity = 0.0;  ///< 1 - window_solid / window_volume (0 if the window is empty)
 };
 
@@ -93,6 +96,10 @@ class Simulation {
   const std::vector<Wall>& walls() const { return walls_; }
   /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
   double train_origin() const { return train_origin_; }
+  /// The train load's cycles have started (and the protocol's bonding and reset are done).
+  bool cycles_started() const { return cycles_started_; }
+  /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.
+  double settlement_reference() const { return settlement_reference_; }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
   const nbr::BondLists& bonds() const { return bonds_; }
@@ -167,6 +174,14 @@ class Simulation {
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
+  /// Sets the train load's time origin in the simulation and every wall (once, at setup).
+  void set_train_origin(double t0);
+  /// The load-case protocol at the start of the train's cycles (once): bond the bed
+  /// (-bond_create cycles), restart the energy budget and the face bins, take the settlement
+  /// reference (-train_reset). Collective; called after set-up and after every step.
+  PetscErrorCode maybe_start_cycles();
+  /// Axis-aligned bounding boxes of the box walls (the sleeper), the sleeper's place in the bed.
+  std::vector<Eigen::AlignedBox3d> sleeper_bounds() const;
   /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
   double bed_volume_below(double top) const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
@@ -184,7 +199,8 @@ class Simulation {
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
   double train_origin_ = 0.0;           ///< see train_origin()
-  double restart_train_origin_ = -1.0;  ///< the checkpoint's (< 0: it had no train load)
+  bool cycles_started_ = false;         ///< see cycles_started()
+  double settlement_reference_ = std::numeric_limits<double>::quiet_NaN();  ///< see settlement_reference()
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
@@ -219,6 +235,7 @@ class Simulation {
   bool stop_requested_ = false;
   long long first_step_ = 0;
   EnergyReport last_report_;
+  long long last_row_step_ = -1;                    ///< step of the last series row
   SleeperFaceEnergy sleeper_faces_;                 ///< rank-local energy bins of the sleeper faces (output only)
 };
 

@@ -40,6 +40,8 @@ struct CheckpointScalars {
   double critical_size = 0.0;       ///< D of the glue [m]
   std::int64_t bonds_broken = 0;    ///< bonds broken so far
   double train_origin = -1.0;       ///< time origin of the train load; < 0: no train load in this run (older checkpoints: absent)
+  std::int64_t cycles_started = 0;  ///< the train load's cycles have started (the protocol's reset is done; absent: 0)
+  double settlement_reference = 0.0; ///< sleeper height when the cycles started [m] (NaN before)
   /// Sleeper face energy bins (group /sleeper_faces; app/sleeper_faces.hpp): the global totals,
   /// rank 0's are written. bins_u = 0: no group (no sleeper, or a checkpoint written before it).
   std::int64_t sleeper_bins_u = 0, sleeper_bins_v = 0;

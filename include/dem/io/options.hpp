@@ -122,7 +122,8 @@ struct SleeperOptions {
 enum class BondCreate : int {
   Start = 0,  ///< at the start of this run (fresh, or a restart from a prepared bed)
   Step = 1,   ///< when the run reaches -bond_create_step
-  Never = 2,  ///< only when the driver calls Simulation::create_bonds() (the load-case protocol)
+  Never = 2,  ///< only when a driver calls Simulation::create_bonds()
+  Cycles = 3, ///< at the start of the train load's cycles, the end of -train_hold (the load-case protocol)
 };
 /// Which radii enter the bond geometry (spec A11).
 enum class BondRadiusSource : int { Particle = 0, Pebble = 1 };
@@ -135,11 +136,18 @@ struct TrainOptions {
   /// when the load case starts — 0 on a fresh run, the checkpoint's time on a restart from a bed
   /// prepared without the train load, the stored origin on a restart of the case itself.
   double start = -1.0;
+  /// -train_reset: when the cycles start (after ramp and hold, once the bonds formed) the energy
+  /// budget restarts from the state then, the sleeper-face bins empty, and the settlement is
+  /// measured from the sleeper's height then. Off: the budget runs on from the case's start.
+  PetscBool reset = PETSC_TRUE;
+  /// -train_stop_at_end: end the run normally (final series row, checkpoint) at the first step
+  /// after the last of -train_cycles cycles, so a case needs no step count (-time_steps bounds it).
+  PetscBool stop_at_end = PETSC_FALSE;
 };
 
 struct BondOptions {
   dem::phys::BondModel model = dem::phys::BondModel::None;  ///< -bond_model none|revised|classic
-  BondCreate create = BondCreate::Start;           ///< -bond_create start|step|never
+  BondCreate create = BondCreate::Start;           ///< -bond_create start|step|never|cycles
   PetscInt create_step = 0;                        ///< -bond_create_step
   double modulus = 39e6;                           ///< -bond_modulus: E* [Pa] (Table 2: 19 / 39 MPa)
   double stiffness_ratio = 1.5;                    ///< -bond_stiffness_ratio: eta = kbar_n / kbar_s

@@ -27,16 +27,20 @@
  *     (0.037 I at 15 spheres: 1.5 mm on a 40 mm stone) and cuts its corners. What improves with more
  *     spheres is the shape: the volume of the symmetric difference between clump and stone.
  *
- * Default resolution: 15 spheres, div 50, overlap 0.6 (CLUMP's example value; 0.4 gave the same shape
+ * Default resolution: 10 spheres, div 50, overlap 0.6 (CLUMP's example value; 0.4 gave the same shape
  * error to 0.001, 0.2 and 0.8 larger ones), no minimum radius. Measured on the generated cubic stone of seed 1
  * (test SphereFill.GeneratedCubicStoneVolumeAndConvergence): volume error after matching below
  * 0.01 % (row quadrature) and 0.4 % (independent Monte Carlo) at every resolution; shape error 35 %,
- * 23 %, 19 %, 18 %, 13 % at 5, 10, 15, 20, 40 spheres. Why 15: for a rigid clump the pebble count
- * does not change the time step (set by the stone's mass and the linear contact stiffness, not by
- * pebble size), while the neighbour search and the contact loop grow about linearly with it (the
- * contacts per stone pair are for the benchmark of issue 4 to measure). The shape error drops
- * steeply up to about 15 spheres and slowly after it (halving it again takes more than 40), so 15
- * buys most of the shape at a cost of 15 000 pebbles for a bed of 1000 stones. div 50 (also
+ * 23 %, 19 %, 18 %, 13 % at 5, 10, 15, 20, 40 spheres. Why 10 (docs/stones.md, "Resolution"; the
+ * bed benchmark of docs/benchmarks.md): for a rigid clump the pebble count does not change the
+ * time step (set by the stone's mass and the contact stiffness, not by pebble size), while the
+ * neighbour search and the contact loop grow with it: a prepared quarter box costs 160 us per step
+ * at 10 pebbles and 199 at 20 (1 rank). The shape error drops steeply up to about 10 spheres and
+ * slowly after it (23 % to 18 % at twice the pebbles), the prepared bed's interior porosity is in
+ * the field range at 10 (0.423) and at 20 (0.445), and pebble contacts per touching stone pair
+ * barely change (1.06 to 1.09); glue bonds per bonded stone pair do (2.1 to 2.9, spec A24). So 10
+ * buys most of the shape at the lowest cost, and the full box prepares in 40 minutes on 2 cores.
+ * div 50 (also
  * iso2mesh's default) is converged: div 25 and 80 change the shape error by < 0.02.
  *
  * Volume of the sphere union (and its overlap with the mesh): integrated row by row on a square
@@ -57,7 +61,7 @@ struct Sphere {
 };
 
 struct SphereFillOptions {
-  int spheres = 15;              ///< N, the resolution: most spheres per stone
+  int spheres = 10;              ///< N, the resolution: most spheres per stone
   int div = 50;                  ///< voxels along the shortest bounding-box edge
   double overlap = 0.6;          ///< [0, 1): carve radius = (1 - overlap) * sphere radius
   double r_min_fraction = 0.0;   ///< stop when a radius falls below this fraction of the first one
