@@ -2142,7 +2142,15 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   PetscCall(energy_report(r));
   const double done = (double)(step_ - first_step_);
   const double rate = elapsed > 0 ? done / elapsed : 0.0;
-  const double eta = rate > 0 ? (double)(opt_.time.steps - step_) / rate : 0.0;
+  // Steps left: to -time_steps, or to the end of the last train cycle when that ends the run
+  // (estimated with the current time step).
+  double left = (double)(opt_.time.steps - step_);
+  if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
+    const phys::TrainLoad& L = opt_.train.load;
+    const double end = train_origin_ + L.cycles_start() + (double)L.cycles * L.period();
+    left = std::min(left, std::max(0.0, (end - time_) / dt_));
+  }
+  const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
                         step_, time_, dt_, rate, eta, r.stored.kinetic, r.relative_residual));
   PetscFunctionReturn(PETSC_SUCCESS);

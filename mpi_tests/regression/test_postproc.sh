@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The load-case scripts and the analyses end to end (issue 5, docs/load_cases.md): a small bed of
+# 432 spheres under a 1 kg sleeper (the scene of mpi_tests/comm/test_load_case.cpp) is prepared,
+# described by a hand-written bed.opts, and run as the three cases of inputs/box/ through
+# scripts/run_case.sh (2 ranks), shortened by command-line options: the train load scaled to the
+# sleeper and sped up (cycles of 24.4 ms), ramp and hold of 5 ms, 2 cycles, a snapshot every 5000
+# steps. Then postproc/cycle_analysis.py and postproc/face_maps.py on each case and
+# postproc/compare_cases.py on the three. Checks: every case ends after its cycles, every figure
+# and table is written and not empty, the tables hold every cycle and every row of spec §10, and
+# run_case.sh refuses a folder that already holds a case.
+#
+#   bash test_postproc.sh <path/to/ballast_dem> [work_dir]
+set -u
+. "$(dirname "$0")/common.sh"
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
+export BUILD MPIRUN
+BUILD=$(dirname "$BIN")
+(cd "$WORK" && rm -rf bed conventional glue33 glue48 summary)
+mkdir -p "$WORK/bed"
+scene=(-input_generate lattice -input_lattice 12,6,6 -input_spacing 0.0105 -input_origin 0.00525,0.00525,0.006
+       -input_radius_min 0.0035 -input_radius_max 0.005 -input_jitter 0.0003 -input_seed 3 -input_density 2650
+       -box_lo 0,0,0 -box_hi 0.126,0.063,0.2 -contact_kn 5e5 -contact_ks 3.3e5 -contact_friction 0.5
+       -sleeper_enable -sleeper_center 0.063,0.0315,0.085 -sleeper_size 0.04,0.063,0.03 -sleeper_mass 1 -sleeper_free z)
+"$MPIRUN" -np 2 "$BIN" "${scene[@]}" -sleeper_force 0,0,-10 -contact_damping_ratio 0.3 -time_local_damping 0.3 -time_steps 40000 \
+  -output_dir "$WORK/bed/settle" -output_snapshots false -checkpoint_file "$WORK/bed/bed.h5" >"$WORK/bed.log" 2>&1
+check bed_prepared test -s "$WORK/bed/bed.h5"
+cat >"$WORK/bed/bed.opts" <<OPTS
+-checkpoint_restart $WORK/bed/bed.h5
+-box_lo 0,0,0
+-box_hi 0.126,0.063,0.2
+-contact_kn 5e5
+-contact_ks 3.3e5
+-sleeper_enable
+-sleeper_size 0.04,0.063,0.03
+-sleeper_mass 1
+-sleeper_free z
+OPTS
+short=(-train_axle_load 2000 -train_fconst 100 -train_speed 250 -train_ramp 0.005 -train_hold 0.005
+       -output_snapshot_every 5000 -output_series_every 200 -output_progress_every 0)
+for c in conventional glue33 glue48; do
+  bash "$ROOT/scripts/run_case.sh" "$c" "$WORK/bed" "$WORK/$c" --np 2 --cycles 2 -- "${short[@]}" >"$WORK/$c.log" 2>&1
+  check "${c}_ran" test $? = 0
+  check "${c}_ended_after_its_cycles" grep -q "^train load: 2 cycles done" "$WORK/$c/run.log"
+  "$PY" "$ROOT/postproc/cycle_analysis.py" "$WORK/$c" >"$WORK/$c.cycles.log" 2>&1
+  check "${c}_cycle_analysis" test $? = 0
+  check "${c}_cycle_table_has_both_cycles" test "$(grep -c '^[0-9]' "$WORK/$c/analysis/cycles.csv")" = 2
+  "$PY" "$ROOT/postproc/face_maps.py" "$WORK/$c" >"$WORK/$c.faces.log" 2>&1
+  check "${c}_face_maps" test $? = 0
+  for png in energy_series shares contacts settlement contact_points face_energy velocity; do
+    check "${c}_${png}_png" test -s "$WORK/$c/analysis/$png.png"
+  done
+done
+"$PY" "$ROOT/postproc/compare_cases.py" "$WORK/conventional" "$WORK/glue33" "$WORK/glue48" --out "$WORK/summary" >"$WORK/summary.log" 2>&1
+check compare_cases test $? = 0
+for f in summary.md summary.csv compare_energy.png compare_contacts.png compare_settlement.png; do
+  check "summary_$f" test -s "$WORK/summary/$f"
+done
+# Every §10 row (the script's 29 rows; the table says how many match).
+check summary_has_every_row test "$(grep -c '^| ' "$WORK/summary/summary.md")" -ge 30
+check summary_counts_matches grep -Eq '^[0-9]+ of 29 match\.$' "$WORK/summary/summary.md"
+bash "$ROOT/scripts/run_case.sh" glue48 "$WORK/bed" "$WORK/glue48" --np 1 >"$WORK/refused.log" 2>&1
+check run_case_refuses_a_used_folder grep -q "already holds a case" "$WORK/refused.log"
+echo "$PASS passed, $FAIL failed"
+[[ $FAIL -eq 0 ]]
