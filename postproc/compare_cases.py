@@ -166,9 +166,10 @@ def main(argv):
     trend = cs[0] < cs[1] < cs[2] and cb[0] < cb[1] < cb[2]
     add("contact counts: conventional fewest, 48 most (Figs 20-21)", "all",
         "sleeper " + " < ".join(f"{v:.0f}" for v in cs) + "; ballast " + " < ".join(f"{v:.0f}" for v in cb), "fewest < more < most", trend)
-    rising = conv["sb_contacts"][-1] >= conv["sb_contacts"][0]
+    rising = len(conv["sb_contacts"]) > 1 and conv["sb_contacts"][-1] > conv["sb_contacts"][0]
     add("conventional sleeper contacts rise with the cycles (Fig 20)", "conventional",
-        f"{conv['sb_contacts'][0]:.1f} -> {conv['sb_contacts'][-1]:.1f}", "rising", rising)
+        f"{conv['sb_contacts'][0]:.1f} -> {conv['sb_contacts'][-1]:.1f}", "rising", rising,
+        "" if len(conv["sb_contacts"]) > 1 else "one cycle: no trend")
     ff = conv["friction_faces"]
     ok = ff["bottom"] > ff["left"] + ff["right"]
     add("friction energy at the sleeper bottom, sides smaller (Fig 28)", "conventional",
