@@ -866,7 +866,12 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   std::array<long long, 3> n;
   for (int d = 0; d < 3; ++d) n[d] = (long long)std::floor(span[d] / h);
   // The sleeper grown by the inset, as ranges of grid points strictly inside it.
-  struct PointRange { std::array<long long, 3> a, b; };
+  struct PointRange {
+    std::array<long long, 3> a, b;
+    bool contains(long long ix, long long iy, long long iz) const {
+      return ix >= a[0] && ix <= b[0] && iy >= a[1] && iy <= b[1] && iz >= a[2] && iz <= b[2];
+    }
+  };
   std::vector<PointRange> out;
   for (const Eigen::AlignedBox3d& s : sleeper) {
     PointRange q;
@@ -876,9 +881,10 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
     }
     out.push_back(q);
   }
-  auto excluded = [&out](long long ix, long long iy, long long iz) {
-    for (const PointRange& q : out)
-      if (ix >= q.a[0] && ix <= q.b[0] && iy >= q.a[1] && iy <= q.b[1] && iz >= q.a[2] && iz <= q.b[2]) return true;
+  // Inside the first `k` ranges.
+  auto excluded = [&out](long long ix, long long iy, long long iz, std::size_t k) {
+    for (std::size_t i = 0; i < k; ++i)
+      if (out[i].contains(ix, iy, iz)) return true;
     return false;
   };
   // Window volume: the grid points left outside the grown sleeper (every rank counts the same).
@@ -888,12 +894,8 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
     for (int d = 0; d < 3; ++d) a[d] = std::max(0LL, out[j].a[d]), b[d] = std::min(n[d] - 1, out[j].b[d]);
     for (long long iz = a[2]; iz <= b[2]; ++iz)
       for (long long iy = a[1]; iy <= b[1]; ++iy)
-        for (long long ix = a[0]; ix <= b[0]; ++ix) {
-          bool earlier = false;  // counted by an earlier box already
-          for (std::size_t i = 0; i < j && !earlier; ++i)
-            earlier = ix >= out[i].a[0] && ix <= out[i].b[0] && iy >= out[i].a[1] && iy <= out[i].b[1] && iz >= out[i].a[2] && iz <= out[i].b[2];
-          if (!earlier) --points;
-        }
+        for (long long ix = a[0]; ix <= b[0]; ++ix)
+          if (!excluded(ix, iy, iz, j)) --points;  // not counted by an earlier box already
   }
   long long solid = 0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -914,7 +916,7 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
     for (long long iz = a[2]; iz <= b[2]; ++iz)
       for (long long iy = a[1]; iy <= b[1]; ++iy)
         for (long long ix = a[0]; ix <= b[0]; ++ix) {
-          if (excluded(ix, iy, iz)) continue;
+          if (excluded(ix, iy, iz, out.size())) continue;
           const Vec3 p = wlo + h * Vec3(ix + 0.5, iy + 0.5, iz + 0.5);
           for (std::size_t k = r0; k < r1; ++k)
             if ((p - S.x[k]).squaredNorm() < S.radius[k] * S.radius[k]) {
@@ -1802,8 +1804,7 @@ PetscErrorCode Simulation::write_series_row() {
     const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
     // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
     // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
-    const double cycle = opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : kNaN;
-    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, cycle,
+    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, train_cycle(),
                      settlement_reference_ - w.x.z()})
       row.push_back(c);
     // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
@@ -2146,9 +2147,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
   if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    const phys::TrainLoad& L = opt_.train.load;
-    const double end = train_origin_ + L.cycles_start() + (double)L.cycles * L.period();
-    left = std::min(left, std::max(0.0, (end - time_) / dt_));
+    left = std::min(left, std::max(0.0, (train_origin_ + opt_.train.load.cycles_end() - time_) / dt_));
   }
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
@@ -2170,7 +2169,7 @@ PetscErrorCode Simulation::run() {
   bool rest_armed = false, at_rest = false;
   // A series row at the first step of every train cycle (and the first after the last), so that
   // per-cycle analyses take their increments at the cycle boundaries, not at the series cadence.
-  auto train_cycle = [this]() { return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : 0.0; };
+  // Without the train load the cycle is NaN and no row is added.
   double cycle_before = train_cycle();
   while (step_ < opt_.time.steps) {
     PetscCall(step());

@@ -96,6 +96,10 @@ class Simulation {
   const std::vector<Wall>& walls() const { return walls_; }
   /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
   double train_origin() const { return train_origin_; }
+  /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it).
+  double train_cycle() const {
+    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : std::numeric_limits<double>::quiet_NaN();
+  }
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
   bool cycles_started() const { return cycles_started_; }
   /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.

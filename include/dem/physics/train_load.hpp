@@ -37,6 +37,8 @@ struct TrainLoad {
                      (std::exp(-(x - centre1) * (x - centre1) / width) + std::exp(-(x - centre2) * (x - centre2) / width));
     return 0.5 * p + f_const;
   }
+  /// Time at which the last cycle ends (cycles > 0).
+  double cycles_end() const { return cycles_start() + (double)cycles * period(); }
   /// Cycle number at time t (0-based; negative before the first cycle).
   double cycle_of(double t) const { return std::floor((t - cycles_start()) / period()); }
   /// The force magnitude at simulation time t [N] (it acts downwards on the sleeper).
