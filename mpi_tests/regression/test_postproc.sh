@@ -7,7 +7,9 @@
 # steps. Then postproc/cycle_analysis.py and postproc/face_maps.py on each case and
 # postproc/compare_cases.py on the three. Checks: every case ends after its cycles, every figure
 # and table is written and not empty, the tables hold every cycle and every row of spec §10, and
-# run_case.sh refuses a folder that already holds a case.
+# run_case.sh refuses a folder that already holds a case. Then postproc/accuracy_vs_speed.py on the
+# same bed with three variants: its table and Pareto plot are written, and switching energy
+# tracking or per-contact output off leaves the trajectory bitwise unchanged.
 #
 #   bash test_postproc.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -60,6 +62,19 @@ done
 # Every §10 row (the script's 29 rows; the table says how many match).
 check summary_has_every_row test "$(grep -c '^| ' "$WORK/summary/summary.md")" -ge 30
 check summary_counts_matches grep -Eq '^[0-9]+ of 29 match\.$' "$WORK/summary/summary.md"
+# The accuracy-vs-speed driver (issue 6) on the same bed: the default run, energy tracking off and
+# per-contact output off. Neither bookkeeping switch may change the trajectory by one bit.
+(cd "$WORK" && rm -rf avs)
+"$PY" "$ROOT/postproc/accuracy_vs_speed.py" run "$WORK/avs" --bed "$WORK/bed" --np 2 --jobs 1 --cycles 2 --scale 1 \
+  --only base,track_off,output_off --case-options "${short[*]}" >"$WORK/avs.log" 2>&1
+check accuracy_vs_speed_ran test $? = 0
+for f in accuracy_vs_speed.md accuracy_vs_speed.csv pareto.png; do
+  check "accuracy_vs_speed_$f" test -s "$WORK/avs/$f"
+done
+check accuracy_vs_speed_has_three_rows test "$(grep -c '^| [a-z]' "$WORK/avs/accuracy_vs_speed.md")" = 4
+bitwise() { "$PY" -c "import csv,sys; r={x['variant']: x for x in csv.DictReader(open(sys.argv[1]))}; sys.exit(r[sys.argv[2]]['bitwise_as_reference'] != 'yes')" "$WORK/avs/accuracy_vs_speed.csv" "$1"; }
+check tracking_off_leaves_the_trajectory_bitwise bitwise track_off
+check output_off_leaves_the_trajectory_bitwise bitwise output_off
 bash "$ROOT/scripts/run_case.sh" glue48 "$WORK/bed" "$WORK/glue48" --np 1 >"$WORK/refused.log" 2>&1
 check run_case_refuses_a_used_folder grep -q "already holds a case" "$WORK/refused.log"
 echo "$PASS passed, $FAIL failed"
