@@ -72,7 +72,7 @@ VARIANTS = [
     # the resolution over three beds each (the ensemble table).
     ("seed2", "bed realisation", "10 pebbles, seed 2", "10s2", []),
     ("res10_seed3", "bed realisation", "10 pebbles, seed 3", "10s3", []),
-    *[(f"res{n}_seed{k}", "bed realisation", f"{n} pebbles, seed {k}", f"{n}s{k}", []) for n in (1, 5, 20) for k in (2, 3)],
+    *[(f"res{n}_seed{k}", "bed realisation", f"{n} pebble{'s' if n > 1 else ''}, seed {k}", f"{n}s{k}", []) for n in (1, 5, 20) for k in (2, 3)],
     # Two settings at once, the candidates for a cheaper full box.
     ("fast_f0.4_res5", "combined", "f = 0.4 and 5 pebbles", 5, ["-time_safety", "0.4"]),
     ("fast_f0.7_res5", "combined", "f = 0.7 and 5 pebbles", 5, ["-time_safety", "0.7"]),
@@ -250,7 +250,7 @@ def ensemble_table(res):
     """Mean and standard deviation over the beds of each resolution, and how far each mean lies from
     the finest one's in units of the standard error of the difference (|z| > 2: a real difference)."""
     rows = []
-    for n, names in ENSEMBLE.items():
+    for n, names in sorted(ENSEMBLE.items()):
         runs = [res[x] for x in names if x in res]
         if len(runs) < 2:
             continue
