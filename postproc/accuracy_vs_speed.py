@@ -31,6 +31,7 @@ import csv
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -123,8 +124,7 @@ def run_variant(out, variant, args):
     d = run_dir(out, name)
     if os.path.exists(os.path.join(d, "case.txt")):
         return
-    if os.path.exists(d):
-        subprocess.run(["rm", "-rf", d], check=True)
+    shutil.rmtree(d, ignore_errors=True)
     os.makedirs(os.path.dirname(d), exist_ok=True)
     case_options = CASE_OPTIONS if args.case_options is None else args.case_options.split()
     sh(["bash", "scripts/run_case.sh", args.case, bed_dir(out, n, args.bed), d, "--np", str(args.np),
@@ -150,11 +150,9 @@ def engine_numbers(log):
     m = re.search(r"^done: (\d+) steps in ([0-9.]+) s", text, re.M)
     b = re.search(r"([0-9.e+-]+) pebble bonds per bonded stone pair", text)
     r = re.search(r"energy residual \S+ \(relative ([0-9.e+-]+)\)", text)
-    c = re.search(r"^train cycles start at step (\d+)", text, re.M)
     return {"steps": int(m.group(1)), "wall_s": float(m.group(2)),
             "bonds_per_bonded_pair": float(b.group(1)) if b else math.nan,
-            "residual": float(r.group(1)) if r else math.nan,
-            "cycle_start_step": int(c.group(1)) if c else 0}
+            "residual": float(r.group(1)) if r else math.nan}
 
 
 def summarise(out, name):
