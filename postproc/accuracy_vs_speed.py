@@ -92,6 +92,15 @@ COST = {"dt_f0.1": 2.0, "res20": 2.0, "res20_seed2": 2.0, "res20_seed3": 2.0, "o
         "dt_f0.4": 0.5, "dt_f0.7": 0.3}
 
 
+SHARES = ("share_elastic", "share_viscous", "share_friction", "share_damping")
+
+
+def bed_spec(bed):
+    """Pebbles per stone and seed of a bed key (10, or "10s2": 10 pebbles, seed 2)."""
+    n, _, seed = str(bed).partition("s")
+    return int(n), int(seed or 1)
+
+
 def bed_dir(out, n, given=None):
     if given and n == DEFAULT_RESOLUTION:
         return given
@@ -114,8 +123,8 @@ def prepare(out, bed, np_, given):
     if os.path.exists(os.path.join(d, "bed.opts")):
         return
     os.makedirs(os.path.dirname(d), exist_ok=True)
-    n, _, seed = str(bed).partition("s")
-    sh(["bash", "scripts/prepare_bed.sh", d, *BED_OPTIONS, "--spheres", n, "--seed", seed or "1", "--np", str(np_)],
+    n, seed = bed_spec(bed)
+    sh(["bash", "scripts/prepare_bed.sh", d, *BED_OPTIONS, "--spheres", str(n), "--seed", str(seed), "--np", str(np_)],
        os.path.join(out, "beds", f"prepare_n{bed}.log"))
 
 
@@ -137,7 +146,7 @@ def cmd_run(args):
         args.bed = os.path.abspath(args.bed)
     chosen = [v for v in VARIANTS if not args.only or v[0] in args.only.split(",")]
     with ThreadPoolExecutor(args.jobs) as pool:
-        resolutions = sorted({v[3] for v in chosen}, key=lambda b: -int(str(b).partition("s")[0]))
+        resolutions = sorted({v[3] for v in chosen}, key=lambda b: -bed_spec(b)[0])
         list(pool.map(lambda n: prepare(out, n, args.np, args.bed), resolutions))
         order = sorted(chosen, key=lambda v: -COST.get(v[0], 1.0))
         list(pool.map(lambda v: run_variant(out, v, args), order))
@@ -170,10 +179,7 @@ def summarise(out, name):
         "steps_per_cycle": float(s["step"][starts[-1]] - s["step"][starts[0]]) / len(rows),
         "contacts_per_stone_pair": last["contacts_ballast_ballast_mean"] / max(1.0, last["stone_pairs_in_contact_mean"]),
         "settlement_um": 1e6 * last["settlement"],
-        "share_elastic": last["share_elastic"],
-        "share_viscous": last["share_viscous"],
-        "share_friction": last["share_friction"],
-        "share_damping": last["share_damping"],
+        **{k: last[k] for k in SHARES},
         "max_force_sb": max(r["max_force_sleeper_ballast"] for r in rows),
         "max_force_bb": max(r["max_force_ballast_ballast"] for r in rows),
         "balance_mismatch": max(r["balance_mismatch"] for r in rows),
@@ -214,9 +220,7 @@ def cmd_report(args):
         tracked = "-energy_track" not in extra
         if ref is not None and name != ref_name:
             row["err_settlement_pct"] = rel(r["settlement_um"], ref["settlement_um"])
-            row["err_shares_points"] = (max(abs(r[k] - ref[k]) for k in ("share_elastic", "share_viscous",
-                                                                           "share_friction", "share_damping"))
-                                        if tracked else math.nan)
+            row["err_shares_points"] = max(abs(r[k] - ref[k]) for k in SHARES) if tracked else math.nan
             row["err_force_sb_pct"] = rel(r["max_force_sb"], ref["max_force_sb"])
             row["err_force_bb_pct"] = rel(r["max_force_bb"], ref["max_force_bb"])
             same = r["_trajectory"].shape == ref["_trajectory"].shape and np.array_equal(r["_trajectory"], ref["_trajectory"])
@@ -226,7 +230,7 @@ def cmd_report(args):
                 row[k] = 0.0 if ref is not None else math.nan
             row["bitwise_as_reference"] = "(reference)" if ref is not None else "-"
         if not tracked:
-            for k in ("share_elastic", "share_viscous", "share_friction", "share_damping", "balance_mismatch", "residual"):
+            for k in (*SHARES, "balance_mismatch", "residual"):
                 row[k] = math.nan
         table.append(row)
     keys = list(table[0].keys())
@@ -240,8 +244,7 @@ def cmd_report(args):
     print(open(os.path.join(out, "accuracy_vs_speed.md")).read())
 
 
-ENSEMBLE_KEYS = ("us_per_step", "contacts_per_stone_pair", "settlement_um", "share_elastic", "share_viscous",
-                 "share_friction", "share_damping", "max_force_sb", "max_force_bb")
+ENSEMBLE_KEYS = ("us_per_step", "contacts_per_stone_pair", "settlement_um", *SHARES, "max_force_sb", "max_force_bb")
 
 
 def ensemble_table(res):
@@ -280,8 +283,7 @@ def write_markdown(table, ensemble, out, args):
                 "| error force S-B / B-B [%] | bitwise as reference | energy residual (relative) |\n")
         f.write("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|---|---|---:|\n")
         for r in table:
-            shares = "/".join(fmt(r[k], ".1f") for k in ("share_elastic", "share_viscous", "share_friction",
-                                                          "share_damping"))
+            shares = "/".join(fmt(r[k], ".1f") for k in SHARES)
             f.write(f"| {r['axis']} | {r['setting']} | {r['wall_s']:.1f} | {r['cost_vs_base']:.2f} | "
                     f"{r['steps_vs_base']:.2f} | {r['us_per_step']:.0f} | {r['steps_per_cycle']:.0f} | {r['contacts_per_stone_pair']:.3f} | "
                     f"{fmt(r['bonds_per_bonded_pair'], '.2f')} | {r['settlement_um']:.3f} | {shares} | "
