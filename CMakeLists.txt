@@ -65,6 +65,7 @@ add_library(dem_shapes STATIC
   src/shapes/stone_template.cpp
   src/shapes/gradation.cpp
   src/shapes/bed_insertion.cpp
+  src/shapes/track_profile.cpp
 )
 dem_target_defaults(dem_shapes)
 target_link_libraries(dem_shapes PUBLIC Eigen3::Eigen)
@@ -87,6 +88,7 @@ add_library(dem STATIC
   src/neighbor/pair_list.cpp
   src/neighbor/bond_list.cpp
   src/app/walls.cpp
+  src/app/track.cpp
   src/app/bonding.cpp
   src/app/sleeper_faces.cpp
   src/app/contact_census.cpp
@@ -110,6 +112,11 @@ target_link_libraries(ballast_templates PRIVATE dem_shapes)
 add_executable(ballast_bed src/tools/make_bed.cpp)
 dem_target_defaults(ballast_bed)
 target_link_libraries(ballast_bed PRIVATE dem_shapes)
+
+# The scene of a straight track section: sleepers, bed profile, spherical ballast (docs/track.md).
+add_executable(ballast_track src/tools/make_track.cpp)
+dem_target_defaults(ballast_track)
+target_link_libraries(ballast_track PRIVATE dem_shapes)
 
 if(DEM_BUILD_TESTS)
   enable_testing()

@@ -33,7 +33,7 @@ void count(BondCensus& c, const phys::BondGeometry& g, bool counted) {
 }  // namespace
 
 void create_bond_records(const BodyStore& bodies, const double* particle_radius, const nbr::PairList& candidates,
-                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D,
+                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
                          std::vector<nbr::BondRecord>& out, BondCensus& census) {
   for (std::size_t k = 0; k < candidates.size(); ++k) {
     const int a = candidates.a[k], b = candidates.b[k];
@@ -44,6 +44,8 @@ void create_bond_records(const BodyStore& bodies, const double* particle_radius,
     // The gap is measured between the spheres that touch (spec A11), whichever radii shape the bond.
     const double gap = dist - bodies.radius[a] - bodies.radius[b];
     if (!(gap < D) || dist == 0.0) continue;
+    // Both ranks of a boundary pair decide alike: x_a + x_b is exact-commutative in IEEE arithmetic.
+    if (!glue.contains(0.5 * (bodies.x[a] + bodies.x[b]))) continue;
     const Vec3 n = d / dist;
     const phys::BondGeometry g = geometry_for(opt, ra, rb, gap, D, false);
     phys::BondState s = phys::make_bond(g, n, gap, Vec3::Zero());
@@ -58,7 +60,7 @@ void create_bond_records(const BodyStore& bodies, const double* particle_radius,
       const phys::ClosestFeature cf = wall.closest(bodies.x[i]);
       if (cf.face < 0 || cf.face >= (int)wall.bondable.size() || !wall.bondable[cf.face]) continue;
       const double gap = cf.distance - bodies.radius[i];
-      if (!(gap < D)) continue;
+      if (!(gap < D) || !glue.contains(bodies.x[i])) continue;
       const double r1 = bond_radius(bodies, particle_radius, i, opt.radius_source);
       const phys::BondGeometry g = geometry_for(opt, r1, 0.0, gap, D, true);
       const Quat q_inv = bodies.q[i].conjugate();

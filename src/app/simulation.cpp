@@ -1,6 +1,7 @@
 #include "dem/app/simulation.hpp"
 
 #include "dem/app/contact_census.hpp"
+#include "dem/app/track.hpp"
 
 #include "dem/physics/rigid_rotation.hpp"
 #include "dem/shapes/stone_template.hpp"
@@ -86,6 +87,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
+  for (const Wall& w : walls_) train_delay_max_ = std::max(train_delay_max_, w.train_delay);
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
@@ -103,6 +105,14 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
                           "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
                           "max_force_ballast_ballast", "max_force_sleeper_ballast"})
       cols.push_back(c);
+  }
+  if (opt_.track.enabled()) {
+    // A track: each sleeper's height, contact force and applied force; settlement = its z when the
+    // cycles started - its z now (NaN before), mean and largest over the sleepers.
+    for (const char* c : {"train_cycle", "track_settlement_mean", "track_settlement_max"}) cols.push_back(c);
+    for (const Wall& w : walls_)
+      if (is_track_sleeper(w))
+        for (const char* c : {"_z", "_contact_force_z", "_applied_force_z"}) cols.push_back(w.name + c);
   }
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
@@ -758,7 +768,8 @@ void Simulation::glue_from(double area, double top, GlueReport& g) const {
   const io::GlueOptions& o = opt_.glue;
   g.surface_area = area;
   g.bed_top = o.bed_top > 0.0 ? o.bed_top : top;
-  // V_bed = box footprint x bed height - the sleeper below the surface (spec §6, A20).
+  // V_bed = box footprint x bed height - the sleeper below the surface (spec §6, A20); on a track
+  // the trapezoid's cross-section x length - the sleepers.
   g.bed_volume = o.bed_volume > 0.0 ? o.bed_volume : bed_volume_below(g.bed_top);
   g.layer = phys::glue_layer(o.amount, g.bed_volume, o.density, area);
   g.direct = o.critical_size > 0.0;
@@ -776,6 +787,8 @@ void Simulation::set_train_origin(double t0) {
 }
 
 double Simulation::bed_volume_below(double top) const {
+  // A track's bed: the trapezoid's cross-section along the section minus the sleepers (docs/track.md).
+  if (opt_.track.enabled()) return track_profile(opt_).bed_volume(top);
   const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
   return box_volume_minus_sleeper(lo, Vec3(hi.x(), hi.y(), std::max(lo.z(), top)));
 }
@@ -990,7 +1003,9 @@ PetscErrorCode Simulation::create_bonds() {
   if (D > 0.0) {
     nbr::PairList candidates;
     nbr::build_pairs(S, 2.0 * r_max_ + D, D, {}, candidates, nullptr, pebble_stride());
-    create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, recs, mine);
+    const shapes::TrackProfile track = track_profile(opt_);
+    const GlueRegions glue{opt_.track.enabled() ? &track : nullptr, opt_.track.glue_regions};
+    create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, glue, recs, mine);
   }
   list_bonds(recs);
   bonds_created_ = true;
@@ -1623,6 +1638,8 @@ PetscErrorCode Simulation::maybe_start_cycles() {
   if (!bonds_created_ && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());
   const int s = sleeper_faces_.wall();
   settlement_reference_ = s >= 0 ? walls_[(std::size_t)s].x.z() : kNaN;
+  for (Wall& w : walls_)
+    if (is_track_sleeper(w)) w.settlement_z0 = w.x.z();
   if (opt_.train.reset) {
     // A new budget from the state now: the cycles' energies start at zero, as in the paper's
     // figures; the residual keeps its meaning (input = stored change + dissipated, from here on).
@@ -1631,9 +1648,14 @@ PetscErrorCode Simulation::maybe_start_cycles() {
     work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
     sleeper_faces_.clear();
   }
-  PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement measured from the sleeper at z = %.9g m\n",
-                        step_, time_, bonds_created_ ? "the bed is bonded; " : "",
-                        opt_.train.reset ? "energy budget and sleeper-face bins restarted; " : "", settlement_reference_));
+  if (opt_.track.enabled())
+    PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement of each of the %d sleepers measured from its z now\n",
+                          step_, time_, bonds_created_ ? "the bed is bonded; " : "", opt_.train.reset ? "energy budget restarted; " : "",
+                          (int)opt_.track.sleepers));
+  else
+    PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement measured from the sleeper at z = %.9g m\n",
+                          step_, time_, bonds_created_ ? "the bed is bonded; " : "",
+                          opt_.train.reset ? "energy budget and sleeper-face bins restarted; " : "", settlement_reference_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1816,6 +1838,21 @@ PetscErrorCode Simulation::write_series_row() {
                      a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
       row.push_back(c);
   }
+  if (opt_.track.enabled()) {
+    double sum = 0.0, most = -kInf;
+    int n = 0;
+    for (const Wall& w : walls_)
+      if (is_track_sleeper(w)) {
+        const double s = w.settlement_z0 - w.x.z();  // NaN before the cycles: so are mean and max
+        sum += s;
+        most = std::isnan(s) || std::isnan(most) ? kNaN : std::max(most, s);
+        ++n;
+      }
+    for (double c : {train_cycle(), n ? sum / n : kNaN, n ? most : kNaN}) row.push_back(c);
+    for (const Wall& w : walls_)
+      if (is_track_sleeper(w))
+        for (double c : {w.x.z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0}) row.push_back(c);
+  }
   PetscCall(series_->append(row));
   last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
@@ -1861,7 +1898,13 @@ PetscErrorCode Simulation::write_snapshot() {
       s.shape[i] = bodies_.shape[i];
     }
   }
-  s.with_contacts = opt_.output.contacts;
+  // Volume limits at track scale (docs/output.md): contacts only every -output_contacts_every
+  // steps, only inside -output_contacts_region, only the field groups of -output_contact_fields.
+  const io::OutputOptions& oo = opt_.output;
+  s.with_contacts = oo.contacts && (oo.contacts_every == 0 || step_ % oo.contacts_every == 0);
+  s.fields = oo.contact_fields;
+  const Eigen::AlignedBox3d region(oo.contacts_region_lo, oo.contacts_region_hi);
+  auto in_region = [&](const Vec3& p) { return !oo.contacts_region_set || region.contains(p); };
   const BodyStore& S = rows();
   const GlobalId stride = pebble_stride();
   const std::size_t nr = S.n_owned;
@@ -1869,6 +1912,7 @@ PetscErrorCode Simulation::write_snapshot() {
     const auto& law = opt_.contact;
     auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
                    double overlap) {
+      if (!in_region(point)) return;
       // Keys hold pebble ids: written as body id + pebble index.
       s.contact_lo.push_back(body_of_pebble(lo, stride));
       s.contact_hi.push_back(body_of_pebble(hi, stride));
@@ -1904,10 +1948,11 @@ PetscErrorCode Simulation::write_snapshot() {
           f.normal, wall_pairs_.hist[k], overlap);
     }
   }
-  s.with_bonds = bonds_created_ && opt_.output.contacts;
+  s.with_bonds = bonds_created_ && s.with_contacts;
   if (s.with_bonds) {
     // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
     auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
+      if (!in_region(point)) return;
       // Keys hold pebble ids: written as body id + pebble index, like the contacts.
       s.bond_lo.push_back(body_of_pebble(lo, stride));
       s.bond_hi.push_back(body_of_pebble(hi, stride));
@@ -2147,7 +2192,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
   if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    left = std::min(left, std::max(0.0, (train_origin_ + opt_.train.load.cycles_end() - time_) / dt_));
+    left = std::min(left, std::max(0.0, (train_origin_ + opt_.train.load.cycles_end() + train_delay_max_ - time_) / dt_));
   }
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",

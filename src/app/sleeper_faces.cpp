@@ -28,8 +28,9 @@ std::vector<double> SleeperFaceGrid::v_edges(int group) const {
 
 void SleeperFaceEnergy::setup(const std::vector<Wall>& walls, int nu, int nv) {
   wall_ = -1;
+  // The box test's one sleeper (a track's sleeper_<k> are reported per sleeper instead).
   for (std::size_t k = 0; k < walls.size(); ++k)
-    if (walls[k].shape == phys::WallShape::Box) wall_ = (int)k;
+    if (walls[k].shape == phys::WallShape::Box && walls[k].name == "sleeper") wall_ = (int)k;
   grid_.nu = nu;
   grid_.nv = nv;
   grid_.half = wall_ >= 0 ? walls[wall_].half : Vec3::Zero();

@@ -1,5 +1,7 @@
 #include "dem/app/walls.hpp"
 
+#include "dem/app/track.hpp"
+
 #include <cmath>
 
 namespace dem {
@@ -7,7 +9,7 @@ namespace dem {
 Vec3 Wall::applied_force(double t) const {
   Vec3 f = load_const;
   if (load_freq != 0.0) f += load_amp * std::sin(2.0 * M_PI * load_freq * t);
-  if (train_loaded) f.z() -= train.force(t - train_origin);
+  if (train_loaded) f.z() -= train.force(t - train_origin, train_delay);
   return f;
 }
 
@@ -22,6 +24,7 @@ double Wall::moved_since_reference() const {
 
 std::vector<Wall> make_walls(const io::RunOptions& o) {
   std::vector<Wall> walls;
+  if (o.track.enabled()) return make_track_walls(o);
   if (o.box.walls) {
     static const char* names[6] = {"box_x_lo", "box_x_hi", "box_y_lo", "box_y_hi", "box_z_lo", "box_z_hi"};
     for (int d = 0; d < 3; ++d)

@@ -189,6 +189,10 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     flatten(w.x_ref, r + 15); flatten(w.q, r + 18); flatten(w.q_ref, r + 22);
   }
   PetscCall(h5_write_rows(comm, g, "state", wbuf.data(), nw, kWallCols));
+  // Settlement references of a track's sleepers (their z when the cycles started; NaN before).
+  std::vector<double> z0(nw);
+  for (std::size_t k = 0; k < nw; ++k) z0[k] = walls[k].settlement_z0;
+  PetscCall(h5_write_rows(comm, g, "settlement_z0", z0.data(), nw, 1));
   H5Gclose(g);
 
   // Clump templates (rank 0 writes the replicated table): one row per shape, one per pebble.
@@ -354,6 +358,11 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     Wall& w = walls[k];
     unflatten(r, w.x); unflatten(r + 3, w.v); unflatten(r + 6, w.w); unflatten(r + 9, w.force); unflatten(r + 12, w.torque);
     unflatten(r + 15, w.x_ref); unflatten(r + 18, w.q); unflatten(r + 22, w.q_ref);
+  }
+  if (H5Lexists(g, "settlement_z0", H5P_DEFAULT) > 0) {  // older checkpoints have none
+    std::vector<double> z0;
+    PetscCall(h5_read_rows(comm, g, "settlement_z0", 0, nw, 1, z0));
+    for (std::size_t k = 0; k < nw; ++k) walls[k].settlement_z0 = z0[k];
   }
   H5Gclose(g);
 

@@ -49,6 +49,33 @@ PetscErrorCode real_option(PetscOptionItems* PetscOptionsObject, const char* nam
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// A comma-separated list of names, each one bit of `names`; "all" sets every bit. Errors name the
+/// option, the word and the known names.
+PetscErrorCode bits_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help,
+                           const std::vector<const char*>& names, unsigned& bits) {
+  PetscFunctionBeginUser;
+  std::string list;
+  PetscCall(string_option(PetscOptionsObject, name, help, list));
+  if (list.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::string known;
+  for (const char* n : names) known += std::string(known.empty() ? "" : ", ") + n;
+  unsigned out = 0;
+  std::size_t at = 0;
+  while (at <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', at), list.size());
+    const std::string word = list.substr(at, comma - at);
+    bool found = word == "all";
+    if (found) out = (1u << names.size()) - 1u;
+    for (std::size_t k = 0; k < names.size() && !found; ++k)
+      if (word == names[k]) { out |= 1u << k; found = true; }
+    PetscCheck(found, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s %s: unknown entry '%s' (known: %s, all)", name, list.c_str(),
+               word.c_str(), known.c_str());
+    at = comma + 1;
+  }
+  bits = out;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 }  // namespace
 
 PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
@@ -194,8 +221,29 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(PetscOptionsBool("-output_contacts", "Per-contact fields in snapshots", nullptr, o.output.contacts, &o.output.contacts, nullptr));
   PetscCall(string_option(PetscOptionsObject, "-output_final_dump", "Final-state text dump", o.output.final_dump));
   PetscCall(PetscOptionsInt("-output_progress_every", "Steps between progress lines (0 = off)", nullptr, o.output.progress_every, &o.output.progress_every, nullptr));
+  PetscCall(PetscOptionsInt("-output_contacts_every", "Per-contact fields only in snapshots at multiples of this step (0 = every snapshot)",
+                            nullptr, o.output.contacts_every, &o.output.contacts_every, nullptr));
+  {
+    PetscReal r[6] = {0, 0, 0, 0, 0, 0};
+    PetscInt n = 6;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsRealArray("-output_contacts_region", "Only contacts and bonds whose point lies in xlo,ylo,zlo,xhi,yhi,zhi [m]", nullptr,
+                                    r, &n, &set));
+    PetscCheck(!set || n == 6, comm, PETSC_ERR_USER_INPUT, "Option -output_contacts_region needs 6 values xlo,ylo,zlo,xhi,yhi,zhi, got %d", (int)n);
+    if (set) {
+      o.output.contacts_region_set = true;
+      o.output.contacts_region_lo = Vec3(r[0], r[1], r[2]);
+      o.output.contacts_region_hi = Vec3(r[3], r[4], r[5]);
+      for (int d = 0; d < 3; ++d)
+        PetscCheck(r[d] < r[d + 3], comm, PETSC_ERR_USER_INPUT, "Option -output_contacts_region: hi must exceed lo on every axis (axis %d: %g >= %g)", d,
+                   r[d], r[d + 3]);
+    }
+  }
+  PetscCall(bits_option(PetscOptionsObject, "-output_contact_fields", "Per-contact field groups: geometry,force,energy | all",
+                        {"geometry", "force", "energy"}, o.output.contact_fields));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.output.series_every >= 1, comm, "Option -output_series_every must be >= 1, got %d", (int)o.output.series_every);
+  DEM_CHECK_COLLECTIVE(o.output.contacts_every >= 0, comm, "Option -output_contacts_every must be >= 0, got %d", (int)o.output.contacts_every);
 
   PetscOptionsBegin(comm, nullptr, "Checkpoint and restart", nullptr);
   PetscCall(PetscOptionsInt("-checkpoint_every", "Steps between checkpoints (0 = off)", nullptr, o.checkpoint.every, &o.checkpoint.every, nullptr));
@@ -274,9 +322,55 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                        "Options -train_cycles %lld, -train_ramp %g, -train_hold %g must be >= 0", tr.cycles, tr.ramp, tr.hold);
   DEM_CHECK_COLLECTIVE(!o.train.stop_at_end || (o.train.enable && tr.cycles > 0), comm,
                        "Option -train_stop_at_end needs -train_load and -train_cycles > 0 (got %lld cycles)", tr.cycles);
-  DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.enable, comm, "Option -train_load needs the sleeper (-sleeper_enable)");
-  DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.mass > 0, comm,
-                       "Option -train_load needs a dynamic sleeper (-sleeper_mass > 0, got %g)", o.sleeper.mass);
+
+  auto& t = o.track;
+  PetscOptionsBegin(comm, nullptr, "Track section (N sleepers on a bed with shoulders and slopes)", nullptr);
+  PetscCall(PetscOptionsInt("-track_sleepers", "Number of sleepers (0: no track)", nullptr, t.sleepers, &t.sleepers, nullptr));
+  PetscCall(real_option(PetscOptionsObject, "-track_spacing", "Sleeper spacing along x [m]", t.spacing));
+  PetscCall(vec3_option(PetscOptionsObject, "-track_sleeper_size", "Sleeper width (x), length (y), height (z) [m]", t.sleeper_size));
+  PetscCall(real_option(PetscOptionsObject, "-track_sleeper_bottom", "z of the sleepers' underside [m]", t.sleeper_bottom));
+  PetscCall(real_option(PetscOptionsObject, "-track_sleeper_mass", "Mass of each sleeper [kg], 0 = fixed", t.sleeper_mass));
+  PetscCall(string_option(PetscOptionsObject, "-track_sleeper_free", "Free directions of each sleeper (xyzXYZ)", t.sleeper_free));
+  PetscCall(vec3_option(PetscOptionsObject, "-track_sleeper_force", "Constant force on each sleeper [N]", t.sleeper_force));
+  PetscCall(real_option(PetscOptionsObject, "-track_crest_halfwidth", "Half the bed's top width [m]", t.crest_halfwidth));
+  PetscCall(real_option(PetscOptionsObject, "-track_crest_height", "z of the bed's crest [m]", t.crest_height));
+  PetscCall(real_option(PetscOptionsObject, "-track_slope", "Side slopes: horizontal run per unit rise", t.slope));
+  PetscCall(PetscOptionsBool("-track_end_walls", "Planar walls at the track's ends (box_lo.x, box_hi.x)", nullptr, t.end_walls, &t.end_walls, nullptr));
+  PetscCall(bits_option(PetscOptionsObject, "-track_glue_regions", "Where the glue bonds: crib,shoulder,under_sleeper | all",
+                        {"crib", "shoulder", "under_sleeper"}, t.glue_regions));
+  PetscOptionsEnd();
+  if (t.enabled()) {
+    const double len = o.box.hi.x() - o.box.lo.x(), width = o.box.hi.y() - o.box.lo.y();
+    const double toe = t.crest_halfwidth + t.slope * (t.crest_height - o.box.lo.z());
+    DEM_CHECK_COLLECTIVE(t.spacing > 0 && t.sleeper_size.minCoeff() > 0 && t.sleeper_size.x() < t.spacing, comm,
+                         "Options -track_spacing %g / -track_sleeper_size %g,%g,%g: need sizes > 0 and a sleeper narrower than the spacing",
+                         t.spacing, t.sleeper_size.x(), t.sleeper_size.y(), t.sleeper_size.z());
+    DEM_CHECK_COLLECTIVE(std::abs(len - (double)t.sleepers * t.spacing) <= 1e-9 * len, comm,
+                         "Options -track_sleepers %d x -track_spacing %g = %g m must equal the box length along x (-box_lo/-box_hi: %g m)",
+                         (int)t.sleepers, t.spacing, (double)t.sleepers * t.spacing, len);
+    DEM_CHECK_COLLECTIVE(t.slope >= 0 && t.crest_height > o.box.lo.z() && t.crest_halfwidth >= 0.5 * t.sleeper_size.y(), comm,
+                         "Options -track_slope %g >= 0, -track_crest_height %g above the floor %g, -track_crest_halfwidth %g >= half the "
+                         "sleeper length %g are needed",
+                         t.slope, t.crest_height, o.box.lo.z(), t.crest_halfwidth, 0.5 * t.sleeper_size.y());
+    DEM_CHECK_COLLECTIVE(2.0 * toe <= width * (1.0 + 1e-12), comm,
+                         "Track: the bed's toe is %g m wide (crest half-width %g + slope %g x height %g, both sides) but the box is %g m "
+                         "wide along y: widen -box_lo/-box_hi",
+                         2.0 * toe, t.crest_halfwidth, t.slope, t.crest_height - o.box.lo.z(), width);
+    DEM_CHECK_COLLECTIVE(t.sleeper_bottom > o.box.lo.z() && t.sleeper_bottom + t.sleeper_size.z() <= o.box.hi.z(), comm,
+                         "Option -track_sleeper_bottom %g: the sleepers (height %g) must lie between the floor %g and the box top %g",
+                         t.sleeper_bottom, t.sleeper_size.z(), o.box.lo.z(), o.box.hi.z());
+    DEM_CHECK_COLLECTIVE(t.sleeper_mass >= 0, comm, "Option -track_sleeper_mass must be >= 0 (0 = fixed), got %g", t.sleeper_mass);
+    DEM_CHECK_COLLECTIVE(t.sleeper_free.find_first_not_of("xyzXYZ") == std::string::npos, comm,
+                         "Option -track_sleeper_free: '%s' has characters other than xyzXYZ", t.sleeper_free.c_str());
+    DEM_CHECK_COLLECTIVE(!o.sleeper.enable, comm, "Options -track_sleepers %d and -sleeper_enable: a track has its own sleepers; drop -sleeper_enable",
+                         (int)t.sleepers);
+  }
+  DEM_CHECK_COLLECTIVE(t.sleepers >= 0 && t.sleepers <= 100000, comm, "Option -track_sleepers must be in [0, 100000], got %d", (int)t.sleepers);
+  DEM_CHECK_COLLECTIVE(!o.train.enable || o.sleeper.enable || t.enabled(), comm,
+                       "Option -train_load needs the sleeper (-sleeper_enable) or a track (-track_sleepers)");
+  DEM_CHECK_COLLECTIVE(!o.train.enable || (t.enabled() ? t.sleeper_mass : o.sleeper.mass) > 0, comm,
+                       "Option -train_load needs dynamic sleepers (%s > 0, got %g)", t.enabled() ? "-track_sleeper_mass" : "-sleeper_mass",
+                       t.enabled() ? t.sleeper_mass : o.sleeper.mass);
 
   auto& b = o.bond;
   PetscOptionsBegin(comm, nullptr, "Glue bonds (parallel bond models)", nullptr);

@@ -120,12 +120,17 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
       PetscCall(h5_write_rows(comm, g, "pebble_hi", s.contact_pebble_hi.data(), nc, 1));
     }
     PetscCall(h5_write_rows(comm, g, "point", s.contact_point.data(), nc, 3));
-    PetscCall(h5_write_rows(comm, g, "normal", s.contact_normal.data(), nc, 3));
-    PetscCall(h5_write_rows(comm, g, "normal_force", s.contact_fn.data(), nc, 1));
-    PetscCall(h5_write_rows(comm, g, "shear_force", s.contact_fs.data(), nc, 3));
-    PetscCall(h5_write_rows(comm, g, "strain_energy", s.contact_strain.data(), nc, 1));
-    PetscCall(h5_write_rows(comm, g, "slip_energy", s.contact_slip.data(), nc, 1));
-    PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.contact_dashpot.data(), nc, 1));
+    // Field groups (-output_contact_fields): keys and point always, the rest on request.
+    if (s.fields & kFieldsGeometry) PetscCall(h5_write_rows(comm, g, "normal", s.contact_normal.data(), nc, 3));
+    if (s.fields & kFieldsForce) {
+      PetscCall(h5_write_rows(comm, g, "normal_force", s.contact_fn.data(), nc, 1));
+      PetscCall(h5_write_rows(comm, g, "shear_force", s.contact_fs.data(), nc, 3));
+    }
+    if (s.fields & kFieldsEnergy) {
+      PetscCall(h5_write_rows(comm, g, "strain_energy", s.contact_strain.data(), nc, 1));
+      PetscCall(h5_write_rows(comm, g, "slip_energy", s.contact_slip.data(), nc, 1));
+      PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.contact_dashpot.data(), nc, 1));
+    }
     H5Gclose(g);
   }
   if (s.with_bonds) {
@@ -138,21 +143,27 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
       PetscCall(h5_write_rows(comm, g, "pebble_lo", s.bond_pebble_lo.data(), nbd, 1));
       PetscCall(h5_write_rows(comm, g, "pebble_hi", s.bond_pebble_hi.data(), nbd, 1));
     }
-    PetscCall(h5_write_rows(comm, g, "type", s.bond_type.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "sub", s.bond_sub.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "face", s.bond_face.data(), nbd, 1));
     PetscCall(h5_write_rows(comm, g, "point", s.bond_point.data(), nbd, 3));
-    PetscCall(h5_write_rows(comm, g, "normal", s.bond_normal.data(), nbd, 3));
-    PetscCall(h5_write_rows(comm, g, "area", s.bond_area.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "radius", s.bond_radius.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "normal_stiffness", s.bond_kn.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "shear_stiffness", s.bond_ks.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "normal_force", s.bond_fn.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "shear_force", s.bond_fs.data(), nbd, 3));
-    PetscCall(h5_write_rows(comm, g, "twisting_moment", s.bond_mt.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "bending_moment", s.bond_mb.data(), nbd, 3));
-    PetscCall(h5_write_rows(comm, g, "strain_energy", s.bond_strain.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.bond_dashpot.data(), nbd, 1));
+    if (s.fields & kFieldsGeometry) {
+      PetscCall(h5_write_rows(comm, g, "type", s.bond_type.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "sub", s.bond_sub.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "face", s.bond_face.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "normal", s.bond_normal.data(), nbd, 3));
+      PetscCall(h5_write_rows(comm, g, "area", s.bond_area.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "radius", s.bond_radius.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "normal_stiffness", s.bond_kn.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "shear_stiffness", s.bond_ks.data(), nbd, 1));
+    }
+    if (s.fields & kFieldsForce) {
+      PetscCall(h5_write_rows(comm, g, "normal_force", s.bond_fn.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "shear_force", s.bond_fs.data(), nbd, 3));
+      PetscCall(h5_write_rows(comm, g, "twisting_moment", s.bond_mt.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "bending_moment", s.bond_mb.data(), nbd, 3));
+    }
+    if (s.fields & kFieldsEnergy) {
+      PetscCall(h5_write_rows(comm, g, "strain_energy", s.bond_strain.data(), nbd, 1));
+      PetscCall(h5_write_rows(comm, g, "dashpot_energy", s.bond_dashpot.data(), nbd, 1));
+    }
     H5Gclose(g);
   }
   {

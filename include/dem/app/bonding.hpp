@@ -10,6 +10,7 @@
 #include "dem/core/body_store.hpp"
 #include "dem/io/options.hpp"
 #include "dem/neighbor/bond_list.hpp"
+#include "dem/shapes/track_profile.hpp"
 
 #include <array>
 #include <vector>
@@ -39,11 +40,21 @@ inline double bond_radius(const BodyStore& rows, const double* particle_radius, 
   return (source == io::BondRadiusSource::Particle && particle_radius) ? particle_radius[k] : rows.radius[k];
 }
 
+/// Where the glue is (a track's regions, -track_glue_regions): a bond forms only if its point — the
+/// midpoint of its two spheres, or the sphere's centre for a sphere-face bond — lies in one of the
+/// chosen regions. Without a track (profile == nullptr) the glue is everywhere.
+struct GlueRegions {
+  const shapes::TrackProfile* profile = nullptr;
+  unsigned regions = 7u;
+  bool contains(const Vec3& p) const { return !profile || (profile->region_of(p) & regions) != 0; }
+};
+
 /// Bond records for the candidate pairs of contact rows (spheres or pebbles of different bodies
 /// with an owned end, any distance; only those with gap < D bond) and for owned rows near bondable
-/// wall faces. Appends to `out`. `particle_radius`: per row, nullptr for sphere scenes.
+/// wall faces, inside the glue regions. Appends to `out`. `particle_radius`: per row, nullptr for
+/// sphere scenes.
 void create_bond_records(const BodyStore& rows, const double* particle_radius, const nbr::PairList& candidates,
-                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D,
+                         const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
                          std::vector<nbr::BondRecord>& out, BondCensus& census);
 
 }  // namespace dem

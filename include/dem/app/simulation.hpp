@@ -96,9 +96,11 @@ class Simulation {
   const std::vector<Wall>& walls() const { return walls_; }
   /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
   double train_origin() const { return train_origin_; }
-  /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it).
+  /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it). On a
+  /// track: at the last sleeper, which the load reaches last, so the run's end after -train_cycles
+  /// cycles comes when every sleeper had them all.
   double train_cycle() const {
-    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_) : std::numeric_limits<double>::quiet_NaN();
+    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_, train_delay_max_) : std::numeric_limits<double>::quiet_NaN();
   }
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
   bool cycles_started() const { return cycles_started_; }
@@ -205,6 +207,7 @@ class Simulation {
   double train_origin_ = 0.0;           ///< see train_origin()
   bool cycles_started_ = false;         ///< see cycles_started()
   double settlement_reference_ = std::numeric_limits<double>::quiet_NaN();  ///< see settlement_reference()
+  double train_delay_max_ = 0.0;                    ///< largest Wall::train_delay (a track's last sleeper) [s]
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;

@@ -11,6 +11,7 @@
 #include "dem/util/fixed_point.hpp"
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,8 @@ struct Wall {
   bool train_loaded = false;        ///< ... plus, if set, the train load downwards (spec §7)
   phys::TrainLoad train;
   double train_origin = 0.0;        ///< simulation time at which the train load's own time starts (its t = 0) [s]
+  double train_delay = 0.0;         ///< a track's sleeper: the load reaches it this much after the first sleeper [s]
+  double settlement_z0 = std::numeric_limits<double>::quiet_NaN();  ///< z when the cycles started (settlement reference; checkpointed)
   std::array<bool, 6> bondable{};   ///< per face; box walls: never (spec A12)
   // State of the last force evaluation:
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();  ///< contact force and torque on the wall
@@ -56,7 +59,8 @@ struct Wall {
   double moved_since_reference() const;
 };
 
-/// Walls of a run: the six box planes (if enabled) and the sleeper (if enabled).
+/// Walls of a run: the six box planes (if enabled) and the sleeper (if enabled), or a track's
+/// walls (app/track.hpp) instead of both.
 std::vector<Wall> make_walls(const io::RunOptions& opt);
 
 }  // namespace dem

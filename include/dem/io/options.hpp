@@ -93,6 +93,18 @@ struct OutputOptions {
   PetscBool snapshots = PETSC_TRUE; ///< -output_snapshots
   std::string final_dump;        ///< -output_final_dump: text dump "id radius x y z vx vy vz"
   PetscInt progress_every = 0;   ///< -output_progress_every [steps], 0 = off
+  /// Volume limits of the per-contact fields at track scale (docs/output.md, "Volume"):
+  PetscInt contacts_every = 0;   ///< -output_contacts_every [steps]: contacts only in snapshots at multiples of this step (0 = in every snapshot)
+  bool contacts_region_set = false;
+  Vec3 contacts_region_lo = Vec3::Zero(), contacts_region_hi = Vec3::Zero();  ///< -output_contacts_region: contacts whose point lies in the box
+  unsigned contact_fields = ~0u;  ///< -output_contact_fields: groups of ContactFieldGroup (default all)
+};
+
+/// Field groups of the per-contact output (-output_contact_fields); keys and point are always written.
+enum ContactFieldGroup : unsigned {
+  kFieldsGeometry = 1u << 0,  ///< normal (contacts); normal, area, radius, kn, ks, type, sub, face (bonds)
+  kFieldsForce = 1u << 1,     ///< normal and shear force (+ moments of bonds)
+  kFieldsEnergy = 1u << 2,    ///< strain, slip, dashpot energy
 };
 
 struct CheckpointOptions {
@@ -169,6 +181,26 @@ struct GlueOptions {
   double max_relative_size = 0.25;  ///< -glue_max_relative_size: largest accepted D / R_min
 };
 
+/// A straight track section (shapes/track_profile.hpp, docs/track.md): N sleepers across the track (their
+/// length along y) at a spacing along x, on a bed whose cross-section is a trapezoid (floor at
+/// box_lo.z, crest at crest_height, slopes of `slope` horizontal per vertical). The track's walls
+/// replace the box walls; the box stays the domain.
+struct TrackOptions {
+  PetscInt sleepers = 0;                   ///< -track_sleepers N (0: no track)
+  double spacing = 0.6;                    ///< -track_spacing [m]
+  Vec3 sleeper_size = Vec3(0.26, 2.6, 0.2);  ///< -track_sleeper_size: width (x), length (y), height (z) [m]
+  double sleeper_bottom = 0.3;             ///< -track_sleeper_bottom: z of the sleepers' underside [m]
+  double sleeper_mass = 280.0;             ///< -track_sleeper_mass [kg]; 0 = fixed
+  std::string sleeper_free = "z";          ///< -track_sleeper_free: free directions (xyzXYZ)
+  Vec3 sleeper_force = Vec3::Zero();       ///< -track_sleeper_force: constant force on each sleeper [N]
+  double crest_halfwidth = 1.7;            ///< -track_crest_halfwidth: half the bed's top width [m]
+  double crest_height = 0.5;               ///< -track_crest_height: z of the crest [m]
+  double slope = 1.5;                      ///< -track_slope: horizontal run per unit rise of the side slopes
+  PetscBool end_walls = PETSC_TRUE;        ///< -track_end_walls: planes at box_lo.x and box_hi.x
+  unsigned glue_regions = 7u;              ///< -track_glue_regions crib,shoulder,under_sleeper | all (bits of shapes::TrackRegionBit)
+  bool enabled() const { return sleepers > 0; }
+};
+
 struct RunOptions {
   InputOptions input;
   BoxOptions box;
@@ -183,6 +215,7 @@ struct RunOptions {
   BondOptions bond;
   GlueOptions glue;
   TrainOptions train;
+  TrackOptions track;
   /// Bonds will be created in this run (a model is chosen and there is glue).
   bool bonds_requested() const {
     return bond.model != dem::phys::BondModel::None && (glue.amount > 0.0 || glue.critical_size > 0.0);

@@ -9,6 +9,7 @@
  * - snapshots.xmf: XDMF index of the snapshots for ParaView (rewritten atomically).
  */
 #include "dem/core/types.hpp"
+#include "dem/io/options.hpp"
 
 #include <petscsys.h>
 #include "dem/util/error.hpp"
@@ -52,6 +53,7 @@ struct SnapshotData {
   std::vector<double> orientation;          // 4 per body (w x y z), clumps only
   std::vector<std::int64_t> shape;          // template id, -1 = sphere; clumps only
   bool with_contacts = true;
+  unsigned fields = ~0u;     // field groups written (ContactFieldGroup, options.hpp); keys and point always
   std::vector<std::int64_t> contact_lo, contact_hi;  // body ids; hi < 0: wall -(hi+1)
   std::vector<std::int32_t> contact_pebble_lo, contact_pebble_hi;  // pebble index in each body (clumps only)
   std::vector<double> contact_point, contact_normal, contact_fs;  // 3 per contact

@@ -9,7 +9,11 @@
  * f(T), so they join continuously).
  * Before the cycles the load-case protocol ramps the force linearly from 0 to f(0) over `ramp`
  * seconds and holds f(0) for `hold` seconds (equilibrate, bond); after `cycles` cycles (0: no
- * limit) the force stays at f(0). Pure: no state, no MPI.
+ * limit) the force stays at f(0).
+ * On a track the same load travels along the sleepers: sleeper k, a distance x_k behind the first,
+ * sees it `delay` = x_k / v later. Ramp and hold are common to all sleepers (the track's weight
+ * comes on everywhere at once); the cycles, and the f(0) held until they arrive, are shifted by
+ * the delay. Pure: no state, no MPI.
  */
 #include <cmath>
 
@@ -40,13 +44,14 @@ struct TrainLoad {
   /// Time at which the last cycle ends (cycles > 0).
   double cycles_end() const { return cycles_start() + (double)cycles * period(); }
   /// Cycle number at time t (0-based; negative before the first cycle).
-  double cycle_of(double t) const { return std::floor((t - cycles_start()) / period()); }
-  /// The force magnitude at simulation time t [N] (it acts downwards on the sleeper).
-  double force(double t) const {
+  double cycle_of(double t, double delay = 0.0) const { return std::floor((t - cycles_start() - delay) / period()); }
+  /// The force magnitude at simulation time t [N] on a sleeper `delay` seconds behind the first
+  /// (it acts downwards).
+  double force(double t, double delay = 0.0) const {
     if (t < 0.0) return 0.0;  // before the load's time origin
     const double f0 = cycle_force(0.0);
     if (t < ramp) return f0 * (t / ramp);
-    const double s = t - cycles_start();
+    const double s = t - cycles_start() - delay;
     if (s < 0.0) return f0;
     const double T = period();
     const double k = std::floor(s / T);

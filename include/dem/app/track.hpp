@@ -1,0 +1,26 @@
+#pragma once
+/*
+ * A track section in the engine (docs/track.md): its profile from the options, and its walls —
+ * the floor and the two slope planes (never bondable, like box walls, spec A12), the end planes
+ * unless disabled, and N sleepers (finite boxes named sleeper_<k>, bondable faces), each loaded by
+ * the one travelling train load with its own delay x_k / v.
+ */
+#include "dem/app/walls.hpp"
+#include "dem/io/options.hpp"
+#include "dem/shapes/track_profile.hpp"
+
+#include <vector>
+
+namespace dem {
+
+/// The track's geometry from -track_* and the box (floor at box_lo.z, centre line mid-box in y).
+shapes::TrackProfile track_profile(const io::RunOptions& opt);
+
+/// The walls of a track run, in this order: floor, slope at low y, slope at high y, [end at lo.x,
+/// end at hi.x], sleeper_0 .. sleeper_{N-1}.
+std::vector<Wall> make_track_walls(const io::RunOptions& opt);
+
+/// True if `name` is one of a track's sleepers.
+bool is_track_sleeper(const Wall& w);
+
+}  // namespace dem

@@ -1,0 +1,70 @@
+#include "dem/app/track.hpp"
+
+namespace dem {
+
+shapes::TrackProfile track_profile(const io::RunOptions& o) {
+  const io::TrackOptions& t = o.track;
+  shapes::TrackProfile p;
+  p.sleepers = (int)t.sleepers;
+  p.spacing = t.spacing;
+  p.x0 = o.box.lo.x();
+  p.centre_y = 0.5 * (o.box.lo.y() + o.box.hi.y());
+  p.sleeper_size = t.sleeper_size;
+  p.sleeper_bottom = t.sleeper_bottom;
+  p.floor = o.box.lo.z();
+  p.crest_height = t.crest_height;
+  p.crest_halfwidth = t.crest_halfwidth;
+  p.slope = t.slope;
+  return p;
+}
+
+bool is_track_sleeper(const Wall& w) { return w.shape == phys::WallShape::Box && w.name.rfind("sleeper_", 0) == 0; }
+
+std::vector<Wall> make_track_walls(const io::RunOptions& o) {
+  const io::TrackOptions& t = o.track;
+  const shapes::TrackProfile p = track_profile(o);
+  std::vector<Wall> walls;
+  static const char* face_names[3] = {"track_floor", "track_slope_lo", "track_slope_hi"};
+  const auto faces = p.faces();
+  for (int k = 0; k < 3; ++k) {
+    Wall w;
+    w.name = face_names[k];
+    w.x = faces[k].point;
+    w.normal = faces[k].normal;
+    w.x_ref = w.x;
+    walls.push_back(w);
+  }
+  if (t.end_walls) {
+    for (int side = 0; side < 2; ++side) {
+      Wall w;
+      w.name = side == 0 ? "track_end_lo" : "track_end_hi";
+      w.normal = Vec3(side == 0 ? 1.0 : -1.0, 0.0, 0.0);
+      w.x = side == 0 ? o.box.lo : o.box.hi;
+      w.x_ref = w.x;
+      walls.push_back(w);
+    }
+  }
+  const Vec3 L = t.sleeper_size;
+  const char* dofs = "xyzXYZ";
+  for (int k = 0; k < p.sleepers; ++k) {
+    Wall w;
+    w.name = "sleeper_" + std::to_string(k);
+    w.shape = phys::WallShape::Box;
+    w.x = p.sleeper_centre(k);
+    w.half = 0.5 * L;
+    w.mass = t.sleeper_mass;
+    w.inertia = t.sleeper_mass / 12.0 * Vec3(L.y() * L.y() + L.z() * L.z(), L.x() * L.x() + L.z() * L.z(), L.x() * L.x() + L.y() * L.y());
+    for (int d = 0; d < 6; ++d) w.free[d] = w.dynamic() && t.sleeper_free.find(dofs[d]) != std::string::npos;
+    w.load_const = t.sleeper_force;
+    w.train_loaded = o.train.enable == PETSC_TRUE;
+    w.train = o.train.load;
+    // The load travels in +x at the train's speed: sleeper k sees it (x_k - x_0) / v later.
+    w.train_delay = (w.x.x() - p.sleeper_centre(0).x()) / o.train.load.speed;
+    w.bondable.fill(true);
+    w.x_ref = w.x;
+    walls.push_back(w);
+  }
+  return walls;
+}
+
+}  // namespace dem
