@@ -34,10 +34,11 @@ void count(BondCensus& c, const phys::BondGeometry& g, bool counted) {
 
 void create_bond_records(const BodyStore& bodies, const double* particle_radius, const nbr::PairList& candidates,
                          const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
-                         std::vector<nbr::BondRecord>& out, BondCensus& census) {
+                         std::vector<nbr::BondRecord>& out, BondCensus& census, const Periodicity* periodic) {
   for (std::size_t k = 0; k < candidates.size(); ++k) {
     const int a = candidates.a[k], b = candidates.b[k];
-    const Vec3 d = bodies.x[b] - bodies.x[a];
+    const Vec3 xb = candidates.end_b(k, bodies.x[b], periodic);  // across a periodic face: the image
+    const Vec3 d = xb - bodies.x[a];
     const double dist = d.norm();
     const double ra = bond_radius(bodies, particle_radius, a, opt.radius_source);
     const double rb = bond_radius(bodies, particle_radius, b, opt.radius_source);
@@ -45,7 +46,7 @@ void create_bond_records(const BodyStore& bodies, const double* particle_radius,
     const double gap = dist - bodies.radius[a] - bodies.radius[b];
     if (!(gap < D) || dist == 0.0) continue;
     // Both ranks of a boundary pair decide alike: x_a + x_b is exact-commutative in IEEE arithmetic.
-    if (!glue.contains(0.5 * (bodies.x[a] + bodies.x[b]))) continue;
+    if (!glue.contains(0.5 * (bodies.x[a] + xb))) continue;
     const Vec3 n = d / dist;
     const phys::BondGeometry g = geometry_for(opt, ra, rb, gap, D, false);
     phys::BondState s = phys::make_bond(g, n, gap, Vec3::Zero());

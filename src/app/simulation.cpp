@@ -122,6 +122,18 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::check_periodic_grid() {
+  PetscFunctionBeginUser;
+  // Three blocks at least per periodic axis: a block then meets each neighbour through one face
+  // only, so a body has at most one image per rank and a pair one image code.
+  for (int d = 0; d < 3; ++d)
+    DEM_CHECK_COLLECTIVE(!grid_.periodic.axis[d] || grid_.n[d] >= 3, comm_,
+                         "Option -domain_periodic: the box is %g m long on periodic axis %c, less than 3 halo widths (3 x %g m); "
+                         "lengthen it or drop the axis",
+                         grid_.hi[d] - grid_.lo[d], "xyz"[d], halo_width_);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
   set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
@@ -166,8 +178,12 @@ PetscErrorCode Simulation::setup_fresh() {
     glue_from(area_all, top_all, estimate);
     halo_width_ = 2.0 * r_max_ + std::max(opt_.neighbor.skin, 1.1 * estimate.layer.critical);
   }
-  const Vec3 margin = Vec3::Constant(opt_.domain.margin);
-  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks);
+  // No margin along a periodic axis: the box is the period there.
+  Vec3 margin = Vec3::Constant(opt_.domain.margin);
+  for (int d = 0; d < 3; ++d)
+    if (opt_.domain.periodic[d]) margin[d] = 0.0;
+  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks, opt_.domain.periodic);
+  PetscCall(check_periodic_grid());
   {
     long long bad = -1;
     for (const io::BodySeed& b : seeds)
@@ -235,7 +251,7 @@ PetscErrorCode Simulation::setup_fresh() {
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> records;
     std::vector<nbr::BondRecord> no_bonds;
-    nbr::collect_contact_keys(rows(), pairs_, records);
+    nbr::collect_contact_keys(rows(), pairs_, records, &grid_.periodic);
     const long long before = repartitions_;
     PetscCall(maybe_repartition(records, no_bonds, false, true));
     if (repartitions_ > before) {
@@ -383,7 +399,14 @@ PetscErrorCode Simulation::setup_restart() {
   for (int d = 0; d < 3; ++d) {
     grid_.n[d] = (int)sc.grid_n[d];
     grid_.edge[d] = (grid_.hi[d] - grid_.lo[d]) / grid_.n[d];
+    grid_.periodic.axis[d] = opt_.domain.periodic[d];
+    grid_.periodic.length[d] = opt_.domain.periodic[d] ? grid_.hi[d] - grid_.lo[d] : 0.0;
+    DEM_CHECK_COLLECTIVE(!opt_.domain.periodic[d] || (grid_.lo[d] == opt_.box.lo[d] && grid_.hi[d] == opt_.box.hi[d]), comm_,
+                         "Option -domain_periodic: axis %d is periodic but the checkpoint '%s' has the domain [%g, %g] there, not "
+                         "the box [%g, %g]: restart with the options of the run that wrote it",
+                         d, opt_.checkpoint.restart.c_str(), grid_.lo[d], grid_.hi[d], opt_.box.lo[d], opt_.box.hi[d]);
   }
+  PetscCall(check_periodic_grid());
   // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
   PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
   {
@@ -455,6 +478,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
     }
     nbr::collect_records(rows(), pairs_, wall_pairs_, records);
     nbr::collect_bond_records(rows(), bonds_, bond_records);
+    wrap_periodic();
   } else {
     records = std::move(restart_records_);
     restart_records_.clear();
@@ -492,11 +516,29 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
     BodyStore& pr = pebbles_.rows;
     for (std::size_t k = 0; k < pr.size(); ++k) pr.order_key[k] = nbr::morton_key(pr.x_ref[k], grid_.lo, key_cell);
   }
-  nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride());
+  nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride(), &grid_.periodic);
   nbr::build_wall_pairs(rows(), walls_, opt_.neighbor.skin, records, wall_pairs_);
   if (!bond_records.empty() || !bonds_.empty()) list_bonds(bond_records);
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void Simulation::wrap_periodic() {
+  // Owned bodies that crossed a periodic face come back into the period, position and reference
+  // together, at a rebuild only: rebuild times depend on the state alone, so the same bits wrap
+  // on any rank count and across restarts. Between rebuilds a body overshoots by < skin / 2.
+  const Periodicity& p = grid_.periodic;
+  if (!p.any()) return;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+    for (int d = 0; d < 3; ++d) {
+      if (!p.axis[d]) continue;
+      double shift = 0.0;
+      if (bodies_.x[i][d] >= grid_.hi[d]) shift = -p.length[d];
+      else if (bodies_.x[i][d] < grid_.lo[d]) shift = p.length[d];
+      if (shift == 0.0) continue;
+      bodies_.x[i][d] += shift;
+      bodies_.x_ref[i][d] = bodies_.x[i][d];
+    }
 }
 
 void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
@@ -504,7 +546,7 @@ void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
   std::vector<double> wall_mass(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
   GlobalId orphan = -1, partner = -1;
-  if (!nbr::build_bond_lists(rows(), wall_mass, records, bonds_, orphan, partner))
+  if (!nbr::build_bond_lists(rows(), wall_mass, records, bonds_, orphan, partner, &grid_.periodic))
     DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
               "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
               (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
@@ -669,15 +711,18 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
   // Stiffness per contact row; pebbles' sums go to their bodies below (a clump is rigid: only its
   // mass and inertia count, spec T12).
   std::vector<phys::BodyStiffness> s(S.size());
+  const Periodicity* per = &grid_.periodic;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
     const double reach = S.radius[a] + S.radius[b];
-    const double dist = (S.x[b] - S.x[a]).norm();
+    const Vec3 xb = pairs_.end_b(k, S.x[b], per);
+    const double dist = (xb - S.x[a]).norm();
     if (dist >= reach) continue;
     const double delta = reach - dist;
-    const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (S.x[b] - S.x[a]);
+    const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (xb - S.x[a]);
     for (int e : {a, b}) {
-      const double arm = clumps_ ? (xc - cen[e]).norm() : S.radius[e] - 0.5 * delta;
+      const Vec3 ce = e == b ? pairs_.end_b(k, cen[e], per) : cen[e];
+      const double arm = clumps_ ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
       s[e].k_tran += law.kn;
       s[e].k_rot += law.ks * arm * arm;
     }
@@ -710,13 +755,14 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const phys::BondState& b = bonds_.pairs.state[k];
     if (b.broken()) continue;
     const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
-    const double dist = (S.x[c] - S.x[a]).norm();
+    const Vec3 xcb = bonds_.pairs.end_b(k, S.x[c], per);
+    const double dist = (xcb - S.x[a]).norm();
     const double gap = dist - S.radius[a] - S.radius[c];
     if (clumps_) {
       // A pebble's lever arm reaches from its stone's centroid to the bond point.
-      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * gap) / dist * (S.x[c] - S.x[a]);
+      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * gap) / dist * (xcb - S.x[a]);
       add_bond(a, b, (xc - cen[a]).squaredNorm(), gap < 0.0);
-      add_bond(c, b, (xc - cen[c]).squaredNorm(), gap < 0.0);
+      add_bond(c, b, (xc - bonds_.pairs.end_b(k, cen[c], per)).squaredNorm(), gap < 0.0);
     } else {
       add_bond(a, b, std::pow(S.radius[a] + 0.5 * gap, 2), gap < 0.0);
       add_bond(c, b, std::pow(S.radius[c] + 0.5 * gap, 2), gap < 0.0);
@@ -1002,10 +1048,10 @@ PetscErrorCode Simulation::create_bonds() {
   BondCensus mine;
   if (D > 0.0) {
     nbr::PairList candidates;
-    nbr::build_pairs(S, 2.0 * r_max_ + D, D, {}, candidates, nullptr, pebble_stride());
+    nbr::build_pairs(S, 2.0 * r_max_ + D, D, {}, candidates, nullptr, pebble_stride(), &grid_.periodic);
     const shapes::TrackProfile track = track_profile(opt_);
     const GlueRegions glue{opt_.track.enabled() ? &track : nullptr, opt_.track.glue_regions};
-    create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, glue, recs, mine);
+    create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, glue, recs, mine, &grid_.periodic);
   }
   list_bonds(recs);
   bonds_created_ = true;
@@ -1142,7 +1188,9 @@ double Simulation::kick_drift(double kick_dt) {
   const std::int64_t* __restrict shape = bodies_.shape.data();
   Vec3* __restrict am = bodies_.angmom.data();
   const Vec3* __restrict inertia = bodies_.inertia.data();
-  const Vec3 lo = grid_.lo, hi = grid_.hi;
+  // Along a periodic axis a body may overshoot the period until the next rebuild wraps it (by less
+  // than skin / 2); a whole period is the bound, which still stops NaN and runaway bodies.
+  const Vec3 lo = grid_.lo - grid_.periodic.length, hi = grid_.hi + grid_.periodic.length;
   long long bad = -1;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
@@ -1231,6 +1279,7 @@ void Simulation::pair_forces(double* inc) {
   const std::int32_t* pb = pairs_.b.data();
   phys::ContactHistory* hist = pairs_.hist.data();
   const double* meff = pairs_.meff.data();
+  const std::int8_t* img = pairs_.image.data();
   const Vec3* x = S.x.data();
   const Vec3* v = S.v.data();
   const Vec3* w = S.w.data();
@@ -1241,14 +1290,21 @@ void Simulation::pair_forces(double* inc) {
   double slip = 0.0, dash = 0.0, rel = 0.0;
   for (std::size_t k = 0; k < np; ++k) {
     const int a = pa[k], b = pb[k];
-    const Vec3 d = x[b] - x[a];
+    // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
+    Vec3 xb = x[b], cb = c[b];
+    if (img[k]) {
+      const Vec3 sh = grid_.periodic.shift(img[k]);
+      xb += sh;
+      cb += sh;
+    }
+    const Vec3 d = xb - x[a];
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();
     phys::ContactHistory& h = hist[k];
     if (dist2 >= reach * reach) {
       if (h.active) {
         const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
-        const phys::ContactEnd eb{x[b], c[b], v[b], w[b], r[b], m[b]};
+        const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
         double tail = 0.0;
         const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
         if (kTrack && (std::size_t)a < no) {
@@ -1260,7 +1316,7 @@ void Simulation::pair_forces(double* inc) {
     }
     const double dist = std::sqrt(dist2);
     const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
-    const phys::ContactEnd eb{x[b], c[b], v[b], w[b], r[b], m[b]};
+    const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
     const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
@@ -1388,6 +1444,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const std::int32_t* __restrict ia = bp.a.data();
   const std::int32_t* __restrict ib = bp.b.data();
   const double* __restrict meff = bp.meff.data();
+  const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
   // What one sphere-sphere bond contributes this step, computed without touching any sum.
   struct PairBondStep {
@@ -1404,13 +1461,20 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const int a = ia[k], b = ib[k];
     out.a = a;
     out.b = b;
-    const Vec3 d = x[b] - x[a];
+    // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
+    Vec3 xb = x[b], cb = c[b];
+    if (img[k]) {
+      const Vec3 sh = grid_.periodic.shift(img[k]);
+      xb += sh;
+      cb += sh;
+    }
+    const Vec3 d = xb - x[a];
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();
     const double dist = std::sqrt(dist2);
     const Vec3 n = d * (1.0 / dist);
     const Vec3 xc = x[a] + (r[a] + 0.5 * (dist - reach)) * n;
-    const Vec3 arm_a = xc - c[a], arm_b = xc - c[b];
+    const Vec3 arm_a = xc - c[a], arm_b = xc - cb;
     const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
     const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
                                   (0.5 * dt * (w[a] + w[b]).dot(n)) * n);
@@ -1688,7 +1752,7 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
     if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
-    const double overlap = S.radius[a] + S.radius[b] - (S.x[b] - S.x[a]).norm();
+    const double overlap = S.radius[a] + S.radius[b] - (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
     loc[1] += fx(phys::strain_energy(law, pairs_.hist[k], overlap));
   }
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
@@ -1933,7 +1997,7 @@ PetscErrorCode Simulation::write_snapshot() {
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
       const int a = pairs_.a[k], b = pairs_.b[k];
       if ((std::size_t)a >= nr || !pairs_.hist[k].active) continue;
-      const Vec3 d = S.x[b] - S.x[a];
+      const Vec3 d = pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
       const double dist = d.norm();
       const double overlap = S.radius[a] + S.radius[b] - dist;
       const Vec3 nrm = d / dist;
@@ -1982,7 +2046,7 @@ PetscErrorCode Simulation::write_snapshot() {
       const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
       const phys::BondState& st = bonds_.pairs.state[k];
       if ((std::size_t)a >= nr || st.broken()) continue;
-      const Vec3 d = S.x[b] - S.x[a];
+      const Vec3 d = bonds_.pairs.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
       const double dist = d.norm();
       const Vec3 nrm = d / dist;
       const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * (dist - S.radius[a] - S.radius[b])) * nrm;

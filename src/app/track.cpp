@@ -34,7 +34,7 @@ std::vector<Wall> make_track_walls(const io::RunOptions& o) {
     w.x_ref = w.x;
     walls.push_back(w);
   }
-  if (t.end_walls) {
+  if (t.end_walls && !o.domain.periodic[0]) {  // periodic ends (-domain_periodic x) need none
     for (int side = 0; side < 2; ++side) {
       Wall w;
       w.name = side == 0 ? "track_end_lo" : "track_end_hi";

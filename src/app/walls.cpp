@@ -29,6 +29,7 @@ std::vector<Wall> make_walls(const io::RunOptions& o) {
     static const char* names[6] = {"box_x_lo", "box_x_hi", "box_y_lo", "box_y_hi", "box_z_lo", "box_z_hi"};
     for (int d = 0; d < 3; ++d)
       for (int side = 0; side < 2; ++side) {
+        if (o.domain.periodic[d]) continue;  // a periodic axis has no walls across it
         Wall w;
         w.name = names[2 * d + side];
         w.shape = phys::WallShape::Plane;

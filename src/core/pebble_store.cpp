@@ -34,6 +34,7 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
       rows.force[k] = rows.torque[k] = rows.force_damp[k] = Vec3::Zero();
       rows.shape[k] = b.shape[i];
       rows.scale[k] = c;
+      rows.image[k] = b.image[i];  // a pebble of an image is an image
     }
   }
   update(b, 0, nb);

@@ -133,6 +133,16 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   PetscCall(PetscOptionsInt("-domain_check_every", "Neighbour rebuilds between imbalance checks", nullptr, o.domain.check_every, &o.domain.check_every, nullptr));
   PetscCall(PetscOptionsInt("-domain_max_blocks", "Upper bound on the number of blocks", nullptr, o.domain.max_blocks, &o.domain.max_blocks, nullptr));
   PetscCall(real_option(PetscOptionsObject, "-domain_margin", "Extra space around the box [m]", o.domain.margin));
+  {
+    std::string axes;
+    PetscCall(string_option(PetscOptionsObject, "-domain_periodic", "Periodic axes (any of x, y, z): the box is the period there", axes));
+    for (char ch : axes) {
+      const std::size_t d = std::string("xyz").find(ch);
+      PetscCheck(d != std::string::npos, comm, PETSC_ERR_USER_INPUT, "Option -domain_periodic %s: '%c' is not an axis (give any of x, y, z)",
+                 axes.c_str(), ch);
+      o.domain.periodic[d] = true;
+    }
+  }
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.domain.max_imbalance >= 1.0, comm, "Option -domain_max_imbalance must be >= 1, got %g", o.domain.max_imbalance);
   DEM_CHECK_COLLECTIVE(o.domain.max_blocks >= 1, comm, "Option -domain_max_blocks must be >= 1, got %d", (int)o.domain.max_blocks);

@@ -3,6 +3,7 @@
 #include "dem/neighbor/order_key.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <unordered_map>
 
@@ -44,42 +45,71 @@ bool entry_less(const Entry& p, const Entry& q) {
 }  // namespace
 
 bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_mass, const std::vector<BondRecord>& recs,
-                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner) {
+                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner, const Periodicity* periodic) {
   out.pairs.clear();
   out.walls.clear();
   if (recs.empty()) return true;
-  std::unordered_map<GlobalId, std::int32_t> local;
+  // Rows by id: an owned body first, then its copies (ghosts and images).
+  std::unordered_multimap<GlobalId, std::int32_t> local;
   local.reserve(bodies.size() * 2);
   for (std::size_t i = 0; i < bodies.size(); ++i) local.emplace(bodies.gid[i], (std::int32_t)i);
-  const auto find = [&](GlobalId g) {
-    auto it = local.find(g);
-    return it == local.end() ? -1 : it->second;
+  const auto at = [&](std::size_t i) -> Vec3 {
+    return bodies.image[i] && periodic ? Vec3(bodies.x[i] + periodic->shift(bodies.image[i])) : bodies.x[i];
+  };
+  const auto owned_row = [&](GlobalId g) {
+    auto range = local.equal_range(g);
+    for (auto it = range.first; it != range.second; ++it)
+      if ((std::size_t)it->second < bodies.n_owned) return it->second;
+    return (std::int32_t)-1;
+  };
+  // The copy of body g nearest to row `from` (other than `from` itself), or -1.
+  const auto nearest = [&](GlobalId g, std::int32_t from) {
+    std::int32_t best = -1;
+    double d2 = INFINITY;
+    const Vec3 xf = at((std::size_t)from);
+    auto range = local.equal_range(g);
+    for (auto it = range.first; it != range.second; ++it) {
+      if (it->second == from) continue;
+      const double e = (at((std::size_t)it->second) - xf).squaredNorm();
+      if (e < d2 || (e == d2 && it->second < best)) { d2 = e; best = it->second; }
+    }
+    return best;
   };
   std::vector<Entry> pairs, walls;
-  for (std::size_t r = 0; r < recs.size(); ++r) {
-    const BondRecord& rec = recs[r];
-    if (rec.s.broken()) continue;
-    const std::int32_t ia = find(rec.key.lo);
-    const bool a_owned = ia >= 0 && (std::size_t)ia < bodies.n_owned;
-    if (rec.key.kind == ContactKind::BondSphereWall) {
-      if (!a_owned) continue;
-      const int wall = (int)(-rec.key.hi - 1);
-      walls.push_back({bodies.order_key[ia], (std::uint64_t)wall, rec.key.lo, rec.key.hi, ia, wall, rec.key.part_hi, rec.key.sub, r});
-      continue;
-    }
-    const std::int32_t ib = find(rec.key.hi);
-    const bool b_owned = ib >= 0 && (std::size_t)ib < bodies.n_owned;
-    if (!a_owned && !b_owned) continue;  // not ours (a copy that came along with a migrating body)
-    if (ia < 0 || ib < 0) {
-      orphan_body = a_owned ? rec.key.lo : rec.key.hi;
-      orphan_partner = a_owned ? rec.key.hi : rec.key.lo;
-      return false;
-    }
+  const auto add_pair = [&](const BondRecord& rec, std::int32_t ia, std::int32_t ib, std::size_t r) {
     const std::uint64_t ka = bodies.order_key[ia], kb = bodies.order_key[ib];
     if (key_less(ka, rec.key.lo, kb, rec.key.hi))
       pairs.push_back({ka, kb, rec.key.lo, rec.key.hi, ia, ib, 0, rec.key.sub, r});
     else
       pairs.push_back({kb, ka, rec.key.hi, rec.key.lo, ia, ib, 0, rec.key.sub, r});
+  };
+  for (std::size_t r = 0; r < recs.size(); ++r) {
+    const BondRecord& rec = recs[r];
+    if (rec.s.broken()) continue;
+    const std::int32_t oa = owned_row(rec.key.lo);
+    if (rec.key.kind == ContactKind::BondSphereWall) {
+      if (oa < 0) continue;
+      const int wall = (int)(-rec.key.hi - 1);
+      walls.push_back({bodies.order_key[oa], (std::uint64_t)wall, rec.key.lo, rec.key.hi, oa, wall, rec.key.part_hi, rec.key.sub, r});
+      continue;
+    }
+    const std::int32_t ob = owned_row(rec.key.hi);
+    if (oa < 0 && ob < 0) continue;  // not ours (a copy that came along with a migrating body)
+    // From each owned end, the nearest copy of its partner: the two owned rows themselves when
+    // they are the nearest copies of each other (one entry), otherwise an entry per owned end.
+    const std::int32_t pb = oa >= 0 ? nearest(rec.key.hi, oa) : -1;
+    const std::int32_t pa = ob >= 0 ? nearest(rec.key.lo, ob) : -1;
+    if ((oa >= 0 && pb < 0) || (ob >= 0 && pa < 0)) {
+      orphan_body = oa >= 0 && pb < 0 ? rec.key.lo : rec.key.hi;
+      orphan_partner = oa >= 0 && pb < 0 ? rec.key.hi : rec.key.lo;
+      return false;
+    }
+    if (oa >= 0 && ob >= 0 && pb == ob) {
+      add_pair(rec, oa, ob, r);
+      continue;
+    }
+    if (oa >= 0) add_pair(rec, oa, pb, r);
+    if (ob >= 0) add_pair(rec, pa, ob, r);
   }
   // Canonical order (as pairs): every body meets its bonds in ascending partner key.
   std::sort(pairs.begin(), pairs.end(), entry_less);
@@ -87,7 +117,7 @@ bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_m
   const double inf = std::numeric_limits<double>::infinity();
   auto fill = [&](const std::vector<Entry>& es, BondList& l, bool wall) {
     const std::size_t n = es.size();
-    l.a.resize(n); l.b.resize(n); l.face.resize(n); l.sub.resize(n); l.meff.resize(n); l.state.resize(n);
+    l.a.resize(n); l.b.resize(n); l.face.resize(n); l.sub.resize(n); l.meff.resize(n); l.state.resize(n); l.image.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Entry& e = es[k];
       l.a[k] = e.a;
@@ -97,6 +127,7 @@ bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_m
       const double mb = wall ? (wall_mass[e.b] > 0.0 ? wall_mass[e.b] : inf) : bodies.mass[e.b];
       l.meff[k] = phys::effective_mass(bodies.mass[e.a], mb);
       l.state[k] = recs[e.rec].s;
+      l.image[k] = wall ? 0 : (std::int8_t)(bodies.image[e.b] - bodies.image[e.a]);
     }
   };
   fill(pairs, out.pairs, false);

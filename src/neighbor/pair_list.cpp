@@ -20,12 +20,12 @@ void collect_records(const BodyStore& bodies, const PairList& pairs, const WallP
   }
 }
 
-void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out) {
+void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out, const Periodicity* periodic) {
   out.clear();
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const int a = pairs.a[k], b = pairs.b[k];
     const double reach = bodies.radius[a] + bodies.radius[b];
-    if ((bodies.x_ref[b] - bodies.x_ref[a]).squaredNorm() < reach * reach)
+    if ((pairs.end_b(k, bodies.x_ref[b], periodic) - bodies.x_ref[a]).squaredNorm() < reach * reach)
       out.push_back({sphere_key(bodies.gid[a], bodies.gid[b]), phys::ContactHistory{}});
   }
 }
@@ -104,12 +104,17 @@ constexpr int kMaxOctaves = 64;
 }  // namespace
 
 void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out, PairSearchStats* stats, GlobalId pebble_stride) {
+                 PairList& out, PairSearchStats* stats, GlobalId pebble_stride, const Periodicity* periodic) {
   const std::size_t n = bodies.size();
   out.a.clear();
   out.b.clear();
   out.hist.clear();
   out.meff.clear();
+  out.image.clear();
+  // Where the search sees a row: an image ghost at its shifted reference position.
+  const auto ref = [&](std::size_t i) -> Vec3 {
+    return bodies.image[i] && periodic ? Vec3(bodies.x_ref[i] + periodic->shift(bodies.image[i])) : bodies.x_ref[i];
+  };
   if (stats) *stats = PairSearchStats{};
   if (bodies.n_owned == 0 || n < 2) return;
   const std::size_t n_owned = bodies.n_owned;
@@ -135,7 +140,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   for (std::size_t i = 0; i < n; ++i) {
     Level& L = lv[level_of_octave[level_of[i]]];
     level_of[i] = (std::uint8_t)level_of_octave[level_of[i]];
-    const Vec3& p = bodies.x_ref[i];
+    const Vec3 p = ref(i);
     if (L.n == 0) L.lo = L.hi = p;
     L.lo = L.lo.cwiseMin(p);
     L.hi = L.hi.cwiseMax(p);
@@ -164,7 +169,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   std::vector<long long> cell_id(n);
   for (std::size_t i = 0; i < n; ++i) {
     Level& L = lv[level_of[i]];
-    const Vec3& p = bodies.x_ref[i];
+    const Vec3 p = ref(i);
     cell_id[i] = L.id(L.coord(p[0], 0), L.coord(p[1], 1), L.coord(p[2], 2));
     ++L.start[cell_id[i] + 1];
   }
@@ -175,7 +180,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
     for (int k = 0; k < n_levels; ++k) fill[k].assign(lv[k].start.begin(), lv[k].start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) {
       const int k = level_of[i];
-      lv[k].slots[fill[k][cell_id[i]]++] = Slot{bodies.x_ref[i], bodies.radius[i], (std::int32_t)i};
+      lv[k].slots[fill[k][cell_id[i]]++] = Slot{ref(i), bodies.radius[i], (std::int32_t)i};
     }
   }
 
@@ -195,7 +200,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   // owned partners (a pair needs one owned end).
   auto search_coarser = [&](std::size_t i, int k) {
     const bool owned = i < n_owned;
-    const Vec3 xi = bodies.x_ref[i];
+    const Vec3 xi = ref(i);
     const double ri = bodies.radius[i];
     for (int K = k + 1; K < n_levels; ++K) {
       const Level& C = lv[K];
@@ -231,7 +236,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   for (std::size_t i = 0; i < n_owned; ++i) {
     const int k = level_of[i];
     const Level& L = lv[k];
-    const Vec3 xi = bodies.x_ref[i];
+    const Vec3 xi = ref(i);
     const double ri = bodies.radius[i];
     const long long cx = L.coord(xi[0], 0), cy = L.coord(xi[1], 1), cz = L.coord(xi[2], 2);
     const long long x0 = std::max(cx - 1, 0LL), x1 = std::min(cx + 1, L.nc[0] - 1);
@@ -269,9 +274,12 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   out.b.resize(cand.size());
   out.hist.assign(cand.size(), phys::ContactHistory{});
   out.meff.resize(cand.size());
+  out.image.resize(cand.size());
   for (std::size_t k = 0; k < cand.size(); ++k) {
     out.a[k] = cand[k].a;
     out.b[k] = cand[k].b;
+    // End b seen from end a (one of them is owned, image 0): code_b - code_a, see core/periodic.hpp.
+    out.image[k] = (std::int8_t)(bodies.image[cand[k].b] - bodies.image[cand[k].a]);
     out.meff[k] = phys::effective_mass(bodies.mass[cand[k].a], bodies.mass[cand[k].b]);
     const HistoryRecord key{sphere_key(bodies.gid[cand[k].a], bodies.gid[cand[k].b]), {}};
     auto it = std::lower_bound(recs.begin(), recs.end(), key);

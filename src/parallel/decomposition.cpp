@@ -8,10 +8,13 @@
 
 namespace dem::par {
 
-BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks) {
+BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks,
+                          const std::array<bool, 3>& periodic) {
   BlockGrid g;
   g.lo = lo;
   g.hi = hi;
+  g.periodic.axis = periodic;
+  for (int d = 0; d < 3; ++d) g.periodic.length[d] = periodic[d] ? hi[d] - lo[d] : 0.0;
   double e = min_edge;
   for (;;) {
     std::int64_t total = 1;
@@ -69,20 +72,94 @@ static void grid_partition(const BlockGrid& grid, std::array<int, 3> parts, std:
   }
 }
 
-static std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner) {
+std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner) {
+  // Each adjacent pair of blocks once (26-neighbourhood, wrapped on periodic axes; with at least 3
+  // blocks per periodic axis two blocks are adjacent through one offset only).
   std::int64_t cut = 0;
   for (std::int64_t b = 0; b < grid.count(); ++b) {
     const auto c = grid.coords(b);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          std::array<int, 3> o{c[0] + dx, c[1] + dy, c[2] + dz};
-          if (o[0] < 0 || o[1] < 0 || o[2] < 0 || o[0] >= grid.n[0] || o[1] >= grid.n[1] || o[2] >= grid.n[2]) continue;
+          std::array<int, 3> o;
+          std::int8_t code;
+          if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
           const std::int64_t nb = grid.index(o);
           if (nb > b && owner[nb] != owner[b]) ++cut;
         }
   }
   return cut;
+}
+
+int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int size, std::vector<int>& owner) {
+  const std::int64_t nb = grid.count();
+  owner.assign(nb, 0);
+  if (size <= 1) return METIS_OK;
+  // METIS partitions a coarse grid of super-blocks (s^3 blocks each, s chosen so the graph has
+  // at most kMaxGraphVertices vertices): rank 0's memory and time stay bounded for any scene,
+  // while ghosts are still one fine block thick.
+  constexpr std::int64_t kMaxGraphVertices = 1 << 15;
+  int sfac = 1;
+  std::array<int, 3> nc{};
+  for (;;) {
+    std::int64_t total = 1;
+    for (int d = 0; d < 3; ++d) {
+      nc[d] = (grid.n[d] + sfac - 1) / sfac;
+      total *= nc[d];
+    }
+    if (total <= kMaxGraphVertices) break;
+    ++sfac;
+  }
+  const std::int64_t ncoarse = (std::int64_t)nc[0] * nc[1] * nc[2];
+  auto coarse_of = [&](std::int64_t b) {
+    const auto c = grid.coords(b);
+    return ((std::int64_t)(c[2] / sfac) * nc[1] + c[1] / sfac) * nc[0] + c[0] / sfac;
+  };
+  std::vector<idx_t> vwgt(ncoarse, 1);  // a small base weight keeps empty space in play
+  for (std::int64_t b = 0; b < nb; ++b) vwgt[coarse_of(b)] += (idx_t)weights[b];
+  // CSR graph of the super-blocks: 26-neighbourhood (faces, edges, corners).
+  std::vector<idx_t> xadj(ncoarse + 1, 0), adj;
+  adj.reserve((std::size_t)ncoarse * 26);
+  for (std::int64_t v = 0; v < ncoarse; ++v) {
+    const int cv[3] = {(int)(v % nc[0]), (int)((v / nc[0]) % nc[1]), (int)(v / ((std::int64_t)nc[0] * nc[1]))};
+    const std::size_t first = adj.size();
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const int off[3] = {dx, dy, dz};
+          int o[3];
+          bool inside = true;
+          for (int d = 0; d < 3; ++d) {
+            o[d] = cv[d] + off[d];
+            // Periodic axes wrap (the super-blocks at both ends are adjacent), others end.
+            if (grid.periodic.axis[d] && nc[d] >= 3) o[d] = (o[d] + nc[d]) % nc[d];
+            inside = inside && o[d] >= 0 && o[d] < nc[d];
+          }
+          if (!inside) continue;
+          const idx_t u = (idx_t)(((std::int64_t)o[2] * nc[1] + o[1]) * nc[0] + o[0]);
+          if (u != (idx_t)v) adj.push_back(u);
+        }
+    // METIS wants no repeated edges (short periodic axes may reach one super-block twice).
+    std::sort(adj.begin() + (std::ptrdiff_t)first, adj.end());
+    adj.erase(std::unique(adj.begin() + (std::ptrdiff_t)first, adj.end()), adj.end());
+    xadj[v + 1] = (idx_t)adj.size();
+  }
+  idx_t nvtxs = (idx_t)ncoarse, ncon = 1, nparts = size, objval = 0;
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_SEED] = 20240601;
+  options[METIS_OPTION_NUMBERING] = 0;
+  std::vector<idx_t> part(ncoarse, 0);
+  int status = METIS_OK;
+  if (adj.empty() || ncoarse < size) {
+    for (std::int64_t v = 0; v < ncoarse; ++v) part[v] = (idx_t)(v % size);
+  } else {
+    status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
+                                 nullptr, nullptr, options, &objval, part.data());
+  }
+  for (std::int64_t b = 0; b < nb; ++b) owner[b] = (int)part[coarse_of(b)];
+  return status;
 }
 
 PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std::vector<std::int64_t>& weights,
@@ -101,59 +178,8 @@ PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std:
                  grid_parts[2], grid_parts[0] * grid_parts[1] * grid_parts[2], size);
       grid_partition(grid, grid_parts, owner);
     } else if (rank == 0) {
-      // METIS partitions a coarse grid of super-blocks (s^3 blocks each, s chosen so the graph has
-      // at most kMaxGraphVertices vertices): rank 0's memory and time stay bounded for any scene,
-      // while ghosts are still one fine block thick.
-      constexpr std::int64_t kMaxGraphVertices = 1 << 15;
-      int sfac = 1;
-      std::array<int, 3> nc{};
-      for (;;) {
-        std::int64_t total = 1;
-        for (int d = 0; d < 3; ++d) {
-          nc[d] = (grid.n[d] + sfac - 1) / sfac;
-          total *= nc[d];
-        }
-        if (total <= kMaxGraphVertices) break;
-        ++sfac;
-      }
-      const std::int64_t ncoarse = (std::int64_t)nc[0] * nc[1] * nc[2];
-      auto coarse_of = [&](std::int64_t b) {
-        const auto c = grid.coords(b);
-        return ((std::int64_t)(c[2] / sfac) * nc[1] + c[1] / sfac) * nc[0] + c[0] / sfac;
-      };
-      std::vector<idx_t> vwgt(ncoarse, 1);  // a small base weight keeps empty space in play
-      for (std::int64_t b = 0; b < nb; ++b) vwgt[coarse_of(b)] += (idx_t)weights[b];
-      // CSR graph of the super-blocks: 26-neighbourhood (faces, edges, corners).
-      std::vector<idx_t> xadj(ncoarse + 1, 0), adj;
-      adj.reserve((std::size_t)ncoarse * 26);
-      for (std::int64_t v = 0; v < ncoarse; ++v) {
-        const int cx = (int)(v % nc[0]), cy = (int)((v / nc[0]) % nc[1]), cz = (int)(v / ((std::int64_t)nc[0] * nc[1]));
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              if (!dx && !dy && !dz) continue;
-              const int ox = cx + dx, oy = cy + dy, oz = cz + dz;
-              if (ox < 0 || oy < 0 || oz < 0 || ox >= nc[0] || oy >= nc[1] || oz >= nc[2]) continue;
-              adj.push_back((idx_t)(((std::int64_t)oz * nc[1] + oy) * nc[0] + ox));
-            }
-        xadj[v + 1] = (idx_t)adj.size();
-      }
-      idx_t nvtxs = (idx_t)ncoarse, ncon = 1, nparts = size, objval = 0;
-      idx_t options[METIS_NOPTIONS];
-      METIS_SetDefaultOptions(options);
-      options[METIS_OPTION_SEED] = 20240601;
-      options[METIS_OPTION_NUMBERING] = 0;
-      std::vector<idx_t> part(ncoarse, 0);
-      int status = METIS_OK;
-      if (adj.empty() || ncoarse < size) {
-        for (std::int64_t v = 0; v < ncoarse; ++v) part[v] = (idx_t)(v % size);
-      } else {
-        status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
-                                     nullptr, nullptr, options, &objval, part.data());
-      }
-      PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB,
-                 "METIS_PartGraphKway failed (status %d) on %lld super-blocks into %d parts", status, (long long)ncoarse, size);
-      for (std::int64_t b = 0; b < nb; ++b) owner[b] = (int)part[coarse_of(b)];
+      const int status = metis_partition(grid, weights, size, owner);
+      PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB, "METIS_PartGraphKway failed (status %d) into %d parts", status, size);
     }
     if (method == PartitionMethod::Metis) PetscCallMPI(MPI_Bcast(owner.data(), (int)nb, MPI_INT, 0, comm));
   }

@@ -12,18 +12,28 @@ namespace {
 constexpr int kTagHalo = 300;
 constexpr int kTagForward = 310;
 
-/// Distinct owners of the 27 blocks around block b, except `rank`, ascending.
-void block_neighbour_owners(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
-                            std::vector<int>& out) {
+/// A destination of a body's ghost copy: a rank and the image code it sees the body under.
+struct Destination {
+  int rank;
+  std::int8_t code;
+  bool operator<(const Destination& o) const { return rank != o.rank ? rank < o.rank : code < o.code; }
+  bool operator==(const Destination& o) const { return rank == o.rank && code == o.code; }
+};
+
+/// Distinct (owner, image code) of the 27 blocks around block b (wrapped on periodic axes), except
+/// (`rank`, no image): the body's own copy.
+void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
+                        std::vector<Destination>& out) {
   out.clear();
   const auto c = grid.coords(b);
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
-        std::array<int, 3> o{c[0] + dx, c[1] + dy, c[2] + dz};
-        if (o[0] < 0 || o[1] < 0 || o[2] < 0 || o[0] >= grid.n[0] || o[1] >= grid.n[1] || o[2] >= grid.n[2]) continue;
+        std::array<int, 3> o;
+        std::int8_t code;
+        if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
         const int r = owner[grid.index(o)];
-        if (r != rank) out.push_back(r);
+        if (r != rank || code != 0) out.push_back({r, code});
       }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -33,13 +43,15 @@ void block_neighbour_owners(const BlockGrid& grid, const std::vector<int>& owner
 
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank) {
   std::vector<char> seen;
-  std::vector<int> tmp, out;
+  std::vector<Destination> tmp;
+  std::vector<int> out;
   for (std::int64_t b = 0; b < grid.count(); ++b) {
     if (owner[b] != rank) continue;
-    block_neighbour_owners(grid, owner, b, rank, tmp);
-    for (int r : tmp) {
-      if ((int)seen.size() <= r) seen.resize(r + 1, 0);
-      seen[r] = 1;
+    block_destinations(grid, owner, b, rank, tmp);
+    for (const Destination& d : tmp) {
+      if (d.rank == rank) continue;  // a self-image: no message
+      if ((int)seen.size() <= d.rank) seen.resize(d.rank + 1, 0);
+      seen[d.rank] = 1;
     }
   }
   for (int r = 0; r < (int)seen.size(); ++r)
@@ -53,27 +65,42 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   bodies.clear_ghosts();
+  std::fill(bodies.image.begin(), bodies.image.end(), (std::int8_t)0);  // owned rows are never images
   plan.peers = neighbour_ranks(grid, owner, rank);
   const std::size_t np = plan.peers.size();
   plan.send.assign(np, {});
+  plan.send_image.assign(np, {});
+  plan.self_source.clear();
+  std::vector<std::int8_t> self_image;
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
 
-  std::unordered_map<std::int64_t, std::vector<int>> cache;
+  std::unordered_map<std::int64_t, std::vector<Destination>> cache;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
     auto it = cache.find(block_of_body[i]);
     if (it == cache.end()) {
-      std::vector<int> dest;
-      block_neighbour_owners(grid, owner, block_of_body[i], rank, dest);
+      std::vector<Destination> dest;
+      block_destinations(grid, owner, block_of_body[i], rank, dest);
       it = cache.emplace(block_of_body[i], std::move(dest)).first;
     }
-    for (int r : it->second) plan.send[peer_slot[r]].push_back((std::int32_t)i);
+    for (const Destination& d : it->second) {
+      if (d.rank == rank) {
+        plan.self_source.push_back((std::int32_t)i);
+        self_image.push_back(d.code);
+      } else {
+        plan.send[peer_slot[d.rank]].push_back((std::int32_t)i);
+        plan.send_image[peer_slot[d.rank]].push_back(d.code);
+      }
+    }
   }
   std::vector<std::vector<char>> sendbuf(np), recvbuf;
-  const std::size_t per = bodies.packed_size(kGhost);
+  const std::size_t per = bodies.packed_size(kGhost) + 1;  // the fields, then the image code
   for (std::size_t k = 0; k < np; ++k) {
     sendbuf[k].reserve(plan.send[k].size() * per);
-    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, kGhost, sendbuf[k]);
+    for (std::size_t j = 0; j < plan.send[k].size(); ++j) {
+      bodies.pack((std::size_t)plan.send[k][j], kGhost, sendbuf[k]);
+      sendbuf[k].push_back((char)plan.send_image[k][j]);
+    }
   }
   PetscCall(exchange_buffers(comm, plan.peers, sendbuf, recvbuf, kTagHalo));
   std::size_t total = bodies.n_owned;
@@ -84,11 +111,23 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
     plan.recv_count[k] = recvbuf[k].size() / per;
     total += plan.recv_count[k];
   }
+  plan.self_begin = total;
+  total += plan.self_source.size();
   bodies.reserve(total);  // exact capacity: resize alone would double every array
   bodies.resize(total);
   for (std::size_t k = 0; k < np; ++k) {
     const char* p = recvbuf[k].data();
-    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, kGhost, p);
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) {
+      p = bodies.unpack(plan.recv_begin[k] + j, kGhost, p);
+      bodies.image[plan.recv_begin[k] + j] = (std::int8_t)*p++;
+    }
+  }
+  std::vector<char> one;
+  for (std::size_t j = 0; j < plan.self_source.size(); ++j) {
+    one.clear();
+    bodies.pack((std::size_t)plan.self_source[j], kGhost, one);
+    bodies.unpack(plan.self_begin + j, kGhost, one.data());
+    bodies.image[plan.self_begin + j] = self_image[j];
   }
   plan.bytes_forward = 0;
   for (std::size_t k = 0; k < np; ++k) plan.bytes_forward += plan.send[k].size() * bodies.packed_size(kForward);
@@ -98,7 +137,7 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
 PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies, unsigned roles) {
   PetscFunctionBeginUser;
   const std::size_t np = plan.peers.size();
-  if (np == 0) PetscFunctionReturn(PETSC_SUCCESS);
+  if (np == 0 && plan.self_source.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   // Fixed-size messages: counts are known from the plan, so one round of Isend/Irecv suffices.
   const std::size_t per = bodies.packed_size(roles);
   static thread_local std::vector<std::vector<char>> sendbuf, recvbuf;
@@ -121,6 +160,13 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
       req.emplace_back();
       PetscCallMPI(MPI_Isend(sendbuf[k].data(), (int)sendbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
     }
+  }
+  // Self-images meanwhile: a local copy of the same fields.
+  static thread_local std::vector<char> one;
+  for (std::size_t j = 0; j < plan.self_source.size(); ++j) {
+    one.clear();
+    bodies.pack((std::size_t)plan.self_source[j], roles, one);
+    bodies.unpack(plan.self_begin + j, roles, one.data());
   }
   if (!req.empty()) PetscCallMPI(MPI_Waitall((int)req.size(), req.data(), MPI_STATUSES_IGNORE));
   for (std::size_t k = 0; k < np; ++k) {

@@ -54,7 +54,10 @@ std::vector<Sphere> track_spheres(const TrackProfile& p, const TrackSphereOption
   const double a = 2.0 * o.r_max + o.gap, edge = a * std::sqrt(2.0);
   static const double basis[4][3] = {{0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
   const double y_lo = p.centre_y - p.toe_halfwidth(), y_hi = p.centre_y + p.toe_halfwidth();
-  const long nx = (long)std::floor(p.length() / edge), ny = (long)std::ceil((y_hi - y_lo) / edge);
+  // Along the track the cells fill the section exactly (stretched a little: sites only move
+  // apart), so the lattice is periodic there and a periodic section has no seam at its ends.
+  const long nx = std::max(1L, (long)std::floor(p.length() / edge)), ny = (long)std::ceil((y_hi - y_lo) / edge);
+  const double edge_x = p.length() / (double)nx;
   // Layers (edge / 2 apart) are aligned so that one of them, of r_max spheres, ends a gap below the
   // sleepers' underside: the sleepers start on the ballast. The lowest layer is the lowest one at
   // least r_max + gap above the floor.
@@ -73,10 +76,10 @@ std::vector<Sphere> track_spheres(const TrackProfile& p, const TrackSphereOption
           // A smaller sphere may move by its radius deficit (|offset| <= r_max - r: each axis by
           // 1/sqrt(3) of it) and still clear its neighbours, whatever their offsets.
           const double slack = (o.r_max - r) / std::sqrt(3.0);
-          Vec3 c(p.x0 + (i + basis[b][0]) * edge, y_lo + (j + basis[b][1]) * edge, z0 + (k + basis[b][2]) * edge);
+          Vec3 c(p.x0 + (i + basis[b][0]) * edge_x, y_lo + (j + basis[b][1]) * edge, z0 + (k + basis[b][2]) * edge);
           for (int d = 0; d < 3; ++d) c[d] += rng.uniform(-slack, slack);
           if (p.inside_distance(c) < r + o.gap || c.z() + r > o.fill_top) continue;
-          if (c.x() - r < p.x0 || c.x() + r > p.x0 + p.length()) continue;
+          if (!o.periodic_x && (c.x() - r < p.x0 || c.x() + r > p.x0 + p.length())) continue;
           bool clear = true;
           for (int s = 0; s < p.sleepers && clear; ++s) {
             const Vec3 sc = p.sleeper_centre(s), h = 0.5 * p.sleeper_size;

@@ -6,10 +6,11 @@
 // usage:
 //   ballast_track --out DIR [--sleepers N] [--spacing S] [--sleeper-size W,L,H] [--depth-under D]
 //                 [--shoulder B] [--slope S] [--crest-height H] [--radius RMIN,RMAX] [--gap G]
-//                 [--seed K] [--headroom H]
+//                 [--seed K] [--headroom H] [--periodic]
 // Lengths in metres or with the suffix mm. The bed's floor is z = 0, the section starts at x = 0 and
 // the box is as wide as the bed's toe; the sleepers' underside is depth-under above the floor and
 // the crest (default: flush with the sleepers' top) half a sleeper length + shoulder from the axis.
+// --periodic: periodic ends (-domain_periodic x, no end walls; spheres fill the length seamlessly).
 #include "dem/shapes/track_profile.hpp"
 
 #include <cmath>
@@ -28,7 +29,7 @@ int usage(const char* why) {
   std::fprintf(stderr,
                "ballast_track: %s\nusage: ballast_track --out DIR [--sleepers N] [--spacing S] [--sleeper-size W,L,H] "
                "[--depth-under D] [--shoulder B] [--slope S] [--crest-height H] [--radius RMIN,RMAX] [--gap G] [--seed K] "
-               "[--headroom H]\n(lengths in m, or with the suffix mm)\n",
+               "[--headroom H] [--periodic]\n(lengths in m, or with the suffix mm)\n",
                why);
   return 2;
 }
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
       if (so.r_min > so.r_max) bad_value("--radius", argv[k], "RMIN <= RMAX");
     } else if (a == "--gap") so.gap = length("--gap", false);
     else if (a == "--headroom") headroom = length("--headroom", false);
+    else if (a == "--periodic") so.periodic_x = true;
     else if (a == "--seed") {
       const std::string v = value("--seed");
       char* end = nullptr;
@@ -163,9 +165,10 @@ int main(int argc, char** argv) {
                 "# ballast_track: a straight track section of %d sleepers (docs/track.md)\n"
                 "-box_lo 0,0,0\n-box_hi %.17g,%.17g,%.17g\n"
                 "-track_sleepers %d\n-track_spacing %.17g\n-track_sleeper_size %.17g,%.17g,%.17g\n-track_sleeper_bottom %.17g\n"
-                "-track_crest_halfwidth %.17g\n-track_crest_height %.17g\n-track_slope %.17g\n-input_file particles.txt\n",
+                "-track_crest_halfwidth %.17g\n-track_crest_height %.17g\n-track_slope %.17g\n-input_file particles.txt\n%s",
                 p.sleepers, p.length(), 2.0 * p.toe_halfwidth(), top, p.sleepers, p.spacing, p.sleeper_size.x(), p.sleeper_size.y(),
-                p.sleeper_size.z(), p.sleeper_bottom, p.crest_halfwidth, p.crest_height, p.slope);
+                p.sleeper_size.z(), p.sleeper_bottom, p.crest_halfwidth, p.crest_height, p.slope,
+                so.periodic_x ? "# periodic ends along the track\n-domain_periodic x\n" : "");
   write(opts, buf);
 
   const double bed = p.bed_volume(so.fill_top);

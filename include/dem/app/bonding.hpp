@@ -55,6 +55,6 @@ struct GlueRegions {
 /// sphere scenes.
 void create_bond_records(const BodyStore& rows, const double* particle_radius, const nbr::PairList& candidates,
                          const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
-                         std::vector<nbr::BondRecord>& out, BondCensus& census);
+                         std::vector<nbr::BondRecord>& out, BondCensus& census, const Periodicity* periodic = nullptr);
 
 }  // namespace dem

@@ -195,6 +195,10 @@ class Simulation {
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
   std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }
+  /// Periodic axes: owned bodies beyond the period come back into it (x and x_ref), at rebuilds.
+  void wrap_periodic();
+  /// Periodic axes need at least 3 blocks (collective error otherwise).
+  PetscErrorCode check_periodic_grid();
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;

@@ -51,6 +51,7 @@ struct BodyStore {
   std::vector<double> scale;        ///< length scale of the template (clumps; 1 for spheres)
   std::vector<Vec3> angmom;         ///< world angular momentum at the half step (clumps only) [kg m^2/s]
   std::vector<Quat> q_ref;          ///< orientation at the last neighbour build (clumps' pebble references)
+  std::vector<std::int8_t> image;   ///< periodic image code of a ghost (core/periodic.hpp); 0 for owned bodies
 
   std::size_t size() const { return gid.size(); }
   std::size_t n_ghost() const { return gid.size() - n_owned; }
@@ -81,6 +82,9 @@ struct BodyStore {
     visit("scale", scale, kExchange | kGhost | kRestart | kOutput);
     visit("angular_momentum", angmom, kExchange | kRestart);
     visit("orientation_reference", q_ref, kExchange | kGhost | kRestart);
+    // Set by the halo for each ghost it receives (a body may arrive as a plain ghost and as an
+    // image); never communicated as a field.
+    visit("image", image, 0u);
   }
 
   void resize(std::size_t n) {

@@ -51,12 +51,17 @@ struct BondList {
   std::vector<std::uint16_t> sub;  ///< sub-bond number
   std::vector<double> meff;        ///< effective mass of the pair (its dashpot)
   std::vector<phys::BondState> state;
+  std::vector<std::int8_t> image;  ///< image code of end B seen from end A (PairList::image); 0 for wall bonds
   std::size_t size() const { return a.size(); }
   std::size_t bytes() const {
-    return a.capacity() * 12 + sub.capacity() * 2 + meff.capacity() * 8 + state.capacity() * sizeof(phys::BondState);
+    return a.capacity() * 12 + sub.capacity() * 2 + meff.capacity() * 8 + image.capacity() + state.capacity() * sizeof(phys::BondState);
   }
   void clear() {
-    a.clear(); b.clear(); face.clear(); sub.clear(); meff.clear(); state.clear();
+    a.clear(); b.clear(); face.clear(); sub.clear(); meff.clear(); state.clear(); image.clear();
+  }
+  /// Where end b of bond k is seen from end a, given b's stored position `xb`.
+  Vec3 end_b(std::size_t k, const Vec3& xb, const Periodicity* periodic) const {
+    return image[k] && periodic ? Vec3(xb + periodic->shift(image[k])) : xb;
   }
 };
 
@@ -75,8 +80,11 @@ void sort_unique(std::vector<BondRecord>& recs);
 
 /// Build the lists from `recs` (sorted by key) for the bodies present (owned + ghosts, with
 /// order_key set). Broken bonds are dropped. Returns false and the ids of the first bond whose
-/// owned end has no partner in the halo.
+/// owned end has no partner in the halo. With periodic axes a body may be present twice (a plain
+/// ghost and an image, or owned and a self-image): each owned end takes the copy of its partner
+/// nearest to it, and a bond across a periodic face whose two ends this rank owns is listed once
+/// from each end (as two ranks would), each entry acting on its owned end only.
 bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_mass, const std::vector<BondRecord>& recs,
-                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner);
+                      BondLists& out, GlobalId& orphan_body, GlobalId& orphan_partner, const Periodicity* periodic = nullptr);
 
 }  // namespace dem::nbr

@@ -14,6 +14,7 @@
  * lists by key; a key that is no longer listed is dropped.
  */
 #include "dem/core/body_store.hpp"
+#include "dem/core/periodic.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/physics/contact_law.hpp"
 
@@ -72,8 +73,15 @@ struct PairList {
   std::vector<std::int32_t> a, b;            ///< local indices; gid[a] < gid[b]
   std::vector<phys::ContactHistory> hist;
   std::vector<double> meff;                  ///< effective mass of the pair (cached: constant)
+  /// Image code of end b as seen from end a (core/periodic.hpp): 0 unless the pair crosses a
+  /// periodic face; the pair is evaluated at (x_a, x_b + shift), the same bits on every rank.
+  std::vector<std::int8_t> image;
   std::size_t size() const { return a.size(); }
-  std::size_t bytes() const { return a.capacity() * 16 + hist.capacity() * sizeof(phys::ContactHistory); }
+  std::size_t bytes() const { return a.capacity() * 17 + hist.capacity() * sizeof(phys::ContactHistory); }
+  /// Where end b of pair k is seen from end a, given b's stored position `xb`.
+  Vec3 end_b(std::size_t k, const Vec3& xb, const Periodicity* periodic) const {
+    return image[k] && periodic ? Vec3(xb + periodic->shift(image[k])) : xb;
+  }
 };
 
 struct WallPairList {
@@ -89,7 +97,8 @@ void collect_records(const BodyStore& bodies, const PairList& pairs, const WallP
 
 /// Keys of every geometrically touching pair (at x_ref), with empty history: for load weights
 /// before any contact has been evaluated.
-void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
+void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out,
+                          const Periodicity* periodic = nullptr);
 
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
@@ -108,8 +117,11 @@ struct PairSearchStats {
 /// on the search structure.
 /// `pebble_stride` > 1: rows are pebbles with ids gid * stride + index (clump_shapes.hpp), and two
 /// pebbles of one body never pair.
+/// `periodic`: image ghosts (BodyStore::image) are searched at their shifted positions and each pair
+/// gets the image code of its b end (PairList::image); nullptr = no periodic axis.
 void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out, PairSearchStats* stats = nullptr, GlobalId pebble_stride = 1);
+                 PairList& out, PairSearchStats* stats = nullptr, GlobalId pebble_stride = 1,
+                 const Periodicity* periodic = nullptr);
 
 /// Build the wall list for owned bodies (walls at their reference pose).
 void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,

@@ -8,6 +8,7 @@
  * pure functions of it. Fine blocks keep the ghost layer thin; super-blocks keep rank 0's METIS
  * memory and time bounded whatever the scene size.
  */
+#include "dem/core/periodic.hpp"
 #include "dem/core/types.hpp"
 
 #include <petscsys.h>
@@ -24,9 +25,14 @@ struct BlockGrid {
   Vec3 hi = Vec3::Zero();
   std::array<int, 3> n{1, 1, 1};
   Vec3 edge = Vec3::Ones();
+  /// Periodic axes: [lo, hi] is one period and the blocks wrap around (at least 3 per such axis,
+  /// so a block never meets another one from both sides).
+  Periodicity periodic;
 
-  /// Build a grid over [lo, hi] with block edges >= min_edge and at most max_blocks blocks.
-  static BlockGrid make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks);
+  /// Build a grid over [lo, hi] with block edges >= min_edge and at most max_blocks blocks;
+  /// `periodic` axes have [lo, hi] as their period.
+  static BlockGrid make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks,
+                        const std::array<bool, 3>& periodic = {false, false, false});
 
   std::int64_t count() const { return (std::int64_t)n[0] * n[1] * n[2]; }
   std::array<int, 3> coords_of(const Vec3& x) const {
@@ -44,6 +50,23 @@ struct BlockGrid {
     return {(int)(b % n[0]), (int)((b / n[0]) % n[1]), (int)(b / ((std::int64_t)n[0] * n[1]))};
   }
   std::int64_t block_of(const Vec3& x) const { return index(coords_of(x)); }
+  /// The block at offset (dx, dy, dz) from block coordinates c, wrapped on periodic axes: false if
+  /// it lies outside a non-periodic face. `code` is the image code under which a body of block c
+  /// is seen from there (+1 on an axis where the offset wrapped below 0: the body appears one
+  /// period higher).
+  bool neighbour(const std::array<int, 3>& c, int dx, int dy, int dz, std::array<int, 3>& o, std::int8_t& code) const {
+    const int off[3] = {dx, dy, dz};
+    int s[3] = {0, 0, 0};
+    for (int d = 0; d < 3; ++d) {
+      o[d] = c[d] + off[d];
+      if (o[d] >= 0 && o[d] < n[d]) continue;
+      if (!periodic.axis[d]) return false;
+      s[d] = o[d] < 0 ? 1 : -1;
+      o[d] += s[d] * n[d];
+    }
+    code = image_code(s[0], s[1], s[2]);
+    return true;
+  }
   bool inside(const Vec3& x) const {
     for (int d = 0; d < 3; ++d)
       if (!(x[d] >= lo[d] && x[d] <= hi[d])) return false;
@@ -66,9 +89,16 @@ PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std:
                                 PartitionMethod method, std::array<int, 3> grid_parts, std::vector<int>& owner,
                                 PartitionStats& stats);
 
+/// METIS k-way partition of the block graph into `nparts` parts (no MPI): what partition_blocks runs
+/// on rank 0, also used offline (ballast_partition). Returns METIS_OK (1) or METIS's error status.
+int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, std::vector<int>& owner);
+
 /// Relabel the parts of `owner_new` so that as few bodies as possible change rank. `overlap` is the
 /// nparts x nparts matrix (row = current rank, column = new part) of bodies, summed over ranks.
 void relabel_parts(int nparts, const std::vector<std::int64_t>& overlap, std::vector<int>& owner_new);
+
+/// Block-graph edges (26-neighbourhood, wrapped on periodic axes) between blocks of different owners.
+std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner);
 
 /// max/mean of the per-rank sums of `weights` under `owner`.
 double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner);

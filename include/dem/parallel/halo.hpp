@@ -5,6 +5,9 @@
  * the 26 blocks around b. In the time loop `forward` refreshes the ghosts' forwarded fields; there
  * is no reverse (force) pass, because every rank computes the pairs its owned bodies take part in,
  * in a canonical order, so both ranks of a boundary pair get the same bits (docs/ARCHITECTURE.md).
+ * On periodic axes a body next to a periodic face is also sent, as an image (its true position and
+ * an image code, core/periodic.hpp), to the owners of the blocks across that face — to this rank
+ * itself too, as a self-image refreshed by a local copy.
  */
 #include "dem/core/body_store.hpp"
 #include "dem/parallel/decomposition.hpp"
@@ -19,7 +22,11 @@ namespace dem::par {
 struct HaloPlan {
   std::vector<int> peers;                          ///< neighbouring ranks, ascending
   std::vector<std::vector<std::int32_t>> send;     ///< per peer: local indices of owned bodies sent
+  std::vector<std::vector<std::int8_t>> send_image;  ///< per peer: the image code of each (core/periodic.hpp)
   std::vector<std::size_t> recv_begin, recv_count; ///< per peer: ghost slots [begin, begin+count)
+  /// Periodic self-images: owned body self_source[j] is also ghost self_begin + j of this rank.
+  std::vector<std::int32_t> self_source;
+  std::size_t self_begin = 0;
   std::size_t bytes_forward = 0;                   ///< bytes sent per forward (diagnostic)
 };
 

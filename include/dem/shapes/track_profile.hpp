@@ -66,7 +66,7 @@ struct TrackProfile {
 };
 
 /// Spherical ballast for a track scene: one sphere per site of a face-centred cubic lattice whose
-/// nearest sites are 2 r_max + gap apart, each site moved by a random offset within the room the lattice leaves and given a
+/// nearest sites are 2 r_max + gap apart (along the track stretched to fit the length exactly), each site moved by a random offset within the room the lattice leaves and given a
 /// radius uniform in [r_min, r_max] (splitmix64 of the seed and the site: the same spheres on any
 /// machine). A site is kept if its sphere lies inside the bed's faces by `gap`, below `fill_top`,
 /// and clear of every sleeper and the space above it (so no sphere starts on a sleeper). The layers
@@ -76,6 +76,7 @@ struct TrackSphereOptions {
   double gap = 0.5e-3;                 ///< clearance between spheres and to the faces [m]
   double fill_top = 0.5;               ///< highest sphere top [m]
   std::uint64_t seed = 1;
+  bool periodic_x = false;             ///< periodic ends: spheres may cross x0 and x0 + length (the lattice is periodic there)
 };
 std::vector<Sphere> track_spheres(const TrackProfile& profile, const TrackSphereOptions& options);
 
