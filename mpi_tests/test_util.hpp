@@ -165,6 +165,30 @@ inline std::vector<double> load_state(const std::string& path) {
   return s;
 }
 
+/// The first `n` world ranks as a communicator (MPI_COMM_NULL on the others).
+inline MPI_Comm first_ranks(int n) {
+  MPI_Comm c;
+  MPI_Comm_split(PETSC_COMM_WORLD, world_rank() < n ? 0 : MPI_UNDEFINED, world_rank(), &c);
+  return c;
+}
+
+/// The rank counts a launch of P ranks compares: 1, P, and P/2 when P >= 4.
+inline std::vector<int> rank_counts() {
+  const int P = world_size();
+  std::vector<int> sizes = {1};
+  if (P > 1) sizes.push_back(P);
+  if (P >= 4) sizes.push_back(P / 2);
+  return sizes;
+}
+
+/// gather_state plus every wall's position, velocity and contact force (9 doubles per wall).
+inline std::vector<double> state_with_walls(const Simulation& sim) {
+  auto st = gather_state(sim);
+  for (const Wall& w : sim.walls())
+    for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
+  return st;
+}
+
 inline std::string tmp_dir(const std::string& name) {
   return std::string("test_out/") + name;
 }

@@ -17,7 +17,7 @@
 #   scripts/scaling_track.sh OUT
 # Environment (defaults: the study of docs/scaling.md; regression.scaling uses a tiny set):
 #   BUILD=build NPS="1 2" CHECK_NP=4 REPS=3 STRONG=4 WEAK_PER_RANK=2 STEPS=2000 PREP_STEPS=20000 PREP_REST=1e-3
-#   PREP_NP=2 PREP_GRAVITY=-98.1 SEAT=4000 GLUE=48 S1_STEPS=5000 MPIRUN=mpirun
+#   PREP_NP=2 PREP_GRAVITY=-98.1 SEAT=4000 GLUE=48 S1_STEPS=40000 MPIRUN=mpirun
 #   TRACK_ARGS="" (more ballast_track arguments, e.g. "--sleeper-size 0.2,0.4,0.06 --radius 12mm,15mm")
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -37,7 +37,7 @@ PREP_GRAVITY=${PREP_GRAVITY:--98.1}
 PREP_REST=${PREP_REST:-1e-3}
 SEAT=${SEAT:-4000}
 GLUE=${GLUE:-48}
-S1_STEPS=${S1_STEPS:-5000}
+S1_STEPS=${S1_STEPS:-40000}
 MPIRUN=${MPIRUN:-mpirun}
 read -r -a TRACK_EXTRA <<<"${TRACK_ARGS:-}"
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}

@@ -19,18 +19,13 @@ using test::load_state;
 using test::save_state;
 using test::world_rank;
 using test::world_size;
+using test::first_ranks;
+using test::state_with_walls;
 
 int comm_size(MPI_Comm c) {
   int s;
   MPI_Comm_size(c, &s);
   return s;
-}
-
-/// The first `n` world ranks as a communicator (MPI_COMM_NULL elsewhere).
-MPI_Comm first_ranks(int n) {
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, world_rank() < n ? 0 : MPI_UNDEFINED, world_rank(), &c);
-  return c;
 }
 
 const double R = 0.01;  // sphere radius [m]
@@ -75,14 +70,6 @@ std::string cube_opts(const std::string& file, const std::string& dir, int P, in
          " -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir;
 }
 
-
-/// State of bodies (ids, x, v, w, force, torque) plus the sleeper's position, velocity and force.
-std::vector<double> state_with_walls(const Simulation& sim) {
-  auto st = test::gather_state(sim);
-  for (const Wall& w : sim.walls())
-    for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
-  return st;
-}
 
 /// Does a rank list a sphere-sphere bond with a ghost end (with `every`: are all listed bonds so)?
 bool bonds_cross_ranks(const Simulation& sim, bool every) {

@@ -16,27 +16,9 @@ using test::load_state;
 using test::save_state;
 using test::world_rank;
 using test::world_size;
-
-MPI_Comm first_ranks(int n) {
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, world_rank() < n ? 0 : MPI_UNDEFINED, world_rank(), &c);
-  return c;
-}
-
-std::vector<int> rank_counts() {
-  const int P = world_size();
-  std::vector<int> sizes = {1};
-  if (P > 1) sizes.push_back(P);
-  if (P >= 4) sizes.push_back(P / 2);
-  return sizes;
-}
-
-std::vector<double> state_with_walls(const Simulation& sim) {
-  auto st = test::gather_state(sim);
-  for (const Wall& w : sim.walls())
-    for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
-  return st;
-}
+using test::first_ranks;
+using test::rank_counts;
+using test::state_with_walls;
 
 /// A 2-sleeper periodic section (0.6 m long) of spheres drifting at 3 m/s along the track.
 shapes::TrackProfile section() {

@@ -20,12 +20,7 @@ using test::load_state;
 using test::save_state;
 using test::world_rank;
 using test::world_size;
-
-MPI_Comm first_ranks(int n) {
-  MPI_Comm c;
-  MPI_Comm_split(PETSC_COMM_WORLD, world_rank() < n ? 0 : MPI_UNDEFINED, world_rank(), &c);
-  return c;
-}
+using test::first_ranks;
 
 /// A small section: 2 sleepers 0.3 m apart, 0.2 x 0.4 x 0.06 m, underside 0.06 m above the floor,
 /// crest flush with their top and 0.1 m shoulders, slopes 1.5:1.
@@ -178,9 +173,7 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
                            "-train_load -train_axle_load 200 -train_fconst 20 -train_speed 400 -train_ramp 0.002 -train_hold 0.001 "
                            "-bond_model revised -bond_modulus 1e6 -glue_critical_size 0.002 -track_glue_regions shoulder "
                            "-time_steps 1500 -output_snapshots false -checkpoint_at_end false -output_series_every 500";
-  std::vector<int> sizes = {1};
-  if (P > 1) sizes.push_back(P);
-  if (P >= 4) sizes.push_back(P / 2);
+  const std::vector<int> sizes = test::rank_counts();
   for (int n : sizes) {
     MPI_Comm c = first_ranks(n);
     if (c != MPI_COMM_NULL) {
@@ -204,9 +197,7 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
       ASSERT_EQ(sim->energy_report(r), 0);
       EXPECT_LT(r.relative_residual, 1e-2);
       EXPECT_TRUE(sim->cycles_started());
-      auto st = test::gather_state(*sim);
-      for (const Wall& w : sim->walls())
-        for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
+      const auto st = test::state_with_walls(*sim);
       if (world_rank() == 0) {
         // Both sleepers were pushed into the bed and carry ballast.
         const auto& walls = sim->walls();

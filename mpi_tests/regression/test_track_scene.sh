@@ -99,6 +99,31 @@ sys.exit(0 if ok else 1)
 PYEOF
 check output_checks test $? = 0
 
+# Stones (clumps) instead of spheres: templates from ballast_templates, inserted loose between the
+# floor and the slopes with the sleepers lifted to where the loose bed puts them; the engine starts
+# from it on 2 ranks with no overlap at step 0 (no contact and no wall contact before anything moves).
+TEMPLATES=$(dirname "$BIN")/ballast_templates
+"$TEMPLATES" --out "$WORK/tmpl" --cubic 2 --long 1 --flat 1 --seed 3 --spheres 5 >"$WORK/tmpl.log" 2>&1
+check templates_exit_0 test $? = 0
+"$TRACK" --out "$WORK/stones" --sleepers 2 --spacing 0.5 --sleeper-size 0.2,0.6,0.08 --depth-under 0.1 --shoulder 0.15 \
+  --stones "$WORK/tmpl" --periodic >"$WORK/stones.log" 2>&1
+check stone_track_exit_0 test $? = 0
+check stone_track_reads_stones grep -q -- "^-input_stones stones.txt" "$WORK/stones/track.opts"
+check sleepers_start_on_the_loose_bed grep -q -- "^-track_sleeper_bottom 0.2000000000000000" "$WORK/stones/track.opts"
+(cd "$WORK/stones" && timeout 300 "$MPIRUN" -np 2 --oversubscribe "$BIN" -options_file track.opts -output_dir "$WORK/stones/run" \
+  -track_sleeper_force 0,0,-50 -time_steps 300 -output_series_every 100 -output_snapshots false -checkpoint_at_end false \
+  >"$WORK/stones_run.log" 2>&1)
+check stone_track_engine_exit_0 test $? = 0
+"$PY" - "$WORK/stones/run/series.csv" "$WORK/stones/stones.txt" <<'PYEOF'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+n = int(next(l for l in open(sys.argv[2]) if l.startswith("stones ")).split()[1])
+ok = rows[0]["contacts_pair"] == "0" and rows[0]["contacts_wall"] == "0" and int(float(rows[-1]["bodies"])) == n and n > 100
+print(("PASS" if ok else "FAIL") + f" stones_start_apart: {n} stones, step 0 contacts {rows[0]['contacts_pair']} + {rows[0]['contacts_wall']}")
+sys.exit(0 if ok else 1)
+PYEOF
+check stones_checks test $? = 0
+
 # The section must fill the box along x exactly.
 (cd "$WORK/scene" && timeout 60 "$MPIRUN" -np 1 "$BIN" -options_file track.opts -box_hi 2.1,3,0.5 -time_steps 1 \
   -output_dir "$WORK/bad" >"$WORK/bad.log" 2>&1)

@@ -189,6 +189,40 @@ TEST(BedInsertion, KeepOutBoxStaysFreeAndLowersTheMassTarget) {
   EXPECT_NE(e.error.find("keep-out box 1"), std::string::npos) << e.error;
 }
 
+TEST(BedInsertion, KeepInHalfSpacesHoldEveryPebbleAndShrinkTheColumn) {
+  // A track-like slope: the half-space above the plane through (y = 0.1, z = 0.02) rising 1:1
+  // towards +y (inward normal (0, 1, -1)/sqrt 2), in the 0.3 x 0.2 x 0.28 column of small_box().
+  // Every pebble stays inside it by the gap, stones still reach it, and the column loses the wedge
+  // outside the plane.
+  BedInsertionOptions o = small_box();
+  o.target_mass = 0.1 * bed_target_mass(small_box());
+  HalfSpace slope;
+  slope.point = Vec3(0.0, 0.1, 0.02);
+  slope.normal = Vec3(0.0, 1.0, -1.0).normalized();
+  o.keep_in.push_back(slope);
+  const BedInsertionResult r = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.failed, 0u);
+  expect_valid_bed(r, o);
+  std::size_t near_it = 0;
+  for (const PlacedStone& st : r.stones)
+    for (const Sphere& p : pebbles_via_eigen(st)) {
+      const double clearance = slope.distance(p.centre) - p.radius;
+      ASSERT_GE(clearance, o.gap - 1e-12) << "a pebble of a stone at " << st.position.transpose() << " crosses the slope";
+      if (clearance < 10 * mm) ++near_it;
+    }
+  EXPECT_GT(near_it, 0u) << "stones must lie against the slope, or the test shows nothing";
+  // Inside: y - 0.1 >= z - 0.02: of the cross-section y in [0.05, 0.25], z in [0.02, 0.30] the
+  // triangle 0.15 x 0.15 / 2 = 0.01125 m^2 is left: volume 0.3 x 0.01125 (to 1 % on the grid).
+  EXPECT_NEAR(r.column_volume / (0.3 * 0.01125), 1.0, 0.01);
+  HalfSpace bad = slope;
+  bad.normal = Vec3(0.0, 2.0, 0.0);
+  o.keep_in.push_back(bad);
+  const BedInsertionResult e = insert_bed(templates(), SieveCurve::tbt2140_special_mid_band(), o);
+  EXPECT_FALSE(e.ok);
+  EXPECT_NE(e.error.find("keep-in half-space 2"), std::string::npos) << e.error;
+}
+
 TEST(BedInsertion, MassWithinOneLargestStoneOfTheTarget) {
   for (std::uint64_t seed : {1, 2, 3}) {
     BedInsertionOptions o = small_box(seed);

@@ -834,7 +834,7 @@ void Simulation::set_train_origin(double t0) {
 
 double Simulation::bed_volume_below(double top) const {
   // A track's bed: the trapezoid's cross-section along the section minus the sleepers (docs/track.md).
-  if (opt_.track.enabled()) return track_profile(opt_).bed_volume(top);
+  if (opt_.track.enabled()) return track_profile(opt_, &walls_).bed_volume(top);
   const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
   return box_volume_minus_sleeper(lo, Vec3(hi.x(), hi.y(), std::max(lo.z(), top)));
 }
@@ -1049,7 +1049,7 @@ PetscErrorCode Simulation::create_bonds() {
   if (D > 0.0) {
     nbr::PairList candidates;
     nbr::build_pairs(S, 2.0 * r_max_ + D, D, {}, candidates, nullptr, pebble_stride(), &grid_.periodic);
-    const shapes::TrackProfile track = track_profile(opt_);
+    const shapes::TrackProfile track = track_profile(opt_, &walls_);
     const GlueRegions glue{opt_.track.enabled() ? &track : nullptr, opt_.track.glue_regions};
     create_bond_records(S, particle_radius, candidates, walls_, opt_.bond, D, glue, recs, mine, &grid_.periodic);
   }
@@ -1292,11 +1292,7 @@ void Simulation::pair_forces(double* inc) {
     const int a = pa[k], b = pb[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
-    if (img[k]) {
-      const Vec3 sh = grid_.periodic.shift(img[k]);
-      xb += sh;
-      cb += sh;
-    }
+    apply_image(grid_.periodic, img[k], xb, cb);
     const Vec3 d = xb - x[a];
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();
@@ -1463,11 +1459,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     out.b = b;
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
-    if (img[k]) {
-      const Vec3 sh = grid_.periodic.shift(img[k]);
-      xb += sh;
-      cb += sh;
-    }
+    apply_image(grid_.periodic, img[k], xb, cb);
     const Vec3 d = xb - x[a];
     const double reach = r[a] + r[b];
     const double dist2 = d.squaredNorm();

@@ -2,7 +2,7 @@
 
 namespace dem {
 
-shapes::TrackProfile track_profile(const io::RunOptions& o) {
+shapes::TrackProfile track_profile(const io::RunOptions& o, const std::vector<Wall>* walls) {
   const io::TrackOptions& t = o.track;
   shapes::TrackProfile p;
   p.sleepers = (int)t.sleepers;
@@ -15,6 +15,9 @@ shapes::TrackProfile track_profile(const io::RunOptions& o) {
   p.crest_height = t.crest_height;
   p.crest_halfwidth = t.crest_halfwidth;
   p.slope = t.slope;
+  if (walls)
+    for (const Wall& w : *walls)
+      if (is_track_sleeper(w)) p.sleeper_bottoms.push_back(w.x.z() - w.half.z());
   return p;
 }
 
@@ -44,24 +47,14 @@ std::vector<Wall> make_track_walls(const io::RunOptions& o) {
       walls.push_back(w);
     }
   }
-  const Vec3 L = t.sleeper_size;
-  const char* dofs = "xyzXYZ";
   for (int k = 0; k < p.sleepers; ++k) {
-    Wall w;
-    w.name = "sleeper_" + std::to_string(k);
-    w.shape = phys::WallShape::Box;
-    w.x = p.sleeper_centre(k);
-    w.half = 0.5 * L;
-    w.mass = t.sleeper_mass;
-    w.inertia = t.sleeper_mass / 12.0 * Vec3(L.y() * L.y() + L.z() * L.z(), L.x() * L.x() + L.z() * L.z(), L.x() * L.x() + L.y() * L.y());
-    for (int d = 0; d < 6; ++d) w.free[d] = w.dynamic() && t.sleeper_free.find(dofs[d]) != std::string::npos;
+    Wall w = make_box_wall("sleeper_" + std::to_string(k), p.sleeper_centre(k), t.sleeper_size, t.sleeper_mass, t.sleeper_free);
     w.load_const = t.sleeper_force;
     w.train_loaded = o.train.enable == PETSC_TRUE;
     w.train = o.train.load;
     // The load travels in +x at the train's speed: sleeper k sees it (x_k - x_0) / v later.
     w.train_delay = (w.x.x() - p.sleeper_centre(0).x()) / o.train.load.speed;
     w.bondable.fill(true);
-    w.x_ref = w.x;
     walls.push_back(w);
   }
   return walls;

@@ -22,6 +22,21 @@ double Wall::moved_since_reference() const {
   return d;
 }
 
+Wall make_box_wall(const std::string& name, const Vec3& centre, const Vec3& size, double mass, const std::string& free) {
+  Wall w;
+  w.name = name;
+  w.shape = phys::WallShape::Box;
+  w.x = centre;
+  w.x_ref = centre;
+  w.half = 0.5 * size;
+  w.mass = mass;
+  const Vec3 L = size;
+  w.inertia = mass / 12.0 * Vec3(L.y() * L.y() + L.z() * L.z(), L.x() * L.x() + L.z() * L.z(), L.x() * L.x() + L.y() * L.y());
+  const char* dofs = "xyzXYZ";
+  for (int k = 0; k < 6; ++k) w.free[k] = free.find(dofs[k]) != std::string::npos;
+  return w;
+}
+
 std::vector<Wall> make_walls(const io::RunOptions& o) {
   std::vector<Wall> walls;
   if (o.track.enabled()) return make_track_walls(o);
@@ -42,16 +57,7 @@ std::vector<Wall> make_walls(const io::RunOptions& o) {
   }
   if (o.sleeper.enable) {
     const auto& s = o.sleeper;
-    Wall w;
-    w.name = "sleeper";
-    w.shape = phys::WallShape::Box;
-    w.x = s.center;
-    w.half = 0.5 * s.size;
-    w.mass = s.mass;
-    const Vec3 L = s.size;
-    w.inertia = s.mass / 12.0 * Vec3(L.y() * L.y() + L.z() * L.z(), L.x() * L.x() + L.z() * L.z(), L.x() * L.x() + L.y() * L.y());
-    const char* dofs = "xyzXYZ";
-    for (int k = 0; k < 6; ++k) w.free[k] = s.free.find(dofs[k]) != std::string::npos;
+    Wall w = make_box_wall("sleeper", s.center, s.size, s.mass, s.free);
     w.load_const = s.force;
     w.load_amp = s.force_amplitude;
     w.load_freq = s.force_frequency;

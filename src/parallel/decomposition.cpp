@@ -97,8 +97,10 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
   if (size <= 1) return METIS_OK;
   // METIS partitions a coarse grid of super-blocks (s^3 blocks each, s chosen so the graph has
   // at most kMaxGraphVertices vertices): rank 0's memory and time stay bounded for any scene,
-  // while ghosts are still one fine block thick.
-  constexpr std::int64_t kMaxGraphVertices = 1 << 15;
+  // while ghosts are still one fine block thick. At least 256 super-blocks per part: with fewer,
+  // METIS cannot balance (measured with ballast_partition on a 1000-sleeper track: 32 per part at
+  // 1024 parts gave an imbalance of 1.18 and ghosts up to 1.08 x the owned bodies; docs/scaling.md).
+  const std::int64_t kMaxGraphVertices = std::max<std::int64_t>(1 << 15, 256 * (std::int64_t)size);
   int sfac = 1;
   std::array<int, 3> nc{};
   for (;;) {

@@ -12,16 +12,8 @@ namespace {
 constexpr int kTagHalo = 300;
 constexpr int kTagForward = 310;
 
-/// A destination of a body's ghost copy: a rank and the image code it sees the body under.
-struct Destination {
-  int rank;
-  std::int8_t code;
-  bool operator<(const Destination& o) const { return rank != o.rank ? rank < o.rank : code < o.code; }
-  bool operator==(const Destination& o) const { return rank == o.rank && code == o.code; }
-};
+}  // namespace
 
-/// Distinct (owner, image code) of the 27 blocks around block b (wrapped on periodic axes), except
-/// (`rank`, no image): the body's own copy.
 void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
                         std::vector<Destination>& out) {
   out.clear();
@@ -38,8 +30,6 @@ void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, st
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
-
-}  // namespace
 
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank) {
   std::vector<char> seen;

@@ -264,7 +264,29 @@ BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const
                          k.lo[0], k.lo[1], k.lo[2], k.hi[0], k.hi[1], k.hi[2]));
     r.column_volume -= k.volume_in(r.column_lo, r.column_hi);
   }
-  if (!(r.column_volume > 0.0)) return fail("the keep-out boxes fill the whole column");
+  for (std::size_t i = 0; i < o.keep_in.size(); ++i) {
+    const HalfSpace& h = o.keep_in[i];
+    if (!finite3(h.point) || !finite3(h.normal) || std::abs(h.normal.norm() - 1.0) > 1e-9)
+      return fail(format("keep-in half-space %zu: needs a finite point and a unit normal (|n| = %g)", i + 1, h.normal.norm()));
+  }
+  if (!o.keep_in.empty()) {
+    // Not a box any more: count the column on a grid of points (midpoints of 128^3 cells).
+    constexpr int kSamples = 128;
+    long long inside = 0;
+    const Vec3 span = r.column_hi - r.column_lo;
+    for (int i = 0; i < kSamples; ++i)
+      for (int j = 0; j < kSamples; ++j)
+        for (int k = 0; k < kSamples; ++k) {
+          const Vec3 p = r.column_lo + Vec3((i + 0.5) / kSamples * span[0], (j + 0.5) / kSamples * span[1], (k + 0.5) / kSamples * span[2]);
+          bool in = true;
+          for (const HalfSpace& h : o.keep_in) in = in && h.distance(p) >= 0.0;
+          for (const KeepOutBox& b : o.keep_out)
+            in = in && !((p.array() >= b.lo.array()).all() && (p.array() <= b.hi.array()).all());
+          inside += in;
+        }
+    r.column_volume = span.prod() * (double)inside / ((double)kSamples * kSamples * kSamples);
+  }
+  if (!(r.column_volume > 0.0)) return fail("the keep-out boxes (and keep-in half-spaces) leave no column");
 
   // Templates per class; a class without one borrows from all (and the report says so).
   std::array<std::vector<int>, kShapeClassCount> pool;
@@ -366,6 +388,8 @@ BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const
           if (world[i][k] - radius[i] < wall_lo[k] || world[i][k] + radius[i] > wall_hi[k]) clear = false;
         for (const KeepOutBox& k : o.keep_out)
           if (clear && k.touches(world[i], radius[i], o.gap)) clear = false;
+        for (const HalfSpace& face : o.keep_in)
+          if (clear && face.distance(world[i]) < radius[i] + o.gap) clear = false;
         if (clear && grid.overlaps(world[i], radius[i])) clear = false;
       }
       placed = clear;
@@ -436,6 +460,9 @@ std::string format_bed_report(const BedInsertionResult& r, const BedInsertionOpt
   row("gap [mm]", format("%g", o.gap * 1e3));
   for (const KeepOutBox& k : o.keep_out)
     row("keep-out box [m]", format("%g, %g, %g to %g, %g, %g", k.lo[0], k.lo[1], k.lo[2], k.hi[0], k.hi[1], k.hi[2]));
+  for (const HalfSpace& h : o.keep_in)
+    row("keep-in half-space [m]", format("through %g, %g, %g, normal %g, %g, %g", h.point[0], h.point[1], h.point[2], h.normal[0],
+                                          h.normal[1], h.normal[2]));
   row("density [kg/m^3]", format("%g", o.density));
   row("seed", format("%llu", (unsigned long long)o.seed));
   if (o.target_mass > 0.0)

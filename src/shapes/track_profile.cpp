@@ -32,7 +32,8 @@ int TrackProfile::sleeper_at(double x) const {
 
 unsigned TrackProfile::region_of(const Vec3& p) const {
   if (std::abs(p.y() - centre_y) > 0.5 * sleeper_size.y()) return kTrackShoulder;
-  if (p.z() < sleeper_bottom && sleeper_at(p.x()) >= 0) return kTrackUnderSleeper;
+  const int k = sleeper_at(p.x());
+  if (k >= 0 && p.z() < bottom_of(k)) return kTrackUnderSleeper;
   return kTrackCrib;
 }
 
@@ -43,8 +44,8 @@ double TrackProfile::cross_section_area(double top) const {
 }
 
 double TrackProfile::bed_volume(double top) const {
-  const double in_sleeper = std::clamp(top - sleeper_bottom, 0.0, sleeper_size.z());
-  const double v = length() * cross_section_area(top) - sleepers * sleeper_size.x() * sleeper_size.y() * in_sleeper;
+  double v = length() * cross_section_area(top);
+  for (int k = 0; k < sleepers; ++k) v -= sleeper_size.x() * sleeper_size.y() * std::clamp(top - bottom_of(k), 0.0, sleeper_size.z());
   return std::max(0.0, v);
 }
 

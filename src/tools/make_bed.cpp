@@ -9,6 +9,7 @@
 // --keep-out (repeatable): a box no stone may enter, e.g. the sleeper and the space above it.
 // Lengths in metres, or with the suffix mm (--gap 0.5mm).
 #include "dem/shapes/bed_insertion.hpp"
+#include "cli.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -37,40 +38,16 @@ int usage(const char* why) {
 }
 
 [[noreturn]] void bad_value(const char* name, const std::string& v, const char* expected) {
-  std::fprintf(stderr, "ballast_bed: %s: bad value '%s' (%s)\n", name, v.c_str(), expected);
-  std::exit(2);
+  dem::cli::bad_value("ballast_bed", name, v, expected);
 }
 
-// A length in metres, or in millimetres with the suffix "mm".
-bool parse_length(const std::string& text, double& x) {
-  std::string t = text;
-  double unit = 1.0;
-  if (t.size() > 2 && t.compare(t.size() - 2, 2, "mm") == 0) {
-    unit = 1e-3;
-    t.resize(t.size() - 2);
-  } else if (t.size() > 1 && t.back() == 'm') {
-    t.resize(t.size() - 1);
-  }
-  char* end = nullptr;
-  x = std::strtod(t.c_str(), &end) * unit;
-  return !t.empty() && end == t.c_str() + t.size() && std::isfinite(x);
-}
+using dem::cli::parse_length;
+using dem::cli::split_commas;
 
 bool parse_number(const std::string& t, double& x) {
   char* end = nullptr;
   x = std::strtod(t.c_str(), &end);
   return !t.empty() && end == t.c_str() + t.size() && std::isfinite(x);
-}
-
-std::vector<std::string> split_commas(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t b = 0;
-  for (;;) {
-    const std::size_t e = s.find(',', b);
-    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) return out;
-    b = e + 1;
-  }
 }
 
 // The template path as the stone file must name it: relative to the stone file's directory.

@@ -1,7 +1,8 @@
 // ballast_track: the scene of a straight track section (docs/track.md) — N sleepers at a spacing
 // on a ballast bed with shoulders and slopes — as the engine reads it:
 //   OUT/track.opts      the domain (-box_lo/-box_hi) and the -track_* options of the section
-//   OUT/particles.txt   the spherical ballast, one sphere a line "x y z r"
+//   OUT/particles.txt   the spherical ballast, one sphere a line "x y z r", or with --stones
+//   OUT/stones.txt      stones (clumps of the templates in DIR) inserted loose into the trapezoid
 //   OUT/track.md        what was generated: sleepers, profile, sphere count, solid fraction
 // usage:
 //   ballast_track --out DIR [--sleepers N] [--spacing S] [--sleeper-size W,L,H] [--depth-under D]
@@ -11,8 +12,16 @@
 // the box is as wide as the bed's toe; the sleepers' underside is depth-under above the floor and
 // the crest (default: flush with the sleepers' top) half a sleeper length + shoulder from the axis.
 // --periodic: periodic ends (-domain_periodic x, no end walls; spheres fill the length seamlessly).
+// --stones DIR [--density RHO] [--porosity P] [--loose F]: stones of the templates in DIR
+//   (ballast_templates), the paper's gradation, target mass rho (1 - P) x the bed volume, inserted
+//   loose (solid fraction about F) between the floor and slopes with the sleepers lifted to where
+//   the loose bed puts them (depth-under x (1 - P) / F): settling brings both down (docs/track.md).
+#include "dem/shapes/bed_insertion.hpp"
+#include "dem/shapes/stone_template.hpp"
 #include "dem/shapes/track_profile.hpp"
+#include "cli.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,44 +38,122 @@ int usage(const char* why) {
   std::fprintf(stderr,
                "ballast_track: %s\nusage: ballast_track --out DIR [--sleepers N] [--spacing S] [--sleeper-size W,L,H] "
                "[--depth-under D] [--shoulder B] [--slope S] [--crest-height H] [--radius RMIN,RMAX] [--gap G] [--seed K] "
-               "[--headroom H] [--periodic]\n(lengths in m, or with the suffix mm)\n",
+               "[--headroom H] [--periodic] [--stones DIR [--density RHO] [--porosity P] [--loose F]]\n(lengths in m, or with the suffix mm)\n",
                why);
   return 2;
 }
 
 [[noreturn]] void bad_value(const char* name, const std::string& v, const char* expected) {
-  std::fprintf(stderr, "ballast_track: %s: bad value '%s' (%s)\n", name, v.c_str(), expected);
-  std::exit(2);
+  dem::cli::bad_value("ballast_track", name, v, expected);
 }
 
-bool parse_length(const std::string& text, double& x) {
-  std::string t = text;
-  double unit = 1.0;
-  if (t.size() > 2 && t.compare(t.size() - 2, 2, "mm") == 0) {
-    unit = 1e-3;
-    t.resize(t.size() - 2);
-  } else if (t.size() > 1 && t.back() == 'm') {
-    t.resize(t.size() - 1);
-  }
-  char* end = nullptr;
-  x = std::strtod(t.c_str(), &end) * unit;
-  return !t.empty() && end == t.c_str() + t.size() && std::isfinite(x);
-}
+using dem::cli::parse_length;
 
 std::vector<double> lengths(const char* name, const std::string& v, std::size_t n) {
   std::vector<double> out;
-  std::size_t b = 0;
-  for (;;) {
-    const std::size_t e = v.find(',', b);
+  for (const std::string& f : dem::cli::split_commas(v)) {
     double x = 0.0;
-    if (!parse_length(v.substr(b, e == std::string::npos ? std::string::npos : e - b), x) || !(x > 0.0))
-      bad_value(name, v, "comma-separated lengths > 0");
+    if (!parse_length(f, x) || !(x > 0.0)) bad_value(name, v, "comma-separated lengths > 0");
     out.push_back(x);
-    if (e == std::string::npos) break;
-    b = e + 1;
   }
   if (out.size() != n) bad_value(name, v, n == 2 ? "2 comma-separated lengths" : "3 comma-separated lengths");
   return out;
+}
+
+/// What --stones made: the stone file's numbers for track.opts and the report.
+struct StoneBed {
+  double start_bottom = 0.0;  ///< where the sleepers start [m]
+  double top = 0.0;           ///< highest loose stone [m]
+  double solid = 0.0;         ///< true volume of the stones [m^3]
+  std::string report;         ///< the insertion's report (markdown)
+};
+
+/// Stones of the templates in `dir` inserted loose into the section `p` (docs/track.md): the
+/// settled bed's mass, the floor and slopes as keep-in half-spaces, the sleepers' columns kept
+/// out, the sleepers lifted to where the loose bed puts them. Writes <out>/stones.txt. False (with
+/// a message on stderr) on bad templates or an insertion that fails.
+bool make_stone_bed(const TrackProfile& p, const TrackSphereOptions& so, const std::string& stones_dir, const std::string& out,
+                    double depth_under, double density, double porosity, double loose, double& bed, StoneBed& made) {
+  // Stones: the settled bed's mass, inserted loose; the sleepers start where the loose bed
+  // under them puts them.
+  std::vector<std::string> paths;
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(stones_dir, ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_regular_file() && (it->path().extension() == ".tmpl" || it->path().extension() == ".txt")) paths.push_back(it->path().string());
+  if (ec || paths.empty()) {
+    std::fprintf(stderr, "ballast_track: --stones '%s': no *.tmpl or *.txt template files%s%s\n", stones_dir.c_str(), ec ? ": " : "",
+                 ec ? ec.message().c_str() : "");
+    return false;
+  }
+  std::sort(paths.begin(), paths.end());
+  std::vector<StoneTemplate> templates(paths.size());
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    std::string why;
+    if (!load_template(paths[i], templates[i], why)) { std::fprintf(stderr, "ballast_track: %s\n", why.c_str()); return false; }
+  }
+  bed = p.bed_volume(so.fill_top);
+  const double mass = density * (1.0 - porosity) * bed;
+  const double start_bottom = depth_under * (1.0 - porosity) / loose;
+  // Fill top t: the loose volume between floor, slopes and the sleepers' columns holds the
+  // stones at solid fraction `loose` (the slopes narrow upwards to the apex).
+  const double apex = p.crest_height + p.crest_halfwidth / std::max(p.slope, 1e-12);
+  const double need = mass / (density * loose);
+  auto room = [&](double t) {
+    return p.length() * p.cross_section_area(t) -
+           p.sleepers * p.sleeper_size.x() * p.sleeper_size.y() * std::max(0.0, t - start_bottom);
+  };
+  // The slopes narrow upwards: a loose fill may need more room than they leave. Then insert what
+  // fits up to 90 % of the way to the apex (the last tip jams) and say how much lower the settled
+  // bed will be.
+  double t_lo = p.floor, t_hi = p.crest_height + 0.9 * (apex - p.crest_height);
+  double mass_used = mass;
+  if (room(t_hi) < need) {
+    mass_used = density * loose * room(t_hi);
+    std::printf("note: between the slopes the loose stones (solid fraction %g) fit only up to z = %.4g m (%.4g of %.4g m^3): "
+                "%.1f of %.1f kg inserted, the settled bed will be about %.0f %% short of the crest (more room: --shoulder, "
+                "--slope, --loose)\n",
+                loose, t_hi, room(t_hi), need, mass_used, mass, 100.0 * (1.0 - mass_used / mass));
+  } else {
+    for (int it = 0; it < 100; ++it) {
+      const double m = 0.5 * (t_lo + t_hi);
+      (room(m) < need ? t_lo : t_hi) = m;
+    }
+  }
+  BedInsertionOptions bo;
+  bo.lo = Vec3(p.x0, p.centre_y - p.toe_halfwidth(), p.floor);
+  bo.hi = Vec3(p.x0 + p.length(), p.centre_y + p.toe_halfwidth(), t_hi);
+  bo.target_mass = mass_used;
+  bo.density = density;
+  bo.seed = so.seed;
+  bo.gap = so.gap;
+  bo.max_attempts_per_stone = 20000;
+  for (const HalfSpace& h : p.faces()) bo.keep_in.push_back(h);
+  for (int k = 0; k < p.sleepers; ++k) {
+    const Vec3 c = p.sleeper_centre(k), h = 0.5 * p.sleeper_size;
+    bo.keep_out.push_back({Vec3(c.x() - h.x(), c.y() - h.y(), start_bottom), Vec3(c.x() + h.x(), c.y() + h.y(), t_hi + 1.0)});
+  }
+  const BedInsertionResult r = insert_bed(templates, SieveCurve::tbt2140_special_mid_band(), bo);
+  if (!r.ok) { std::fprintf(stderr, "ballast_track: %s\n", r.error.c_str()); return false; }
+  std::string failure;
+  if (!insertion_acceptable(r, failure)) { std::fprintf(stderr, "ballast_track: %s\n", failure.c_str()); return false; }
+  std::filesystem::create_directories(out, ec);
+  StoneFile file;
+  file.density = density;
+  file.stones = r.stones;
+  for (const std::string& t : paths) file.templates.push_back(std::filesystem::absolute(t).lexically_normal().string());
+  std::string why;
+  if (!write_stone_file(out + "/stones.txt", file, why, "written by ballast_track: stones inserted loose into a track section, not settled"))
+  {
+    std::fprintf(stderr, "ballast_track: %s\n", why.c_str());
+    return false;
+  }
+  made.start_bottom = start_bottom;
+  made.top = t_hi;
+  made.solid = r.solid_volume;
+  made.report = format_bed_report(r, bo);
+  std::printf("ballast_track: %zu stones (%zu pebbles, %.1f kg) inserted loose up to z = %.4g m; sleepers start at z = %.4g m\n",
+              r.placed, r.pebbles, r.mass_placed, t_hi, start_bottom);
+  return true;
 }
 
 }  // namespace
@@ -77,6 +164,16 @@ int main(int argc, char** argv) {
   p.sleepers = 3;
   double depth_under = 0.3, shoulder = 0.4, headroom = 0.1, crest = NAN;
   TrackSphereOptions so;
+  std::string stones_dir;
+  double density = 2650.0, porosity = 0.4, loose = 0.3;
+  auto fraction = [&](const char* name, const std::string& v, double lo, double hi) {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    char range[64];
+    std::snprintf(range, sizeof range, "a number strictly between %g and %g", lo, hi);
+    if (v.empty() || *end || !(x > lo && x < hi)) bad_value(name, v, range);
+    return x;
+  };
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto value = [&](const char* name) -> std::string {
@@ -116,6 +213,10 @@ int main(int argc, char** argv) {
     } else if (a == "--gap") so.gap = length("--gap", false);
     else if (a == "--headroom") headroom = length("--headroom", false);
     else if (a == "--periodic") so.periodic_x = true;
+    else if (a == "--stones") stones_dir = value("--stones");
+    else if (a == "--density") density = fraction("--density", value("--density"), 0.0, 1e5);
+    else if (a == "--porosity") porosity = fraction("--porosity", value("--porosity"), 0.0, 1.0);
+    else if (a == "--loose") loose = fraction("--loose", value("--loose"), 0.0, 1.0);
     else if (a == "--seed") {
       const std::string v = value("--seed");
       char* end = nullptr;
@@ -134,8 +235,24 @@ int main(int argc, char** argv) {
   p.crest_halfwidth = 0.5 * p.sleeper_size.y() + shoulder;
   p.centre_y = p.toe_halfwidth();
   so.fill_top = std::min(p.crest_height, depth_under + p.sleeper_size.z());
-  const double top = depth_under + p.sleeper_size.z() + headroom;
-  const std::vector<Sphere> spheres = track_spheres(p, so);
+  double top = depth_under + p.sleeper_size.z() + headroom;
+  std::vector<Sphere> spheres;
+  std::string input_line = "-input_file particles.txt";
+  double bed = 0.0, solid = 0.0;
+  std::string stones_report;
+  if (stones_dir.empty()) {
+    spheres = track_spheres(p, so);
+    bed = p.bed_volume(so.fill_top);
+    for (const Sphere& s : spheres) solid += 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
+  } else {
+    StoneBed made;
+    if (!make_stone_bed(p, so, stones_dir, out, depth_under, density, porosity, loose, bed, made)) return 1;
+    p.sleeper_bottom = made.start_bottom;  // where the sleepers start (track.opts)
+    top = std::max(made.top, made.start_bottom + p.sleeper_size.z()) + headroom;
+    solid = made.solid;
+    input_line = "-input_stones stones.txt";
+    stones_report = made.report;
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
@@ -150,39 +267,38 @@ int main(int argc, char** argv) {
       std::exit(1);
     }
   };
-  std::string text = "# ballast_track: spheres of the track section (x y z r, metres)\n";
-  char line[160];
-  double solid = 0.0;
-  for (const Sphere& s : spheres) {
-    std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g\n", s.centre.x(), s.centre.y(), s.centre.z(), s.radius);
-    text += line;
-    solid += 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
+  if (stones_dir.empty()) {
+    std::string text = "# ballast_track: spheres of the track section (x y z r, metres)\n";
+    char line[160];
+    for (const Sphere& s : spheres) {
+      std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g\n", s.centre.x(), s.centre.y(), s.centre.z(), s.radius);
+      text += line;
+    }
+    write(part, text);
   }
-  write(part, text);
 
   char buf[2048];
   std::snprintf(buf, sizeof buf,
                 "# ballast_track: a straight track section of %d sleepers (docs/track.md)\n"
                 "-box_lo 0,0,0\n-box_hi %.17g,%.17g,%.17g\n"
                 "-track_sleepers %d\n-track_spacing %.17g\n-track_sleeper_size %.17g,%.17g,%.17g\n-track_sleeper_bottom %.17g\n"
-                "-track_crest_halfwidth %.17g\n-track_crest_height %.17g\n-track_slope %.17g\n-input_file particles.txt\n%s",
+                "-track_crest_halfwidth %.17g\n-track_crest_height %.17g\n-track_slope %.17g\n%s\n%s",
                 p.sleepers, p.length(), 2.0 * p.toe_halfwidth(), top, p.sleepers, p.spacing, p.sleeper_size.x(), p.sleeper_size.y(),
-                p.sleeper_size.z(), p.sleeper_bottom, p.crest_halfwidth, p.crest_height, p.slope,
+                p.sleeper_size.z(), p.sleeper_bottom, p.crest_halfwidth, p.crest_height, p.slope, input_line.c_str(),
                 so.periodic_x ? "# periodic ends along the track\n-domain_periodic x\n" : "");
   write(opts, buf);
 
-  const double bed = p.bed_volume(so.fill_top);
   std::snprintf(buf, sizeof buf,
                 "# Track section\n\n| quantity | value |\n|---|---|\n| sleepers | %d at %.4g m (x from 0 to %.6g m) |\n"
                 "| sleeper (width x length x height) | %.4g x %.4g x %.4g m, underside at z = %.4g m |\n"
                 "| crest | z = %.4g m, half-width %.4g m (shoulder %.4g m) |\n| slopes | %.4g horizontal per vertical, toe half-width %.4g m |\n"
-                "| spheres | %zu, radius %.4g-%.4g m, seed %llu |\n| bed volume below z = %.4g m | %.6g m^3 |\n"
+                "| spheres | %zu, radius %.4g-%.4g m, seed %llu (0 with --stones: see below) |\n| bed volume below z = %.4g m | %.6g m^3 |\n"
                 "| solid fraction (loose) | %.4f |\n",
                 p.sleepers, p.spacing, p.length(), p.sleeper_size.x(), p.sleeper_size.y(), p.sleeper_size.z(), p.sleeper_bottom,
                 p.crest_height, p.crest_halfwidth, shoulder, p.slope, p.toe_halfwidth(), spheres.size(), so.r_min, so.r_max,
                 (unsigned long long)so.seed, so.fill_top, bed, bed > 0 ? solid / bed : 0.0);
-  write(report, buf);
-  std::printf("ballast_track: %d sleepers, %zu spheres, bed %.6g m^3, loose solid fraction %.4f -> %s\n", p.sleepers, spheres.size(), bed,
+  write(report, std::string(buf) + (stones_report.empty() ? "" : "\n" + stones_report));
+  std::printf("ballast_track: %d sleepers, %zu spheres, bed %.6g m^3, solid volume / bed volume %.4f -> %s\n", p.sleepers, spheres.size(), bed,
               bed > 0 ? solid / bed : 0.0, opts.c_str());
   return 0;
 }

@@ -14,6 +14,7 @@
 //                          [--max-blocks B] [--out FILE.md]
 // No MPI: one process, any part count.
 #include "dem/parallel/decomposition.hpp"
+#include "dem/parallel/halo.hpp"
 #include "dem/shapes/track_profile.hpp"
 
 #include <algorithm>
@@ -133,20 +134,15 @@ int main(int argc, char** argv) {
     }
     std::vector<double> own(P, 0.0), ghost(P, 0.0);
     std::vector<std::vector<int>> peers(P);
+    std::vector<par::Destination> dest;
     for (std::int64_t b = 0; b < grid.count(); ++b) {
       own[owner[b]] += (double)bodies[b];
-      // The bodies of block b are ghosts of every other part owning a block around it.
+      // The bodies of block b are ghosts of every other part owning a block around it (the halo's
+      // own rule; a part's self-images are no traffic and are left out).
+      par::block_destinations(grid, owner, b, owner[b], dest);
       std::vector<int> seen;
-      const auto c = grid.coords(b);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            std::array<int, 3> o;
-            std::int8_t code;
-            if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
-            const int r = owner[grid.index(o)];
-            if (r != owner[b] && std::find(seen.begin(), seen.end(), r) == seen.end()) seen.push_back(r);
-          }
+      for (const par::Destination& d : dest)
+        if (d.rank != owner[b] && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
       for (int r : seen) {
         ghost[r] += (double)bodies[b];
         if (std::find(peers[r].begin(), peers[r].end(), owner[b]) == peers[r].end()) peers[r].push_back(owner[b]);

@@ -13,8 +13,9 @@
 
 namespace dem {
 
-/// The track's geometry from -track_* and the box (floor at box_lo.z, centre line mid-box in y).
-shapes::TrackProfile track_profile(const io::RunOptions& opt);
+/// The track's geometry from -track_* and the box (floor at box_lo.z, centre line mid-box in y);
+/// with `walls`, each sleeper's underside where its wall is now (sleepers settle with the bed).
+shapes::TrackProfile track_profile(const io::RunOptions& opt, const std::vector<Wall>* walls = nullptr);
 
 /// The walls of a track run, in this order: floor, slope at low y, slope at high y, [end at lo.x,
 /// end at hi.x], sleeper_0 .. sleeper_{N-1}.

@@ -59,6 +59,10 @@ struct Wall {
   double moved_since_reference() const;
 };
 
+/// A finite box wall (a sleeper): centre, full extents, mass (0: fixed) and free directions
+/// (subset of "xyzXYZ"; used only when dynamic); inertia of the solid box.
+Wall make_box_wall(const std::string& name, const Vec3& centre, const Vec3& size, double mass, const std::string& free);
+
 /// Walls of a run: the six box planes (if enabled) and the sleeper (if enabled), or a track's
 /// walls (app/track.hpp) instead of both.
 std::vector<Wall> make_walls(const io::RunOptions& opt);

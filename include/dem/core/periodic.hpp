@@ -44,4 +44,13 @@ struct Periodicity {
   }
 };
 
+/// End b of a pair as end a sees it: its position and centroid moved by the pair's image code
+/// (nothing to do for code 0, every pair that does not cross a periodic face).
+inline void apply_image(const Periodicity& p, int code, Vec3& x, Vec3& centroid) {
+  if (!code) return;
+  const Vec3 s = p.shift(code);
+  x += s;
+  centroid += s;
+}
+
 }  // namespace dem

@@ -48,7 +48,7 @@ struct DomainOptions {
   std::array<int, 3> grid{1, 1, 1};  ///< -domain_grid px,py,pz
   double max_imbalance = 1.25;       ///< -domain_max_imbalance
   PetscInt check_every = 10;         ///< -domain_check_every: rebuilds between imbalance checks
-  PetscInt max_blocks = 1 << 20;     ///< -domain_max_blocks (fine blocks; METIS sees at most 2^15 super-blocks)
+  PetscInt max_blocks = 1 << 20;     ///< -domain_max_blocks (fine blocks; METIS sees at most max(2^15, 256 x ranks) super-blocks)
   double margin = 0.0;               ///< -domain_margin: extra space around the box [m] (none on periodic axes)
   std::array<bool, 3> periodic{{false, false, false}};  ///< -domain_periodic x|y|z|xy|...: the box is the period on these axes
 };

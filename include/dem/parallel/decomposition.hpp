@@ -3,7 +3,7 @@
  * Spatial decomposition: the domain is cut into a grid of blocks whose edge is at least the halo
  * width (largest interaction reach + skin), so a body can only interact with bodies of its own and
  * the 26 adjacent blocks. METIS partitions the graph of super-blocks (s x s x s blocks, at most
- * 2^15 of them; vertex weights from bodies and contacts, edges between adjacent super-blocks) into
+ * max(2^15, 256 x parts) of them; vertex weights from bodies and contacts, edges between adjacent super-blocks) into
  * ranks; the block -> rank map is the same on every rank, and the halo and migration plans are
  * pure functions of it. Fine blocks keep the ghost layer thin; super-blocks keep rank 0's METIS
  * memory and time bounded whatever the scene size.

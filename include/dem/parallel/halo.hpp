@@ -30,6 +30,19 @@ struct HaloPlan {
   std::size_t bytes_forward = 0;                   ///< bytes sent per forward (diagnostic)
 };
 
+/// A destination of a body's ghost copy: a rank and the image code it sees the body under.
+struct Destination {
+  int rank;
+  std::int8_t code;
+  bool operator<(const Destination& o) const { return rank != o.rank ? rank < o.rank : code < o.code; }
+  bool operator==(const Destination& o) const { return rank == o.rank && code == o.code; }
+};
+
+/// Distinct (owner, image code) of the 27 blocks around block b (wrapped on periodic axes), except
+/// (`rank`, no image): where the bodies of block b go as ghosts when `rank` owns it.
+void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
+                        std::vector<Destination>& out);
+
 /// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
 

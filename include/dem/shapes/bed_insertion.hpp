@@ -28,7 +28,9 @@
  * its faces and out of every keep-out box (by at least `gap`: the sphere's distance to the box
  * exceeds r + gap). A keep-out box is where the sleeper will be, extended up to the column top so
  * that no stone starts on its top; a bed height target then fills the footprint minus the keep-out
- * boxes' volume below that height. fill_height defaults to the box height (the stones start loose inside the box); a
+ * boxes' volume below that height. With keep-in half-spaces (a track's slopes) the pebbles also stay
+ * inside each of them by `gap`, and the column volume is counted on a 128^3 grid of points (the
+ * column minus the keep-out boxes and outside the half-spaces). fill_height defaults to the box height (the stones start loose inside the box); a
  * taller column is allowed (the engine's domain may be taller than the box).
  *
  * Stone file (text; write_stone_file / read_stone_file), exactly:
@@ -79,6 +81,14 @@ struct KeepOutBox {
   }
 };
 
+/// A half-space {p : (p - point) . normal >= 0} the pebbles must stay inside (by r + gap): the
+/// faces of a bed that is not a box, e.g. a track's floor and slopes (track_profile.hpp).
+struct HalfSpace {
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();
+  double distance(const Vec3& p) const { return (p - point).dot(normal); }
+};
+
 struct BedInsertionOptions {
   Vec3 lo = Vec3(0.0, 0.0, 0.0);     ///< box interior [m]
   Vec3 hi = Vec3(0.6, 0.35, 0.5);
@@ -94,6 +104,7 @@ struct BedInsertionOptions {
   ClassMix mix;                      ///< class shares by mass
   TemplateChoice choice = TemplateChoice::RoundRobin;
   std::vector<KeepOutBox> keep_out;  ///< regions the stones stay out of (the sleeper and the space above it)
+  std::vector<HalfSpace> keep_in;    ///< half-spaces every pebble stays inside by `gap` (none: the column is the box)
 };
 
 struct PlacedStone {

@@ -14,6 +14,7 @@
  *   crib           everything else (between the sleepers, and above a sleeper's underside)
  */
 #include "dem/core/types.hpp"
+#include "dem/shapes/bed_insertion.hpp"  // HalfSpace
 #include "dem/shapes/sphere_fill.hpp"
 
 #include <array>
@@ -24,20 +25,17 @@ namespace dem::shapes {
 
 enum TrackRegionBit : unsigned { kTrackCrib = 1u << 0, kTrackShoulder = 1u << 1, kTrackUnderSleeper = 1u << 2 };
 
-/// A half-space {p : (p - point) . normal >= 0}: the bed lies on the side the unit normal points to.
-struct HalfSpace {
-  Vec3 point = Vec3::Zero();
-  Vec3 normal = Vec3::UnitZ();
-  double distance(const Vec3& p) const { return (p - point).dot(normal); }
-};
-
 struct TrackProfile {
   int sleepers = 1;
   double spacing = 0.6;                    ///< [m]
   double x0 = 0.0;                         ///< start of the section along x (sleeper k centred at x0 + (k + 1/2) spacing) [m]
   double centre_y = 0.0;                   ///< the track's centre line [m]
   Vec3 sleeper_size = Vec3(0.26, 2.6, 0.2);  ///< width (x), length (y), height (z) [m]
-  double sleeper_bottom = 0.3;             ///< z of the sleepers' underside [m]
+  double sleeper_bottom = 0.3;             ///< z of the sleepers' underside [m] (where they start)
+  /// Where each sleeper's underside is now (the engine fills it from its walls: the sleepers settle
+  /// with the bed); empty = all at sleeper_bottom. Used by region_of and bed_volume.
+  std::vector<double> sleeper_bottoms;
+  double bottom_of(int k) const { return sleeper_bottoms.empty() ? sleeper_bottom : sleeper_bottoms[(std::size_t)k]; }
   double floor = 0.0;                      ///< z of the formation (the bed's bottom) [m]
   double crest_height = 0.5;               ///< z of the crest [m]
   double crest_halfwidth = 1.7;            ///< [m]
