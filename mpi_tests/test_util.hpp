@@ -3,6 +3,7 @@
 // gather a run's state to one rank, and compare states bit for bit.
 #include "dem/app/simulation.hpp"
 #include "dem/io/options.hpp"
+#include "dem/shapes/track_profile.hpp"
 
 #include <gtest/gtest.h>
 #include <petscsys.h>
@@ -187,6 +188,21 @@ inline std::vector<double> state_with_walls(const Simulation& sim) {
   for (const Wall& w : sim.walls())
     for (const Vec3* v : {&w.x, &w.v, &w.force}) st.insert(st.end(), {v->x(), v->y(), v->z()});
   return st;
+}
+
+/// A small track section for tests: 2 sleepers 0.3 m apart, 0.2 x 0.4 x 0.06 m, underside 0.06 m
+/// above the floor, crest flush with their top and 0.1 m shoulders, slopes 1.5:1 (0.6 m long).
+inline shapes::TrackProfile small_track_profile() {
+  shapes::TrackProfile p;
+  p.sleepers = 2;
+  p.spacing = 0.3;
+  p.sleeper_size = Vec3(0.2, 0.4, 0.06);
+  p.sleeper_bottom = 0.06;
+  p.crest_height = 0.12;
+  p.crest_halfwidth = 0.3;
+  p.slope = 1.5;
+  p.centre_y = p.toe_halfwidth();
+  return p;
 }
 
 inline std::string tmp_dir(const std::string& name) {

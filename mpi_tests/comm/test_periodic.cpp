@@ -20,20 +20,6 @@ using test::first_ranks;
 using test::rank_counts;
 using test::state_with_walls;
 
-/// A 2-sleeper periodic section (0.6 m long) of spheres drifting at 3 m/s along the track.
-shapes::TrackProfile section() {
-  shapes::TrackProfile p;
-  p.sleepers = 2;
-  p.spacing = 0.3;
-  p.sleeper_size = Vec3(0.2, 0.4, 0.06);
-  p.sleeper_bottom = 0.06;
-  p.crest_height = 0.12;
-  p.crest_halfwidth = 0.3;
-  p.slope = 1.5;
-  p.centre_y = p.toe_halfwidth();
-  return p;
-}
-
 std::string section_opts(const shapes::TrackProfile& p, const std::string& file, const std::string& dir, int steps) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
@@ -96,7 +82,8 @@ TEST(Periodic, TwoSpheresCollideThroughThePeriodicFace) {
 TEST(Periodic, DriftingGluedTrackIsBitwiseOnAnyRankCountAndAcrossRestarts) {
   const int P = world_size();
   const std::string base = test::tmp_dir("periodic_track_np" + std::to_string(P));
-  const shapes::TrackProfile p = section();
+  // The small section (0.6 m long), its spheres drifting at 3 m/s along the track.
+  const shapes::TrackProfile p = test::small_track_profile();
   shapes::TrackSphereOptions so;
   so.r_min = 0.012;
   so.r_max = 0.015;

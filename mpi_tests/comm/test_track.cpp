@@ -22,21 +22,6 @@ using test::world_rank;
 using test::world_size;
 using test::first_ranks;
 
-/// A small section: 2 sleepers 0.3 m apart, 0.2 x 0.4 x 0.06 m, underside 0.06 m above the floor,
-/// crest flush with their top and 0.1 m shoulders, slopes 1.5:1.
-TrackProfile small_profile() {
-  TrackProfile p;
-  p.sleepers = 2;
-  p.spacing = 0.3;
-  p.sleeper_size = Vec3(0.2, 0.4, 0.06);
-  p.sleeper_bottom = 0.06;
-  p.crest_height = 0.12;
-  p.crest_halfwidth = 0.3;
-  p.slope = 1.5;
-  p.centre_y = p.toe_halfwidth();
-  return p;
-}
-
 std::string track_opts(const TrackProfile& p) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
@@ -50,7 +35,7 @@ std::string track_opts(const TrackProfile& p) {
 }  // namespace
 
 TEST(TrackProfile, FacesRegionsAndVolumesMatchTheClosedForms) {
-  const TrackProfile p = small_profile();
+  const TrackProfile p = test::small_track_profile();
   EXPECT_DOUBLE_EQ(p.toe_halfwidth(), 0.3 + 1.5 * 0.12);
   // The crest edges and the toe lie on the faces; the axis at mid-height is inside by its
   // distance to the nearer face.
@@ -84,7 +69,7 @@ TEST(TrackProfile, FacesRegionsAndVolumesMatchTheClosedForms) {
 }
 
 TEST(TrackProfile, GeneratedSpheresFillTheBedWithoutOverlapAndAreReproducible) {
-  const TrackProfile p = small_profile();
+  const TrackProfile p = test::small_track_profile();
   shapes::TrackSphereOptions o;
   o.r_min = 0.008;
   o.r_max = 0.01;
@@ -120,7 +105,7 @@ TEST(TrackProfile, GeneratedSpheresFillTheBedWithoutOverlapAndAreReproducible) {
 
 TEST(TrackWalls, SleepersSeeOneTravellingTrainLoad) {
   io::RunOptions o;
-  const TrackProfile p = small_profile();
+  const TrackProfile p = test::small_track_profile();
   o.box.lo = Vec3::Zero();
   o.box.hi = Vec3(p.length(), 2.0 * p.toe_halfwidth(), 0.2);
   o.track.sleepers = 2;
@@ -158,7 +143,7 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
   const int P = world_size();
   const std::string base = test::tmp_dir("track_np" + std::to_string(P));
   const std::string file = base + "_spheres.txt";
-  const TrackProfile p = small_profile();
+  const TrackProfile p = test::small_track_profile();
   shapes::TrackSphereOptions so;
   so.r_min = 0.012;
   so.r_max = 0.015;
