@@ -106,14 +106,8 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
                           "max_force_ballast_ballast", "max_force_sleeper_ballast"})
       cols.push_back(c);
   }
-  if (opt_.track.enabled()) {
-    // A track: each sleeper's height, contact force and applied force; settlement = its z when the
-    // cycles started - its z now (NaN before), mean and largest over the sleepers.
-    for (const char* c : {"train_cycle", "track_settlement_mean", "track_settlement_max"}) cols.push_back(c);
-    for (const Wall& w : walls_)
-      if (is_track_sleeper(w))
-        for (const char* c : {"_z", "_contact_force_z", "_applied_force_z"}) cols.push_back(w.name + c);
-  }
+  if (opt_.track.enabled())
+    for (const std::string& c : track_series_columns(walls_)) cols.push_back(c);
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
   PetscCall(maybe_start_cycles());
@@ -371,7 +365,13 @@ PetscErrorCode Simulation::setup_restart() {
   // The protocol's state belongs to the load case whose origin the checkpoint stored.
   const bool same_case = opt_.train.enable && opt_.train.start < 0.0 && sc.train_origin >= 0.0;
   cycles_started_ = same_case && sc.cycles_started != 0;
-  settlement_reference_ = cycles_started_ ? sc.settlement_reference : kNaN;
+  // Settlement references belong to the case too: a new case measures from its own cycles' start.
+  // Checkpoints written before the walls stored theirs keep the box sleeper's in the scalars.
+  const int sleeper = sleeper_faces_.wall();
+  for (Wall& w : walls_)
+    if (!cycles_started_) w.settlement_z0 = kNaN;
+  if (cycles_started_ && sleeper >= 0 && std::isnan(walls_[(std::size_t)sleeper].settlement_z0))
+    walls_[(std::size_t)sleeper].settlement_z0 = sc.settlement_reference;
   dt_ = sc.dt;
   dt_next_ = sc.dt_next;
   pending_half_dt_ = sc.pending_half_dt;
@@ -1692,10 +1692,9 @@ PetscErrorCode Simulation::maybe_start_cycles() {
     PetscFunctionReturn(PETSC_SUCCESS);
   cycles_started_ = true;
   if (!bonds_created_ && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());
-  const int s = sleeper_faces_.wall();
-  settlement_reference_ = s >= 0 ? walls_[(std::size_t)s].x.z() : kNaN;
+  // Every sleeper (the box test's one, a track's N) measures its settlement from its z now.
   for (Wall& w : walls_)
-    if (is_track_sleeper(w)) w.settlement_z0 = w.x.z();
+    if (w.shape == phys::WallShape::Box) w.settlement_z0 = w.x.z();
   if (opt_.train.reset) {
     // A new budget from the state now: the cycles' energies start at zero, as in the paper's
     // figures; the residual keeps its meaning (input = stored change + dissipated, from here on).
@@ -1704,14 +1703,13 @@ PetscErrorCode Simulation::maybe_start_cycles() {
     work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
     sleeper_faces_.clear();
   }
-  if (opt_.track.enabled())
-    PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement of each of the %d sleepers measured from its z now\n",
-                          step_, time_, bonds_created_ ? "the bed is bonded; " : "", opt_.train.reset ? "energy budget restarted; " : "",
-                          (int)opt_.track.sleepers));
-  else
-    PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement measured from the sleeper at z = %.9g m\n",
-                          step_, time_, bonds_created_ ? "the bed is bonded; " : "",
-                          opt_.train.reset ? "energy budget and sleeper-face bins restarted; " : "", settlement_reference_));
+  char where[96];
+  if (opt_.track.enabled()) std::snprintf(where, sizeof where, "of each of the %d sleepers measured from its z now", (int)opt_.track.sleepers);
+  else std::snprintf(where, sizeof where, "measured from the sleeper at z = %.9g m", settlement_reference());
+  PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement %s\n", step_, time_,
+                        bonds_created_ ? "the bed is bonded; " : "",
+                        opt_.train.reset ? (sleeper_faces_.enabled() ? "energy budget and sleeper-face bins restarted; " : "energy budget restarted; ") : "",
+                        where));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1883,7 +1881,7 @@ PetscErrorCode Simulation::write_series_row() {
     // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
     // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
     for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, train_cycle(),
-                     settlement_reference_ - w.x.z()})
+                     w.settlement_z0 - w.x.z()})
       row.push_back(c);
     // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
     ContactCensus a29;
@@ -1894,21 +1892,7 @@ PetscErrorCode Simulation::write_series_row() {
                      a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
       row.push_back(c);
   }
-  if (opt_.track.enabled()) {
-    double sum = 0.0, most = -kInf;
-    int n = 0;
-    for (const Wall& w : walls_)
-      if (is_track_sleeper(w)) {
-        const double s = w.settlement_z0 - w.x.z();  // NaN before the cycles: so are mean and max
-        sum += s;
-        most = std::isnan(s) || std::isnan(most) ? kNaN : std::max(most, s);
-        ++n;
-      }
-    for (double c : {train_cycle(), n ? sum / n : kNaN, n ? most : kNaN}) row.push_back(c);
-    for (const Wall& w : walls_)
-      if (is_track_sleeper(w))
-        for (double c : {w.x.z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0}) row.push_back(c);
-  }
+  if (opt_.track.enabled()) append_track_series(walls_, time_, train_cycle(), row);
   PetscCall(series_->append(row));
   last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
@@ -2220,7 +2204,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.bonds_created = bonds_created_ ? 1 : 0;
   sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
   sc.cycles_started = cycles_started_ ? 1 : 0;
-  sc.settlement_reference = settlement_reference_;
+  sc.settlement_reference = settlement_reference();  // also in the walls; kept for older readers
   sc.critical_size = glue_.layer.critical;
   long long broken_all = 0;
   PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));

@@ -1,5 +1,8 @@
 #include "dem/app/track.hpp"
 
+#include <cmath>
+#include <limits>
+
 namespace dem {
 
 shapes::TrackProfile track_profile(const io::RunOptions& o, const std::vector<Wall>* walls) {
@@ -58,6 +61,31 @@ std::vector<Wall> make_track_walls(const io::RunOptions& o) {
     walls.push_back(w);
   }
   return walls;
+}
+
+std::vector<std::string> track_series_columns(const std::vector<Wall>& walls) {
+  std::vector<std::string> cols = {"train_cycle", "track_settlement_mean", "track_settlement_max"};
+  for (const Wall& w : walls)
+    if (is_track_sleeper(w))
+      for (const char* c : {"_z", "_contact_force_z", "_applied_force_z"}) cols.push_back(w.name + c);
+  return cols;
+}
+
+void append_track_series(const std::vector<Wall>& walls, double t, double train_cycle, std::vector<double>& row) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double sum = 0.0, most = -std::numeric_limits<double>::infinity();
+  int n = 0;
+  for (const Wall& w : walls)
+    if (is_track_sleeper(w)) {
+      const double s = w.settlement_z0 - w.x.z();
+      sum += s;
+      most = std::isnan(s) || std::isnan(most) ? nan : std::max(most, s);
+      ++n;
+    }
+  for (double c : {train_cycle, n ? sum / n : nan, n ? most : nan}) row.push_back(c);
+  for (const Wall& w : walls)
+    if (is_track_sleeper(w))
+      for (double c : {w.x.z(), w.force.z(), w.dynamic() ? w.applied_force(t).z() : 0.0}) row.push_back(c);
 }
 
 }  // namespace dem

@@ -53,9 +53,7 @@ bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_m
   std::unordered_multimap<GlobalId, std::int32_t> local;
   local.reserve(bodies.size() * 2);
   for (std::size_t i = 0; i < bodies.size(); ++i) local.emplace(bodies.gid[i], (std::int32_t)i);
-  const auto at = [&](std::size_t i) -> Vec3 {
-    return bodies.image[i] && periodic ? Vec3(bodies.x[i] + periodic->shift(bodies.image[i])) : bodies.x[i];
-  };
+  const auto at = [&](std::size_t i) { return seen_from_a(periodic, bodies.image[i], bodies.x[i]); };
   const auto owned_row = [&](GlobalId g) {
     auto range = local.equal_range(g);
     for (auto it = range.first; it != range.second; ++it)

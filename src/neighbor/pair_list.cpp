@@ -112,9 +112,7 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   out.meff.clear();
   out.image.clear();
   // Where the search sees a row: an image ghost at its shifted reference position.
-  const auto ref = [&](std::size_t i) -> Vec3 {
-    return bodies.image[i] && periodic ? Vec3(bodies.x_ref[i] + periodic->shift(bodies.image[i])) : bodies.x_ref[i];
-  };
+  const auto ref = [&](std::size_t i) { return seen_from_a(periodic, bodies.image[i], bodies.x_ref[i]); };
   if (stats) *stats = PairSearchStats{};
   if (bodies.n_owned == 0 || n < 2) return;
   const std::size_t n_owned = bodies.n_owned;

@@ -105,7 +105,10 @@ class Simulation {
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
   bool cycles_started() const { return cycles_started_; }
   /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.
-  double settlement_reference() const { return settlement_reference_; }
+  double settlement_reference() const {
+    const int s = sleeper_faces_.wall();
+    return s >= 0 ? walls_[(std::size_t)s].settlement_z0 : std::numeric_limits<double>::quiet_NaN();
+  }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
   const nbr::BondLists& bonds() const { return bonds_; }
@@ -210,7 +213,6 @@ class Simulation {
   std::vector<Wall> walls_;
   double train_origin_ = 0.0;           ///< see train_origin()
   bool cycles_started_ = false;         ///< see cycles_started()
-  double settlement_reference_ = std::numeric_limits<double>::quiet_NaN();  ///< see settlement_reference()
   double train_delay_max_ = 0.0;                    ///< largest Wall::train_delay (a track's last sleeper) [s]
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;

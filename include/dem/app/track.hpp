@@ -9,6 +9,7 @@
 #include "dem/io/options.hpp"
 #include "dem/shapes/track_profile.hpp"
 
+#include <string>
 #include <vector>
 
 namespace dem {
@@ -23,5 +24,12 @@ std::vector<Wall> make_track_walls(const io::RunOptions& opt);
 
 /// True if `name` is one of a track's sleepers.
 bool is_track_sleeper(const Wall& w);
+
+/// A track's series columns (docs/output.md): train_cycle, track_settlement_mean,
+/// track_settlement_max, then per sleeper sleeper_<k>_z, _contact_force_z, _applied_force_z.
+std::vector<std::string> track_series_columns(const std::vector<Wall>& walls);
+/// Their values at time t (settlement = a sleeper's z when the cycles started - its z now; NaN
+/// before, and then so are the mean and the largest).
+void append_track_series(const std::vector<Wall>& walls, double t, double train_cycle, std::vector<double>& row);
 
 }  // namespace dem

@@ -44,6 +44,11 @@ struct Periodicity {
   }
 };
 
+/// Position x of a pair's b end as its a end sees it (periodic may be nullptr: no periodic axis).
+inline Vec3 seen_from_a(const Periodicity* periodic, int code, const Vec3& x) {
+  return code && periodic ? Vec3(x + periodic->shift(code)) : x;
+}
+
 /// End b of a pair as end a sees it: its position and centroid moved by the pair's image code
 /// (nothing to do for code 0, every pair that does not cross a periodic face).
 inline void apply_image(const Periodicity& p, int code, Vec3& x, Vec3& centroid) {

@@ -61,7 +61,7 @@ struct BondList {
   }
   /// Where end b of bond k is seen from end a, given b's stored position `xb`.
   Vec3 end_b(std::size_t k, const Vec3& xb, const Periodicity* periodic) const {
-    return image[k] && periodic ? Vec3(xb + periodic->shift(image[k])) : xb;
+    return seen_from_a(periodic, image[k], xb);
   }
 };
 

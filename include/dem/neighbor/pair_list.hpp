@@ -80,7 +80,7 @@ struct PairList {
   std::size_t bytes() const { return a.capacity() * 17 + hist.capacity() * sizeof(phys::ContactHistory); }
   /// Where end b of pair k is seen from end a, given b's stored position `xb`.
   Vec3 end_b(std::size_t k, const Vec3& xb, const Periodicity* periodic) const {
-    return image[k] && periodic ? Vec3(xb + periodic->shift(image[k])) : xb;
+    return seen_from_a(periodic, image[k], xb);
   }
 };
 
