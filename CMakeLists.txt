@@ -30,7 +30,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 set(DEM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 # No contraction into FMA: a vectorised loop body and its scalar remainder must round alike, so that
 # a body gives the same bits wherever it sits in a rank's arrays (bitwise rank-count invariance).
-list(APPEND DEM_WARNINGS -ffp-contract=off -fno-math-errno)
+list(APPEND DEM_WARNINGS -ffp-contract=off -fno-math-errno -fopenmp-simd)
 if(DEM_ARCH_NATIVE)
   list(APPEND DEM_WARNINGS -march=native)
 endif()

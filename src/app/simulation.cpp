@@ -3,6 +3,7 @@
 #include "dem/app/contact_census.hpp"
 #include "dem/app/track.hpp"
 
+#include "dem/physics/bond_batch.hpp"
 #include "dem/physics/rigid_rotation.hpp"
 #include "dem/shapes/stone_template.hpp"
 
@@ -1288,7 +1289,18 @@ void Simulation::pair_forces(double* inc) {
   Vec3* f = S.force.data();
   Vec3* t = S.torque.data();
   double slip = 0.0, dash = 0.0, rel = 0.0;
+  constexpr std::size_t kPrefetchHistory = 16, kPrefetchBodies = 8;  // pairs ahead
   for (std::size_t k = 0; k < np; ++k) {
+    // The histories stream from memory and end b's rows are scattered: ask for them ahead.
+    if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
+    if (k + kPrefetchBodies < np) {
+      const std::size_t bj = (std::size_t)pb[k + kPrefetchBodies];
+      __builtin_prefetch(&x[bj]);
+      __builtin_prefetch(&v[bj]);
+      __builtin_prefetch(&w[bj]);
+      __builtin_prefetch(&f[bj], 1);
+      __builtin_prefetch(&t[bj], 1);
+    }
     const int a = pa[k], b = pb[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
@@ -1435,6 +1447,9 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     return 0.5 * (e_before + phys::break_bond(s));
   };
 
+  // Sphere-sphere bonds, kBondLanes at a time (physics/bond_batch.hpp): gather the active bonds'
+  // ends and hot state into lanes, evaluate the lanes in SIMD registers, then scatter in bond
+  // order, so every body sums its contributions in the same order as one bond at a time would.
   nbr::BondList& bp = bonds_.pairs;
   phys::BondState* __restrict states = bp.state.data();
   const std::int32_t* __restrict ia = bp.a.data();
@@ -1442,59 +1457,123 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const double* __restrict meff = bp.meff.data();
   const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
-  // What one sphere-sphere bond contributes this step, computed without touching any sum.
-  struct PairBondStep {
-    Vec3 force, torque_a, torque_b;
-    double booked, released;
-    int a, b;
-    bool active, broke;
-  };
-  auto evaluate = [&](std::size_t k) __attribute__((always_inline)) {
-    PairBondStep out;
-    phys::BondState& s = states[k];
-    out.active = !s.broken();
-    if (!out.active) return out;
+  const phys::DashpotCoefficients dashpot_coeffs(law);
+  constexpr int kLanes = phys::kBondLanes;
+  constexpr std::size_t kPrefetchStates = 32, kPrefetchBodies = 16;  // bonds ahead
+  phys::BondLanes L;
+  std::size_t lane_bond[kLanes];
+  double lane_energy_before[kLanes] = {};
+  auto gather = [&](int l, std::size_t k) __attribute__((always_inline)) {
+    const phys::BondState& s = states[k];
     const int a = ia[k], b = ib[k];
-    out.a = a;
-    out.b = b;
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
     apply_image(grid_.periodic, img[k], xb, cb);
-    const Vec3 d = xb - x[a];
-    const double reach = r[a] + r[b];
-    const double dist2 = d.squaredNorm();
-    const double dist = std::sqrt(dist2);
-    const Vec3 n = d * (1.0 / dist);
-    const Vec3 xc = x[a] + (r[a] + 0.5 * (dist - reach)) * n;
-    const Vec3 arm_a = xc - c[a], arm_b = xc - cb;
-    const Vec3 v_rel = (v[b] + w[b].cross(arm_b)) - (v[a] + w[a].cross(arm_a));
-    const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
-                                  (0.5 * dt * (w[a] + w[b]).dot(n)) * n);
-    const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
-    phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (w[b] - w[a]) * dt);
-    out.released = maybe_break(s, load, e_before);
-    out.booked = dashpot(s, n, v_rel, meff[k], dist2 < reach * reach, load.force_on_b);
-    out.force = load.force_on_b;
-    out.torque_a = arm_a.cross(load.force_on_b) + load.moment_on_b;
-    out.torque_b = arm_b.cross(load.force_on_b) + load.moment_on_b;
-    out.broke = s.broken();
-    return out;
+    for (int d = 0; d < 3; ++d) {
+      L.xa[d][l] = x[a][d];
+      L.xb[d][l] = xb[d];
+      L.ca[d][l] = c[a][d];
+      L.cb[d][l] = cb[d];
+      L.va[d][l] = v[a][d];
+      L.vb[d][l] = v[b][d];
+      L.wa[d][l] = w[a][d];
+      L.wb[d][l] = w[b][d];
+      L.fs[d][l] = s.fs[d];
+      L.mb[d][l] = s.mb[d];
+      L.n_old[d][l] = s.normal_old[d];
+    }
+    L.ra[l] = r[a];
+    L.rb[l] = r[b];
+    L.meff[l] = meff[k];
+    L.carries[l] = (s.flags & phys::kBondCarriesDashpot) ? 1.0 : 0.0;
+    L.fn[l] = s.fn;
+    L.mt[l] = s.mt;
+    L.k_normal[l] = s.k_normal;
+    L.k_shear[l] = s.k_shear;
+    L.k_bend[l] = s.k_bend;
+    L.k_twist[l] = s.k_twist;
+    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(s);
   };
-  auto add = [&](const PairBondStep& p) __attribute__((always_inline)) {
-    if (!p.active) return;
-    f[p.b] += p.force;
-    f[p.a] -= p.force;
-    t[p.a] -= p.torque_a;
-    t[p.b] += p.torque_b;
-    if ((std::size_t)p.a < no) {
-      if (kTrack) {
-        dash += p.booked;
-        brk += p.released;
+  auto scatter = [&](int l) __attribute__((always_inline)) {
+    const std::size_t k = lane_bond[l];
+    phys::BondState& s = states[k];
+    const int a = ia[k], b = ib[k];
+    s.fn = L.fn[l];
+    s.mt = L.mt[l];
+    for (int d = 0; d < 3; ++d) {
+      s.fs[d] = L.fs[d][l];
+      s.mb[d] = L.mb[d][l];
+      s.normal_old[d] = L.n_old[d][l];
+    }
+    Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
+    Vec3 ta(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
+    Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
+    double released = 0.0;
+    // A bond that fails at this step applies no force now, its carried dashpot included (see
+    // maybe_break).
+    if (breakable && phys::bond_failure(s, strength) != phys::BondFailure::None) {
+      released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
+      F = ta = tb = Vec3::Zero();
+    }
+    double booked = 0.0;
+    if (kTrack) {
+      const Vec3 v_rel(L.v_rel[0][l], L.v_rel[1][l], L.v_rel[2][l]);
+      if (!s.broken() && L.carries[l] != 0.0 && L.touching[l] == 0.0) {
+        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
+        booked = 0.5 * dt * (L.damp_power[l] - fd_old.dot(v_rel));
+        for (int d = 0; d < 3; ++d) s.damp_force[d] = L.damp[d][l];
+        s.dashpot_energy += booked;
+        s.flags |= phys::kBondDashpotPending;
+      } else if (s.flags & phys::kBondDashpotPending) {
+        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
+        booked = -0.5 * dt * fd_old.dot(v_rel);
+        s.damp_force[0] = s.damp_force[1] = s.damp_force[2] = 0.0;
+        s.dashpot_energy += booked;
+        s.flags &= ~phys::kBondDashpotPending;
       }
-      broken += p.broke;
+    }
+    f[b] += F;
+    f[a] -= F;
+    t[a] -= ta;
+    t[b] += tb;
+    if ((std::size_t)a < no) {
+      if (kTrack) {
+        dash += booked;
+        brk += released;
+      }
+      broken += s.broken();
     }
   };
-  for (std::size_t pair_k = 0; pair_k < nb; ++pair_k) add(evaluate(pair_k));
+  for (std::size_t k = 0; k < nb;) {
+    int lanes = 0;
+    for (; k < nb && lanes < kLanes; ++k) {
+      // The states stream from memory and end b's rows are scattered: ask for them ahead.
+      if (k + kPrefetchStates < nb) {
+        const char* p = (const char*)&states[k + kPrefetchStates];
+        __builtin_prefetch(p, 1);
+        __builtin_prefetch(p + 64, 1);
+      }
+      if (k + kPrefetchBodies < nb) {
+        const std::size_t bj = (std::size_t)ib[k + kPrefetchBodies];
+        __builtin_prefetch(&x[bj]);
+        __builtin_prefetch(&v[bj]);
+        __builtin_prefetch(&w[bj]);
+        __builtin_prefetch(&f[bj], 1);
+        __builtin_prefetch(&t[bj], 1);
+        if (states[k + kPrefetchBodies].flags & phys::kBondCarriesDashpot)
+          __builtin_prefetch((const char*)&states[k + kPrefetchBodies] + 192, 1);
+      }
+      if (!states[k].broken()) {
+        lane_bond[lanes] = k;
+        gather(lanes++, k);
+      }
+    }
+    if (lanes == 0) break;
+    // A short batch repeats its first bond in the unused lanes; they are evaluated, never scattered.
+    for (int l = lanes; l < kLanes; ++l) gather(l, lane_bond[0]);
+    phys::step_bond_lanes(L, dt, dashpot_coeffs);
+    for (int l = 0; l < lanes; ++l) scatter(l);
+  }
 
   nbr::BondList& bw = bonds_.walls;
   // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share

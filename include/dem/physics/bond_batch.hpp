@@ -1,0 +1,175 @@
+#pragma once
+/*
+ * The sphere-sphere bond step of bond_law.hpp (update_bond with the FrameRotation of
+ * contact_law.hpp, plus the pair dashpot that a bond carries while its spheres do not touch) for
+ * kBondLanes bonds at once, in structure-of-arrays form, so that the compiler evaluates the lanes
+ * in SIMD registers.
+ *
+ * Why: one bond is about 200 dependent floating-point operations and a square root; evaluated one
+ * bond at a time the loop waits on latencies. Lanes are independent bonds, so eight of them fill
+ * the vector units. The caller gathers the lanes (body fields, the bond's hot state), calls
+ * step_bond_lanes and scatters the results in bond order, which keeps every body's sum in its
+ * fixed order (determinism, docs/ARCHITECTURE.md).
+ *
+ * Same formulas as the scalar path, operation for operation; with -ffp-contract=off (CMakeLists)
+ * a lane rounds as update_bond does, whatever lane a bond lands in (test_bond_law checks the two
+ * against each other). Pure: no MPI, no PETSc, no allocation.
+ */
+#include "dem/physics/contact_law.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace dem::phys {
+
+inline constexpr int kBondLanes = 8;
+
+/// Inputs and outputs of kBondLanes sphere-sphere bonds; component d of lane l is v[d][l].
+struct alignas(64) BondLanes {
+  static constexpr int N = kBondLanes;
+  // ---- in: the two ends (b already shifted by its periodic image)
+  double xa[3][N], xb[3][N];  ///< sphere centres [m]
+  double ca[3][N], cb[3][N];  ///< body centroids [m]
+  double va[3][N], vb[3][N];  ///< body velocities [m/s]
+  double wa[3][N], wb[3][N];  ///< body spins [rad/s]
+  double ra[N], rb[N];        ///< sphere radii [m]
+  double meff[N];             ///< effective mass of the pair [kg]
+  double carries[N];          ///< 1: the bond carries the pair dashpot while the spheres do not touch
+  // ---- in and out: the bond state (bond_law.hpp BondState, hot part)
+  double fn[N], fs[3][N], mt[N], mb[3][N];
+  double n_old[3][N];  ///< in: normal of the last update; out: this step's normal
+  double k_normal[N], k_shear[N], k_bend[N], k_twist[N];
+  // ---- out
+  double force[3][N];     ///< force on b: bond plus the carried dashpot [N]
+  double torque_a[3][N];  ///< torque on a's body is minus this [N m]
+  double torque_b[3][N];  ///< torque on b's body [N m]
+  double v_rel[3][N];     ///< relative velocity at the bond point [m/s]
+  double damp[3][N];      ///< the dashpot force applied, 0 where none [N]
+  double damp_power[N];   ///< cn vn^2 + cs |vt|^2 of the applied dashpot [W]
+  double touching[N];     ///< 1 where the spheres overlap (the pair loop then applies the dashpot)
+};
+
+/// The pair dashpot's coefficients for the law (ratio or mass-proportional form).
+struct DashpotCoefficients {
+  bool ratio;
+  double beta_n, beta_s, kn, ks, gamma_n, gamma_s;
+  explicit DashpotCoefficients(const ContactLaw& law)
+      : ratio(law.dashpot == DashpotForm::Ratio), beta_n(law.beta_n), beta_s(law.beta_s), kn(law.kn),
+        ks(law.ks), gamma_n(law.gamma_n), gamma_s(law.gamma_s) {}
+};
+
+namespace lanes {
+/// kBondLanes doubles in one vector (GCC/Clang vector extension: AVX-512 registers where the build
+/// has them, pairs or quartets of narrower ones otherwise). Explicit, so that the kernel stays
+/// vectorised whatever the auto-vectoriser decides.
+typedef double Vd __attribute__((vector_size(kBondLanes * sizeof(double))));
+struct V3 {
+  Vd x, y, z;
+};
+__attribute__((always_inline)) inline Vd load(const double* p) {
+  Vd v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+__attribute__((always_inline)) inline void store(double* p, Vd v) { std::memcpy(p, &v, sizeof v); }
+__attribute__((always_inline)) inline V3 load3(const double (&p)[3][kBondLanes]) { return {load(p[0]), load(p[1]), load(p[2])}; }
+__attribute__((always_inline)) inline void store3(double (&p)[3][kBondLanes], const V3& v) {
+  store(p[0], v.x);
+  store(p[1], v.y);
+  store(p[2], v.z);
+}
+__attribute__((always_inline)) inline Vd splat(double a) { return Vd{} + a; }
+__attribute__((always_inline)) inline Vd sqrt(Vd a) {
+  Vd r;
+  for (int l = 0; l < kBondLanes; ++l) r[l] = std::sqrt(a[l]);  // one vsqrtpd
+  return r;
+}
+__attribute__((always_inline)) inline Vd dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+__attribute__((always_inline)) inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+__attribute__((always_inline)) inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+__attribute__((always_inline)) inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+__attribute__((always_inline)) inline V3 operator*(Vd s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+__attribute__((always_inline)) inline V3 operator*(const V3& a, Vd s) { return {a.x * s, a.y * s, a.z * s}; }
+/// Lane-wise m ? a : b (m from a comparison: all bits set where true).
+template <class M>
+__attribute__((always_inline)) inline V3 select(M m, const V3& a, const V3& b) {
+  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
+}
+}  // namespace lanes
+
+/// One step of every lane of L (all lanes are evaluated; the caller pads a short batch). Every
+/// expression has the operand order of the scalar code it mirrors (named in the comments).
+__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double dt_s, const DashpotCoefficients& dc) {
+  using namespace lanes;
+  const Vd dt = splat(dt_s), zero = splat(0.0), one = splat(1.0), half = splat(0.5);
+  // Geometry at the bond point (Simulation::bond_forces).
+  const V3 xa = load3(L.xa), xb = load3(L.xb), wa = load3(L.wa), wb = load3(L.wb);
+  const Vd ra = load(L.ra), rb = load(L.rb);
+  const V3 d = xb - xa;
+  const Vd reach = ra + rb;
+  const Vd dist2 = dot(d, d);
+  const Vd dist = lanes::sqrt(dist2);
+  const V3 n = d * (one / dist);
+  const V3 xc = xa + (ra + half * (dist - reach)) * n;
+  const V3 arm_a = xc - load3(L.ca), arm_b = xc - load3(L.cb);
+  const V3 vr = (load3(L.vb) + cross(wb, arm_b)) - (load3(L.va) + cross(wa, arm_a));
+  // Frame rotation from the stored normal to n, spun about n (contact_law.hpp FrameRotation). Both
+  // arms of each choice are computed and one is selected; an unselected arm's inf is dropped.
+  const V3 n_old = load3(L.n_old);
+  const V3 rw = cross(n_old, n);
+  const Vd c = dot(n_old, n);
+  const V3 a = (half * dt * dot(wa + wb, n)) * n;
+  const auto tilt = c > splat(-0.5);
+  const Vd e = one - c;
+  const Vd tilt_k = tilt ? (e < splat(1e-6) ? half + e * (splat(0.25) + splat(0.125) * e) : one / (one + c)) : zero;
+  const Vd t = splat(0.25) * dot(a, a);
+  const Vd spin_c = one - t;
+  const Vd spin_inv = t < splat(1e-6) ? one - t * (one - t) : one / (one + t);
+  auto rotate = [&](const V3& v) __attribute__((always_inline)) {
+    const V3 tilted = (c * v + cross(rw, v)) + (tilt_k * dot(rw, v)) * rw;
+    const V3 projected = v - dot(v, n) * n;
+    const V3 v1 = select(tilt, tilted, projected);
+    return (spin_c * v1 + cross(a, v1)) * spin_inv;
+  };
+  // Bond update (bond_law.hpp update_bond): du = v_rel dt, dtheta = (w_b - w_a) dt.
+  const V3 fs_old = rotate(load3(L.fs));
+  const V3 mb_old = rotate(load3(L.mb));
+  const V3 du = vr * dt;
+  const V3 dth = (wb - wa) * dt;
+  const Vd du_n = dot(du, n);
+  const V3 du_s = du - du_n * n;
+  const Vd dth_t = dot(dth, n);
+  const V3 dth_b = dth - dth_t * n;
+  const Vd fn = load(L.fn) + load(L.k_normal) * du_n;
+  const V3 fs = fs_old - load(L.k_shear) * du_s;
+  const Vd mt = load(L.mt) - load(L.k_twist) * dth_t;
+  const V3 mb = mb_old - load(L.k_bend) * dth_b;
+  // The pair dashpot (spec A14), applied here only while the spheres do not touch.
+  const auto touching = dist2 < reach * reach;
+  const auto applies = (load(L.carries) != zero) & ~touching;
+  const Vd mc = load(L.meff);
+  const Vd cn = dc.ratio ? splat(2.0 * dc.beta_n) * lanes::sqrt(mc * splat(dc.kn)) : mc * splat(dc.gamma_n);
+  const Vd cs = dc.ratio ? splat(2.0 * dc.beta_s) * lanes::sqrt(mc * splat(dc.ks)) : mc * splat(dc.gamma_s);
+  const Vd vn = dot(vr, n);
+  const V3 vt = vr - vn * n;
+  const V3 fd = select(applies, (-cn) * vn * n - cs * vt, V3{zero, zero, zero});
+  const Vd power = cn * vn * vn + cs * dot(vt, vt);
+  const V3 F = ((-fn) * n + fs) + fd;  // force_on_b, then += fd
+  const V3 M = mt * n + mb;
+  store(L.fn, fn);
+  store(L.mt, mt);
+  store3(L.fs, fs);
+  store3(L.mb, mb);
+  store3(L.n_old, n);
+  store3(L.force, F);
+  store3(L.damp, fd);
+  store3(L.v_rel, vr);
+  store(L.damp_power, applies ? power : zero);
+  store(L.touching, touching ? one : zero);
+  store3(L.torque_a, cross(arm_a, F) + M);
+  store3(L.torque_b, cross(arm_b, F) + M);
+}
+
+}  // namespace dem::phys

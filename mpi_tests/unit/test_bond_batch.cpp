@@ -1,0 +1,196 @@
+// The SIMD bond kernel (physics/bond_batch.hpp) against the scalar bond step it replaces in the
+// engine (bond_law.hpp update_bond with FrameRotation, the carried pair dashpot): every output of
+// every lane must be bit for bit the scalar result, whichever lane a bond lands in. That is what
+// keeps engine results identical to the one-bond-at-a-time loop and rank-count invariant.
+#include <gtest/gtest.h>
+
+#include "dem/physics/bond_batch.hpp"
+#include "dem/physics/bond_law.hpp"
+
+#include <cstring>
+#include <random>
+
+using namespace dem;
+using namespace dem::phys;
+
+namespace {
+
+struct Ends {
+  Vec3 xa, xb, ca, cb, va, vb, wa, wb;
+  double ra, rb, meff;
+};
+
+// The scalar step exactly as Simulation::bond_forces evaluated a sphere-sphere bond before the
+// lanes existed (kept here as the reference).
+struct ScalarOut {
+  BondState s;
+  Vec3 force, torque_a, torque_b, v_rel, damp;
+  double power;
+  bool touching;
+};
+ScalarOut scalar_step(const Ends& e, BondState s, double dt, const ContactLaw& law) {
+  ScalarOut o{};
+  const Vec3 d = e.xb - e.xa;
+  const double reach = e.ra + e.rb;
+  const double dist2 = d.squaredNorm();
+  const double dist = std::sqrt(dist2);
+  const Vec3 n = d * (1.0 / dist);
+  const Vec3 xc = e.xa + (e.ra + 0.5 * (dist - reach)) * n;
+  const Vec3 arm_a = xc - e.ca, arm_b = xc - e.cb;
+  const Vec3 v_rel = (e.vb + e.wb.cross(arm_b)) - (e.va + e.wa.cross(arm_a));
+  const FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n, (0.5 * dt * (e.wa + e.wb).dot(n)) * n);
+  BondLoad load = update_bond(s, rot, n, v_rel * dt, (e.wb - e.wa) * dt);
+  o.touching = dist2 < reach * reach;
+  o.damp = Vec3::Zero();
+  o.power = 0.0;
+  if (!o.touching && (s.flags & kBondCarriesDashpot)) {
+    double cn, cs;
+    if (law.dashpot == DashpotForm::Ratio) {
+      cn = 2.0 * law.beta_n * std::sqrt(e.meff * law.kn);
+      cs = 2.0 * law.beta_s * std::sqrt(e.meff * law.ks);
+    } else {
+      cn = e.meff * law.gamma_n;
+      cs = e.meff * law.gamma_s;
+    }
+    const double vn = v_rel.dot(n);
+    const Vec3 vt = v_rel - vn * n;
+    const Vec3 fd = -cn * vn * n - cs * vt;
+    load.force_on_b += fd;
+    o.damp = fd;
+    o.power = cn * vn * vn + cs * vt.squaredNorm();
+  }
+  o.s = s;
+  o.force = load.force_on_b;
+  o.torque_a = arm_a.cross(load.force_on_b) + load.moment_on_b;
+  o.torque_b = arm_b.cross(load.force_on_b) + load.moment_on_b;
+  o.v_rel = v_rel;
+  return o;
+}
+
+// Bits of a double, so that EXPECT_EQ compares representations (-0 against 0 aside, see below).
+void same_bits(double got, double want, const char* what, int lane) {
+  // The lanes add a +0 dashpot where the scalar code adds none: -0 may come out as +0. Any other
+  // difference is a failure.
+  if (got == 0.0 && want == 0.0) return;
+  std::uint64_t g, w;
+  std::memcpy(&g, &got, 8);
+  std::memcpy(&w, &want, 8);
+  EXPECT_EQ(g, w) << what << " lane " << lane << ": " << got << " vs " << want;
+}
+Vec3 vec3(const double* v) { return Vec3(v[0], v[1], v[2]); }
+void same_bits3(const double (&got)[3][kBondLanes], int l, const Vec3& want, const char* what) {
+  for (int d = 0; d < 3; ++d) same_bits(got[d][l], want[d], what, l);
+}
+
+// Random bonds of every kind the kernel branches on: touching or gapped, carrying the dashpot or
+// not, small and large frame rotations (the series and the division), spun fast and slowly, and
+// a normal flipped by more than 120 degrees (the projection arm).
+void check_random_batches(const ContactLaw& law, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
+  const double dt = 2e-6;
+  const DashpotCoefficients dc(law);
+  for (int batch = 0; batch < 200; ++batch) {
+    BondLanes L{};
+    Ends ends[kBondLanes];
+    BondState states[kBondLanes];
+    for (int l = 0; l < kBondLanes; ++l) {
+      Ends& e = ends[l];
+      e.ra = 0.01 + 0.02 * std::abs(u(rng));
+      e.rb = 0.01 + 0.02 * std::abs(u(rng));
+      const Vec3 n = rv(1.0).normalized();
+      const double gap = 2e-4 * u(rng);  // overlap or gap, half the time each
+      e.xa = rv(0.5);
+      e.xb = e.xa + (e.ra + e.rb + gap) * n;
+      e.ca = e.xa + rv(0.003);
+      e.cb = e.xb + rv(0.003);
+      e.va = rv(0.1);
+      e.vb = rv(0.1);
+      const double spin = (batch % 3 == 0) ? 2000.0 : 5.0;  // t above and below the series limit
+      e.wa = rv(spin);
+      e.wb = rv(spin);
+      e.meff = 0.1 + std::abs(u(rng));
+      BondState& s = states[l];
+      s = BondState{};
+      s.flags = (l % 2) ? kBondCarriesDashpot : 0u;
+      const int tilt_case = (batch + l) % 4;
+      Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()          // flipped: projection
+                   : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()         // large tilt: division
+                                    : Vec3(n + rv(1e-5)).normalized();        // small tilt: series
+      for (int d = 0; d < 3; ++d) s.normal_old[d] = n_old[d];
+      Vec3 fs = rv(10.0), mb = rv(0.1);
+      fs -= fs.dot(n_old) * n_old;
+      mb -= mb.dot(n_old) * n_old;
+      s.fn = 5.0 * u(rng);
+      s.mt = 0.01 * u(rng);
+      for (int d = 0; d < 3; ++d) {
+        s.fs[d] = fs[d];
+        s.mb[d] = mb[d];
+      }
+      s.k_normal = 1e6 * (1.0 + u(rng));
+      s.k_shear = 7e5 * (1.0 + u(rng));
+      s.k_bend = 3.0 * (1.0 + u(rng));
+      s.k_twist = 2.0 * (1.0 + u(rng));
+      for (int d = 0; d < 3; ++d) {
+        L.xa[d][l] = e.xa[d];
+        L.xb[d][l] = e.xb[d];
+        L.ca[d][l] = e.ca[d];
+        L.cb[d][l] = e.cb[d];
+        L.va[d][l] = e.va[d];
+        L.vb[d][l] = e.vb[d];
+        L.wa[d][l] = e.wa[d];
+        L.wb[d][l] = e.wb[d];
+        L.fs[d][l] = s.fs[d];
+        L.mb[d][l] = s.mb[d];
+        L.n_old[d][l] = s.normal_old[d];
+      }
+      L.ra[l] = e.ra;
+      L.rb[l] = e.rb;
+      L.meff[l] = e.meff;
+      L.carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
+      L.fn[l] = s.fn;
+      L.mt[l] = s.mt;
+      L.k_normal[l] = s.k_normal;
+      L.k_shear[l] = s.k_shear;
+      L.k_bend[l] = s.k_bend;
+      L.k_twist[l] = s.k_twist;
+    }
+    step_bond_lanes(L, dt, dc);
+    for (int l = 0; l < kBondLanes; ++l) {
+      const ScalarOut o = scalar_step(ends[l], states[l], dt, law);
+      same_bits(L.fn[l], o.s.fn, "fn", l);
+      same_bits(L.mt[l], o.s.mt, "mt", l);
+      same_bits3(L.fs, l, vec3(o.s.fs), "fs");
+      same_bits3(L.mb, l, vec3(o.s.mb), "mb");
+      same_bits3(L.n_old, l, vec3(o.s.normal_old), "normal");
+      same_bits3(L.force, l, o.force, "force");
+      same_bits3(L.torque_a, l, o.torque_a, "torque_a");
+      same_bits3(L.torque_b, l, o.torque_b, "torque_b");
+      same_bits3(L.v_rel, l, o.v_rel, "v_rel");
+      same_bits3(L.damp, l, o.damp, "damp");
+      same_bits(L.damp_power[l], o.power, "damp_power", l);
+      EXPECT_EQ(L.touching[l] != 0.0, o.touching) << "lane " << l;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(BondLanes, MatchScalarStepBitForBitMassProportionalDashpot) {
+  ContactLaw law;
+  law.dashpot = DashpotForm::MassProportional;
+  law.gamma_n = 3000.0;
+  law.gamma_s = 1500.0;
+  check_random_batches(law, 7);
+}
+
+TEST(BondLanes, MatchScalarStepBitForBitRatioDashpot) {
+  ContactLaw law;
+  law.dashpot = DashpotForm::Ratio;
+  law.beta_n = 0.3;
+  law.beta_s = 0.2;
+  law.kn = 1e6;
+  law.ks = 7e5;
+  check_random_batches(law, 11);
+}
