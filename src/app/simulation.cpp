@@ -4,6 +4,7 @@
 #include "dem/app/track.hpp"
 
 #include "dem/physics/bond_batch.hpp"
+#include "dem/physics/contact_batch.hpp"
 #include "dem/physics/rigid_rotation.hpp"
 #include "dem/shapes/stone_template.hpp"
 
@@ -26,6 +27,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <type_traits>
 #include <unordered_map>
 
 namespace dem {
@@ -1267,6 +1269,15 @@ double Simulation::kick_drift(double kick_dt) {
   return disp2;
 }
 
+namespace {
+/// Whether a law variant's lever arms reach from the body centroids (the lanes then gather them).
+template <class Variant>
+constexpr bool lever_arms_from_centroids() {
+  if constexpr (std::is_same_v<Variant, phys::RuntimeVariant>) return true;
+  else return Variant::arm(phys::ContactLaw{}) == phys::TorqueArm::ContactPoint;
+}
+}  // namespace
+
 template <bool kTrack, class Variant>
 void Simulation::pair_forces(double* inc) {
   BodyStore& S = rows();
@@ -1289,6 +1300,68 @@ void Simulation::pair_forces(double* inc) {
   Vec3* f = S.force.data();
   Vec3* t = S.torque.data();
   double slip = 0.0, dash = 0.0, rel = 0.0;
+  // The compile-time laws evaluate touching pairs kContactLanes at a time (physics/contact_batch.hpp):
+  // gathered into lanes in pair order, scattered in pair order. Any other law combination runs the
+  // scalar kernel one pair at a time.
+  constexpr bool kInLanes = !std::is_same_v<Variant, phys::RuntimeVariant>;
+  constexpr bool kCentroidArms = lever_arms_from_centroids<Variant>();
+  const double inv_ks = 1.0 / law.ks;
+  const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
+  phys::ContactLanes L;
+  std::size_t lane_pair[phys::kContactLanes];
+  int lanes = 0;
+  auto gather = [&](int l, int a, int b, const Vec3& d, double dist2, const Vec3& cb, const phys::ContactHistory& h)
+      __attribute__((always_inline)) {
+    for (int k = 0; k < 3; ++k) {
+      L.d[k][l] = d[k];
+      L.xa[k][l] = x[a][k];
+      if (kCentroidArms) {
+        if (!centroids_are_centres) L.ca[k][l] = c[a][k];
+        L.cb[k][l] = cb[k];
+      }
+      L.va[k][l] = v[a][k];
+      L.vb[k][l] = v[b][k];
+      L.wa[k][l] = w[a][k];
+      L.wb[k][l] = w[b][k];
+      L.shear[k][l] = h.shear[k];
+      L.n_old[k][l] = h.normal_old[k];
+      if (kTrack) L.damp[k][l] = h.damp_force[k];
+    }
+    L.dist2[l] = dist2;
+    L.ra[l] = r[a];
+    L.rb[l] = r[b];
+    L.active[l] = h.active ? 1.0 : 0.0;
+  };
+  auto flush = [&]() __attribute__((always_inline)) {
+    L.pad_from_first(lanes);
+    phys::step_contact_lanes<kTrack, Variant>(L, law, dt, inv_ks, centroids_are_centres);
+    for (int l = 0; l < lanes; ++l) {
+      const std::size_t k = lane_pair[l];
+      const int a = pa[k], b = pb[k];
+      phys::ContactHistory& h = hist[k];
+      const Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
+      f[b] += F;
+      f[a] -= F;
+      t[a] += Vec3(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
+      t[b] += Vec3(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
+      for (int d = 0; d < 3; ++d) {
+        h.shear[d] = L.shear[d][l];
+        h.normal_old[d] = L.n_old[d][l];
+      }
+      h.fn = L.fn[l];
+      h.active = 1;
+      if (kTrack) {
+        for (int d = 0; d < 3; ++d) h.damp_force[d] = L.damp[d][l];
+        h.slip_energy += L.d_slip[l];
+        h.dashpot_energy += L.d_dashpot[l];
+        if ((std::size_t)a < no) {
+          slip += L.d_slip[l];
+          dash += L.d_dashpot[l];
+        }
+      }
+    }
+    lanes = 0;
+  };
   constexpr std::size_t kPrefetchHistory = 16, kPrefetchBodies = 8;  // pairs ahead
   for (std::size_t k = 0; k < np; ++k) {
     // The histories stream from memory and end b's rows are scattered: ask for them ahead.
@@ -1322,6 +1395,13 @@ void Simulation::pair_forces(double* inc) {
       }
       continue;
     }
+    if constexpr (kInLanes) {
+      lane_pair[lanes] = k;
+      L.meff[lanes] = meff[k];
+      gather(lanes++, a, b, d, dist2, cb, h);
+      if (lanes == phys::kContactLanes) flush();
+      continue;
+    }
     const double dist = std::sqrt(dist2);
     const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
     const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
@@ -1335,6 +1415,7 @@ void Simulation::pair_forces(double* inc) {
       dash += res.d_dashpot;
     }
   }
+  if (kInLanes && lanes > 0) flush();
   inc[0] += slip;
   inc[1] += dash;
   inc[2] += rel;
@@ -1458,6 +1539,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
   const phys::DashpotCoefficients dashpot_coeffs(law);
+  const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchStates = 32, kPrefetchBodies = 16;  // bonds ahead
   phys::BondLanes L;
@@ -1472,8 +1554,10 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     for (int d = 0; d < 3; ++d) {
       L.xa[d][l] = x[a][d];
       L.xb[d][l] = xb[d];
-      L.ca[d][l] = c[a][d];
-      L.cb[d][l] = cb[d];
+      if (!centroids_are_centres) {
+        L.ca[d][l] = c[a][d];
+        L.cb[d][l] = cb[d];
+      }
       L.va[d][l] = v[a][d];
       L.vb[d][l] = v[b][d];
       L.wa[d][l] = w[a][d];
@@ -1571,7 +1655,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     if (lanes == 0) break;
     // A short batch repeats its first bond in the unused lanes; they are evaluated, never scattered.
     for (int l = lanes; l < kLanes; ++l) gather(l, lane_bond[0]);
-    phys::step_bond_lanes(L, dt, dashpot_coeffs);
+    phys::step_bond_lanes(L, dt, dashpot_coeffs, centroids_are_centres);
     for (int l = 0; l < lanes; ++l) scatter(l);
   }
 

@@ -12,24 +12,23 @@
  * fixed order (determinism, docs/ARCHITECTURE.md).
  *
  * Same formulas as the scalar path, operation for operation; with -ffp-contract=off (CMakeLists)
- * a lane rounds as update_bond does, whatever lane a bond lands in (test_bond_law checks the two
- * against each other). Pure: no MPI, no PETSc, no allocation.
+ * a lane rounds as update_bond does, whatever lane a bond lands in (test_lane_kernels checks the two
+ * against each other bit for bit). Pure: no MPI, no PETSc, no allocation.
  */
-#include "dem/physics/contact_law.hpp"
+#include "dem/physics/contact_batch.hpp"
 
 #include <cmath>
-#include <cstring>
 
 namespace dem::phys {
 
-inline constexpr int kBondLanes = 8;
+inline constexpr int kBondLanes = lanes::kLanes;
 
 /// Inputs and outputs of kBondLanes sphere-sphere bonds; component d of lane l is v[d][l].
 struct alignas(64) BondLanes {
   static constexpr int N = kBondLanes;
   // ---- in: the two ends (b already shifted by its periodic image)
   double xa[3][N], xb[3][N];  ///< sphere centres [m]
-  double ca[3][N], cb[3][N];  ///< body centroids [m]
+  double ca[3][N], cb[3][N];  ///< body centroids [m] (clumps only: a sphere's is its centre)
   double va[3][N], vb[3][N];  ///< body velocities [m/s]
   double wa[3][N], wb[3][N];  ///< body spins [rad/s]
   double ra[N], rb[N];        ///< sphere radii [m]
@@ -58,50 +57,13 @@ struct DashpotCoefficients {
         ks(law.ks), gamma_n(law.gamma_n), gamma_s(law.gamma_s) {}
 };
 
-namespace lanes {
-/// kBondLanes doubles in one vector (GCC/Clang vector extension: AVX-512 registers where the build
-/// has them, pairs or quartets of narrower ones otherwise). Explicit, so that the kernel stays
-/// vectorised whatever the auto-vectoriser decides.
-typedef double Vd __attribute__((vector_size(kBondLanes * sizeof(double))));
-struct V3 {
-  Vd x, y, z;
-};
-__attribute__((always_inline)) inline Vd load(const double* p) {
-  Vd v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-__attribute__((always_inline)) inline void store(double* p, Vd v) { std::memcpy(p, &v, sizeof v); }
-__attribute__((always_inline)) inline V3 load3(const double (&p)[3][kBondLanes]) { return {load(p[0]), load(p[1]), load(p[2])}; }
-__attribute__((always_inline)) inline void store3(double (&p)[3][kBondLanes], const V3& v) {
-  store(p[0], v.x);
-  store(p[1], v.y);
-  store(p[2], v.z);
-}
-__attribute__((always_inline)) inline Vd splat(double a) { return Vd{} + a; }
-__attribute__((always_inline)) inline Vd sqrt(Vd a) {
-  Vd r;
-  for (int l = 0; l < kBondLanes; ++l) r[l] = std::sqrt(a[l]);  // one vsqrtpd
-  return r;
-}
-__attribute__((always_inline)) inline Vd dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-__attribute__((always_inline)) inline V3 cross(const V3& a, const V3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-__attribute__((always_inline)) inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-__attribute__((always_inline)) inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-__attribute__((always_inline)) inline V3 operator*(Vd s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
-__attribute__((always_inline)) inline V3 operator*(const V3& a, Vd s) { return {a.x * s, a.y * s, a.z * s}; }
-/// Lane-wise m ? a : b (m from a comparison: all bits set where true).
-template <class M>
-__attribute__((always_inline)) inline V3 select(M m, const V3& a, const V3& b) {
-  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
-}
-}  // namespace lanes
 
 /// One step of every lane of L (all lanes are evaluated; the caller pads a short batch). Every
 /// expression has the operand order of the scalar code it mirrors (named in the comments).
-__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double dt_s, const DashpotCoefficients& dc) {
+/// `centroids_are_centres`: every body is its sphere (no clumps), so ca and cb are not gathered
+/// and xa, xb stand for them (the same values).
+__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double dt_s, const DashpotCoefficients& dc,
+                                                           bool centroids_are_centres) {
   using namespace lanes;
   const Vd dt = splat(dt_s), zero = splat(0.0), one = splat(1.0), half = splat(0.5);
   // Geometry at the bond point (Simulation::bond_forces).
@@ -113,29 +75,14 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double 
   const Vd dist = lanes::sqrt(dist2);
   const V3 n = d * (one / dist);
   const V3 xc = xa + (ra + half * (dist - reach)) * n;
-  const V3 arm_a = xc - load3(L.ca), arm_b = xc - load3(L.cb);
+  const V3 arm_a = xc - (centroids_are_centres ? xa : load3(L.ca));
+  const V3 arm_b = xc - (centroids_are_centres ? xb : load3(L.cb));
   const V3 vr = (load3(L.vb) + cross(wb, arm_b)) - (load3(L.va) + cross(wa, arm_a));
-  // Frame rotation from the stored normal to n, spun about n (contact_law.hpp FrameRotation). Both
-  // arms of each choice are computed and one is selected; an unselected arm's inf is dropped.
-  const V3 n_old = load3(L.n_old);
-  const V3 rw = cross(n_old, n);
-  const Vd c = dot(n_old, n);
-  const V3 a = (half * dt * dot(wa + wb, n)) * n;
-  const auto tilt = c > splat(-0.5);
-  const Vd e = one - c;
-  const Vd tilt_k = tilt ? (e < splat(1e-6) ? half + e * (splat(0.25) + splat(0.125) * e) : one / (one + c)) : zero;
-  const Vd t = splat(0.25) * dot(a, a);
-  const Vd spin_c = one - t;
-  const Vd spin_inv = t < splat(1e-6) ? one - t * (one - t) : one / (one + t);
-  auto rotate = [&](const V3& v) __attribute__((always_inline)) {
-    const V3 tilted = (c * v + cross(rw, v)) + (tilt_k * dot(rw, v)) * rw;
-    const V3 projected = v - dot(v, n) * n;
-    const V3 v1 = select(tilt, tilted, projected);
-    return (spin_c * v1 + cross(a, v1)) * spin_inv;
-  };
+  // Frame rotation from the stored normal to n, spun about n (contact_law.hpp FrameRotation).
+  const FrameRotationLanes rot(load3(L.n_old), n, (half * dt * dot(wa + wb, n)) * n);
   // Bond update (bond_law.hpp update_bond): du = v_rel dt, dtheta = (w_b - w_a) dt.
-  const V3 fs_old = rotate(load3(L.fs));
-  const V3 mb_old = rotate(load3(L.mb));
+  const V3 fs_old = rot.apply(load3(L.fs));
+  const V3 mb_old = rot.apply(load3(L.mb));
   const V3 du = vr * dt;
   const V3 dth = (wb - wa) * dt;
   const Vd du_n = dot(du, n);

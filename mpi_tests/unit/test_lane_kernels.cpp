@@ -1,11 +1,14 @@
-// The SIMD bond kernel (physics/bond_batch.hpp) against the scalar bond step it replaces in the
-// engine (bond_law.hpp update_bond with FrameRotation, the carried pair dashpot): every output of
-// every lane must be bit for bit the scalar result, whichever lane a bond lands in. That is what
-// keeps engine results identical to the one-bond-at-a-time loop and rank-count invariant.
+// The SIMD kernels against the scalar code they replace in the engine: the bond kernel
+// (physics/bond_batch.hpp) against bond_law.hpp's update_bond with FrameRotation and the carried
+// pair dashpot, the contact kernel (physics/contact_batch.hpp) against evaluate_touching for the
+// spec's and the benchmark's law. Every output of every lane must be bit for bit the scalar
+// result, whichever lane an entry lands in: that keeps engine results identical to the
+// one-at-a-time loops and rank-count invariant.
 #include <gtest/gtest.h>
 
 #include "dem/physics/bond_batch.hpp"
 #include "dem/physics/bond_law.hpp"
+#include "dem/physics/contact_batch.hpp"
 
 #include <cstring>
 #include <random>
@@ -85,7 +88,7 @@ void same_bits3(const double (&got)[3][kBondLanes], int l, const Vec3& want, con
 // Random bonds of every kind the kernel branches on: touching or gapped, carrying the dashpot or
 // not, small and large frame rotations (the series and the division), spun fast and slowly, and
 // a normal flipped by more than 120 degrees (the projection arm).
-void check_random_batches(const ContactLaw& law, unsigned seed) {
+void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
@@ -103,8 +106,9 @@ void check_random_batches(const ContactLaw& law, unsigned seed) {
       const double gap = 2e-4 * u(rng);  // overlap or gap, half the time each
       e.xa = rv(0.5);
       e.xb = e.xa + (e.ra + e.rb + gap) * n;
-      e.ca = e.xa + rv(0.003);
-      e.cb = e.xb + rv(0.003);
+      // Spheres: the centroids are the centres and the kernel must not read L.ca, L.cb (left 0).
+      e.ca = spheres ? e.xa : Vec3(e.xa + rv(0.003));
+      e.cb = spheres ? e.xb : Vec3(e.xb + rv(0.003));
       e.va = rv(0.1);
       e.vb = rv(0.1);
       const double spin = (batch % 3 == 0) ? 2000.0 : 5.0;  // t above and below the series limit
@@ -135,8 +139,10 @@ void check_random_batches(const ContactLaw& law, unsigned seed) {
       for (int d = 0; d < 3; ++d) {
         L.xa[d][l] = e.xa[d];
         L.xb[d][l] = e.xb[d];
-        L.ca[d][l] = e.ca[d];
-        L.cb[d][l] = e.cb[d];
+        if (!spheres) {
+          L.ca[d][l] = e.ca[d];
+          L.cb[d][l] = e.cb[d];
+        }
         L.va[d][l] = e.va[d];
         L.vb[d][l] = e.vb[d];
         L.wa[d][l] = e.wa[d];
@@ -156,7 +162,7 @@ void check_random_batches(const ContactLaw& law, unsigned seed) {
       L.k_bend[l] = s.k_bend;
       L.k_twist[l] = s.k_twist;
     }
-    step_bond_lanes(L, dt, dc);
+    step_bond_lanes(L, dt, dc, spheres);
     for (int l = 0; l < kBondLanes; ++l) {
       const ScalarOut o = scalar_step(ends[l], states[l], dt, law);
       same_bits(L.fn[l], o.s.fn, "fn", l);
@@ -182,7 +188,8 @@ TEST(BondLanes, MatchScalarStepBitForBitMassProportionalDashpot) {
   law.dashpot = DashpotForm::MassProportional;
   law.gamma_n = 3000.0;
   law.gamma_s = 1500.0;
-  check_random_batches(law, 7);
+  check_random_batches(law, 7, false);
+  check_random_batches(law, 8, true);
 }
 
 TEST(BondLanes, MatchScalarStepBitForBitRatioDashpot) {
@@ -192,5 +199,125 @@ TEST(BondLanes, MatchScalarStepBitForBitRatioDashpot) {
   law.beta_s = 0.2;
   law.kn = 1e6;
   law.ks = 7e5;
-  check_random_batches(law, 11);
+  check_random_batches(law, 11, false);
+  check_random_batches(law, 12, true);
+}
+
+namespace {
+
+// Random touching pairs of every kind the contact kernel branches on: new and persisting contacts,
+// slipping and sticking, small and large frame rotations, a flipped normal, slow and fast spins.
+template <class Variant>
+void check_contact_batches(const ContactLaw& law, unsigned seed, bool spheres) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
+  const double dt = 2e-6;
+  int slipped = 0, stuck = 0;
+  for (int batch = 0; batch < 200; ++batch) {
+    ContactLanes L{};
+    ContactEnd ea[kContactLanes], eb[kContactLanes];
+    ContactHistory hist[kContactLanes];
+    double mc[kContactLanes], dist2[kContactLanes];
+    Vec3 dvec[kContactLanes];
+    for (int l = 0; l < kContactLanes; ++l) {
+      ContactEnd& a = ea[l];
+      ContactEnd& b = eb[l];
+      a.radius = 0.01 + 0.02 * std::abs(u(rng));
+      b.radius = 0.01 + 0.02 * std::abs(u(rng));
+      a.mass = b.mass = 1.0;
+      const Vec3 n = rv(1.0).normalized();
+      a.x = rv(0.5);
+      b.x = a.x + (a.radius + b.radius - 1e-4 * (0.01 + std::abs(u(rng)))) * n;  // overlapping
+      a.centroid = spheres ? a.x : Vec3(a.x + rv(0.003));
+      b.centroid = spheres ? b.x : Vec3(b.x + rv(0.003));
+      a.v = rv(0.1);
+      b.v = rv(0.1);
+      const double spin = (batch % 3 == 0) ? 2000.0 : 5.0;
+      a.w = rv(spin);
+      b.w = rv(spin);
+      mc[l] = 0.1 + std::abs(u(rng));
+      ContactHistory& h = hist[l];
+      h = ContactHistory{};
+      h.active = (l % 4 != 0) ? 1u : 0u;
+      const int tilt_case = (batch + l) % 4;
+      const Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()
+                         : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()
+                                          : Vec3(n + rv(1e-5)).normalized();
+      Vec3 fs = rv((batch % 2) ? 100.0 : 0.01);  // slips under the large shear, sticks under the small
+      fs -= fs.dot(n_old) * n_old;
+      const Vec3 fd = rv(0.5);
+      for (int d = 0; d < 3; ++d) {
+        h.shear[d] = fs[d];
+        h.normal_old[d] = n_old[d];
+        h.damp_force[d] = fd[d];
+      }
+      h.slip_energy = 1e-3;
+      h.dashpot_energy = 2e-3;
+      dvec[l] = b.x - a.x;
+      dist2[l] = dvec[l].squaredNorm();
+      for (int d = 0; d < 3; ++d) {
+        L.d[d][l] = dvec[l][d];
+        L.xa[d][l] = a.x[d];
+        if (!spheres) L.ca[d][l] = a.centroid[d];
+        L.cb[d][l] = b.centroid[d];
+        L.va[d][l] = a.v[d];
+        L.vb[d][l] = b.v[d];
+        L.wa[d][l] = a.w[d];
+        L.wb[d][l] = b.w[d];
+        L.shear[d][l] = h.shear[d];
+        L.n_old[d][l] = h.normal_old[d];
+        L.damp[d][l] = h.damp_force[d];
+      }
+      L.dist2[l] = dist2[l];
+      L.ra[l] = a.radius;
+      L.rb[l] = b.radius;
+      L.meff[l] = mc[l];
+      L.active[l] = h.active ? 1.0 : 0.0;
+    }
+    step_contact_lanes<true, Variant>(L, law, dt, 1.0 / law.ks, spheres);
+    for (int l = 0; l < kContactLanes; ++l) {
+      ContactHistory h = hist[l];
+      const double dist = std::sqrt(dist2[l]);
+      const ContactResult res = evaluate_touching<true, Variant>(law, ea[l], eb[l], dvec[l] * (1.0 / dist),
+                                                                 (ea[l].radius + eb[l].radius) - dist, mc[l], dt, h);
+      same_bits3(L.force, l, res.force_on_b, "force");
+      same_bits3(L.torque_a, l, res.torque_on_a, "torque_a");
+      same_bits3(L.torque_b, l, res.torque_on_b, "torque_b");
+      same_bits3(L.shear, l, vec3(h.shear), "shear");
+      same_bits3(L.n_old, l, vec3(h.normal_old), "normal");
+      same_bits3(L.damp, l, vec3(h.damp_force), "damp_force");
+      same_bits(L.fn[l], h.fn, "fn", l);
+      same_bits(L.d_slip[l], res.d_slip, "d_slip", l);
+      same_bits(L.d_dashpot[l], res.d_dashpot, "d_dashpot", l);
+      (res.d_slip != 0.0 ? slipped : stuck)++;
+    }
+  }
+  // Both sides of the Coulomb branch were exercised.
+  EXPECT_GT(slipped, 100);
+  EXPECT_GT(stuck, 100);
+}
+
+ContactLaw test_law() {
+  ContactLaw law;
+  law.kn = 1e6;
+  law.ks = 7e5;
+  law.friction = 0.6;
+  law.beta_n = 0.3;
+  law.beta_s = 0.2;
+  law.gamma_n = 3000.0;
+  law.gamma_s = 1500.0;
+  return law;
+}
+
+}  // namespace
+
+TEST(ContactLanes, MatchEvaluateTouchingBitForBitSpecLaw) {
+  check_contact_batches<SpecVariant>(test_law(), 3, false);
+  check_contact_batches<SpecVariant>(test_law(), 4, true);
+}
+
+TEST(ContactLanes, MatchEvaluateTouchingBitForBitBenchmarkLaw) {
+  check_contact_batches<BenchVariant>(test_law(), 5, false);
+  check_contact_batches<BenchVariant>(test_law(), 6, true);
 }
