@@ -147,29 +147,24 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
         L.vb[d][l] = e.vb[d];
         L.wa[d][l] = e.wa[d];
         L.wb[d][l] = e.wb[d];
-        L.fs[d][l] = s.fs[d];
-        L.mb[d][l] = s.mb[d];
-        L.n_old[d][l] = s.normal_old[d];
       }
       L.ra[l] = e.ra;
       L.rb[l] = e.rb;
       L.meff[l] = e.meff;
-      L.carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
-      L.fn[l] = s.fn;
-      L.mt[l] = s.mt;
-      L.k_normal[l] = s.k_normal;
-      L.k_shear[l] = s.k_shear;
-      L.k_bend[l] = s.k_bend;
-      L.k_twist[l] = s.k_twist;
+      L.load_state(l, s);
     }
     step_bond_lanes(L, dt, dc, spheres);
     for (int l = 0; l < kBondLanes; ++l) {
       const ScalarOut o = scalar_step(ends[l], states[l], dt, law);
-      same_bits(L.fn[l], o.s.fn, "fn", l);
-      same_bits(L.mt[l], o.s.mt, "mt", l);
-      same_bits3(L.fs, l, vec3(o.s.fs), "fs");
-      same_bits3(L.mb, l, vec3(o.s.mb), "mb");
-      same_bits3(L.n_old, l, vec3(o.s.normal_old), "normal");
+      BondState got = states[l];
+      L.store_state(l, got);
+      same_bits(got.fn, o.s.fn, "fn", l);
+      same_bits(got.mt, o.s.mt, "mt", l);
+      for (int d = 0; d < 3; ++d) {
+        same_bits(got.fs[d], o.s.fs[d], "fs", l);
+        same_bits(got.mb[d], o.s.mb[d], "mb", l);
+        same_bits(got.normal_old[d], o.s.normal_old[d], "normal", l);
+      }
       same_bits3(L.force, l, o.force, "force");
       same_bits3(L.torque_a, l, o.torque_a, "torque_a");
       same_bits3(L.torque_b, l, o.torque_b, "torque_b");

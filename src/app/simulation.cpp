@@ -1333,7 +1333,7 @@ void Simulation::pair_forces(double* inc) {
     L.active[l] = h.active ? 1.0 : 0.0;
   };
   auto flush = [&]() __attribute__((always_inline)) {
-    L.pad_from_first(lanes);
+    phys::lanes::pad_from_first(L, lanes);
     phys::step_contact_lanes<kTrack, Variant>(L, law, dt, inv_ks, centroids_are_centres);
     for (int l = 0; l < lanes; ++l) {
       const std::size_t k = lane_pair[l];
@@ -1562,33 +1562,18 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       L.vb[d][l] = v[b][d];
       L.wa[d][l] = w[a][d];
       L.wb[d][l] = w[b][d];
-      L.fs[d][l] = s.fs[d];
-      L.mb[d][l] = s.mb[d];
-      L.n_old[d][l] = s.normal_old[d];
     }
     L.ra[l] = r[a];
     L.rb[l] = r[b];
     L.meff[l] = meff[k];
-    L.carries[l] = (s.flags & phys::kBondCarriesDashpot) ? 1.0 : 0.0;
-    L.fn[l] = s.fn;
-    L.mt[l] = s.mt;
-    L.k_normal[l] = s.k_normal;
-    L.k_shear[l] = s.k_shear;
-    L.k_bend[l] = s.k_bend;
-    L.k_twist[l] = s.k_twist;
+    L.load_state(l, s);
     if (breakable) lane_energy_before[l] = phys::bond_strain_energy(s);
   };
   auto scatter = [&](int l) __attribute__((always_inline)) {
     const std::size_t k = lane_bond[l];
     phys::BondState& s = states[k];
     const int a = ia[k], b = ib[k];
-    s.fn = L.fn[l];
-    s.mt = L.mt[l];
-    for (int d = 0; d < 3; ++d) {
-      s.fs[d] = L.fs[d][l];
-      s.mb[d] = L.mb[d][l];
-      s.normal_old[d] = L.n_old[d][l];
-    }
+    L.store_state(l, s);
     Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
     Vec3 ta(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
     Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
@@ -1644,8 +1629,8 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
         __builtin_prefetch(&w[bj]);
         __builtin_prefetch(&f[bj], 1);
         __builtin_prefetch(&t[bj], 1);
-        if (states[k + kPrefetchBodies].flags & phys::kBondCarriesDashpot)
-          __builtin_prefetch((const char*)&states[k + kPrefetchBodies] + 192, 1);
+        if (states[k + kPrefetchBodies].flags & phys::kBondCarriesDashpot)  // its dashpot force (cold)
+          __builtin_prefetch(states[k + kPrefetchBodies].damp_force, 1);
       }
       if (!states[k].broken()) {
         lane_bond[lanes] = k;
@@ -1653,8 +1638,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       }
     }
     if (lanes == 0) break;
-    // A short batch repeats its first bond in the unused lanes; they are evaluated, never scattered.
-    for (int l = lanes; l < kLanes; ++l) gather(l, lane_bond[0]);
+    phys::lanes::pad_from_first(L, lanes);
     phys::step_bond_lanes(L, dt, dashpot_coeffs, centroids_are_centres);
     for (int l = 0; l < lanes; ++l) scatter(l);
   }

@@ -15,6 +15,7 @@
  * a lane rounds as update_bond does, whatever lane a bond lands in (test_lane_kernels checks the two
  * against each other bit for bit). Pure: no MPI, no PETSc, no allocation.
  */
+#include "dem/physics/bond_law.hpp"
 #include "dem/physics/contact_batch.hpp"
 
 #include <cmath>
@@ -46,6 +47,31 @@ struct alignas(64) BondLanes {
   double damp[3][N];      ///< the dashpot force applied, 0 where none [N]
   double damp_power[N];   ///< cn vn^2 + cs |vt|^2 of the applied dashpot [W]
   double touching[N];     ///< 1 where the spheres overlap (the pair loop then applies the dashpot)
+  /// Lane l takes a bond's hot state (and whether it carries the pair dashpot).
+  __attribute__((always_inline)) void load_state(int l, const BondState& s) {
+    for (int d = 0; d < 3; ++d) {
+      fs[d][l] = s.fs[d];
+      mb[d][l] = s.mb[d];
+      n_old[d][l] = s.normal_old[d];
+    }
+    fn[l] = s.fn;
+    mt[l] = s.mt;
+    k_normal[l] = s.k_normal;
+    k_shear[l] = s.k_shear;
+    k_bend[l] = s.k_bend;
+    k_twist[l] = s.k_twist;
+    carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
+  }
+  /// The state lane l advanced to: forces, moments and the normal they now refer to.
+  __attribute__((always_inline)) void store_state(int l, BondState& s) const {
+    s.fn = fn[l];
+    s.mt = mt[l];
+    for (int d = 0; d < 3; ++d) {
+      s.fs[d] = fs[d][l];
+      s.mb[d] = mb[d][l];
+      s.normal_old[d] = n_old[d][l];
+    }
+  }
 };
 
 /// The pair dashpot's coefficients for the law (ratio or mass-proportional form).

@@ -17,7 +17,6 @@
 #include "dem/physics/contact_law.hpp"
 #include "dem/physics/simd_lanes.hpp"
 
-#include <cstddef>
 
 namespace dem::phys {
 
@@ -74,15 +73,7 @@ struct alignas(64) ContactLanes {
   double fn[N];           ///< total normal force (history, output) [N]
   double d_slip[N];       ///< slip energy of the step [J] (tracking)
   double d_dashpot[N];    ///< dashpot energy of the step [J] (tracking)
-  /// Fill lanes [used, N) with lane 0 (a short batch: they are evaluated, never scattered). Every
-  /// member is a row of N doubles.
-  void pad_from_first(int used) {
-    double* rows = &d[0][0];
-    for (std::size_t row = 0; row < sizeof(ContactLanes) / sizeof(double) / N; ++row)
-      for (int l = used; l < N; ++l) rows[row * N + l] = rows[row * N];
-  }
 };
-static_assert(sizeof(ContactLanes) % (sizeof(double) * kContactLanes) == 0, "ContactLanes: rows of N doubles only");
 
 /// evaluate_touching<kTrack, Variant> of every lane of L (the caller pads a short batch).
 /// `inv_ks` = 1 / law.ks, as the scalar kernel's hoisted division. `centroids_are_centres`: every

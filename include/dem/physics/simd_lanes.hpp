@@ -7,7 +7,9 @@
  * (dot = (x + y) + z), so a lane rounds as the scalar Eigen code does.
  */
 #include <cmath>
+#include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 namespace dem::phys {
 
@@ -56,6 +58,16 @@ __attribute__((always_inline)) inline V3 operator*(const V3& a, Vd s) { return {
 template <class M>
 __attribute__((always_inline)) inline V3 select(M m, const V3& a, const V3& b) {
   return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
+}
+/// Fill lanes [used, kLanes) of a batch with lane 0's values: a short batch is evaluated in full
+/// and its extra lanes never scattered. A batch (ContactLanes, BondLanes) is rows of kLanes doubles.
+template <class Batch>
+void pad_from_first(Batch& batch, int used) {
+  static_assert(std::is_standard_layout_v<Batch> && sizeof(Batch) % (sizeof(double) * kLanes) == 0,
+                "a lane batch holds rows of kLanes doubles only");
+  double* rows = reinterpret_cast<double*>(&batch);
+  for (std::size_t row = 0; row < sizeof(Batch) / sizeof(double) / kLanes; ++row)
+    for (int l = used; l < kLanes; ++l) rows[row * kLanes + l] = rows[row * kLanes];
 }
 }  // namespace lanes
 
