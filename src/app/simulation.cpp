@@ -1270,6 +1270,17 @@ double Simulation::kick_drift(double kick_dt) {
 }
 
 namespace {
+/// Ask for body j's rows that the pair and bond loops read (x, v, w) and add to (force, torque):
+/// end b of an entry some entries ahead (its rows are scattered, end a's follow the list order).
+__attribute__((always_inline)) inline void prefetch_body_rows(const Vec3* x, const Vec3* v, const Vec3* w, Vec3* f, Vec3* t,
+                                                              std::size_t j) {
+  __builtin_prefetch(&x[j]);
+  __builtin_prefetch(&v[j]);
+  __builtin_prefetch(&w[j]);
+  __builtin_prefetch(&f[j], 1);
+  __builtin_prefetch(&t[j], 1);
+}
+
 /// Whether a law variant's lever arms reach from the body centroids (the lanes then gather them).
 template <class Variant>
 constexpr bool lever_arms_from_centroids() {
@@ -1366,14 +1377,7 @@ void Simulation::pair_forces(double* inc) {
   for (std::size_t k = 0; k < np; ++k) {
     // The histories stream from memory and end b's rows are scattered: ask for them ahead.
     if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
-    if (k + kPrefetchBodies < np) {
-      const std::size_t bj = (std::size_t)pb[k + kPrefetchBodies];
-      __builtin_prefetch(&x[bj]);
-      __builtin_prefetch(&v[bj]);
-      __builtin_prefetch(&w[bj]);
-      __builtin_prefetch(&f[bj], 1);
-      __builtin_prefetch(&t[bj], 1);
-    }
+    if (k + kPrefetchBodies < np) prefetch_body_rows(x, v, w, f, t, (std::size_t)pb[k + kPrefetchBodies]);
     const int a = pa[k], b = pb[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
@@ -1623,12 +1627,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
         __builtin_prefetch(p + 64, 1);
       }
       if (k + kPrefetchBodies < nb) {
-        const std::size_t bj = (std::size_t)ib[k + kPrefetchBodies];
-        __builtin_prefetch(&x[bj]);
-        __builtin_prefetch(&v[bj]);
-        __builtin_prefetch(&w[bj]);
-        __builtin_prefetch(&f[bj], 1);
-        __builtin_prefetch(&t[bj], 1);
+        prefetch_body_rows(x, v, w, f, t, (std::size_t)ib[k + kPrefetchBodies]);
         if (states[k + kPrefetchBodies].flags & phys::kBondCarriesDashpot)  // its dashpot force (cold)
           __builtin_prefetch(states[k + kPrefetchBodies].damp_force, 1);
       }
