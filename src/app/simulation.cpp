@@ -1318,7 +1318,7 @@ void Simulation::pair_forces(double* inc) {
   constexpr bool kCentroidArms = lever_arms_from_centroids<Variant>();
   const double inv_ks = 1.0 / law.ks;
   const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
-  phys::ContactLanes L;
+  phys::ContactLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   std::size_t lane_pair[phys::kContactLanes];
   int lanes = 0;
   auto gather = [&](int l, int a, int b, const Vec3& d, double dist2, const Vec3& cb, const phys::ContactHistory& h)
@@ -1546,7 +1546,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchStates = 32, kPrefetchBodies = 16;  // bonds ahead
-  phys::BondLanes L;
+  phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   std::size_t lane_bond[kLanes];
   double lane_energy_before[kLanes] = {};
   auto gather = [&](int l, std::size_t k) __attribute__((always_inline)) {
