@@ -31,6 +31,8 @@ int comm_size(MPI_Comm c) {
 const double R = 0.01;  // sphere radius [m]
 // Cube edge with a 2 um overlap: BB-C bonds and live linear contacts without a violent start.
 const double kEdgeOverlap = 2 * R - 2e-6;
+// Glue strength [Pa] at which the loaded cube loses some of its bonds, not all.
+const std::string kWeakGlue = "7.5e5";
 
 /// 8 spheres on the corners of a cube of edge `edge` centred at (0.05, 0.05, zc), with small
 /// random-looking (but fixed) velocities so that every bond mode is loaded.
@@ -132,6 +134,49 @@ TEST(Bonds, BondedCubeIsBitwiseIdenticalOnAnyRankCount) {
     const auto ref = load_state(base + "_p1.bin");
     ASSERT_EQ(ref.size(), 16u * 8 + 9u * 7);  // 8 bodies; 6 box walls and the sleeper
     EXPECT_GT(std::abs(ref[ref.size() - 1]), 1.0) << "the sleeper must press on the cube";
+    for (int n : sizes) {
+      long long first = -1;
+      EXPECT_EQ(test::bit_differences(ref, load_state(base + "_p" + std::to_string(n) + ".bin"), &first), 0)
+          << n << " ranks: first difference at " << first;
+    }
+  }
+}
+
+TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
+  // The loaded cube with weak glue: some bonds break while the rest keep working. A block of the
+  // hot state with a broken bond is advanced through a copy of its active lanes, the others in
+  // place (BondList); which bonds share a block differs with the rank count, so this compares both
+  // paths with each other, bit for bit.
+  const int P = world_size();
+  const std::string base = test::tmp_dir("bonds_break_np" + std::to_string(P));
+  const std::string file = base + "_cube.txt";
+  test::write_particles(PETSC_COMM_WORLD, file, cube_rows(kEdgeOverlap, 0.05, 0.05));
+  std::vector<int> sizes = {1};
+  if (P > 1) sizes.push_back(P);
+  if (P >= 4) sizes.push_back(P / 2);
+  for (int n : sizes) {
+    MPI_Comm c = first_ranks(n);
+    if (c != MPI_COMM_NULL) {
+      auto sim = test::make_sim(c, cube_opts(file, base + "_p" + std::to_string(n), n, 3000) +
+                                       " -bond_tensile_strength " + kWeakGlue + " -bond_cohesion " + kWeakGlue);
+      ASSERT_TRUE(sim);
+      ASSERT_EQ(sim->run(), 0);
+      BondCensus census;
+      long long broken = -1;
+      ASSERT_EQ(sim->count_bonds(census, broken), 0);
+      EXPECT_EQ(census.entries + broken, 40);
+      EXPECT_GT(broken, 0) << "weak bonds must break in this scene";
+      EXPECT_GT(census.by_type[0], 0) << "and some cube edges must hold";
+      EXPECT_LT(census.by_type[0], 12) << "and some must break";
+      if (world_rank() == 0) std::printf("%d ranks: %lld of 40 bond entries broken, %lld cube edges hold\n", n, broken, census.by_type[0]);
+      const auto st = state_with_walls(*sim);
+      if (world_rank() == 0) save_state(st, base + "_p" + std::to_string(n) + ".bin");
+      MPI_Comm_free(&c);
+    }
+    MPI_Barrier(PETSC_COMM_WORLD);
+  }
+  if (world_rank() == 0) {
+    const auto ref = load_state(base + "_p1.bin");
     for (int n : sizes) {
       long long first = -1;
       EXPECT_EQ(test::bit_differences(ref, load_state(base + "_p" + std::to_string(n) + ".bin"), &first), 0)
@@ -334,7 +379,8 @@ TEST_F(BondsSerial, TinyGlueKeepsTheAxialStiffness) {
   const double Rstar = 0.5 * R;
   // Bending and twisting scale with D (kbar_n I = 2 pi E* R*^2 D for small D).
   const double kbend_thick = phys::bond_geometry(R, R, -2e-6, 0.0005, 39e6, 1.5, false).Kbend();
-  for (const phys::BondState& b : bonds.state) {
+  for (std::size_t k = 0; k < bonds.size(); ++k) {
+    const phys::BondState b = bonds.bond(k);
     EXPECT_NEAR(b.Kn() / (4.0 * M_PI * 39e6 * Rstar), 1.0, 1e-3);
     EXPECT_LT(b.Kbend() / kbend_thick, 1e-5);
     EXPECT_GT(b.Kbend(), 0.0);

@@ -99,7 +99,7 @@ TEST_F(Extremes, BondToContactStiffnessRatiosFrom1em4To1e4) {
                                          std::string(modulus) +
                                          " -time_steps 4000 -output_snapshots false -checkpoint_at_end false -output_dir " + base);
     ASSERT_TRUE(sim);
-    const double ratio = sim->bonds().pairs.state[0].Kn() / 5e6;
+    const double ratio = sim->bonds().pairs.bond(0).Kn() / 5e6;
     EXPECT_TRUE(ratio < 2e-4 || ratio > 5e3) << "stiffness ratio " << ratio;
     ASSERT_EQ(sim->run(), 0) << "E* " << modulus;
     EnergyReport r;

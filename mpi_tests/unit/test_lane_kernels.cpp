@@ -3,13 +3,16 @@
 // pair dashpot, the contact kernel (physics/contact_batch.hpp) against evaluate_touching for the
 // spec's and the benchmark's law. Every output of every lane must be bit for bit the scalar
 // result, whichever lane an entry lands in: that keeps engine results identical to the
-// one-at-a-time loops and rank-count invariant.
+// one-at-a-time loops and rank-count invariant. And a BondList's split of a bond into its hot
+// lane block, flags and record loses nothing.
 #include <gtest/gtest.h>
 
+#include "dem/neighbor/bond_list.hpp"
 #include "dem/physics/bond_batch.hpp"
 #include "dem/physics/bond_law.hpp"
 #include "dem/physics/contact_batch.hpp"
 
+#include <cstddef>
 #include <cstring>
 #include <random>
 
@@ -96,6 +99,7 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
   const DashpotCoefficients dc(law);
   for (int batch = 0; batch < 200; ++batch) {
     BondLanes L{};
+    BondHotLanes st{};
     Ends ends[kBondLanes];
     BondState states[kBondLanes];
     for (int l = 0; l < kBondLanes; ++l) {
@@ -151,13 +155,14 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
       L.ra[l] = e.ra;
       L.rb[l] = e.rb;
       L.meff[l] = e.meff;
-      L.load_state(l, s);
+      st.load(l, s);
+      L.carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
     }
-    step_bond_lanes(L, dt, dc, spheres);
+    step_bond_lanes(L, st, dt, dc, spheres);
     for (int l = 0; l < kBondLanes; ++l) {
       const ScalarOut o = scalar_step(ends[l], states[l], dt, law);
       BondState got = states[l];
-      L.store_state(l, got);
+      st.store_advanced(l, got);
       same_bits(got.fn, o.s.fn, "fn", l);
       same_bits(got.mt, o.s.mt, "mt", l);
       for (int d = 0; d < 3; ++d) {
@@ -315,4 +320,39 @@ TEST(ContactLanes, MatchEvaluateTouchingBitForBitSpecLaw) {
 TEST(ContactLanes, MatchEvaluateTouchingBitForBitBenchmarkLaw) {
   check_contact_batches<BenchVariant>(test_law(), 5, false);
   check_contact_batches<BenchVariant>(test_law(), 6, true);
+}
+
+TEST(BondList, KeepsEveryFieldOfEveryBondAcrossItsParts) {
+  // A BondList splits a bond into a hot lane block, a flags word and a record (bond_list.hpp):
+  // bond(k) must give back, bit for bit, every field set_bond(k) was given, and a short last block
+  // must be padded with its first lane (the loop evaluates whole blocks).
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const std::size_t n = 2 * kBondLanes + 5;  // two full blocks and a short one
+  nbr::BondList list;
+  list.resize(n);
+  EXPECT_EQ(list.blocks(), 3u);
+  std::vector<BondState> want(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    BondState& s = want[k];
+    s.type = (int)(k % 4);
+    s.flags = (std::uint32_t)(rng() & 7u);
+    double* first = &s.fn;
+    double* last = &s.dashpot_energy;
+    for (double* p = first; p <= last; ++p) *p = u(rng);  // every double field, hot and cold
+    list.set_bond(k, s);
+  }
+  list.pad_last_block();
+  const std::size_t bytes = offsetof(BondState, dashpot_energy) + sizeof(double);  // no padding before
+  for (std::size_t k = 0; k < n; ++k) {
+    const BondState got = list.bond(k);
+    EXPECT_EQ(std::memcmp(&got, &want[k], bytes), 0) << "bond " << k;
+    EXPECT_EQ(list.broken(k), (want[k].flags & kBondBroken) != 0) << "bond " << k;
+  }
+  const BondHotLanes& tail = list.hot_blocks()[2];
+  for (int l = (int)(n % kBondLanes); l < kBondLanes; ++l) {
+    EXPECT_EQ(tail.fn[l], tail.fn[0]) << "padding lane " << l;
+    EXPECT_EQ(tail.k_twist[l], tail.k_twist[0]) << "padding lane " << l;
+    EXPECT_EQ(tail.dashpot_energy[l], tail.dashpot_energy[0]) << "padding lane " << l;
+  }
 }

@@ -45,7 +45,7 @@ ContactCensus census_contacts(const BodyStore& rows, const std::int32_t* body_of
       e.push_back({pairs.a[k], pairs.b[k], contact_force(pairs.hist[k])});
   const nbr::BondList& bp = bonds.pairs;
   for (std::size_t k = 0; k < bp.size(); ++k)
-    if (owned(bp.a[k]) && !bp.state[k].broken()) e.push_back({bp.a[k], bp.b[k], phys::bond_load(bp.state[k]).force_on_b});
+    if (owned(bp.a[k]) && !bp.broken(k)) e.push_back({bp.a[k], bp.b[k], phys::bond_load(bp.bond(k)).force_on_b});
   std::vector<std::pair<std::int32_t, std::int32_t>> stones;
   for_each_pair(e, [&](std::int32_t a, std::int32_t b, const Vec3& f) {
     ++c.ballast_ballast;
@@ -63,7 +63,7 @@ ContactCensus census_contacts(const BodyStore& rows, const std::int32_t* body_of
   }
   const nbr::BondList& bw = bonds.walls;  // owned rows only; a BS-N group's sub-bonds sum onto its row
   for (std::size_t k = 0; k < bw.size(); ++k)
-    if (bw.b[k] == sleeper && !bw.state[k].broken()) e.push_back({bw.a[k], sleeper, phys::bond_load(bw.state[k]).force_on_b});
+    if (bw.b[k] == sleeper && !bw.broken(k)) e.push_back({bw.a[k], sleeper, phys::bond_load(bw.bond(k)).force_on_b});
   for_each_pair(e, [&](std::int32_t, std::int32_t, const Vec3& f) {
     ++c.sleeper_ballast;
     c.max_force_sleeper_ballast = std::max(c.max_force_sleeper_ballast, f.norm());

@@ -755,8 +755,8 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     }
   };
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
-    const phys::BondState& b = bonds_.pairs.state[k];
-    if (b.broken()) continue;
+    if (bonds_.pairs.broken(k)) continue;
+    const phys::BondState b = bonds_.pairs.bond(k);
     const int a = bonds_.pairs.a[k], c = bonds_.pairs.b[k];
     const Vec3 xcb = bonds_.pairs.end_b(k, S.x[c], per);
     const double dist = (xcb - S.x[a]).norm();
@@ -772,8 +772,8 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     }
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
-    const phys::BondState& b = bonds_.walls.state[k];
-    if (b.broken()) continue;
+    if (bonds_.walls.broken(k)) continue;
+    const phys::BondState b = bonds_.walls.bond(k);
     const int i = bonds_.walls.a[k];
     const phys::ClosestFeature cf = walls_[bonds_.walls.b[k]].closest(S.x[i]);
     const double gap = cf.distance - S.radius[i];
@@ -1128,8 +1128,8 @@ PetscErrorCode Simulation::count_bonds(BondCensus& c, long long& broken) {
   auto visit = [&](const nbr::BondList& l, bool pairs) {
     for (std::size_t j = 0; j < l.size(); ++j) {
       if (pairs && (std::size_t)l.a[j] >= contact_rows().n_owned) continue;
-      const phys::BondState& s = l.state[j];
-      if (s.broken()) continue;
+      if (l.broken(j)) continue;
+      const phys::BondState s = l.bond(j);
       ++loc[4];
       k += s.Kn();
       if (l.sub[j] == 0) ++loc[s.type];
@@ -1488,8 +1488,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   // The pair dashpot stays on while bonded (spec A14). While the spheres touch the pair loop applies
   // it; otherwise the entry that carries it (the centre of a BS-N group) does, here. Its energy is
   // booked as in the contact law (half with this step's velocity, half with the next one's).
-  // A flag in the hot part of the state says whether damp_force (cold) holds an unbooked force, so
-  // touching bonds never read the cold cache lines.
+  // A flag (kBondDashpotPending) says whether damp_force holds a force whose second half is unbooked.
   auto dashpot = [&](phys::BondState& s, const Vec3& n, const Vec3& v_rel, double mc, bool touching, Vec3& force) {
     double booked = 0.0;
     if (touching || s.broken() || !(s.flags & phys::kBondCarriesDashpot)) {
@@ -1532,11 +1531,15 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     return 0.5 * (e_before + phys::break_bond(s));
   };
 
-  // Sphere-sphere bonds, kBondLanes at a time (physics/bond_batch.hpp): gather the active bonds'
-  // ends and hot state into lanes, evaluate the lanes in SIMD registers, then scatter in bond
-  // order, so every body sums its contributions in the same order as one bond at a time would.
+  // Sphere-sphere bonds, a block of kBondLanes consecutive bonds at a time (physics/bond_batch.hpp):
+  // gather the ends into lanes, advance the block's hot state in place in SIMD registers, then
+  // scatter in bond order, so every body sums its contributions in the same order as one bond at a
+  // time would. A block with a broken bond advances a copy of its active lanes instead (a broken
+  // bond's state must stay as break_bond left it).
   nbr::BondList& bp = bonds_.pairs;
-  phys::BondState* __restrict states = bp.state.data();
+  std::uint32_t* __restrict flags = bp.flags();
+  const phys::BondState* __restrict records = bp.cold();  // read only to test a breakable bond
+  phys::BondHotLanes* __restrict blocks = bp.hot_blocks();
   const std::int32_t* __restrict ia = bp.a.data();
   const std::int32_t* __restrict ib = bp.b.data();
   const double* __restrict meff = bp.meff.data();
@@ -1545,12 +1548,19 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const phys::DashpotCoefficients dashpot_coeffs(law);
   const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
-  constexpr std::size_t kPrefetchStates = 32, kPrefetchBodies = 16;  // bonds ahead
+  constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
   phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
+  phys::BondHotLanes compact{};  // the active lanes of a block with a broken bond
   std::size_t lane_bond[kLanes];
   double lane_energy_before[kLanes] = {};
-  auto gather = [&](int l, std::size_t k) __attribute__((always_inline)) {
-    const phys::BondState& s = states[k];
+  // Bond k, whole, from its record and lane l of the state st it is being advanced in.
+  auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) {
+    phys::BondState s = records[k];
+    st.store_advanced(l, s);
+    s.flags = flags[k];
+    return s;
+  };
+  auto gather = [&](int l, std::size_t k, const phys::BondHotLanes& st) __attribute__((always_inline)) {
     const int a = ia[k], b = ib[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
@@ -1570,39 +1580,44 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     L.ra[l] = r[a];
     L.rb[l] = r[b];
     L.meff[l] = meff[k];
-    L.load_state(l, s);
-    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(s);
+    L.carries[l] = (flags[k] & phys::kBondCarriesDashpot) ? 1.0 : 0.0;
+    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(whole_bond(k, st, l));
   };
-  auto scatter = [&](int l) __attribute__((always_inline)) {
+  auto scatter = [&](int l, phys::BondHotLanes& st) __attribute__((always_inline)) {
     const std::size_t k = lane_bond[l];
-    phys::BondState& s = states[k];
     const int a = ia[k], b = ib[k];
-    L.store_state(l, s);
     Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
     Vec3 ta(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
     Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
     double released = 0.0;
     // A bond that fails at this step applies no force now, its carried dashpot included (see
     // maybe_break).
-    if (breakable && phys::bond_failure(s, strength) != phys::BondFailure::None) {
-      released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
-      F = ta = tb = Vec3::Zero();
+    if (breakable) {
+      phys::BondState s = whole_bond(k, st, l);
+      if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
+        released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
+        st.load_advanced(l, s);
+        flags[k] = s.flags;
+        F = ta = tb = Vec3::Zero();
+      }
     }
+    std::uint32_t& fl = flags[k];
+    const bool is_broken = (fl & phys::kBondBroken) != 0;
     double booked = 0.0;
     if (kTrack) {
       const Vec3 v_rel(L.v_rel[0][l], L.v_rel[1][l], L.v_rel[2][l]);
-      if (!s.broken() && L.carries[l] != 0.0 && L.touching[l] == 0.0) {
-        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
+      if (!is_broken && L.carries[l] != 0.0 && L.touching[l] == 0.0) {
+        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
         booked = 0.5 * dt * (L.damp_power[l] - fd_old.dot(v_rel));
-        for (int d = 0; d < 3; ++d) s.damp_force[d] = L.damp[d][l];
-        s.dashpot_energy += booked;
-        s.flags |= phys::kBondDashpotPending;
-      } else if (s.flags & phys::kBondDashpotPending) {
-        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
+        for (int d = 0; d < 3; ++d) st.damp_force[d][l] = L.damp[d][l];
+        st.dashpot_energy[l] += booked;
+        fl |= phys::kBondDashpotPending;
+      } else if (fl & phys::kBondDashpotPending) {
+        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
         booked = -0.5 * dt * fd_old.dot(v_rel);
-        s.damp_force[0] = s.damp_force[1] = s.damp_force[2] = 0.0;
-        s.dashpot_energy += booked;
-        s.flags &= ~phys::kBondDashpotPending;
+        st.damp_force[0][l] = st.damp_force[1][l] = st.damp_force[2][l] = 0.0;
+        st.dashpot_energy[l] += booked;
+        fl &= ~phys::kBondDashpotPending;
       }
     }
     f[b] += F;
@@ -1614,32 +1629,37 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
         dash += booked;
         brk += released;
       }
-      broken += s.broken();
+      broken += is_broken;
     }
   };
-  for (std::size_t k = 0; k < nb;) {
+  for (std::size_t k0 = 0; k0 < nb; k0 += kLanes) {
+    phys::BondHotLanes& block = blocks[k0 / kLanes];
+    const std::size_t k1 = std::min(nb, k0 + kLanes);
+    if (k0 / kLanes + kPrefetchBlocks < bp.blocks()) {  // several streams at once: ask for the states ahead
+      const char* p = (const char*)&blocks[k0 / kLanes + kPrefetchBlocks];
+      for (std::size_t line = 0; line < sizeof(phys::BondHotLanes); line += 64) __builtin_prefetch(p + line, 1);
+    }
     int lanes = 0;
-    for (; k < nb && lanes < kLanes; ++k) {
-      // The states stream from memory and end b's rows are scattered: ask for them ahead.
-      if (k + kPrefetchStates < nb) {
-        const char* p = (const char*)&states[k + kPrefetchStates];
-        __builtin_prefetch(p, 1);
-        __builtin_prefetch(p + 64, 1);
-      }
+    for (std::size_t k = k0; k < k1; ++k) {
+      // End b's rows are scattered: ask for them ahead (the blocks and flags stream in order).
       if (k + kPrefetchBodies < nb) {
         prefetch_body_rows(x, v, w, f, t, (std::size_t)ib[k + kPrefetchBodies]);
-        if (states[k + kPrefetchBodies].flags & phys::kBondCarriesDashpot)  // its dashpot force (cold)
-          __builtin_prefetch(states[k + kPrefetchBodies].damp_force, 1);
       }
-      if (!states[k].broken()) {
-        lane_bond[lanes] = k;
-        gather(lanes++, k);
-      }
+      if (!(flags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
     }
-    if (lanes == 0) break;
+    if (lanes == 0) continue;
+    const bool in_place = lanes == (int)(k1 - k0);  // no broken bond in the block
+    phys::BondHotLanes& st = in_place ? block : compact;
+    if (!in_place) {
+      for (int l = 0; l < lanes; ++l) compact.copy_lane(l, block, (int)(lane_bond[l] - k0));
+      phys::lanes::pad_from_first(compact, lanes);
+    }
+    for (int l = 0; l < lanes; ++l) gather(l, lane_bond[l], st);
     phys::lanes::pad_from_first(L, lanes);
-    phys::step_bond_lanes(L, dt, dashpot_coeffs, centroids_are_centres);
-    for (int l = 0; l < lanes; ++l) scatter(l);
+    phys::step_bond_lanes(L, st, dt, dashpot_coeffs, centroids_are_centres);
+    for (int l = 0; l < lanes; ++l) scatter(l, st);
+    if (!in_place)
+      for (int l = 0; l < lanes; ++l) block.copy_lane((int)(lane_bond[l] - k0), compact, l);
   }
 
   nbr::BondList& bw = bonds_.walls;
@@ -1649,8 +1669,8 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   int cf_body = -1, cf_wall = -1;
   const int sleeper = kTrack ? sleeper_faces_.wall() : -1;  // its bonds' dashpot energy is binned by face too
   for (std::size_t k = 0; k < bw.size(); ++k) {
-    phys::BondState& s = bw.state[k];
-    if (s.broken()) continue;
+    if (bw.broken(k)) continue;
+    phys::BondState s = bw.bond(k);  // advanced whole here (wall bonds are few), stored back below
     const int i = bw.a[k];
     const Wall& wall = walls_[bw.b[k]];
     if (i != cf_body || bw.b[k] != cf_wall) {
@@ -1683,6 +1703,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
       brk += released;
     }
     broken += s.broken();
+    bw.set_bond(k, s);
   }
   inc[1] += dash;
   inc[3] += brk;
@@ -1898,8 +1919,8 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
     loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
   }
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
-    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.state[k]));
-  for (const phys::BondState& b : bonds_.walls.state) loc[2] += fx(phys::bond_strain_energy(b));
+    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.bond(k)));
+  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) loc[2] += fx(phys::bond_strain_energy(bonds_.walls.bond(k)));
   double glob[3];
   PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
   s.kinetic = glob[0];
@@ -2166,8 +2187,8 @@ PetscErrorCode Simulation::write_snapshot() {
     };
     for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
       const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
-      const phys::BondState& st = bonds_.pairs.state[k];
-      if ((std::size_t)a >= nr || st.broken()) continue;
+      if ((std::size_t)a >= nr || bonds_.pairs.broken(k)) continue;
+      const phys::BondState st = bonds_.pairs.bond(k);
       const Vec3 d = bonds_.pairs.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
       const double dist = d.norm();
       const Vec3 nrm = d / dist;
@@ -2176,8 +2197,8 @@ PetscErrorCode Simulation::write_snapshot() {
     }
     for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
       const int i = bonds_.walls.a[k];
-      const phys::BondState& st = bonds_.walls.state[k];
-      if (st.broken()) continue;
+      if (bonds_.walls.broken(k)) continue;
+      const phys::BondState st = bonds_.walls.bond(k);
       const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(S.x[i]);
       Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
       off -= off.dot(f.normal) * f.normal;
@@ -2333,16 +2354,16 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   io::BondRows bond_rows;
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
     const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
-    if ((std::size_t)a >= S.n_owned || bonds_.pairs.state[k].broken()) continue;
-    bond_rows.recs.push_back({nbr::bond_key(S.gid[a], S.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.state[k]});
+    if ((std::size_t)a >= S.n_owned || bonds_.pairs.broken(k)) continue;
+    bond_rows.recs.push_back({nbr::bond_key(S.gid[a], S.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.bond(k)});
     bond_rows.block_lo.push_back(block_of(body_of_row(a)));
     bond_rows.block_hi.push_back(block_of(body_of_row(b)));
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
-    if (bonds_.walls.state[k].broken()) continue;
+    if (bonds_.walls.broken(k)) continue;
     const int i = bonds_.walls.a[k];
     bond_rows.recs.push_back({nbr::wall_bond_key(S.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
-                              bonds_.walls.state[k]});
+                              bonds_.walls.bond(k)});
     bond_rows.block_lo.push_back(block_of(body_of_row(i)));
     bond_rows.block_hi.push_back(block_of(body_of_row(i)));
   }

@@ -57,7 +57,7 @@ SleeperFaceCensus census_sleeper_faces(const BodyStore& rows, const nbr::WallPai
   // list holds owned rows only, so each bond is counted on one rank.
   std::vector<std::int32_t> bonded;
   for (std::size_t k = 0; k < wall_bonds.size(); ++k) {
-    if (wall_bonds.b[k] != sleeper || wall_bonds.sub[k] != 0 || wall_bonds.state[k].broken()) continue;
+    if (wall_bonds.b[k] != sleeper || wall_bonds.sub[k] != 0 || wall_bonds.broken(k)) continue;
     const int g = sleeper_face_group(wall_bonds.face[k]);
     ++c.bonds[g];
     ++c.contacts_a29[g];

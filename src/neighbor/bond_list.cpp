@@ -9,14 +9,31 @@
 
 namespace dem::nbr {
 
+void BondList::resize(std::size_t n) {
+  a.resize(n);
+  b.resize(n);
+  face.resize(n);
+  sub.resize(n);
+  meff.resize(n);
+  image.resize(n);
+  cold_.resize(n);
+  flags_.resize(n);
+  hot_.resize((n + kBlock - 1) / kBlock);
+}
+
+void BondList::pad_last_block() {
+  const int used = (int)(size() % kBlock);
+  if (used != 0) phys::lanes::pad_from_first(hot_.back(), used);
+}
+
 void collect_bond_records(const BodyStore& bodies, const BondLists& lists, std::vector<BondRecord>& out) {
   out.clear();
   const BondList& p = lists.pairs;
   for (std::size_t k = 0; k < p.size(); ++k)
-    if (!p.state[k].broken()) out.push_back({bond_key(bodies.gid[p.a[k]], bodies.gid[p.b[k]], p.sub[k]), p.state[k]});
+    if (!p.broken(k)) out.push_back({bond_key(bodies.gid[p.a[k]], bodies.gid[p.b[k]], p.sub[k]), p.bond(k)});
   const BondList& w = lists.walls;
   for (std::size_t k = 0; k < w.size(); ++k)
-    if (!w.state[k].broken()) out.push_back({wall_bond_key(bodies.gid[w.a[k]], w.b[k], w.face[k], w.sub[k]), w.state[k]});
+    if (!w.broken(k)) out.push_back({wall_bond_key(bodies.gid[w.a[k]], w.b[k], w.face[k], w.sub[k]), w.bond(k)});
 }
 
 void sort_unique(std::vector<BondRecord>& recs) {
@@ -115,7 +132,7 @@ bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_m
   const double inf = std::numeric_limits<double>::infinity();
   auto fill = [&](const std::vector<Entry>& es, BondList& l, bool wall) {
     const std::size_t n = es.size();
-    l.a.resize(n); l.b.resize(n); l.face.resize(n); l.sub.resize(n); l.meff.resize(n); l.state.resize(n); l.image.resize(n);
+    l.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Entry& e = es[k];
       l.a[k] = e.a;
@@ -124,9 +141,10 @@ bool build_bond_lists(const BodyStore& bodies, const std::vector<double>& wall_m
       l.sub[k] = e.sub;
       const double mb = wall ? (wall_mass[e.b] > 0.0 ? wall_mass[e.b] : inf) : bodies.mass[e.b];
       l.meff[k] = phys::effective_mass(bodies.mass[e.a], mb);
-      l.state[k] = recs[e.rec].s;
+      l.set_bond(k, recs[e.rec].s);
       l.image[k] = wall ? 0 : (std::int8_t)(bodies.image[e.b] - bodies.image[e.a]);
     }
+    l.pad_last_block();
   };
   fill(pairs, out.pairs, false);
   fill(walls, out.walls, true);

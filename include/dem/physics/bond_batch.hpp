@@ -7,9 +7,9 @@
  *
  * Why: one bond is about 200 dependent floating-point operations and a square root; evaluated one
  * bond at a time the loop waits on latencies. Lanes are independent bonds, so eight of them fill
- * the vector units. The caller gathers the lanes (body fields, the bond's hot state), calls
- * step_bond_lanes and scatters the results in bond order, which keeps every body's sum in its
- * fixed order (determinism, docs/ARCHITECTURE.md).
+ * the vector units. The caller gathers the lanes' body fields, calls step_bond_lanes on them and
+ * on the bonds' hot state (a BondList block, advanced in place) and scatters the results in bond
+ * order, which keeps every body's sum in its fixed order (determinism, docs/ARCHITECTURE.md).
  *
  * Same formulas as the scalar path, operation for operation; with -ffp-contract=off (CMakeLists)
  * a lane rounds as update_bond does, whatever lane a bond lands in (test_lane_kernels checks the two
@@ -24,7 +24,63 @@ namespace dem::phys {
 
 inline constexpr int kBondLanes = lanes::kLanes;
 
-/// Inputs and outputs of kBondLanes sphere-sphere bonds; component d of lane l is v[d][l].
+/// The part of kBondLanes bonds' states that the time loop reads and writes, one row per field:
+/// the loads, the normal, the stiffnesses, and the pair dashpot force and energy that a bond carries
+/// while its spheres do not touch. A BondList keeps its bonds' hot state in these blocks (bond k in
+/// block k / kBondLanes, lane k % kBondLanes), so the loop advances a block of consecutive bonds in
+/// place and never reads the rest of a BondState (measured: the bond phase of the glued S2 bed took
+/// 16 % less time than with states copied into lanes and back, docs/benchmarks.md).
+struct alignas(64) BondHotLanes {
+  static constexpr int N = kBondLanes;
+  double fn[N], fs[3][N], mt[N], mb[3][N];  ///< normal force, shear force, twisting and bending moment
+  double n_old[3][N];                       ///< in: normal of the last update; out: this step's normal
+  double k_normal[N], k_shear[N], k_bend[N], k_twist[N];  ///< constants (BondState::set_totals)
+  double damp_force[3][N];  ///< the carried pair dashpot force of the last step (BondState::damp_force)
+  double dashpot_energy[N]; ///< BondState::dashpot_energy
+  /// Lane l takes bond s's hot state.
+  __attribute__((always_inline)) void load(int l, const BondState& s) {
+    load_advanced(l, s);
+    k_normal[l] = s.k_normal;
+    k_shear[l] = s.k_shear;
+    k_bend[l] = s.k_bend;
+    k_twist[l] = s.k_twist;
+  }
+  /// Lane l takes what a step changes (loads, normal, dashpot force and energy) from s; its
+  /// stiffnesses stay.
+  __attribute__((always_inline)) void load_advanced(int l, const BondState& s) {
+    for (int d = 0; d < 3; ++d) {
+      fs[d][l] = s.fs[d];
+      mb[d][l] = s.mb[d];
+      n_old[d][l] = s.normal_old[d];
+    }
+    fn[l] = s.fn;
+    mt[l] = s.mt;
+    for (int d = 0; d < 3; ++d) damp_force[d][l] = s.damp_force[d];
+    dashpot_energy[l] = s.dashpot_energy;
+  }
+  /// What lane l changed to (loads, the normal they now refer to, dashpot force and energy) into s.
+  __attribute__((always_inline)) void store_advanced(int l, BondState& s) const {
+    s.fn = fn[l];
+    s.mt = mt[l];
+    for (int d = 0; d < 3; ++d) {
+      s.fs[d] = fs[d][l];
+      s.mb[d] = mb[d][l];
+      s.normal_old[d] = n_old[d][l];
+      s.damp_force[d] = damp_force[d][l];
+    }
+    s.dashpot_energy = dashpot_energy[l];
+  }
+  /// Lane `to` takes lane `l` of `from`, every field.
+  __attribute__((always_inline)) void copy_lane(int to, const BondHotLanes& from, int l) {
+    const double* src = reinterpret_cast<const double*>(&from);
+    double* dst = reinterpret_cast<double*>(this);
+    for (std::size_t row = 0; row < sizeof(BondHotLanes) / sizeof(double) / N; ++row) dst[row * N + to] = src[row * N + l];
+  }
+};
+static_assert(sizeof(BondHotLanes) == 19 * kBondLanes * sizeof(double), "BondHotLanes: rows of kBondLanes doubles only");
+
+/// Inputs and outputs of kBondLanes sphere-sphere bonds; component d of lane l is v[d][l]. Their
+/// state is a separate BondHotLanes (in a BondList, the bonds' own block).
 struct alignas(64) BondLanes {
   static constexpr int N = kBondLanes;
   // ---- in: the two ends (b already shifted by its periodic image)
@@ -35,10 +91,6 @@ struct alignas(64) BondLanes {
   double ra[N], rb[N];        ///< sphere radii [m]
   double meff[N];             ///< effective mass of the pair [kg]
   double carries[N];          ///< 1: the bond carries the pair dashpot while the spheres do not touch
-  // ---- in and out: the bond state (bond_law.hpp BondState, hot part)
-  double fn[N], fs[3][N], mt[N], mb[3][N];
-  double n_old[3][N];  ///< in: normal of the last update; out: this step's normal
-  double k_normal[N], k_shear[N], k_bend[N], k_twist[N];
   // ---- out
   double force[3][N];     ///< force on b: bond plus the carried dashpot [N]
   double torque_a[3][N];  ///< torque on a's body is minus this [N m]
@@ -47,31 +99,6 @@ struct alignas(64) BondLanes {
   double damp[3][N];      ///< the dashpot force applied, 0 where none [N]
   double damp_power[N];   ///< cn vn^2 + cs |vt|^2 of the applied dashpot [W]
   double touching[N];     ///< 1 where the spheres overlap (the pair loop then applies the dashpot)
-  /// Lane l takes a bond's hot state (and whether it carries the pair dashpot).
-  __attribute__((always_inline)) void load_state(int l, const BondState& s) {
-    for (int d = 0; d < 3; ++d) {
-      fs[d][l] = s.fs[d];
-      mb[d][l] = s.mb[d];
-      n_old[d][l] = s.normal_old[d];
-    }
-    fn[l] = s.fn;
-    mt[l] = s.mt;
-    k_normal[l] = s.k_normal;
-    k_shear[l] = s.k_shear;
-    k_bend[l] = s.k_bend;
-    k_twist[l] = s.k_twist;
-    carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
-  }
-  /// The state lane l advanced to: forces, moments and the normal they now refer to.
-  __attribute__((always_inline)) void store_state(int l, BondState& s) const {
-    s.fn = fn[l];
-    s.mt = mt[l];
-    for (int d = 0; d < 3; ++d) {
-      s.fs[d] = fs[d][l];
-      s.mb[d] = mb[d][l];
-      s.normal_old[d] = n_old[d][l];
-    }
-  }
 };
 
 /// The pair dashpot's coefficients for the law (ratio or mass-proportional form).
@@ -84,11 +111,12 @@ struct DashpotCoefficients {
 };
 
 
-/// One step of every lane of L (all lanes are evaluated; the caller pads a short batch). Every
-/// expression has the operand order of the scalar code it mirrors (named in the comments).
+/// One step of every lane of L with the bond states `st` (all lanes are evaluated; the caller pads
+/// a short batch). Every expression has the operand order of the scalar code it mirrors (named in
+/// the comments).
 /// `centroids_are_centres`: every body is its sphere (no clumps), so ca and cb are not gathered
 /// and xa, xb stand for them (the same values).
-__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double dt_s, const DashpotCoefficients& dc,
+__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHotLanes& st, double dt_s, const DashpotCoefficients& dc,
                                                            bool centroids_are_centres) {
   using namespace lanes;
   const Vd dt = splat(dt_s), zero = splat(0.0), one = splat(1.0), half = splat(0.5);
@@ -105,20 +133,20 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double 
   const V3 arm_b = xc - (centroids_are_centres ? xb : load3(L.cb));
   const V3 vr = (load3(L.vb) + cross(wb, arm_b)) - (load3(L.va) + cross(wa, arm_a));
   // Frame rotation from the stored normal to n, spun about n (contact_law.hpp FrameRotation).
-  const FrameRotationLanes rot(load3(L.n_old), n, (half * dt * dot(wa + wb, n)) * n);
+  const FrameRotationLanes rot(load3(st.n_old), n, (half * dt * dot(wa + wb, n)) * n);
   // Bond update (bond_law.hpp update_bond): du = v_rel dt, dtheta = (w_b - w_a) dt.
-  const V3 fs_old = rot.apply(load3(L.fs));
-  const V3 mb_old = rot.apply(load3(L.mb));
+  const V3 fs_old = rot.apply(load3(st.fs));
+  const V3 mb_old = rot.apply(load3(st.mb));
   const V3 du = vr * dt;
   const V3 dth = (wb - wa) * dt;
   const Vd du_n = dot(du, n);
   const V3 du_s = du - du_n * n;
   const Vd dth_t = dot(dth, n);
   const V3 dth_b = dth - dth_t * n;
-  const Vd fn = load(L.fn) + load(L.k_normal) * du_n;
-  const V3 fs = fs_old - load(L.k_shear) * du_s;
-  const Vd mt = load(L.mt) - load(L.k_twist) * dth_t;
-  const V3 mb = mb_old - load(L.k_bend) * dth_b;
+  const Vd fn = load(st.fn) + load(st.k_normal) * du_n;
+  const V3 fs = fs_old - load(st.k_shear) * du_s;
+  const Vd mt = load(st.mt) - load(st.k_twist) * dth_t;
+  const V3 mb = mb_old - load(st.k_bend) * dth_b;
   // The pair dashpot (spec A14), applied here only while the spheres do not touch.
   const auto touching = dist2 < reach * reach;
   const auto applies = (load(L.carries) != zero) & ~touching;
@@ -131,11 +159,11 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, double 
   const Vd power = cn * vn * vn + cs * dot(vt, vt);
   const V3 F = ((-fn) * n + fs) + fd;  // force_on_b, then += fd
   const V3 M = mt * n + mb;
-  store(L.fn, fn);
-  store(L.mt, mt);
-  store3(L.fs, fs);
-  store3(L.mb, mb);
-  store3(L.n_old, n);
+  store(st.fn, fn);
+  store(st.mt, mt);
+  store3(st.fs, fs);
+  store3(st.mb, mb);
+  store3(st.n_old, n);
   store3(L.force, F);
   store3(L.damp, fd);
   store3(L.v_rel, vr);

@@ -47,10 +47,9 @@ enum BondFlag : std::uint32_t {
 };
 
 /// One bond (or BS-N sub-bond): constants from creation, then its incremental state. A POD: it
-/// migrates and checkpoints as bytes. Laid out for the time loop: what every update reads and
-/// writes (state and total stiffnesses) fills the first two cache lines; what only output, the
-/// strength test or a bonded gap's dashpot reads comes after (200k bonds of a glued bed then move
-/// half the bytes per step).
+/// migrates and checkpoints as bytes. What every update reads and writes (state and total
+/// stiffnesses) comes first, what only output, the strength test or a bonded gap's dashpot reads
+/// after. In the time loop a BondList keeps the hot fields apart, in lane blocks (bond_list.hpp).
 struct alignas(64) BondState {
   std::int32_t type;       ///< BondType
   std::uint32_t flags;     ///< BondFlag bits
@@ -82,7 +81,7 @@ struct alignas(64) BondState {
   }
   bool broken() const { return (flags & kBondBroken) != 0; }
 };
-static_assert(sizeof(BondState) == 256, "BondState: two hot and two cold cache lines");
+static_assert(sizeof(BondState) == 256, "BondState: four cache lines");
 
 /// A bond at rest (zero force and moment, spec A13) with the given geometry and normal.
 inline BondState make_bond(const BondGeometry& g, const Vec3& n, double gap, const Vec3& offset_body) {
