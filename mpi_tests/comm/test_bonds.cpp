@@ -83,6 +83,18 @@ bool bonds_cross_ranks(const Simulation& sim, bool every) {
   return every ? glob[0] == glob[1] : glob[0] > 0;
 }
 
+/// On rank 0: the state saved as <base>_p<n>.bin by every run in `sizes` is bit for bit that of
+/// the 1-rank run.
+void expect_bitwise_on_every_size(const std::string& base, const std::vector<int>& sizes) {
+  if (world_rank() != 0) return;
+  const auto ref = load_state(base + "_p1.bin");
+  for (int n : sizes) {
+    long long first = -1;
+    EXPECT_EQ(test::bit_differences(ref, load_state(base + "_p" + std::to_string(n) + ".bin"), &first), 0)
+        << n << " ranks: first difference at " << first;
+  }
+}
+
 }  // namespace
 
 TEST(Bonds, BondedCubeIsBitwiseIdenticalOnAnyRankCount) {
@@ -134,12 +146,8 @@ TEST(Bonds, BondedCubeIsBitwiseIdenticalOnAnyRankCount) {
     const auto ref = load_state(base + "_p1.bin");
     ASSERT_EQ(ref.size(), 16u * 8 + 9u * 7);  // 8 bodies; 6 box walls and the sleeper
     EXPECT_GT(std::abs(ref[ref.size() - 1]), 1.0) << "the sleeper must press on the cube";
-    for (int n : sizes) {
-      long long first = -1;
-      EXPECT_EQ(test::bit_differences(ref, load_state(base + "_p" + std::to_string(n) + ".bin"), &first), 0)
-          << n << " ranks: first difference at " << first;
-    }
   }
+  expect_bitwise_on_every_size(base, sizes);
 }
 
 TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
@@ -175,14 +183,7 @@ TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
     }
     MPI_Barrier(PETSC_COMM_WORLD);
   }
-  if (world_rank() == 0) {
-    const auto ref = load_state(base + "_p1.bin");
-    for (int n : sizes) {
-      long long first = -1;
-      EXPECT_EQ(test::bit_differences(ref, load_state(base + "_p" + std::to_string(n) + ".bin"), &first), 0)
-          << n << " ranks: first difference at " << first;
-    }
-  }
+  expect_bitwise_on_every_size(base, sizes);
 }
 
 TEST(Bonds, RestartOnAnotherRankCountKeepsBondsBitwise) {
