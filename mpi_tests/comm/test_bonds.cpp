@@ -83,6 +83,21 @@ bool bonds_cross_ranks(const Simulation& sim, bool every) {
   return every ? glob[0] == glob[1] : glob[0] > 0;
 }
 
+/// The runs a rank-count test compares: rank 0 alone (the reference), the whole world (P ranks),
+/// and half of it.
+std::vector<int> rank_counts_to_compare(int P) {
+  std::vector<int> sizes = {1};
+  if (P > 1) sizes.push_back(P);
+  if (P >= 4) sizes.push_back(P / 2);
+  return sizes;
+}
+
+/// Save the run on n ranks for expect_bitwise_on_every_size (collective; rank 0 writes).
+void save_for_comparison(const Simulation& sim, const std::string& base, int n) {
+  const auto st = state_with_walls(sim);
+  if (world_rank() == 0) save_state(st, base + "_p" + std::to_string(n) + ".bin");
+}
+
 /// On rank 0: the state saved as <base>_p<n>.bin by every run in `sizes` is bit for bit that of
 /// the 1-rank run.
 void expect_bitwise_on_every_size(const std::string& base, const std::vector<int>& sizes) {
@@ -103,10 +118,7 @@ TEST(Bonds, BondedCubeIsBitwiseIdenticalOnAnyRankCount) {
   const std::string file = base + "_cube.txt";
   test::write_particles(PETSC_COMM_WORLD, file, cube_rows(kEdgeOverlap, 0.05, 0.05));
   const int steps = 3000;
-  // The reference on rank 0 alone, then the whole world (P ranks), then half of it.
-  std::vector<int> sizes = {1};
-  if (P > 1) sizes.push_back(P);
-  if (P >= 4) sizes.push_back(P / 2);
+  const std::vector<int> sizes = rank_counts_to_compare(P);
   for (int n : sizes) {
     MPI_Comm c = first_ranks(n);
     if (c != MPI_COMM_NULL) {
@@ -136,8 +148,7 @@ TEST(Bonds, BondedCubeIsBitwiseIdenticalOnAnyRankCount) {
       // this bound guards against a missing term, BudgetClosesWithDissipationAndBreakage
       // against an inexact one.
       EXPECT_LT(r.relative_residual, 1e-2);
-      const auto st = state_with_walls(*sim);
-      if (world_rank() == 0) save_state(st, base + "_p" + std::to_string(n) + ".bin");
+      save_for_comparison(*sim, base, n);
       MPI_Comm_free(&c);
     }
     MPI_Barrier(PETSC_COMM_WORLD);
@@ -159,9 +170,7 @@ TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
   const std::string base = test::tmp_dir("bonds_break_np" + std::to_string(P));
   const std::string file = base + "_cube.txt";
   test::write_particles(PETSC_COMM_WORLD, file, cube_rows(kEdgeOverlap, 0.05, 0.05));
-  std::vector<int> sizes = {1};
-  if (P > 1) sizes.push_back(P);
-  if (P >= 4) sizes.push_back(P / 2);
+  const std::vector<int> sizes = rank_counts_to_compare(P);
   for (int n : sizes) {
     MPI_Comm c = first_ranks(n);
     if (c != MPI_COMM_NULL) {
@@ -177,8 +186,7 @@ TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
       EXPECT_GT(census.by_type[0], 0) << "and some cube edges must hold";
       EXPECT_LT(census.by_type[0], 12) << "and some must break";
       if (world_rank() == 0) std::printf("%d ranks: %lld of 40 bond entries broken, %lld cube edges hold\n", n, broken, census.by_type[0]);
-      const auto st = state_with_walls(*sim);
-      if (world_rank() == 0) save_state(st, base + "_p" + std::to_string(n) + ".bin");
+      save_for_comparison(*sim, base, n);
       MPI_Comm_free(&c);
     }
     MPI_Barrier(PETSC_COMM_WORLD);
