@@ -1538,7 +1538,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   // bond's state must stay as break_bond left it).
   nbr::BondList& bp = bonds_.pairs;
   std::uint32_t* __restrict flags = bp.flags();
-  const phys::BondState* __restrict records = bp.cold();  // read only to test a breakable bond
+  const phys::BondState* __restrict records = bp.records();  // read only to test a breakable bond
   phys::BondHotLanes* __restrict blocks = bp.hot_blocks();
   const std::int32_t* __restrict ia = bp.a.data();
   const std::int32_t* __restrict ib = bp.b.data();
@@ -1651,7 +1651,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const bool in_place = lanes == (int)(k1 - k0);  // no broken bond in the block
     phys::BondHotLanes& st = in_place ? block : compact;
     if (!in_place) {
-      for (int l = 0; l < lanes; ++l) compact.copy_lane(l, block, (int)(lane_bond[l] - k0));
+      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(compact, l, block, (int)(lane_bond[l] - k0));
       phys::lanes::pad_from_first(compact, lanes);
     }
     for (int l = 0; l < lanes; ++l) gather(l, lane_bond[l], st);
@@ -1659,7 +1659,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     phys::step_bond_lanes(L, st, dt, dashpot_coeffs, centroids_are_centres);
     for (int l = 0; l < lanes; ++l) scatter(l, st);
     if (!in_place)
-      for (int l = 0; l < lanes; ++l) block.copy_lane((int)(lane_bond[l] - k0), compact, l);
+      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
   }
 
   nbr::BondList& bw = bonds_.walls;

@@ -80,10 +80,10 @@ struct BondList {
     flags_[k] = s.flags;
   }
   bool broken(std::size_t k) const { return (flags_[k] & phys::kBondBroken) != 0; }
-  /// The time loop's view: the flags, the records (hot fields and flags there are stale) and the
-  /// hot blocks.
+  /// The time loop's view: the flags, the records (read only; hot fields and flags there are
+  /// stale) and the hot blocks.
   std::uint32_t* flags() { return flags_.data(); }
-  phys::BondState* cold() { return cold_.data(); }
+  const phys::BondState* records() const { return cold_.data(); }
   phys::BondHotLanes* hot_blocks() { return hot_.data(); }
   std::size_t blocks() const { return hot_.size(); }
   /// The lanes past the last bond of a short last block copy its first lane, so a whole block can be

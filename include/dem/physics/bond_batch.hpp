@@ -70,12 +70,6 @@ struct alignas(64) BondHotLanes {
     }
     s.dashpot_energy = dashpot_energy[l];
   }
-  /// Lane `to` takes lane `l` of `from`, every field.
-  __attribute__((always_inline)) void copy_lane(int to, const BondHotLanes& from, int l) {
-    const double* src = reinterpret_cast<const double*>(&from);
-    double* dst = reinterpret_cast<double*>(this);
-    for (std::size_t row = 0; row < sizeof(BondHotLanes) / sizeof(double) / N; ++row) dst[row * N + to] = src[row * N + l];
-  }
 };
 static_assert(sizeof(BondHotLanes) == 19 * kBondLanes * sizeof(double), "BondHotLanes: rows of kBondLanes doubles only");
 

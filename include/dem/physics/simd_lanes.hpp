@@ -59,15 +59,21 @@ template <class M>
 __attribute__((always_inline)) inline V3 select(M m, const V3& a, const V3& b) {
   return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
 }
-/// Fill lanes [used, kLanes) of a batch with lane 0's values: a short batch is evaluated in full
-/// and its extra lanes never scattered. A batch (ContactLanes, BondLanes) is rows of kLanes doubles.
+/// Lane `to` of dst takes every field of lane `from` of src. A batch (ContactLanes, BondLanes,
+/// BondHotLanes) is rows of kLanes doubles.
 template <class Batch>
-void pad_from_first(Batch& batch, int used) {
+void copy_lane(Batch& dst, int to, const Batch& src, int from) {
   static_assert(std::is_standard_layout_v<Batch> && sizeof(Batch) % (sizeof(double) * kLanes) == 0,
                 "a lane batch holds rows of kLanes doubles only");
-  double* rows = reinterpret_cast<double*>(&batch);
-  for (std::size_t row = 0; row < sizeof(Batch) / sizeof(double) / kLanes; ++row)
-    for (int l = used; l < kLanes; ++l) rows[row * kLanes + l] = rows[row * kLanes];
+  const double* in = reinterpret_cast<const double*>(&src);
+  double* out = reinterpret_cast<double*>(&dst);
+  for (std::size_t row = 0; row < sizeof(Batch) / sizeof(double) / kLanes; ++row) out[row * kLanes + to] = in[row * kLanes + from];
+}
+/// Fill lanes [used, kLanes) of a batch with lane 0's values: a short batch is evaluated in full
+/// and its extra lanes never scattered.
+template <class Batch>
+void pad_from_first(Batch& batch, int used) {
+  for (int l = used; l < kLanes; ++l) copy_lane(batch, l, batch, 0);
 }
 }  // namespace lanes
 
