@@ -85,6 +85,7 @@ add_library(dem STATIC
   src/parallel/decomposition.cpp
   src/parallel/exchange.cpp
   src/parallel/halo.cpp
+  src/parallel/migration.cpp
   src/neighbor/pair_list.cpp
   src/neighbor/bond_list.cpp
   src/app/walls.cpp
@@ -93,6 +94,17 @@ add_library(dem STATIC
   src/app/sleeper_faces.cpp
   src/app/contact_census.cpp
   src/app/simulation.cpp
+  src/app/setup.cpp
+  src/app/neighbor_rebuild.cpp
+  src/app/time_step.cpp
+  src/app/glue.cpp
+  src/app/bed_report.cpp
+  src/app/integrator.cpp
+  src/app/forces.cpp
+  src/app/bond_forces.cpp
+  src/app/load_case.cpp
+  src/app/energy_budget.cpp
+  src/app/output_driver.cpp
   src/app/energy.cpp
 )
 dem_target_defaults(dem)

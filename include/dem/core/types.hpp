@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 
 namespace dem {
 
@@ -13,5 +14,8 @@ using Quat = Eigen::Quaterniond;
 using GlobalId = std::int64_t;
 
 inline Vec3 zero3() { return Vec3::Zero(); }
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace dem

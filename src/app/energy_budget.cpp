@@ -1,0 +1,119 @@
+/*
+ * The energy budget's stored terms and report, contact counts, totals, memory per body.
+ */
+#include "dem/app/simulation.hpp"
+
+#include "dem/physics/rigid_rotation.hpp"
+#include "dem/util/fixed_point.hpp"
+#include "dem/util/log_events.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dem {
+
+PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
+  PetscFunctionBeginUser;
+  // Exact sums (fixed point): -time_stop_at_rest compares these, so their bits must not depend on
+  // the rank count.
+  Fixed128 loc[3] = {0, 0, 0};
+  const auto fx = [](double x) { return to_fixed(x, kReportFixedScale); };
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    if (clumps_ && bodies_.shape[i] >= 0) {
+      const Vec3 L = bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
+      loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() +
+                   phys::rotational_energy(bodies_.q[i], bodies_.inertia[i], L));
+    } else {
+      loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm());
+    }
+  }
+  const BodyStore& S = rows();
+  if (rank_ == 0)
+    for (const Wall& w : walls_)
+      if (w.dynamic()) {
+        const Vec3 v = wall_full_velocity(w), om = wall_full_spin(w);
+        loc[0] += fx(0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om)));
+      }
+  const auto& law = opt_.contact;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+    const double overlap = S.radius[a] + S.radius[b] - (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
+    loc[1] += fx(phys::strain_energy(law, pairs_.hist[k], overlap));
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    if (!wall_pairs_.hist[k].active) continue;
+    const int i = wall_pairs_.body[k];
+    const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
+    loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
+  }
+  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
+    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.bond(k)));
+  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) loc[2] += fx(phys::bond_strain_energy(bonds_.walls.bond(k)));
+  double glob[3];
+  PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
+  s.kinetic = glob[0];
+  s.strain = glob[1];
+  s.bond_strain = glob[2];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::energy_report(EnergyReport& r) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.energy);
+  EnergyStored now;
+  PetscCall(stored_energy(now));
+  EnergyAccumulators glob;
+  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
+  r = make_energy_report(glob, now, baseline_, std::max(work_scale_, std::abs(glob.body_work + glob.boundary_work)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::count_contacts(long long& npair, long long& nwall, double& max_force) {
+  PetscFunctionBeginUser;
+  long long loc[2] = {0, 0};
+  double fmax = 0.0;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    if ((std::size_t)pairs_.a[k] >= rows().n_owned || !pairs_.hist[k].active) continue;
+    ++loc[0];
+    const auto& h = pairs_.hist[k];
+    const double f2 = h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
+    fmax = std::max(fmax, f2);
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k)
+    if (wall_pairs_.hist[k].active) {
+      ++loc[1];
+      const auto& h = wall_pairs_.hist[k];
+      fmax = std::max(fmax, h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2]);
+    }
+  long long glob[2];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_LONG_LONG, MPI_SUM, comm_));
+  double gmax;
+  PetscCallMPI(MPI_Allreduce(&fmax, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  npair = glob[0];
+  nwall = glob[1];
+  max_force = std::sqrt(gmax);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
+  PetscFunctionBeginUser;
+  long long nl = (long long)bodies_.n_owned;
+  double p[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+    for (int d = 0; d < 3; ++d) p[d] += bodies_.mass[i] * full_velocity(i)[d];
+  double pg[3];
+  PetscCallMPI(MPI_Allreduce(&nl, &n, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(p, pg, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  momentum = Vec3(pg[0], pg[1], pg[2]);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+double Simulation::bytes_per_body() {
+  const double b = (double)bodies_.bytes() + (clumps_ ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() + (double)bonds_.bytes() +
+                   (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
+  return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
+}
+
+}  // namespace dem

@@ -1,0 +1,195 @@
+/*
+ * Neighbour rebuilds: new Verlet references, migration of bodies with their records,
+ * repartition, order keys, halo, pair, wall and bond lists.
+ */
+#include "dem/app/simulation.hpp"
+
+#include "dem/neighbor/order_key.hpp"
+#include "dem/parallel/migration.hpp"
+#include "dem/util/error.hpp"
+#include "dem/util/log_events.hpp"
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace dem {
+
+PetscErrorCode Simulation::rebuild(bool reset_reference) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  std::vector<nbr::HistoryRecord> records;
+  std::vector<nbr::BondRecord> bond_records;
+  if (reset_reference) {
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+      bodies_.x_ref[i] = bodies_.x[i];
+      bodies_.q_ref[i] = bodies_.q[i];
+    }
+    for (Wall& w : walls_) {
+      w.x_ref = w.x;
+      w.q_ref = w.q;
+    }
+    nbr::collect_records(rows(), pairs_, wall_pairs_, records);
+    nbr::collect_bond_records(rows(), bonds_, bond_records);
+    wrap_periodic();
+  } else {
+    records = std::move(restart_records_);
+    restart_records_.clear();
+    bond_records = std::move(restart_bond_records_);
+    restart_bond_records_.clear();
+  }
+  {
+    ScopedEvent e(ev.migrate);
+    PetscCall(migrate(false, records, bond_records));
+  }
+  PetscCall(maybe_repartition(records, bond_records, false, false));
+  ScopedEvent e(ev.neighbor_build);
+  const double key_cell = halo_width_ / 8.0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
+  if (opt_.neighbor.sort) {
+    // Store owned bodies in canonical-key (Z-order) order: pairs, evaluated in key order, then walk
+    // memory almost sequentially. Results do not depend on this (pairs are sorted by key anyway).
+    std::vector<std::size_t> order(bodies_.n_owned);
+    for (std::size_t i = 0; i < bodies_.n_owned; ++i) order[i] = i;
+    const auto& k = bodies_.order_key;
+    const auto& g = bodies_.gid;
+    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return nbr::key_less(k[p], g[p], k[q], g[q]); });
+    bodies_.clear_ghosts();
+    bodies_.permute_owned(order);
+  }
+  nbr::sort_unique(records);
+  std::vector<std::int64_t> blocks(bodies_.n_owned);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) blocks[i] = block_of(i);
+  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, bodies_, halo_));
+  for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
+    bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
+  if (clumps_) {
+    // Contacts join pebbles: expand every owned and ghost body into its rows, keyed like spheres.
+    pebbles_.build(bodies_, shapes_);
+    BodyStore& pr = pebbles_.rows;
+    for (std::size_t k = 0; k < pr.size(); ++k) pr.order_key[k] = nbr::morton_key(pr.x_ref[k], grid_.lo, key_cell);
+  }
+  nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride(), &grid_.periodic);
+  nbr::build_wall_pairs(rows(), walls_, opt_.neighbor.skin, records, wall_pairs_);
+  if (!bond_records.empty() || !bonds_.empty()) list_bonds(bond_records);
+  ++rebuilds_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void Simulation::wrap_periodic() {
+  // Owned bodies that crossed a periodic face come back into the period, position and reference
+  // together, at a rebuild only: rebuild times depend on the state alone, so the same bits wrap
+  // on any rank count and across restarts. Between rebuilds a body overshoots by < skin / 2.
+  const Periodicity& p = grid_.periodic;
+  if (!p.any()) return;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+    for (int d = 0; d < 3; ++d) {
+      if (!p.axis[d]) continue;
+      double shift = 0.0;
+      if (bodies_.x[i][d] >= grid_.hi[d]) shift = -p.length[d];
+      else if (bodies_.x[i][d] < grid_.lo[d]) shift = p.length[d];
+      if (shift == 0.0) continue;
+      bodies_.x[i][d] += shift;
+      bodies_.x_ref[i][d] = bodies_.x[i][d];
+    }
+}
+
+void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
+  nbr::sort_unique(records);
+  std::vector<double> wall_mass(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
+  GlobalId orphan = -1, partner = -1;
+  if (!nbr::build_bond_lists(rows(), wall_mass, records, bonds_, orphan, partner, &grid_.periodic))
+    DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
+              "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
+              (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
+              halo_width_);
+}
+
+PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records,
+                                   std::vector<nbr::BondRecord>& bond_records) {
+  PetscFunctionBeginUser;
+  std::vector<int> peers;
+  if (all_to_all) {
+    for (int r = 0; r < size_; ++r)
+      if (r != rank_) peers.push_back(r);
+  } else {
+    peers = halo_.peers;
+  }
+  std::vector<int> new_owner(bodies_.n_owned);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) new_owner[i] = block_owner_[block_of(i)];
+  const par::MigrationPlan plan(rank_, size_, std::move(peers), new_owner, bodies_, step_);
+  moved_total_local_ += (long long)plan.leaving();
+  // Contact history and bonds travel with each leaving end (keys hold pebble ids: mapped to bodies).
+  PetscCall(plan.migrate(comm_, bodies_, pebble_stride(), records, bond_records));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
+                                             std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now) {
+  PetscFunctionBeginUser;
+  // A grid partition is fixed by geometry: nothing to rebalance.
+  if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
+  ++rebuilds_since_check_;
+  if (!force && !check_now && rebuilds_since_check_ < opt_.domain.check_every) PetscFunctionReturn(PETSC_SUCCESS);
+  rebuilds_since_check_ = 0;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.repartition);
+  // Block weights: 10 per body plus 1 per contact and 2 per bond (contacts dominate in dense beds).
+  std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
+  std::unordered_map<GlobalId, std::int64_t> block_by_gid;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const std::int64_t b = block_of(i);
+    w[b] += 10;
+    block_by_gid[bodies_.gid[i]] = b;
+  }
+  const GlobalId stride = pebble_stride();
+  for (const nbr::HistoryRecord& r : records) {
+    auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
+    if (it != block_by_gid.end()) w[it->second] += 1;
+  }
+  // A bond costs about 2.3 contacts per step (docs/benchmarks.md, glued S2): weight 2.
+  for (const nbr::BondRecord& r : bond_records) {
+    auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
+    if (it != block_by_gid.end()) w[it->second] += 2;
+  }
+  PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
+  const double before = par::partition_imbalance(size_, wsum, block_owner_);
+  if (!force && before <= opt_.domain.max_imbalance) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<int> owner_new;
+  par::PartitionStats stats;
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, owner_new, stats));
+  std::vector<std::int64_t> overlap((std::size_t)size_ * size_, 0), osum(overlap.size(), 0);
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) overlap[(std::size_t)rank_ * size_ + owner_new[block_of(i)]] += 1;
+  PetscCallMPI(MPI_Allreduce(overlap.data(), osum.data(), (int)osum.size(), MPI_INT64_T, MPI_SUM, comm_));
+  par::relabel_parts(size_, osum, owner_new);
+  long long moved = 0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) moved += owner_new[block_of(i)] != rank_;
+  long long moved_all = 0;
+  PetscCallMPI(MPI_Allreduce(&moved, &moved_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  block_owner_ = owner_new;
+  stats.imbalance = par::partition_imbalance(size_, wsum, block_owner_);
+  PetscCall(migrate(true, records, bond_records));
+  ++repartitions_;
+  PetscCall(PetscPrintf(comm_, "repartition at step %lld: imbalance %.3f -> %.3f, edge cut %lld, bodies moved %lld\n", step_,
+                        before, stats.imbalance, (long long)stats.edge_cut, moved_all));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::repartition_now() {
+  PetscFunctionBeginUser;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    bodies_.x_ref[i] = bodies_.x[i];
+    bodies_.q_ref[i] = bodies_.q[i];
+  }
+  std::vector<nbr::HistoryRecord> records;
+  std::vector<nbr::BondRecord> bond_records;
+  nbr::collect_records(rows(), pairs_, wall_pairs_, records);
+  nbr::collect_bond_records(rows(), bonds_, bond_records);
+  PetscCall(maybe_repartition(records, bond_records, true, true));
+  restart_records_ = std::move(records);
+  restart_bond_records_ = std::move(bond_records);
+  PetscCall(rebuild(false));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem

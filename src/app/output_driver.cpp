@@ -1,0 +1,367 @@
+/*
+ * What the run writes: series rows, snapshots with per-contact and per-bond fields, the
+ * final text dump, checkpoints, and the sleeper-face table they share.
+ */
+#include "dem/app/simulation.hpp"
+
+#include "dem/app/contact_census.hpp"
+#include "dem/app/track.hpp"
+#include "dem/io/checkpoint.hpp"
+#include "dem/io/output.hpp"
+#include "dem/util/log_events.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace dem {
+
+PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
+  PetscFunctionBeginUser;
+  t = SleeperFaceTable{};
+  if (!sleeper_faces_.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
+  const SleeperFaceCensus mine = census_sleeper_faces(rows(), wall_pairs_, bonds_.walls, walls_, sleeper_faces_.wall());
+  PetscCall(reduce_sleeper_faces(comm_, sleeper_faces_, mine, t));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_series_row() {
+  PetscFunctionBeginUser;
+  EnergyReport r;
+  PetscCall(energy_report(r));
+  long long np, nw;
+  double fmax;
+  PetscCall(count_contacts(np, nw, fmax));
+  std::vector<double> row = {(double)step_, time_, dt_};
+  for (double c : energy_columns(r)) row.push_back(c);
+  BondCensus census;
+  long long broken = 0;
+  PetscCall(count_bonds(census, broken));
+  const long long nbonds = census.by_type[0] + census.by_type[1] + census.by_type[2] + census.by_type[3];
+  for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_, (double)nbonds, (double)broken})
+    row.push_back(c);
+  if (sleeper_faces_.enabled()) {
+    SleeperFaceTable faces;
+    PetscCall(sleeper_face_table(faces));
+    for (double c : sleeper_face_columns(faces)) row.push_back(c);
+    const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
+    // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
+    // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
+    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, train_cycle(),
+                     w.settlement_z0 - w.x.z()})
+      row.push_back(c);
+    // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
+    ContactCensus a29;
+    PetscCall(reduce_contact_census(comm_, census_contacts(rows(), clumps_ ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_,
+                                                           sleeper_faces_.wall()),
+                                    a29));
+    for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast, (double)a29.box_wall,
+                     a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
+      row.push_back(c);
+  }
+  if (opt_.track.enabled()) append_track_series(walls_, time_, train_cycle(), row);
+  PetscCall(series_->append(row));
+  last_row_step_ = step_;
+  // The residual's scale: the largest work put in at any series row (so it does not depend on how
+  // often progress lines or tests ask for a report), at least the stored energy at t0.
+  work_scale_ = std::max(work_scale_, std::abs(r.input));
+  last_report_ = r;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_snapshot() {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.output);
+  io::SnapshotData s;
+  s.step = step_;
+  s.time = time_;
+  const std::size_t n = bodies_.n_owned;
+  s.id.resize(n);
+  s.position.resize(3 * n);
+  s.velocity.resize(3 * n);
+  s.spin.resize(3 * n);
+  s.radius.resize(n);
+  s.rank.assign(n, rank_);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.id[i] = bodies_.gid[i];
+    s.radius[i] = bodies_.radius[i];
+    for (int d = 0; d < 3; ++d) {
+      s.position[3 * i + d] = bodies_.x[i][d];
+      s.velocity[3 * i + d] = full_velocity(i)[d];
+      s.spin[3 * i + d] = full_spin(i)[d];
+    }
+  }
+  s.with_clumps = clumps_;
+  if (clumps_) {
+    s.orientation.resize(4 * n);
+    s.shape.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Quat& q = bodies_.q[i];
+      s.orientation[4 * i] = q.w();
+      s.orientation[4 * i + 1] = q.x();
+      s.orientation[4 * i + 2] = q.y();
+      s.orientation[4 * i + 3] = q.z();
+      s.shape[i] = bodies_.shape[i];
+    }
+  }
+  // Volume limits at track scale (docs/output.md): contacts only every -output_contacts_every
+  // steps, only inside -output_contacts_region, only the field groups of -output_contact_fields.
+  const io::OutputOptions& oo = opt_.output;
+  s.with_contacts = oo.contacts && (oo.contacts_every == 0 || step_ % oo.contacts_every == 0);
+  s.fields = oo.contact_fields;
+  const Eigen::AlignedBox3d region(oo.contacts_region_lo, oo.contacts_region_hi);
+  auto in_region = [&](const Vec3& p) { return !oo.contacts_region_set || region.contains(p); };
+  const BodyStore& S = rows();
+  const GlobalId stride = pebble_stride();
+  const std::size_t nr = S.n_owned;
+  if (s.with_contacts) {
+    const auto& law = opt_.contact;
+    auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
+                   double overlap) {
+      if (!in_region(point)) return;
+      // Keys hold pebble ids: written as body id + pebble index.
+      s.contact_lo.push_back(body_of_pebble(lo, stride));
+      s.contact_hi.push_back(body_of_pebble(hi, stride));
+      if (clumps_) {
+        s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
+        s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
+      }
+      for (int d = 0; d < 3; ++d) {
+        s.contact_point.push_back(point[d]);
+        s.contact_normal.push_back(normal[d]);
+        s.contact_fs.push_back(h.shear[d]);
+      }
+      s.contact_fn.push_back(h.fn);
+      s.contact_strain.push_back(phys::strain_energy(law, h, overlap));
+      s.contact_slip.push_back(h.slip_energy);
+      s.contact_dashpot.push_back(h.dashpot_energy);
+    };
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const int a = pairs_.a[k], b = pairs_.b[k];
+      if ((std::size_t)a >= nr || !pairs_.hist[k].active) continue;
+      const Vec3 d = pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
+      const double dist = d.norm();
+      const double overlap = S.radius[a] + S.radius[b] - dist;
+      const Vec3 nrm = d / dist;
+      add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
+    }
+    for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+      if (!wall_pairs_.hist[k].active) continue;
+      const int i = wall_pairs_.body[k];
+      const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
+      const double overlap = S.radius[i] - f.distance;
+      add(S.gid[i], nbr::wall_key(wall_pairs_.wall[k]), S.x[i] + (S.radius[i] - 0.5 * overlap) * f.normal,
+          f.normal, wall_pairs_.hist[k], overlap);
+    }
+  }
+  s.with_bonds = bonds_created_ && s.with_contacts;
+  if (s.with_bonds) {
+    // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
+    auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
+      if (!in_region(point)) return;
+      // Keys hold pebble ids: written as body id + pebble index, like the contacts.
+      s.bond_lo.push_back(body_of_pebble(lo, stride));
+      s.bond_hi.push_back(body_of_pebble(hi, stride));
+      if (clumps_) {
+        s.bond_pebble_lo.push_back((std::int32_t)(lo % stride));
+        s.bond_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
+      }
+      s.bond_type.push_back(b.type);
+      s.bond_sub.push_back(sub);
+      s.bond_face.push_back(face);
+      for (int d = 0; d < 3; ++d) {
+        s.bond_point.push_back(point[d]);
+        s.bond_normal.push_back(b.normal_old[d]);
+        s.bond_fs.push_back(b.fs[d]);
+        s.bond_mb.push_back(b.mb[d]);
+      }
+      s.bond_area.push_back(b.area);
+      s.bond_radius.push_back(b.radius);
+      s.bond_kn.push_back(b.kn);
+      s.bond_ks.push_back(b.ks);
+      s.bond_fn.push_back(b.fn);
+      s.bond_mt.push_back(b.mt);
+      s.bond_strain.push_back(phys::bond_strain_energy(b));
+      s.bond_dashpot.push_back(b.dashpot_energy);
+    };
+    for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
+      const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
+      if ((std::size_t)a >= nr || bonds_.pairs.broken(k)) continue;
+      const phys::BondState st = bonds_.pairs.bond(k);
+      const Vec3 d = bonds_.pairs.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
+      const double dist = d.norm();
+      const Vec3 nrm = d / dist;
+      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * (dist - S.radius[a] - S.radius[b])) * nrm;
+      add_bond(S.gid[a], S.gid[b], 0, bonds_.pairs.sub[k], xc, st);
+    }
+    for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
+      const int i = bonds_.walls.a[k];
+      if (bonds_.walls.broken(k)) continue;
+      const phys::BondState st = bonds_.walls.bond(k);
+      const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(S.x[i]);
+      Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
+      off -= off.dot(f.normal) * f.normal;
+      const Vec3 xk = S.x[i] + (S.radius[i] + 0.5 * (f.distance - S.radius[i])) * f.normal + off;
+      add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
+    }
+  }
+  PetscCall(reduce_wall_forces());
+  for (const Wall& w : walls_) {
+    s.wall_names.push_back(w.name);
+    for (int d = 0; d < 3; ++d) {
+      s.wall_position.push_back(w.x[d]);
+      s.wall_force.push_back(w.force[d]);
+    }
+  }
+  SleeperFaceTable faces;
+  if (sleeper_faces_.enabled()) {
+    PetscCall(sleeper_face_table(faces));
+    s.sleeper_faces = &faces;
+  }
+  std::string path;
+  PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));
+  snapshots_written_.emplace_back(step_, time_);
+  snapshot_counts_.push_back(n_global_);
+  PetscCall(io::write_xdmf(comm_, opt_.output.dir, snapshots_written_, snapshot_counts_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_text_dump(const std::string& path) {
+  PetscFunctionBeginUser;
+  // Gather to rank 0 in chunks is enough for benchmark sizes (10^5 bodies); rows sorted by id.
+  // Clump scenes add the orientation (qw qx qy qz): a stone's pose is not its centroid alone.
+  const std::size_t n = bodies_.n_owned, nc = clumps_ ? 12 : 8;
+  std::vector<double> rows(n * nc);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* r = &rows[nc * i];
+    r[0] = (double)bodies_.gid[i];
+    r[1] = bodies_.radius[i];
+    for (int d = 0; d < 3; ++d) {
+      r[2 + d] = bodies_.x[i][d];
+      r[5 + d] = full_velocity(i)[d];
+    }
+    if (clumps_) {
+      r[8] = bodies_.q[i].w();
+      r[9] = bodies_.q[i].x();
+      r[10] = bodies_.q[i].y();
+      r[11] = bodies_.q[i].z();
+    }
+  }
+  int cnt = (int)rows.size();
+  std::vector<int> counts(size_), displs(size_, 0);
+  PetscCallMPI(MPI_Gather(&cnt, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_));
+  std::vector<double> all;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    all.resize((std::size_t)displs[size_ - 1] + counts[size_ - 1]);
+  }
+  PetscCallMPI(MPI_Gatherv(rows.data(), cnt, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_));
+  int ok = 1;
+  if (rank_ == 0) {
+    const std::size_t nb = all.size() / nc;
+    std::vector<std::size_t> order(nb);
+    for (std::size_t k = 0; k < nb; ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[nc * a] < all[nc * b]; });
+    const std::string tmp = path + ".tmp";
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) ok = 0;
+    else {
+      std::fprintf(f, "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS ff ff ff\n", step_, nb);
+      for (int d = 0; d < 3; ++d) std::fprintf(f, "%.10e %.10e\n", opt_.box.lo[d], opt_.box.hi[d]);
+      std::fprintf(f, clumps_ ? "ITEM: ATOMS id radius x y z vx vy vz qw qx qy qz\n" : "ITEM: ATOMS id radius x y z vx vy vz\n");
+      for (std::size_t k : order) {
+        const double* r = &all[nc * k];
+        std::fprintf(f, "%lld %.10e %.10e %.10e %.10e %.10e %.10e %.10e", (long long)r[0], r[1], r[2], r[3], r[4], r[5],
+                     r[6], r[7]);
+        if (clumps_) std::fprintf(f, " %.10e %.10e %.10e %.10e", r[8], r[9], r[10], r[11]);
+        std::fprintf(f, "\n");
+      }
+      ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;
+    }
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm_));
+  PetscCheck(ok, comm_, PETSC_ERR_FILE_WRITE, "Option -output_final_dump: cannot write '%s'", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
+  ScopedEvent e(ev.checkpoint);
+  io::CheckpointScalars sc;
+  sc.step = step_;
+  sc.time = time_;
+  sc.dt = dt_;
+  sc.dt_next = dt_next_;
+  sc.pending_half_dt = pending_half_dt_;
+  sc.n_global = n_global_;
+  sc.rebuilds = rebuilds_;
+  sc.rebuilds_since_check = rebuilds_since_check_;
+  EnergyAccumulators glob;
+  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
+  std::copy(glob.data(), glob.data() + EnergyAccumulators::kCount, sc.energy_acc.begin());
+  std::copy(baseline_.data(), baseline_.data() + EnergyStored::kCount, sc.baseline.begin());
+  sc.work_scale = work_scale_;
+  for (int d = 0; d < 3; ++d) {
+    sc.grid_lo[d] = grid_.lo[d];
+    sc.grid_hi[d] = grid_.hi[d];
+    sc.grid_n[d] = grid_.n[d];
+  }
+  const BodyStore& S = rows();
+  // Each contact once: by the rank owning its lower end (wall contacts by the body's owner).
+  std::vector<nbr::HistoryRecord> recs;
+  std::vector<std::int64_t> blo, bhi;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+    recs.push_back({nbr::sphere_key(S.gid[a], S.gid[b]), pairs_.hist[k]});
+    blo.push_back(block_of(body_of_row(a)));
+    bhi.push_back(block_of(body_of_row(b)));
+  }
+  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
+    if (!wall_pairs_.hist[k].active) continue;
+    const int i = wall_pairs_.body[k];
+    recs.push_back({nbr::wall_contact_key(S.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
+    blo.push_back(block_of(body_of_row(i)));
+    bhi.push_back(block_of(body_of_row(i)));
+  }
+  // Each bond once: sphere-sphere bonds by the owner of their lower-id end, wall bonds by the body's.
+  io::BondRows bond_rows;
+  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
+    const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
+    if ((std::size_t)a >= S.n_owned || bonds_.pairs.broken(k)) continue;
+    bond_rows.recs.push_back({nbr::bond_key(S.gid[a], S.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.bond(k)});
+    bond_rows.block_lo.push_back(block_of(body_of_row(a)));
+    bond_rows.block_hi.push_back(block_of(body_of_row(b)));
+  }
+  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
+    if (bonds_.walls.broken(k)) continue;
+    const int i = bonds_.walls.a[k];
+    bond_rows.recs.push_back({nbr::wall_bond_key(S.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
+                              bonds_.walls.bond(k)});
+    bond_rows.block_lo.push_back(block_of(body_of_row(i)));
+    bond_rows.block_hi.push_back(block_of(body_of_row(i)));
+  }
+  sc.halo_width = halo_width_;
+  sc.bonds_created = bonds_created_ ? 1 : 0;
+  sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
+  sc.cycles_started = cycles_started_ ? 1 : 0;
+  sc.settlement_reference = settlement_reference();  // also in the walls; kept for older readers
+  sc.critical_size = glue_.layer.critical;
+  long long broken_all = 0;
+  PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  sc.bonds_broken = broken_all;
+  if (sleeper_faces_.enabled()) {
+    // The bins' global totals (rank 0 writes them; a restart gives them back to its rank 0).
+    SleeperFaceTable faces;
+    PetscCall(sleeper_face_table(faces));
+    sc.sleeper_bins_u = faces.grid.nu;
+    sc.sleeper_bins_v = faces.grid.nv;
+    sc.sleeper_slip = std::move(faces.slip);
+    sc.sleeper_dashpot = std::move(faces.dashpot);
+  }
+  PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_, opt_.checkpoint.debug_stall));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem

@@ -1,0 +1,340 @@
+/*
+ * Set-up of a run: a fresh start from particle or stone files (bodies, block grid, first
+ * partition, lists, time step, initial forces) and a restart from a checkpoint.
+ */
+#include "dem/app/simulation.hpp"
+
+#include "dem/io/checkpoint.hpp"
+#include "dem/io/particle_input.hpp"
+#include "dem/parallel/migration.hpp"
+#include "dem/shapes/stone_template.hpp"
+#include "dem/util/fixed_point.hpp"
+#include "dem/util/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace dem {
+
+PetscErrorCode Simulation::check_periodic_grid() {
+  PetscFunctionBeginUser;
+  // Three blocks at least per periodic axis: a block then meets each neighbour through one face
+  // only, so a body has at most one image per rank and a pair one image code.
+  for (int d = 0; d < 3; ++d)
+    DEM_CHECK_COLLECTIVE(!grid_.periodic.axis[d] || grid_.n[d] >= 3, comm_,
+                         "Option -domain_periodic: the box is %g m long on periodic axis %c, less than 3 halo widths (3 x %g m); "
+                         "lengthen it or drop the axis",
+                         grid_.hi[d] - grid_.lo[d], "xyz"[d], halo_width_);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::setup_fresh() {
+  PetscFunctionBeginUser;
+  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
+  std::vector<io::BodySeed> seeds;
+  const bool stones = !opt_.input.stones.empty();
+  const bool generated = opt_.input.file.empty() && !stones;
+  double stone_density = 0.0;
+  if (stones) PetscCall(read_stones(seeds, stone_density));
+  else if (!generated) PetscCall(io::read_particle_file(comm_, opt_.input.file, seeds));
+  else {
+    DEM_CHECK_COLLECTIVE(opt_.input.generate == "lattice", comm_, "No bodies: give -input_file <path> or -input_generate lattice");
+    PetscCall(io::generate_lattice(comm_, opt_.input, seeds, nullptr));
+  }
+  double rmax = 0.0;
+  for (const io::BodySeed& b : seeds) rmax = std::max(rmax, b.radius);
+  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  long long nloc = (long long)seeds.size();
+  PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
+  if (opt_.bonds_requested()) {
+    // Bond creation needs every partner within D in the halo: make room for the D this bed
+    // would get now (a settled bed is lower, so its D is smaller), with 10 % to spare.
+    // Exact sums: the halo width fixes the block grid and the order keys, so its bits must not
+    // depend on how the bodies are spread over ranks.
+    Fixed128 area = 0;
+    double top = -kInf;
+    for (const io::BodySeed& b : seeds) {
+      if (b.shape >= 0) {
+        // A stone: its template's true area scaled by the size squared (spec A21).
+        const ClumpShape& c = shapes_[(std::size_t)b.shape];
+        const double scale = b.sieve_size / c.intermediate;
+        area += to_fixed(c.area * scale * scale, kAreaFixedScale);
+      } else {
+        area += to_fixed(4.0 * M_PI * b.radius * b.radius, kAreaFixedScale);
+      }
+      top = std::max(top, b.x.z() + b.radius);
+    }
+    double area_all = 0.0, top_all = 0.0;
+    PetscCallMPI(allreduce_exact(comm_, area, kAreaFixedScale, area_all));
+    PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
+    GlueReport estimate;
+    glue_from(area_all, top_all, estimate);
+    halo_width_ = 2.0 * r_max_ + std::max(opt_.neighbor.skin, 1.1 * estimate.layer.critical);
+  }
+  // No margin along a periodic axis: the box is the period there.
+  Vec3 margin = Vec3::Constant(opt_.domain.margin);
+  for (int d = 0; d < 3; ++d)
+    if (opt_.domain.periodic[d]) margin[d] = 0.0;
+  grid_ = par::BlockGrid::make(opt_.box.lo - margin, opt_.box.hi + margin, halo_width_, opt_.domain.max_blocks, opt_.domain.periodic);
+  PetscCall(check_periodic_grid());
+  {
+    long long bad = -1;
+    for (const io::BodySeed& b : seeds)
+      if (!grid_.inside(b.x)) { bad = b.id; break; }
+    long long any = -1;
+    PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+    PetscCheck(any < 0, comm_, PETSC_ERR_USER_INPUT,
+               "Body %lld lies outside the domain [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi/-domain_margin)", any,
+               grid_.lo.x(), grid_.lo.y(), grid_.lo.z(), grid_.hi.x(), grid_.hi.y(), grid_.hi.z());
+  }
+  // Partition the blocks by the bodies they will hold.
+  {
+    std::vector<Vec3> where(seeds.size());
+    for (std::size_t i = 0; i < seeds.size(); ++i) where[i] = seeds[i].x;
+    PetscCall(partition_by_positions(where));
+  }
+  if (generated) {
+    // A generator can make any site anywhere: each rank regenerates just the sites it owns, so the
+    // bodies never have to move (no migration buffers at set-up).
+    std::vector<io::BodySeed>().swap(seeds);
+    const auto mine = [this](const Vec3& x) { return block_owner_[grid_.block_of(x)] == rank_; };
+    PetscCall(io::generate_lattice(comm_, opt_.input, seeds, mine));
+  }
+  bodies_.n_owned = seeds.size();
+  bodies_.resize(seeds.size());
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const io::BodySeed& s = seeds[i];
+    bodies_.gid[i] = s.id;
+    bodies_.x[i] = s.x;
+    bodies_.x_ref[i] = s.x;
+    bodies_.v[i] = s.v + opt_.input.gen_velocity * (generated ? 0.0 : 1.0);
+    bodies_.w[i] = Vec3::Zero();
+    bodies_.q[i] = Quat::Identity();
+    bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
+    bodies_.radius[i] = s.radius;
+    bodies_.shape[i] = s.shape;
+    bodies_.q_ref[i] = bodies_.q[i] = s.q;
+    bodies_.angmom[i] = Vec3::Zero();
+    if (s.shape < 0) {
+      bodies_.scale[i] = 1.0;
+      bodies_.mass[i] = opt_.input.density * 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
+      const double inertia = 0.4 * bodies_.mass[i] * s.radius * s.radius;
+      bodies_.inertia[i] = Vec3::Constant(inertia);
+      // A locked rotation is an infinite moment of inertia for the kicks.
+      bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / inertia;
+    } else {
+      // Mass and inertia of the true stone (its mesh), not of the sphere union (spec §8).
+      const ClumpShape& shape = shapes_[(std::size_t)s.shape];
+      const double c = s.sieve_size / shape.intermediate;
+      bodies_.scale[i] = c;
+      bodies_.mass[i] = stone_density * shape.volume * c * c * c;
+      bodies_.inertia[i] = (bodies_.mass[i] * c * c) * shape.inertia_per_mass;
+      bodies_.inv_inertia[i] = opt_.input.lock_rotation ? 0.0 : 1.0 / bodies_.inertia[i].minCoeff();
+    }
+    bodies_.inv_mass[i] = 1.0 / bodies_.mass[i];
+  }
+  std::vector<io::BodySeed>().swap(seeds);
+  if (!generated) {
+    std::vector<nbr::HistoryRecord> none;
+    std::vector<nbr::BondRecord> no_bonds;
+    PetscCall(migrate(true, none, no_bonds));
+  }
+  PetscCall(rebuild(true));
+  // The first partition only knew bodies; with the contacts now listed, rebalance if needed.
+  if (size_ > 1) {
+    std::vector<nbr::HistoryRecord> records;
+    std::vector<nbr::BondRecord> no_bonds;
+    nbr::collect_contact_keys(rows(), pairs_, records, &grid_.periodic);
+    const long long before = repartitions_;
+    PetscCall(maybe_repartition(records, no_bonds, false, true));
+    if (repartitions_ > before) {
+      restart_records_.clear();
+      PetscCall(rebuild(false));
+    }
+  }
+  // Time step: the f = 1 estimate from the initial contacts decides; a user step above it is refused.
+  double dt_f1 = 0.0;
+  PetscCall(estimate_time_step(dt_f1));
+  auto_dt_ = opt_.time.dt == 0.0;
+  if (auto_dt_) dt_ = opt_.time.safety * dt_f1;
+  else {
+    dt_ = opt_.time.dt;
+    PetscCheck(dt_ <= dt_f1 || opt_.time.force_dt, comm_, PETSC_ERR_USER_INPUT,
+               "Option -time_dt %g s exceeds the critical estimate %g s (f = 1, spec T12); lower it or add -time_force_dt",
+               dt_, dt_f1);
+  }
+  dt_next_ = dt_;
+  PetscCall(PetscInfo(nullptr, "time step %g s (f=1 estimate %g s)\n", dt_, dt_f1));
+  // Initial forces, as LAMMPS's setup: the shear history is not advanced by this evaluation, but
+  // touching contacts stay active (their normal springs store strain energy at t0). It runs with
+  // energy tracking so that each contact keeps its t0 dashpot force, whose work during the first
+  // half kick is booked at step 1 (otherwise a start with overlaps and velocities loses it: 25 %
+  // of the budget at damping ratio 1); the accumulators themselves start at zero.
+  wall_dx_.assign(walls_.size(), Vec3::Zero());
+  const EnergyAccumulators before = acc_;
+  PetscCall(compute_forces(true, true));
+  acc_ = before;
+  sleeper_faces_.clear();
+  auto restart_history = [](phys::ContactHistory& h) {
+    const std::uint32_t active = h.active;
+    const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
+    const double fd[3] = {h.damp_force[0], h.damp_force[1], h.damp_force[2]};
+    h = phys::ContactHistory{};
+    h.active = active;
+    for (int d = 0; d < 3; ++d) {
+      h.normal_old[d] = n[d];
+      h.damp_force[d] = fd[d];
+    }
+  };
+  for (auto& h : pairs_.hist) restart_history(h);
+  for (auto& h : wall_pairs_.hist) restart_history(h);
+  PetscCall(stored_energy(baseline_));
+  work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double& density) {
+  PetscFunctionBeginUser;
+  io::StoneFileHeader header;
+  PetscCall(io::read_stone_file(comm_, opt_.input.stones, header, seeds));
+  density = header.density;
+  // Every rank loads the templates (a few kB each): shapes are replicated read-only data.
+  shapes_.clear();
+  std::string why;
+  for (std::size_t t = 0; t < header.templates.size() && why.empty(); ++t) {
+    shapes::StoneTemplate tmpl;
+    if (!shapes::load_template(header.templates[t], tmpl, why)) break;
+    if (tmpl.spheres.empty() || (GlobalId)tmpl.spheres.size() > kPebbleStride) {
+      why = header.templates[t] + ": " + std::to_string(tmpl.spheres.size()) + " spheres (a clump needs 1 to " +
+            std::to_string(kPebbleStride) + ")";
+      break;
+    }
+    ClumpShape c;
+    for (const shapes::Sphere& p : tmpl.spheres) {
+      c.center.push_back(p.centre);
+      c.radius.push_back(p.radius);
+    }
+    c.volume = tmpl.volume;
+    c.area = tmpl.area;
+    c.inertia_per_mass = tmpl.inertia_per_mass;
+    c.intermediate = tmpl.I;
+    shapes_.push_back(std::move(c));
+  }
+  int bad = why.empty() ? 0 : 1, any = 0;
+  PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, comm_));
+  char msg[1024] = {0};
+  std::snprintf(msg, sizeof msg, "%s", why.empty() ? "a template failed to load on another rank" : why.c_str());
+  DEM_CHECK_COLLECTIVE(!any, comm_, "Option -input_stones '%s': %s", opt_.input.stones.c_str(), msg);
+  DEM_CHECK_COLLECTIVE(opt_.contact.arm == phys::TorqueArm::ContactPoint, comm_,
+                       "Option -contact_torque_arm radius: a pebble's lever arm reaches from its clump's centroid; "
+                       "use contact_point with -input_stones");
+  clumps_ = true;
+  for (io::BodySeed& b : seeds) b.radius = b.sieve_size / shapes_[(std::size_t)b.shape].intermediate * shapes_[(std::size_t)b.shape].bounding_radius();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions) {
+  PetscFunctionBeginUser;
+  std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
+  for (const Vec3& x : positions) weights[grid_.block_of(x)] += 10;
+  PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
+  par::PartitionStats stats;
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
+  PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
+                      (long long)stats.edge_cut, stats.imbalance));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::setup_restart() {
+  PetscFunctionBeginUser;
+  io::CheckpointScalars sc;
+  std::vector<nbr::HistoryRecord> recs;
+  std::vector<std::int64_t> blo, bhi;
+  io::BondRows bond_rows;
+  PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
+  clumps_ = !shapes_.empty();
+  bonds_created_ = sc.bonds_created != 0;
+  glue_.layer.critical = sc.critical_size;
+  if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
+  step_ = sc.step;
+  time_ = sc.time;
+  // A restarted load case keeps the origin its checkpoint stored; a case started from a prepared
+  // bed (no train load in it) counts from its own start, the checkpoint's time.
+  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : sc.train_origin >= 0.0 ? sc.train_origin : time_);
+  // The protocol's state belongs to the load case whose origin the checkpoint stored.
+  const bool same_case = opt_.train.enable && opt_.train.start < 0.0 && sc.train_origin >= 0.0;
+  cycles_started_ = same_case && sc.cycles_started != 0;
+  // Settlement references belong to the case too: a new case measures from its own cycles' start.
+  // Checkpoints written before the walls stored theirs keep the box sleeper's in the scalars.
+  const int sleeper = sleeper_faces_.wall();
+  for (Wall& w : walls_)
+    if (!cycles_started_) w.settlement_z0 = kNaN;
+  if (cycles_started_ && sleeper >= 0 && std::isnan(walls_[(std::size_t)sleeper].settlement_z0))
+    walls_[(std::size_t)sleeper].settlement_z0 = sc.settlement_reference;
+  dt_ = sc.dt;
+  dt_next_ = sc.dt_next;
+  pending_half_dt_ = sc.pending_half_dt;
+  auto_dt_ = opt_.time.dt == 0.0;
+  n_global_ = sc.n_global;
+  rebuilds_ = sc.rebuilds;
+  if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
+  if (sleeper_faces_.enabled() && sc.sleeper_bins_u > 0) {
+    // The face bins continue from the global totals, held by rank 0 (the others start from zero).
+    const SleeperFaceGrid& bins = sleeper_faces_.grid();
+    DEM_CHECK_COLLECTIVE(sc.sleeper_bins_u == bins.nu && sc.sleeper_bins_v == bins.nv && sc.sleeper_slip.size() == bins.slots(),
+                         comm_, "Option -sleeper_bins %d,%d: the checkpoint '%s' has %lld,%lld bins; restart with the same bins",
+                         bins.nu, bins.nv, opt_.checkpoint.restart.c_str(), (long long)sc.sleeper_bins_u, (long long)sc.sleeper_bins_v);
+    if (rank_ == 0) sleeper_faces_.assign(sc.sleeper_slip, sc.sleeper_dashpot);
+  }
+  std::copy(sc.baseline.begin(), sc.baseline.end(), baseline_.data());
+  work_scale_ = sc.work_scale;
+  double rmax = 0.0;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmax = std::max(rmax, bodies_.radius[i]);
+  PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  // The run's halo width (it may include room for the glue) fixes the order keys: keep it.
+  halo_width_ = std::max(sc.halo_width, 2.0 * r_max_ + opt_.neighbor.skin);
+  grid_.lo = Vec3(sc.grid_lo[0], sc.grid_lo[1], sc.grid_lo[2]);
+  grid_.hi = Vec3(sc.grid_hi[0], sc.grid_hi[1], sc.grid_hi[2]);
+  for (int d = 0; d < 3; ++d) {
+    grid_.n[d] = (int)sc.grid_n[d];
+    grid_.edge[d] = (grid_.hi[d] - grid_.lo[d]) / grid_.n[d];
+    grid_.periodic.axis[d] = opt_.domain.periodic[d];
+    grid_.periodic.length[d] = opt_.domain.periodic[d] ? grid_.hi[d] - grid_.lo[d] : 0.0;
+    DEM_CHECK_COLLECTIVE(!opt_.domain.periodic[d] || (grid_.lo[d] == opt_.box.lo[d] && grid_.hi[d] == opt_.box.hi[d]), comm_,
+                         "Option -domain_periodic: axis %d is periodic but the checkpoint '%s' has the domain [%g, %g] there, not "
+                         "the box [%g, %g]: restart with the options of the run that wrote it",
+                         d, opt_.checkpoint.restart.c_str(), grid_.lo[d], grid_.hi[d], opt_.box.lo[d], opt_.box.hi[d]);
+  }
+  PetscCall(check_periodic_grid());
+  // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
+  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
+  {
+    std::vector<nbr::HistoryRecord> none;
+    std::vector<nbr::BondRecord> no_bonds;
+    PetscCall(migrate(true, none, no_bonds));
+  }
+  // Route every record to the owners of its ends (by the blocks stored with it).
+  par::RoutedRecords<nbr::HistoryRecord> contacts_in{std::move(recs), std::move(blo), std::move(bhi)};
+  par::RoutedRecords<nbr::BondRecord> bonds_in{std::move(bond_rows.recs), std::move(bond_rows.block_lo), std::move(bond_rows.block_hi)};
+  std::vector<nbr::HistoryRecord> mine;
+  std::vector<nbr::BondRecord> my_bonds;
+  PetscCall(par::route_to_owners(comm_, block_owner_, par::route(contacts_in, mine), par::route(bonds_in, my_bonds)));
+  nbr::sort_unique(mine);
+  nbr::sort_unique(my_bonds);
+  // Rebuild exactly as after the last neighbour build: ownership and lists from the stored
+  // Verlet reference positions; the records seed the history.
+  halo_.peers.clear();
+  pairs_ = nbr::PairList{};
+  wall_pairs_ = nbr::WallPairList{};
+  restart_records_ = std::move(mine);
+  restart_bond_records_ = std::move(my_bonds);
+  bonds_ = nbr::BondLists{};
+  PetscCall(rebuild(false));
+  rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
+  rebuilds_since_check_ = sc.rebuilds_since_check;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+}  // namespace dem
