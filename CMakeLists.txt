@@ -50,10 +50,26 @@ endfunction()
 add_library(dem_physics STATIC
   src/physics/contact_law.cpp
   src/physics/wall_geometry.cpp
+  src/physics/wall.cpp
   src/physics/timestep.cpp
 )
 dem_target_defaults(dem_physics)
 target_link_libraries(dem_physics PUBLIC Eigen3::Eigen)
+
+# Every physics header compiles alone, with Eigen and nothing else on the include path: one
+# generated translation unit per header (an #include <mpi.h> or <petscsys.h>, or a header that
+# needs another one it does not include, fails the build).
+file(GLOB DEM_PHYSICS_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dem/physics/*.hpp)
+set(DEM_HEADER_UNITS "")
+foreach(h IN LISTS DEM_PHYSICS_HEADERS)
+  get_filename_component(stem ${h} NAME_WE)
+  set(unit ${CMAKE_BINARY_DIR}/header_alone/physics_${stem}.cpp)
+  file(CONFIGURE OUTPUT ${unit} CONTENT "#include \"dem/physics/${stem}.hpp\"\n")
+  list(APPEND DEM_HEADER_UNITS ${unit})
+endforeach()
+add_library(dem_physics_headers_alone OBJECT ${DEM_HEADER_UNITS})
+dem_target_defaults(dem_physics_headers_alone)
+target_link_libraries(dem_physics_headers_alone PRIVATE Eigen3::Eigen)
 
 # ---- dem_shapes: stone templates (meshes, STL, hulls, generator, sphere filling). Eigen only.
 add_library(dem_shapes STATIC
@@ -89,6 +105,7 @@ add_library(dem STATIC
   src/neighbor/pair_list.cpp
   src/neighbor/bond_list.cpp
   src/app/walls.cpp
+  src/app/train_loading.cpp
   src/app/track.cpp
   src/app/bonding.cpp
   src/app/sleeper_faces.cpp

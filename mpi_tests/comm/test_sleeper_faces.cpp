@@ -316,9 +316,9 @@ TEST(SleeperFaces, TrainLoadCountsFromTheStartOfTheLoadCase) {
                                                   "/bed.h5 -checkpoint_file " + dir + "/case.h5" + load);
     ASSERT_TRUE(b);
     EXPECT_NEAR(b->train_origin(), t0, 1e-15) << "the case starts at the prepared bed's time";
-    const Wall& s = b->walls().back();
-    EXPECT_EQ(s.applied_force(t0).z(), 0.0);
-    EXPECT_NEAR(s.applied_force(t0 + 0.005).z(), -0.5 * f0, 1e-9 * f0) << "half way up the ramp, 0.005 s into the case";
+    const std::size_t s = b->walls().size() - 1;  // the sleeper
+    EXPECT_EQ(b->applied_force(s, t0).z(), 0.0);
+    EXPECT_NEAR(b->applied_force(s, t0 + 0.005).z(), -0.5 * f0, 1e-9 * f0) << "half way up the ramp, 0.005 s into the case";
     ASSERT_EQ(b->run(), 0);
   }
   {

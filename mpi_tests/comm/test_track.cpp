@@ -127,14 +127,17 @@ TEST(TrackWalls, SleepersSeeOneTravellingTrainLoad) {
   EXPECT_TRUE(is_track_sleeper(walls[6]));
   EXPECT_FALSE(is_track_sleeper(walls[0]));
   EXPECT_EQ(walls[6].x, p.sleeper_centre(1));
-  EXPECT_DOUBLE_EQ(walls[6].train_delay, 0.3 / 50.0);
+  const TrainLoading train = make_train_loading(o, walls);
+  EXPECT_DOUBLE_EQ(train.delay[6], 0.3 / 50.0);
+  EXPECT_FALSE(train.loaded[0]) << "the floor carries no train";
+  const auto force = [&](std::size_t k, double t) { return train.applied_force(walls, k, t); };
   // The ramp is common; in the cycles sleeper 1 sees what sleeper 0 saw one delay earlier.
-  EXPECT_EQ(walls[5].applied_force(0.005), walls[6].applied_force(0.005));
+  EXPECT_EQ(force(5, 0.005), force(6, 0.005));
   const double T = o.train.load.period();
   for (double t : {0.02 + 0.3 * T, 0.02 + 0.77 * T, 0.02 + 1.5 * T})
-    EXPECT_NEAR(walls[6].applied_force(t + 0.006).z(), walls[5].applied_force(t).z(), 1e-9 * std::abs(walls[5].applied_force(t).z()));
+    EXPECT_NEAR(force(6, t + 0.006).z(), force(5, t).z(), 1e-9 * std::abs(force(5, t).z()));
   // Until the load reaches sleeper 1 it holds f(0).
-  EXPECT_DOUBLE_EQ(walls[6].applied_force(0.02 + 0.003).z(), -o.train.load.cycle_force(0.0));
+  EXPECT_DOUBLE_EQ(force(6, 0.02 + 0.003).z(), -o.train.load.cycle_force(0.0));
   o.track.end_walls = PETSC_FALSE;
   EXPECT_EQ(make_walls(o).size(), 3u + 2u);
 }

@@ -2,7 +2,7 @@
 // continuity and count, the protocol ramp and hold, and the load on the sleeper wall.
 #include <gtest/gtest.h>
 
-#include "dem/app/walls.hpp"
+#include "dem/app/train_loading.hpp"
 #include "dem/physics/train_load.hpp"
 
 #include <cmath>
@@ -72,16 +72,20 @@ TEST(TrainLoad, RampAndHoldBeforeTheCycles) {
 }
 
 TEST(TrainLoad, ActsDownwardsOnTheSleeperWithItsConstantForce) {
-  dem::Wall w;
-  w.mass = 46.0;
-  w.load_const = dem::Vec3(0, 0, -10.0);
-  w.train_loaded = true;
-  const dem::Vec3 f = w.applied_force(0.5 * w.train.period());
+  std::vector<dem::Wall> walls(2);
+  walls[1].mass = 46.0;
+  walls[1].load_const = dem::Vec3(0, 0, -10.0);
+  dem::TrainLoading train;
+  train.loaded = {0, 1};
+  train.delay = {0.0, 0.0};
+  const double T = train.load.period();
+  const dem::Vec3 f = train.applied_force(walls, 1, 0.5 * T);
   EXPECT_NEAR(f.z(), -10.0 - 12099.15, 1e-2);
   EXPECT_EQ(f.x(), 0.0);
   EXPECT_EQ(f.y(), 0.0);
+  EXPECT_EQ(train.applied_force(walls, 0, 0.5 * T).z(), 0.0) << "a wall the train does not load";
   // A load case that starts at t0 = 1.7 s (from a prepared bed) counts its cycles from there.
-  w.train_origin = 1.7;
-  EXPECT_NEAR(w.applied_force(1.7 + 0.5 * w.train.period()).z(), -10.0 - 12099.15, 1e-2);
-  EXPECT_EQ(w.applied_force(1.69).z(), -10.0) << "only the constant force before the origin";
+  train.origin = 1.7;
+  EXPECT_NEAR(train.applied_force(walls, 1, 1.7 + 0.5 * T).z(), -10.0 - 12099.15, 1e-2);
+  EXPECT_EQ(train.applied_force(walls, 1, 1.69).z(), -10.0) << "only the constant force before the origin";
 }

@@ -1,5 +1,7 @@
 #include "dem/app/contact_census.hpp"
 
+#include "dem/util/error.hpp"
+
 #include "dem/physics/bond_law.hpp"
 
 #include <algorithm>

@@ -29,9 +29,9 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   }
   const BodyStore& S = rows();
   if (rank_ == 0)
-    for (const Wall& w : walls_)
-      if (w.dynamic()) {
-        const Vec3 v = wall_full_velocity(w), om = wall_full_spin(w);
+    for (std::size_t k = 0; k < walls_.size(); ++k)
+      if (const Wall& w = walls_[k]; w.dynamic()) {
+        const Vec3 v = wall_full_velocity(k), om = wall_full_spin(k);
         loc[0] += fx(0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om)));
       }
   const auto& law = opt_.contact;

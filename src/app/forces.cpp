@@ -278,7 +278,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
       double body_work = 0.0, boundary = 0.0;
       for (std::size_t w = 0; w < walls_.size(); ++w) {
         const Vec3& dx = wall_dx_[w];
-        if (walls_[w].dynamic()) body_work += 0.5 * walls_[w].applied_force(time_).dot(dx);
+        if (walls_[w].dynamic()) body_work += 0.5 * applied_force(w, time_).dot(dx);
         else boundary -= 0.5 * walls_[w].force.dot(dx);
       }
       acc_.body_work += acc_mask_[0] * body_work;

@@ -12,9 +12,10 @@
 namespace dem {
 
 void Simulation::kick_walls(double half_dt) {
-  for (Wall& w : walls_) {
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    Wall& w = walls_[k];
     if (!w.dynamic()) continue;
-    const Vec3 f = w.force + w.applied_force(time_);
+    const Vec3 f = w.force + applied_force(k, time_);
     for (int d = 0; d < 3; ++d) {
       if (w.free[d]) w.v[d] += half_dt * f[d] / w.mass;
       if (w.free[3 + d]) w.w[d] += half_dt * w.torque[d] / w.inertia[d];
@@ -115,7 +116,7 @@ double Simulation::kick_drift(double kick_dt) {
     if (angle > 0.0) w.q = (Quat(Eigen::AngleAxisd(angle, dth / angle)) * w.q).normalized();
     if (track && rank_ == 0) {
       // Walls are replicated: rank 0 books their work once.
-      if (w.dynamic()) body_work += 0.5 * w.applied_force(time_).dot(dx);
+      if (w.dynamic()) body_work += 0.5 * applied_force((std::size_t)(&w - walls_.data()), time_).dot(dx);
       else boundary -= 0.5 * w.force.dot(dx);
     }
     wall_dx_[&w - walls_.data()] = dx;
@@ -144,15 +145,17 @@ Vec3 Simulation::full_angular_momentum(std::size_t i) const {
   return bodies_.inertia[i].cwiseProduct(full_spin(i));  // a sphere: isotropic inertia
 }
 
-Vec3 Simulation::wall_full_velocity(const Wall& w) const {
+Vec3 Simulation::wall_full_velocity(std::size_t k) const {
+  const Wall& w = walls_[k];
   Vec3 v = w.v;
-  const Vec3 f = w.force + w.applied_force(time_);
+  const Vec3 f = w.force + applied_force(k, time_);
   for (int d = 0; d < 3; ++d)
     if (w.dynamic() && w.free[d]) v[d] += pending_half_dt_ * f[d] / w.mass;
   return v;
 }
 
-Vec3 Simulation::wall_full_spin(const Wall& w) const {
+Vec3 Simulation::wall_full_spin(std::size_t k) const {
+  const Wall& w = walls_[k];
   Vec3 om = w.w;
   for (int d = 0; d < 3; ++d)
     if (w.dynamic() && w.free[3 + d]) om[d] += pending_half_dt_ * w.torque[d] / w.inertia[d];

@@ -10,15 +10,14 @@ namespace dem {
 void Simulation::set_train_origin(double t0) {
   // The train load's time origin (TrainOptions::start): a load case counts its ramp, hold and cycles
   // from its own start, also when it restarts from a prepared bed at t > 0.
-  train_origin_ = t0;
-  for (Wall& w : walls_) w.train_origin = t0;
+  train_.origin = t0;
 }
 
 PetscErrorCode Simulation::maybe_start_cycles() {
   PetscFunctionBeginUser;
   // time_ is the same on every rank, so is the decision. The step that reaches the cycles' start
   // ends the hold: the bed has equilibrated under f(0) and bonds now form at zero force (A13).
-  if (!opt_.train.enable || cycles_started_ || time_ < train_origin_ + opt_.train.load.cycles_start())
+  if (!opt_.train.enable || cycles_started_ || time_ < train_.origin + opt_.train.load.cycles_start())
     PetscFunctionReturn(PETSC_SUCCESS);
   cycles_started_ = true;
   if (!bonds_created_ && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());

@@ -46,7 +46,7 @@ PetscErrorCode Simulation::write_series_row() {
     const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
     // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
     // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
-    for (double c : {w.x.z(), wall_full_velocity(w).z(), w.force.z(), w.dynamic() ? w.applied_force(time_).z() : 0.0, train_cycle(),
+    for (double c : {w.x.z(), wall_full_velocity((std::size_t)sleeper_faces_.wall()).z(), w.force.z(), w.dynamic() ? applied_force((std::size_t)sleeper_faces_.wall(), time_).z() : 0.0, train_cycle(),
                      w.settlement_z0 - w.x.z()})
       row.push_back(c);
     // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
@@ -58,7 +58,7 @@ PetscErrorCode Simulation::write_series_row() {
                      a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
       row.push_back(c);
   }
-  if (opt_.track.enabled()) append_track_series(walls_, time_, train_cycle(), row);
+  if (opt_.track.enabled()) append_track_series(walls_, train_, time_, train_cycle(), row);
   PetscCall(series_->append(row));
   last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
@@ -216,7 +216,8 @@ PetscErrorCode Simulation::write_snapshot() {
   SleeperFaceTable faces;
   if (sleeper_faces_.enabled()) {
     PetscCall(sleeper_face_table(faces));
-    s.sleeper_faces = &faces;
+    s.module_groups.push_back(
+        [&faces](MPI_Comm c, hid_t file) { return write_sleeper_faces_group(c, file, "sleeper_faces", faces); });
   }
   std::string path;
   PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));

@@ -53,13 +53,14 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
-  for (const Wall& w : walls_) train_delay_max_ = std::max(train_delay_max_, w.train_delay);
+  train_ = make_train_loading(opt_, walls_);
+  train_delay_max_ = train_.delay_max();
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
-  if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin_));
+  if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
   std::vector<std::string> cols = {"step", "time", "dt"};
   for (const char* c : energy_column_names()) cols.push_back(c);
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
@@ -179,7 +180,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
   if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    left = std::min(left, std::max(0.0, (train_origin_ + opt_.train.load.cycles_end() + train_delay_max_ - time_) / dt_));
+    left = std::min(left, std::max(0.0, (train_.origin + opt_.train.load.cycles_end() + train_delay_max_ - time_) / dt_));
   }
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",

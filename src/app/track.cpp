@@ -53,10 +53,6 @@ std::vector<Wall> make_track_walls(const io::RunOptions& o) {
   for (int k = 0; k < p.sleepers; ++k) {
     Wall w = make_box_wall("sleeper_" + std::to_string(k), p.sleeper_centre(k), t.sleeper_size, t.sleeper_mass, t.sleeper_free);
     w.load_const = t.sleeper_force;
-    w.train_loaded = o.train.enable == PETSC_TRUE;
-    w.train = o.train.load;
-    // The load travels in +x at the train's speed: sleeper k sees it (x_k - x_0) / v later.
-    w.train_delay = (w.x.x() - p.sleeper_centre(0).x()) / o.train.load.speed;
     w.bondable.fill(true);
     walls.push_back(w);
   }
@@ -71,7 +67,8 @@ std::vector<std::string> track_series_columns(const std::vector<Wall>& walls) {
   return cols;
 }
 
-void append_track_series(const std::vector<Wall>& walls, double t, double train_cycle, std::vector<double>& row) {
+void append_track_series(const std::vector<Wall>& walls, const TrainLoading& train, double t, double train_cycle,
+                         std::vector<double>& row) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   double sum = 0.0, most = -std::numeric_limits<double>::infinity();
   int n = 0;
@@ -83,9 +80,11 @@ void append_track_series(const std::vector<Wall>& walls, double t, double train_
       ++n;
     }
   for (double c : {train_cycle, n ? sum / n : nan, n ? most : nan}) row.push_back(c);
-  for (const Wall& w : walls)
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const Wall& w = walls[k];
     if (is_track_sleeper(w))
-      for (double c : {w.x.z(), w.force.z(), w.dynamic() ? w.applied_force(t).z() : 0.0}) row.push_back(c);
+      for (double c : {w.x.z(), w.force.z(), w.dynamic() ? train.applied_force(walls, k, t).z() : 0.0}) row.push_back(c);
+  }
 }
 
 }  // namespace dem

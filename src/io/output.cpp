@@ -1,6 +1,5 @@
 #include "dem/io/output.hpp"
 
-#include "dem/app/sleeper_faces.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/util/error.hpp"
 
@@ -179,7 +178,7 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     PetscCall(h5_attr_write_string(g, "names", names));
     H5Gclose(g);
   }
-  if (s.sleeper_faces) PetscCall(write_sleeper_faces_group(comm, file, "sleeper_faces", *s.sleeper_faces));
+  for (const auto& write_group : s.module_groups) PetscCall(write_group(comm, file));
   PetscCall(h5_close(file));
   PetscCall(commit_file(comm, tmp, path));
   PetscFunctionReturn(PETSC_SUCCESS);

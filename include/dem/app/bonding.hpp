@@ -6,7 +6,7 @@
  * present (owned or ghost). Each rank creates the bonds that have an owned end; a boundary bond is
  * created identically on both ranks (same bits in, same bits out).
  */
-#include "dem/app/walls.hpp"
+#include "dem/physics/wall.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/io/options.hpp"
 #include "dem/neighbor/bond_list.hpp"

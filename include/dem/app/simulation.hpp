@@ -13,6 +13,7 @@
 #include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
 #include "dem/app/sleeper_faces.hpp"
+#include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
@@ -23,6 +24,7 @@
 #include "dem/neighbor/pair_list.hpp"
 #include "dem/parallel/decomposition.hpp"
 #include "dem/parallel/halo.hpp"
+#include "dem/util/fixed_point.hpp"
 
 #include <petscsys.h>
 #include "dem/util/error.hpp"
@@ -94,13 +96,16 @@ class Simulation {
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
   GlobalId pebble_stride() const { return clumps_ ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
+  /// Wall k's applied force at time t: its own and the train load's.
+  Vec3 applied_force(std::size_t wall, double t) const { return train_.applied_force(walls_, wall, t); }
+  const TrainLoading& train_loading() const { return train_; }
   /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
-  double train_origin() const { return train_origin_; }
+  double train_origin() const { return train_.origin; }
   /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it). On a
   /// track: at the last sleeper, which the load reaches last, so the run's end after -train_cycles
   /// cycles comes when every sleeper had them all.
   double train_cycle() const {
-    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_origin_, train_delay_max_) : std::numeric_limits<double>::quiet_NaN();
+    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_.origin, train_delay_max_) : std::numeric_limits<double>::quiet_NaN();
   }
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
   bool cycles_started() const { return cycles_started_; }
@@ -140,8 +145,9 @@ class Simulation {
   Vec3 full_spin(std::size_t i) const;
   /// Angular momentum of owned body i about its centroid, world frame, at the full step.
   Vec3 full_angular_momentum(std::size_t i) const;
-  Vec3 wall_full_velocity(const Wall& w) const;
-  Vec3 wall_full_spin(const Wall& w) const;
+  /// Full-step velocity and spin of wall k.
+  Vec3 wall_full_velocity(std::size_t k) const;
+  Vec3 wall_full_spin(std::size_t k) const;
   /// The energy report of the last series row.
   const EnergyReport& last_report() const { return last_report_; }
   /// Sleeper contacts, bonds and accumulated energy bins by face, global (app/sleeper_faces.hpp);
@@ -211,9 +217,9 @@ class Simulation {
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
-  double train_origin_ = 0.0;           ///< see train_origin()
+  TrainLoading train_;                  ///< the train load on the walls it drives (origin: see train_origin())
   bool cycles_started_ = false;         ///< see cycles_started()
-  double train_delay_max_ = 0.0;                    ///< largest Wall::train_delay (a track's last sleeper) [s]
+  double train_delay_max_ = 0.0;                    ///< train_.delay_max() (a track's last sleeper) [s]
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;

@@ -25,7 +25,7 @@
  * accumulators are rank-local, booked only for owned contact rows (the rank that books the energy
  * budget), and reduced only at output times: they never feed back into the physics.
  */
-#include "dem/app/walls.hpp"
+#include "dem/physics/wall.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/types.hpp"
 #include "dem/neighbor/bond_list.hpp"

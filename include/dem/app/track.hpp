@@ -5,6 +5,7 @@
  * unless disabled, and N sleepers (finite boxes named sleeper_<k>, bondable faces), each loaded by
  * the one travelling train load with its own delay x_k / v.
  */
+#include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/io/options.hpp"
 #include "dem/shapes/track_profile.hpp"
@@ -30,6 +31,7 @@ bool is_track_sleeper(const Wall& w);
 std::vector<std::string> track_series_columns(const std::vector<Wall>& walls);
 /// Their values at time t (settlement = a sleeper's z when the cycles started - its z now; NaN
 /// before, and then so are the mean and the largest).
-void append_track_series(const std::vector<Wall>& walls, double t, double train_cycle, std::vector<double>& row);
+void append_track_series(const std::vector<Wall>& walls, const TrainLoading& train, double t, double train_cycle,
+                         std::vector<double>& row);
 
 }  // namespace dem

@@ -8,7 +8,7 @@
  * needs no template file). Written under a temporary name and
  * renamed, so a crash during the write leaves the previous checkpoint intact.
  */
-#include "dem/app/walls.hpp"
+#include "dem/physics/wall.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
 #include "dem/neighbor/bond_list.hpp"

@@ -11,14 +11,15 @@
 #include "dem/core/types.hpp"
 #include "dem/io/options.hpp"
 
+#include <hdf5.h>
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace dem {
-struct SleeperFaceTable;
 }
 
 namespace dem::io {
@@ -66,7 +67,9 @@ struct SnapshotData {
   std::vector<double> bond_area, bond_radius, bond_kn, bond_ks, bond_fn, bond_mt, bond_strain, bond_dashpot;
   std::vector<std::string> wall_names;
   std::vector<double> wall_position, wall_force;  // 3 per wall (identical on every rank)
-  const SleeperFaceTable* sleeper_faces = nullptr;  // group /sleeper_faces (a run with a sleeper; global, every rank)
+  /// Further groups, each written into the open file by the module that owns its data (e.g.
+  /// /sleeper_faces of a run with a sleeper); collective, so every rank lists the same groups.
+  std::vector<std::function<PetscErrorCode(MPI_Comm comm, hid_t file)>> module_groups;
 };
 
 /// Write dir/snap_<step>.h5 (temporary name, then rename). Collective.

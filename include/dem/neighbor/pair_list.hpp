@@ -15,7 +15,7 @@
  */
 #include "dem/core/body_store.hpp"
 #include "dem/core/periodic.hpp"
-#include "dem/app/walls.hpp"
+#include "dem/physics/wall.hpp"
 #include "dem/physics/contact_law.hpp"
 
 #include <cstdint>
