@@ -51,6 +51,9 @@ dem_add_test(test_shapes unit/test_shapes.cpp NP 1 LABELS physics)
 dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
 dem_add_test(test_bed_insertion unit/test_bed_insertion.cpp NP 1 LABELS physics)
 dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
+# Golden reference data: the files it compares with (and rewrites, DEM_GOLDEN_REGENERATE=1) live in golden/.
+dem_add_test(test_golden unit/test_golden.cpp NP 1 LABELS physics)
+target_compile_definitions(test_golden PRIVATE DEM_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with
