@@ -51,6 +51,10 @@ dem_add_test(test_shapes unit/test_shapes.cpp NP 1 LABELS physics)
 dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
 dem_add_test(test_bed_insertion unit/test_bed_insertion.cpp NP 1 LABELS physics)
 dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
+# docs/options.md's generated tables against the option table the code fills (and the option
+# names in docs, inputs and scripts against it): fails on drift.
+dem_add_test(test_options_doc unit/test_options_doc.cpp NP 1 LABELS docs)
+target_compile_definitions(test_options_doc PRIVATE DEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with

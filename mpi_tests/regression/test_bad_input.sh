@@ -175,6 +175,13 @@ for np in 1 2; do
     setup_stones_missing_template -- -input_stones stones.txt
   run_case stones_and_file "$np" fail 'input_stones' setup_stones_valid -- -input_stones stones.txt -input_file stones.txt
 
+  # -options_markdown writes the option reference and stops before any simulation; a file that
+  # exists without generated markers is refused, not overwritten.
+  run_case options_markdown "$np" ok 'options reference: [0-9]+ options in [0-9]+ sections written to reference\.md' setup_none -- \
+    -options_markdown reference.md
+  run_case options_markdown_no_markers "$np" fail "Option -options_markdown 'valid\.txt' exists but has no generated blocks" setup_valid -- \
+    -options_markdown valid.txt
+
   # Misspelled option: stopped before step 1, the message names it.
   run_case misspelled_option "$np" fail 'unknown option -contact_frictoin' setup_valid -- \
     -input_file valid.txt -contact_frictoin 0.5

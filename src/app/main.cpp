@@ -1,6 +1,7 @@
 /*
  * ballast_dem: the MPI DEM driver. All parameters come from PETSc options (see docs/options.md):
  *   mpirun -np 2 ballast_dem -options_file inputs/demo.opts [-log_view]
+ *   ballast_dem -options_markdown docs/options.md    regenerate the option tables and stop
  */
 #include "dem/app/simulation.hpp"
 #include "dem/io/options.hpp"
@@ -12,9 +13,16 @@ static const char help[] = "ballastdem: MPI DEM for glued railway ballast. Optio
 
 static PetscErrorCode run_main() {
   PetscFunctionBeginUser;
+  dem::io::OptionTable table;
+  std::string markdown_file;
+  PetscCall(dem::io::read_markdown_request(PETSC_COMM_WORLD, table, markdown_file));
   dem::io::RunOptions opt;
-  PetscCall(dem::io::read_options(PETSC_COMM_WORLD, opt));
+  PetscCall(dem::io::read_options(PETSC_COMM_WORLD, opt, table));
   PetscCall(dem::io::check_unused_options(PETSC_COMM_WORLD));
+  if (!markdown_file.empty()) {
+    PetscCall(dem::io::write_options_markdown(PETSC_COMM_WORLD, table, markdown_file));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   dem::install_signal_handlers();
   dem::Simulation sim;
   PetscCall(sim.setup(PETSC_COMM_WORLD, opt));

@@ -1,8 +1,11 @@
 #include "dem/io/options.hpp"
 
+#include "dem/io/checkpoint.hpp"
 #include "dem/util/error.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -10,53 +13,180 @@ namespace dem::io {
 
 namespace {
 
-PetscErrorCode vec3_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, Vec3& v) {
-  PetscFunctionBeginUser;
-  PetscReal a[3] = {v.x(), v.y(), v.z()};
-  PetscInt n = 3;
-  PetscBool set = PETSC_FALSE;
-  PetscCall(PetscOptionsRealArray(name, help, nullptr, a, &n, &set));
-  if (set) {
-    PetscCheck(n == 3, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s needs 3 comma-separated values, got %d", name, (int)n);
-    v = Vec3(a[0], a[1], a[2]);
+/// What a read helper needs: PETSc's options block (its macros expect the name
+/// PetscOptionsObject), the communicator for errors, and the table that records every option read.
+struct Reader {
+  PetscOptionItems* items;
+  MPI_Comm comm;
+  OptionTable& table;
+};
+
+/// A real as docs/options.md shows it: the shortest text that reads back to the same double;
+/// integers below 1e6 without exponent, others as "5e7".
+std::string format_real(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[40];
+  if (v == std::floor(v) && std::abs(v) < 1e6) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
   }
-  PetscFunctionReturn(PETSC_SUCCESS);
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  std::string s = buf;
+  const std::size_t e = s.find('e');
+  if (e != std::string::npos) s = s.substr(0, e) + "e" + std::to_string(std::atoi(s.c_str() + e + 1));
+  return s;
 }
 
-PetscErrorCode string_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, std::string& s) {
+template <class T>
+std::string format_list(const T* values, int n) {
+  std::string out;
+  for (int k = 0; k < n; ++k) out += (k ? "," : "") + format_real((double)values[k]);
+  return out;
+}
+
+/// A text default in backticks; an empty one as "(none)".
+std::string format_text(const std::string& s) { return s.empty() ? "(none)" : "`" + s + "`"; }
+
+std::string format_names(const std::vector<const char*>& names) {
+  std::string out;
+  for (const char* n : names) out += std::string(out.empty() ? "" : ", ") + "`" + n + "`";
+  return out;
+}
+
+/// Record `doc` with the default the struct holds before reading; returns PETSc's help string.
+std::string record(const Reader& in, const OptionDoc& doc, std::string default_value) {
+  in.table.add(OptionEntry{doc, std::move(default_value)});
+  return doc.petsc_help();
+}
+
+/// The range the helper itself checks (a list of names, a count of values), followed by what the
+/// call site adds.
+OptionDoc with_range_prefix(OptionDoc doc, const std::string& checked) {
+  doc.range = checked + (doc.range.empty() ? "" : "; " + doc.range);
+  return doc;
+}
+
+PetscErrorCode read_string(PetscOptionItems* PetscOptionsObject, const std::string& name, const std::string& help, std::string& s,
+                           PetscBool& set) {
   PetscFunctionBeginUser;
   char buf[PETSC_MAX_PATH_LEN];
-  PetscBool set = PETSC_FALSE;
-  PetscCall(PetscOptionsString(name, help, nullptr, s.c_str(), buf, sizeof buf, &set));
+  PetscCall(PetscOptionsString(name.c_str(), help.c_str(), nullptr, s.c_str(), buf, sizeof buf, &set));
   if (set) s = buf;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <class E>
-PetscErrorCode enum_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, const std::vector<const char*>& names, E& value) {
+PetscErrorCode string_option(const Reader& in, const OptionDoc& doc, std::string& s) {
   PetscFunctionBeginUser;
-  PetscInt idx = (PetscInt)value;
   PetscBool set = PETSC_FALSE;
-  PetscCall(PetscOptionsEList(name, help, nullptr, names.data(), (PetscInt)names.size(), names[(int)value], &idx, &set));
-  if (set) value = (E)idx;
+  PetscCall(read_string(in.items, doc.name, record(in, doc, format_text(s)), s, set));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode real_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help, double& v) {
+PetscErrorCode bool_option(const Reader& in, OptionDoc doc, PetscBool& b) {
   PetscFunctionBeginUser;
-  PetscCall(PetscOptionsReal(name, help, nullptr, v, &v, nullptr));
-  PetscCheck(std::isfinite(v), PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s must be a finite number, got %g", name, v);
+  PetscOptionItems* PetscOptionsObject = in.items;
+  if (doc.range.empty()) doc.range = "bool";
+  const std::string help = record(in, doc, b ? "true" : "false");
+  PetscCall(PetscOptionsBool(doc.name.c_str(), help.c_str(), nullptr, b, &b, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <class Int>
+PetscErrorCode int_option(const Reader& in, const OptionDoc& doc, Int& v) {
+  PetscFunctionBeginUser;
+  PetscOptionItems* PetscOptionsObject = in.items;
+  PetscInt n = (PetscInt)v;
+  const std::string help = record(in, doc, std::to_string((long long)v));
+  PetscCall(PetscOptionsInt(doc.name.c_str(), help.c_str(), nullptr, n, &n, nullptr));
+  v = (Int)n;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// A real as given, inf and nan included (the call site checks it); `set` tells whether it was.
+PetscErrorCode any_real_option(const Reader& in, const OptionDoc& doc, const std::string& default_value, double& v,
+                               PetscBool* set = nullptr) {
+  PetscFunctionBeginUser;
+  PetscOptionItems* PetscOptionsObject = in.items;
+  const std::string help = record(in, doc, default_value);
+  PetscCall(PetscOptionsReal(doc.name.c_str(), help.c_str(), nullptr, v, &v, set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode real_option(const Reader& in, const OptionDoc& doc, double& v) {
+  PetscFunctionBeginUser;
+  PetscCall(any_real_option(in, doc, format_real(v), v));
+  PetscCheck(std::isfinite(v), in.comm, PETSC_ERR_USER_INPUT, "Option %s must be a finite number, got %g", doc.name.c_str(), v);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Exactly `count` comma-separated reals; any other count is an error naming the option.
+PetscErrorCode real_list_option(const Reader& in, const OptionDoc& doc, const std::string& default_value, PetscReal* values,
+                                PetscInt count, PetscBool* set = nullptr) {
+  PetscFunctionBeginUser;
+  PetscOptionItems* PetscOptionsObject = in.items;
+  PetscInt n = count;
+  PetscBool given = PETSC_FALSE;
+  const std::string help = record(in, with_range_prefix(doc, std::to_string(count) + " values"), default_value);
+  PetscCall(PetscOptionsRealArray(doc.name.c_str(), help.c_str(), nullptr, values, &n, &given));
+  PetscCheck(!given || n == count, in.comm, PETSC_ERR_USER_INPUT, "Option %s needs %d comma-separated values, got %d", doc.name.c_str(),
+             (int)count, (int)n);
+  if (set) *set = given;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode vec3_option(const Reader& in, const OptionDoc& doc, Vec3& v) {
+  PetscFunctionBeginUser;
+  PetscReal a[3] = {v.x(), v.y(), v.z()};
+  PetscCall(real_list_option(in, doc, format_list(a, 3), a, 3));
+  v = Vec3(a[0], a[1], a[2]);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Exactly N comma-separated integers.
+template <class Int, std::size_t N>
+PetscErrorCode int_list_option(const Reader& in, const OptionDoc& doc, std::array<Int, N>& v) {
+  PetscFunctionBeginUser;
+  PetscOptionItems* PetscOptionsObject = in.items;
+  PetscInt a[N], n = (PetscInt)N;
+  for (std::size_t k = 0; k < N; ++k) a[k] = (PetscInt)v[k];
+  PetscBool given = PETSC_FALSE;
+  const std::string help = record(in, with_range_prefix(doc, std::to_string(N) + " integers"), format_list(a, (int)N));
+  PetscCall(PetscOptionsIntArray(doc.name.c_str(), help.c_str(), nullptr, a, &n, &given));
+  PetscCheck(!given || n == (PetscInt)N, in.comm, PETSC_ERR_USER_INPUT, "Option %s needs %d comma-separated values, got %d",
+             doc.name.c_str(), (int)N, (int)n);
+  for (std::size_t k = 0; k < N; ++k) v[k] = (Int)a[k];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <class E>
+PetscErrorCode enum_option(const Reader& in, const OptionDoc& doc, const std::vector<const char*>& names, E& value) {
+  PetscFunctionBeginUser;
+  PetscOptionItems* PetscOptionsObject = in.items;
+  PetscInt idx = (PetscInt)value;
+  PetscBool set = PETSC_FALSE;
+  const std::string help = record(in, with_range_prefix(doc, format_names(names)), format_text(names[(int)value]));
+  PetscCall(PetscOptionsEList(doc.name.c_str(), help.c_str(), nullptr, names.data(), (PetscInt)names.size(), names[(int)value], &idx, &set));
+  if (set) value = (E)idx;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// A comma-separated list of names, each one bit of `names`; "all" sets every bit. Errors name the
 /// option, the word and the known names.
-PetscErrorCode bits_option(PetscOptionItems* PetscOptionsObject, const char* name, const char* help,
-                           const std::vector<const char*>& names, unsigned& bits) {
+PetscErrorCode bits_option(const Reader& in, const OptionDoc& doc, const std::vector<const char*>& names, unsigned& bits) {
   PetscFunctionBeginUser;
-  std::string list;
-  PetscCall(string_option(PetscOptionsObject, name, help, list));
-  if (list.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  const unsigned every = (1u << names.size()) - 1u;
+  std::string shown;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (bits & (1u << k)) shown += std::string(shown.empty() ? "" : ",") + names[k];
+  if ((bits & every) == every) shown = "all";
+  const std::string help = record(in, with_range_prefix(doc, "comma list of " + format_names(names) + ", or `all`"), format_text(shown));
+  std::string list = shown;  // what -help prints as the default; parsed only if given
+  PetscBool set = PETSC_FALSE;
+  PetscCall(read_string(in.items, doc.name, help, list, set));
+  if (!set || list.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   std::string known;
   for (const char* n : names) known += std::string(known.empty() ? "" : ", ") + n;
   unsigned out = 0;
@@ -65,10 +195,10 @@ PetscErrorCode bits_option(PetscOptionItems* PetscOptionsObject, const char* nam
     const std::size_t comma = std::min(list.find(',', at), list.size());
     const std::string word = list.substr(at, comma - at);
     bool found = word == "all";
-    if (found) out = (1u << names.size()) - 1u;
+    if (found) out = every;
     for (std::size_t k = 0; k < names.size() && !found; ++k)
       if (word == names[k]) { out |= 1u << k; found = true; }
-    PetscCheck(found, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "Option %s %s: unknown entry '%s' (known: %s, all)", name, list.c_str(),
+    PetscCheck(found, in.comm, PETSC_ERR_USER_INPUT, "Option %s %s: unknown entry '%s' (known: %s, all)", doc.name.c_str(), list.c_str(),
                word.c_str(), known.c_str());
     at = comma + 1;
   }
@@ -76,31 +206,79 @@ PetscErrorCode bits_option(PetscOptionItems* PetscOptionsObject, const char* nam
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// The options every sleeper body has, read once for the box test's sleeper (-sleeper_*) and for
+/// each sleeper of a track (-track_sleeper_*), so that the two families cannot drift apart. The
+/// families differ only in their prefix, their defaults (the structs') and what mass 0 means.
+struct SleeperBody {
+  const char* prefix;          ///< "-sleeper_" or "-track_sleeper_"
+  const char* zero_mass;       ///< what mass 0 makes the sleeper, in error messages: "infinite", "fixed"
+  const char* zero_mass_note;  ///< and how it moves then
+  Vec3& size;
+  double& mass;
+  std::string& free;
+  Vec3& force;
+};
+
+PetscErrorCode sleeper_body_options(const Reader& in, const SleeperBody& s) {
+  PetscFunctionBeginUser;
+  const std::string p = s.prefix;
+  PetscCall(vec3_option(in, {p + "size", "m", "full extents: width (x), length (y, along the sleeper), height (z); inertia m/12·(ly²+lz², lx²+lz², lx²+ly²)",
+                             "> 0 on every axis"}, s.size));
+  PetscCall(real_option(in, {p + "mass", "kg", "mass per sleeper; 0 = " + std::string(s.zero_mass) + " (" + s.zero_mass_note + ")",
+                             "≥ 0; > 0 with `-train_load`"}, s.mass));
+  PetscCall(string_option(in, {p + "free", "", "free DOFs of a dynamic sleeper: `x y z` translations, `X Y Z` rotations; the others stay fixed",
+                               "only characters `xyzXYZ`"}, s.free));
+  PetscCall(vec3_option(in, {p + "force", "N", "constant force on each dynamic sleeper (e.g. seating during bed preparation); gravity is not "
+                             "applied to sleepers, by design (physics spec A16): the load stands for the track's weight", ""}, s.force));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode check_sleeper_body(MPI_Comm comm, const SleeperBody& s) {
+  PetscFunctionBeginUser;
+  DEM_CHECK_COLLECTIVE(s.mass >= 0, comm, "Option %smass must be >= 0 (0 = %s), got %g", s.prefix, s.zero_mass, s.mass);
+  DEM_CHECK_COLLECTIVE(s.free.find_first_not_of("xyzXYZ") == std::string::npos, comm, "Option %sfree: '%s' has characters other than xyzXYZ",
+                       s.prefix, s.free.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 }  // namespace
 
 PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
+  OptionTable table;
+  return read_options(comm, o, table);
+}
+
+PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscFunctionBeginUser;
 
   PetscOptionsBegin(comm, nullptr, "Bodies: file or generated lattice", nullptr);
-  PetscCall(string_option(PetscOptionsObject, "-input_file", "Text file, one sphere a line: x y z r, id x y z r, x y z r vx vy vz or id x y z r vx vy vz; # comments", o.input.file));
-  PetscCall(string_option(PetscOptionsObject, "-input_generate", "Generate bodies instead of reading a file: lattice", o.input.generate));
-  {
-    PetscInt n = 3;
-    PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsIntArray("-input_lattice", "Lattice sites nx,ny,nz", nullptr, o.input.gen_n.data(), &n, &set));
-    PetscCheck(!set || n == 3, comm, PETSC_ERR_USER_INPUT, "Option -input_lattice needs 3 values, got %d", (int)n);
-  }
-  PetscCall(real_option(PetscOptionsObject, "-input_spacing", "Lattice spacing [m]", o.input.gen_spacing));
-  PetscCall(vec3_option(PetscOptionsObject, "-input_origin", "First lattice site [m]", o.input.gen_origin));
-  PetscCall(real_option(PetscOptionsObject, "-input_radius_min", "Smallest generated radius [m]", o.input.gen_rmin));
-  PetscCall(real_option(PetscOptionsObject, "-input_radius_max", "Largest generated radius [m]", o.input.gen_rmax));
-  PetscCall(real_option(PetscOptionsObject, "-input_jitter", "Random site displacement per axis, +- [m]", o.input.gen_jitter));
-  PetscCall(PetscOptionsInt("-input_seed", "Seed of the generator", nullptr, o.input.gen_seed, &o.input.gen_seed, nullptr));
-  PetscCall(vec3_option(PetscOptionsObject, "-input_velocity", "Initial velocity of every body [m/s]", o.input.gen_velocity));
-  PetscCall(real_option(PetscOptionsObject, "-input_velocity_noise", "Random initial velocity, +- per axis [m/s]", o.input.gen_velocity_noise));
-  PetscCall(real_option(PetscOptionsObject, "-input_density", "Solid density [kg/m^3]", o.input.density));
-  PetscCall(string_option(PetscOptionsObject, "-input_stones", "Stone file (ballast_bed): clump templates and one stone a line, id template sieve_size x y z qw qx qy qz", o.input.stones));
-  PetscCall(PetscOptionsBool("-input_lock_rotation", "Lock the rotation of every body", nullptr, o.input.lock_rotation, &o.input.lock_rotation, nullptr));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(string_option(in, {"-input_file", "", "text file of spheres, one a line (format below)",
+                               "readable regular file, non-empty, ≥ 1 data line *(setup)*; at most one of `-input_file`, `-input_stones`, "
+                               "`-input_generate`"}, o.input.file));
+  PetscCall(string_option(in, {"-input_stones", "", "stone file of `ballast_bed` (`docs/stones.md`): clump templates and one stone a line, "
+                               "`id template sieve_size x y z qw qx qy qz`", "a valid stone file *(setup)*; at most one source of bodies"},
+                          o.input.stones));
+  PetscCall(string_option(in, {"-input_generate", "", "generate bodies instead of reading a file",
+                               "empty or `lattice`; *(setup)* a fresh run needs `-input_file`, `-input_stones` or `-input_generate lattice`"},
+                          o.input.generate));
+  PetscCall(int_list_option(in, {"-input_lattice", "sites", "lattice sites per axis nx,ny,nz; site s = ix + nx·(iy + ny·iz), id = s + 1",
+                                 "each > 0 *(setup, when generating)*"}, o.input.gen_n));
+  PetscCall(real_option(in, {"-input_spacing", "m", "lattice spacing", ""}, o.input.gen_spacing));
+  PetscCall(vec3_option(in, {"-input_origin", "m", "first lattice site", ""}, o.input.gen_origin));
+  PetscCall(real_option(in, {"-input_radius_min", "m", "smallest generated radius (radius uniform in [min, max))",
+                             "0 < min ≤ max when generating"}, o.input.gen_rmin));
+  PetscCall(real_option(in, {"-input_radius_max", "m", "largest generated radius", "0 < min ≤ max when generating"}, o.input.gen_rmax));
+  PetscCall(real_option(in, {"-input_jitter", "m", "random site displacement, uniform ± value per axis", ""}, o.input.gen_jitter));
+  PetscCall(int_option(in, {"-input_seed", "", "seed of the counter-based generator (radius, jitter, velocity noise); the result does not "
+                            "depend on the rank count", ""}, o.input.gen_seed));
+  PetscCall(vec3_option(in, {"-input_velocity", "m/s", "initial velocity of every body; with `-input_file` or `-input_stones` it is *added* "
+                             "to the file's velocities", ""}, o.input.gen_velocity));
+  PetscCall(real_option(in, {"-input_velocity_noise", "m/s", "random initial velocity, uniform ± value per axis (lattice only)", ""},
+                        o.input.gen_velocity_noise));
+  PetscCall(real_option(in, {"-input_density", "kg/m³", "solid density: m = ρ·4/3·π·r³, I = 0.4·m·r² (a stone file's own density wins)",
+                             "> 0"}, o.input.density));
+  PetscCall(bool_option(in, {"-input_lock_rotation", "", "bodies never spin (inverse inertia set to 0)", ""}, o.input.lock_rotation));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
   DEM_CHECK_COLLECTIVE(o.input.generate.empty() || (o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin), comm,
@@ -112,30 +290,40 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                        o.input.file.c_str(), o.input.stones.c_str(), o.input.generate.c_str());
 
   PetscOptionsBegin(comm, nullptr, "Box walls", nullptr);
-  PetscCall(PetscOptionsBool("-box_walls", "Six planar walls on the box faces", nullptr, o.box.walls, &o.box.walls, nullptr));
-  PetscCall(vec3_option(PetscOptionsObject, "-box_lo", "Lower box corner [m]", o.box.lo));
-  PetscCall(vec3_option(PetscOptionsObject, "-box_hi", "Upper box corner [m]", o.box.hi));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(bool_option(in, {"-box_walls", "", "six planar walls on the box faces (walls 0–5: x_lo, x_hi, y_lo, y_hi, z_lo, z_hi)", ""},
+                        o.box.walls));
+  PetscCall(vec3_option(in, {"-box_lo", "m", "lower box corner", "hi > lo on every axis"}, o.box.lo));
+  PetscCall(vec3_option(in, {"-box_hi", "m", "upper box corner", "hi > lo on every axis"}, o.box.hi));
   PetscOptionsEnd();
   for (int d = 0; d < 3; ++d)
     DEM_CHECK_COLLECTIVE(o.box.hi[d] > o.box.lo[d], comm, "Options -box_lo/-box_hi: hi must exceed lo on every axis (axis %d: %g <= %g)", d,
                          o.box.hi[d], o.box.lo[d]);
 
   PetscOptionsBegin(comm, nullptr, "Decomposition", nullptr);
-  PetscCall(enum_option(PetscOptionsObject, "-domain_partition", "Block partitioner", {"metis", "grid"}, o.domain.method));
-  {
-    PetscInt g[3] = {o.domain.grid[0], o.domain.grid[1], o.domain.grid[2]}, n = 3;
-    PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsIntArray("-domain_grid", "Ranks per axis for -domain_partition grid", nullptr, g, &n, &set));
-    PetscCheck(!set || n == 3, comm, PETSC_ERR_USER_INPUT, "Option -domain_grid needs 3 values, got %d", (int)n);
-    for (int d = 0; d < 3; ++d) o.domain.grid[d] = (int)g[d];
-  }
-  PetscCall(real_option(PetscOptionsObject, "-domain_max_imbalance", "Repartition when max/mean rank weight exceeds this", o.domain.max_imbalance));
-  PetscCall(PetscOptionsInt("-domain_check_every", "Neighbour rebuilds between imbalance checks", nullptr, o.domain.check_every, &o.domain.check_every, nullptr));
-  PetscCall(PetscOptionsInt("-domain_max_blocks", "Upper bound on the number of blocks", nullptr, o.domain.max_blocks, &o.domain.max_blocks, nullptr));
-  PetscCall(real_option(PetscOptionsObject, "-domain_margin", "Extra space around the box [m]", o.domain.margin));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(enum_option(in, {"-domain_partition", "", "block partitioner: `metis` (METIS graph partition of the block grid; block weight 10 "
+                             "per body + 1 per contact or bond; repartitions when unbalanced) or `grid` (fixed px×py×pz split by block "
+                             "coordinates; never repartitioned)", ""}, {"metis", "grid"}, o.domain.method));
+  PetscCall(int_list_option(in, {"-domain_grid", "ranks", "ranks per axis px,py,pz for `-domain_partition grid`",
+                                 "each ≥ 1; px·py·pz = number of ranks *(partition, with `grid` on > 1 rank)*"}, o.domain.grid));
+  PetscCall(real_option(in, {"-domain_max_imbalance", "", "repartition when max/mean rank weight exceeds this (METIS, > 1 rank); checked once "
+                             "at set-up after the first neighbour build of a fresh run, then every `-domain_check_every` rebuilds", "≥ 1"},
+                        o.domain.max_imbalance));
+  PetscCall(int_option(in, {"-domain_check_every", "rebuilds", "neighbour rebuilds between imbalance checks", "≥ 1"}, o.domain.check_every));
+  PetscCall(int_option(in, {"-domain_max_blocks", "blocks", "upper bound on the number of (fine) blocks: the block edge starts at the halo "
+                            "width (2·r_max + skin, more with glue) and grows ×1.25 until the count fits; METIS sees at most "
+                            "max(2^15, 256 × ranks) super-blocks", "≥ 1"}, o.domain.max_blocks));
+  PetscCall(real_option(in, {"-domain_margin", "m", "extra space around the box for the domain and block grid (none along a periodic axis)",
+                             ""}, o.domain.margin));
   {
     std::string axes;
-    PetscCall(string_option(PetscOptionsObject, "-domain_periodic", "Periodic axes (any of x, y, z): the box is the period there", axes));
+    PetscCall(string_option(in, {"-domain_periodic", "", "periodic axes, any of `x`, `y`, `z` (e.g. `x` for a track's ends): the box is the "
+                                 "period there, bodies leaving one face come in at the other, contacts and bonds act through the faces, "
+                                 "and the box walls across those axes (and a track's end walls) are left out. Results stay bitwise "
+                                 "identical on any rank count and across restarts (docs/ARCHITECTURE.md, \"Periodic axes\")",
+                                 "only `x`, `y`, `z`; the box must be ≥ 3 halo widths (2 r_max + skin, or the glue's room) long on each "
+                                 "periodic axis *(setup)*"}, axes));
     for (char ch : axes) {
       const std::size_t d = std::string("xyz").find(ch);
       PetscCheck(d != std::string::npos, comm, PETSC_ERR_USER_INPUT, "Option -domain_periodic %s: '%c' is not an axis (give any of x, y, z)",
@@ -152,23 +340,26 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
 
   auto& c = o.contact;
   PetscOptionsBegin(comm, nullptr, "Linear contact law", nullptr);
-  PetscCall(real_option(PetscOptionsObject, "-contact_kn", "Normal stiffness [N/m]", c.kn));
-  PetscCall(real_option(PetscOptionsObject, "-contact_ks", "Shear stiffness [N/m]", c.ks));
-  PetscCall(real_option(PetscOptionsObject, "-contact_friction", "Coulomb friction coefficient", c.friction));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(real_option(in, {"-contact_kn", "N/m", "normal stiffness k_n", "> 0"}, c.kn));
+  PetscCall(real_option(in, {"-contact_ks", "N/m", "shear stiffness k_s", "> 0"}, c.ks));
+  PetscCall(real_option(in, {"-contact_friction", "", "Coulomb coefficient μ", "≥ 0"}, c.friction));
   {
     PetscBool set = PETSC_FALSE;
     double beta = c.beta_n;
-    PetscCall(PetscOptionsReal("-contact_damping_ratio", "Damping ratio of both dashpots", nullptr, beta, &beta, &set));
+    PetscCall(any_real_option(in, {"-contact_damping_ratio", "", "sets both β_n and β_s (`ratio` dashpot)", "[0, 1]"}, "(unset)", beta, &set));
     if (set) c.beta_n = c.beta_s = beta;
   }
-  PetscCall(real_option(PetscOptionsObject, "-contact_damping_normal", "Normal damping ratio", c.beta_n));
-  PetscCall(real_option(PetscOptionsObject, "-contact_damping_shear", "Shear damping ratio", c.beta_s));
-  PetscCall(enum_option(PetscOptionsObject, "-contact_dashpot", "Dashpot form", {"ratio", "mass_proportional"}, c.dashpot));
-  PetscCall(real_option(PetscOptionsObject, "-contact_gamma_n", "Normal dashpot rate, mass_proportional [1/s]", c.gamma_n));
-  PetscCall(real_option(PetscOptionsObject, "-contact_gamma_s", "Shear dashpot rate, mass_proportional [1/s]", c.gamma_s));
-  PetscCall(enum_option(PetscOptionsObject, "-contact_coulomb", "Normal force of the Coulomb limit", {"spring", "total"}, c.coulomb));
-  PetscCall(enum_option(PetscOptionsObject, "-contact_torque_arm", "Lever arm", {"contact_point", "radius"}, c.arm));
-  PetscCall(enum_option(PetscOptionsObject, "-contact_shear_rotation", "Shear force frame update", {"rotate", "project"}, c.rotation));
+  PetscCall(real_option(in, {"-contact_damping_normal", "", "normal damping ratio β_n; read after `-contact_damping_ratio`, so it overrides it",
+                             "[0, 1]"}, c.beta_n));
+  PetscCall(real_option(in, {"-contact_damping_shear", "", "shear damping ratio β_s; overrides `-contact_damping_ratio`", "[0, 1]"}, c.beta_s));
+  PetscCall(enum_option(in, {"-contact_dashpot", "", "dashpot form (table below)", ""}, {"ratio", "mass_proportional"}, c.dashpot));
+  PetscCall(real_option(in, {"-contact_gamma_n", "1/s", "normal dashpot rate γ_n (`mass_proportional`)", "≥ 0"}, c.gamma_n));
+  PetscCall(real_option(in, {"-contact_gamma_s", "1/s", "shear dashpot rate γ_s (`mass_proportional`)", "≥ 0"}, c.gamma_s));
+  PetscCall(enum_option(in, {"-contact_coulomb", "", "normal force used in the Coulomb limit", ""}, {"spring", "total"}, c.coulomb));
+  PetscCall(enum_option(in, {"-contact_torque_arm", "", "lever arm of force and relative velocity", ""}, {"contact_point", "radius"}, c.arm));
+  PetscCall(enum_option(in, {"-contact_shear_rotation", "", "how the stored shear force follows the turning contact plane", ""},
+                        {"rotate", "project"}, c.rotation));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(c.kn > 0, comm, "Option -contact_kn must be > 0, got %g", c.kn);
   DEM_CHECK_COLLECTIVE(c.ks > 0, comm, "Option -contact_ks must be > 0, got %g", c.ks);
@@ -178,22 +369,32 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(c.gamma_n >= 0 && c.gamma_s >= 0, comm, "Options -contact_gamma_n %g / -contact_gamma_s %g must be >= 0", c.gamma_n, c.gamma_s);
 
   PetscOptionsBegin(comm, nullptr, "Time integration", nullptr);
-  PetscCall(real_option(PetscOptionsObject, "-time_dt", "Time step [s], 0 = automatic", o.time.dt));
-  PetscCall(real_option(PetscOptionsObject, "-time_safety", "Safety factor f of the automatic time step", o.time.safety));
-  PetscCall(PetscOptionsBool("-time_force_dt", "Accept a time step above the f = 1 estimate", nullptr, o.time.force_dt, &o.time.force_dt, nullptr));
-  PetscCall(PetscOptionsInt("-time_steps", "Number of steps", nullptr, o.time.steps, &o.time.steps, nullptr));
-  PetscCall(real_option(PetscOptionsObject, "-time_local_damping", "Local (Cundall) damping coefficient", o.time.local_damping));
-  PetscCall(real_option(PetscOptionsObject, "-time_stop_at_rest",
-                        "End the run when the kinetic energy falls below this fraction of the bed's potential energy (0 = off)",
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(real_option(in, {"-time_dt", "s", "time step; 0 = automatic: `-time_safety` × the f = 1 estimate, re-estimated at every neighbour "
+                             "rebuild and used from the next step", "≥ 0; a fixed dt above the f = 1 estimate at start-up (or of the bonded "
+                             "bed) is refused unless `-time_force_dt` *(setup)*"}, o.time.dt));
+  PetscCall(real_option(in, {"-time_safety", "", "safety factor f of the automatic step", "(0, 1]"}, o.time.safety));
+  PetscCall(bool_option(in, {"-time_force_dt", "", "accept a `-time_dt` above the f = 1 estimate", ""}, o.time.force_dt));
+  PetscCall(int_option(in, {"-time_steps", "steps", "last step, counted from step 0 (a restart continues to the same end)", "≥ 0"}, o.time.steps));
+  PetscCall(real_option(in, {"-time_local_damping", "", "Cundall local damping α: F_ld = −α·|F|·sign(v) per component (the same for torque)",
+                             "[0, 1)"}, o.time.local_damping));
+  PetscCall(real_option(in, {"-time_stop_at_rest", "", "bed preparation, 0 = off: end the run (normally: last series row, snapshot, "
+                             "checkpoint) at the first check where E_kin < r × the bed's potential energy Σ m|g|h (h above the box floor); "
+                             "armed only once E_kin ≥ r E_pot has been seen, so a bed that starts at rest is not declared settled before "
+                             "it falls. Prints the surface, solid and bulk volume, the porosity and the interior porosity (docs/stones.md) "
+                             "and, with a sleeper, the ballast depth below it", "[0, 1); the issue's criterion is 1e-6"},
                         o.time.stop_at_rest));
-  PetscCall(PetscOptionsInt("-time_rest_check_every", "Steps between the checks of -time_stop_at_rest", nullptr, o.time.rest_check_every,
-                            &o.time.rest_check_every, nullptr));
-  PetscCall(vec3_option(PetscOptionsObject, "-time_gravity", "Gravity [m/s^2]", o.time.gravity));
-  PetscCall(vec3_option(PetscOptionsObject, "-time_shake_acceleration", "Amplitude of the box's shaking acceleration [m/s^2]",
-                        o.time.shake_acceleration));
-  PetscCall(real_option(PetscOptionsObject, "-time_shake_frequency", "Frequency of the shaking [Hz]", o.time.shake_frequency));
-  PetscCall(real_option(PetscOptionsObject, "-time_shake_from", "Shake from this time [s]", o.time.shake_from));
-  PetscCall(real_option(PetscOptionsObject, "-time_shake_until", "Shake while t < this [s]; 0 = no shaking", o.time.shake_until));
+  PetscCall(int_option(in, {"-time_rest_check_every", "steps", "cadence of the `-time_stop_at_rest` check", "≥ 1"}, o.time.rest_check_every));
+  PetscCall(vec3_option(in, {"-time_gravity", "m/s²", "gravity", ""}, o.time.gravity));
+  PetscCall(vec3_option(in, {"-time_shake_acceleration", "m/s²", "compaction by shaking: amplitude A of the box's acceleration; the bodies feel "
+                             "g + A·sin(2πν(t − from)) while `-time_shake_from` ≤ t < `-time_shake_until` (the box frame accelerates; the "
+                             "sleeper keeps its own load), and its work is booked as body work. The rest check waits until the shaking "
+                             "has stopped", ""}, o.time.shake_acceleration));
+  PetscCall(real_option(in, {"-time_shake_frequency", "Hz", "frequency ν of the shaking", "≥ 0"}, o.time.shake_frequency));
+  PetscCall(real_option(in, {"-time_shake_from", "s", "start of the shaking: A·sin(2πν(t − from)) while from ≤ t < until (absolute time, e.g. "
+                             "once the stones have landed)", "≥ 0, < until"}, o.time.shake_from));
+  PetscCall(real_option(in, {"-time_shake_until", "s", "end of the shaking, 0 = no shaking (a whole number of periods after `from` ends at "
+                             "sin = 0)", "≥ 0; > 0 needs ν > 0"}, o.time.shake_until));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.time.dt >= 0, comm, "Option -time_dt must be >= 0 (0 = automatic), got %g", o.time.dt);
   DEM_CHECK_COLLECTIVE(o.time.safety > 0 && o.time.safety <= 1, comm, "Option -time_safety must be in (0, 1], got %g", o.time.safety);
@@ -213,33 +414,43 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(o.time.rest_check_every >= 1, comm, "Option -time_rest_check_every must be >= 1, got %d", (int)o.time.rest_check_every);
 
   PetscOptionsBegin(comm, nullptr, "Neighbour search", nullptr);
-  PetscCall(real_option(PetscOptionsObject, "-neighbor_skin", "Verlet skin [m]", o.neighbor.skin));
-  PetscCall(PetscOptionsBool("-neighbor_sort", "Re-sort bodies spatially at rebuilds", nullptr, o.neighbor.sort, &o.neighbor.sort, nullptr));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(real_option(in, {"-neighbor_skin", "m", "Verlet skin; lists are rebuilt when a body or a wall point has moved more than skin/2 "
+                             "since the last build", "> 0"}, o.neighbor.skin));
+  PetscCall(bool_option(in, {"-neighbor_sort", "", "re-sort owned bodies in Z-order at rebuilds (memory locality only; results unchanged)", ""},
+                        o.neighbor.sort));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.neighbor.skin > 0, comm, "Option -neighbor_skin must be > 0, got %g", o.neighbor.skin);
 
   PetscOptionsBegin(comm, nullptr, "Energy budget", nullptr);
-  PetscCall(PetscOptionsBool("-energy_track", "Accumulate the energy budget", nullptr, o.energy.track, &o.energy.track, nullptr));
-  PetscCall(string_option(PetscOptionsObject, "-energy_debug_skip", "Drop one term from the accumulation (tests)", o.energy.debug_skip));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(bool_option(in, {"-energy_track", "", "accumulate the path terms; with `false` the accumulated columns stay 0 and `residual` is "
+                             "meaningless", ""}, o.energy.track));
+  PetscCall(string_option(in, {"-energy_debug_skip", "", "drop one accumulated term (tests: the residual must show it)",
+                               "`body_work`, `boundary_work`, `slip`, `dashpot`, `local_damping`, `release`, `bond_break` *(setup)*"},
+                          o.energy.debug_skip));
   PetscOptionsEnd();
 
   PetscOptionsBegin(comm, nullptr, "Output", nullptr);
-  PetscCall(string_option(PetscOptionsObject, "-output_dir", "Output folder", o.output.dir));
-  PetscCall(PetscOptionsInt("-output_series_every", "Steps between time-series rows", nullptr, o.output.series_every, &o.output.series_every, nullptr));
-  PetscCall(PetscOptionsInt("-output_snapshot_every", "Steps between snapshots (0 = final only)", nullptr, o.output.snapshot_every, &o.output.snapshot_every, nullptr));
-  PetscCall(PetscOptionsBool("-output_snapshots", "Write HDF5 snapshots", nullptr, o.output.snapshots, &o.output.snapshots, nullptr));
-  PetscCall(PetscOptionsBool("-output_contacts", "Per-contact fields in snapshots", nullptr, o.output.contacts, &o.output.contacts, nullptr));
-  PetscCall(string_option(PetscOptionsObject, "-output_final_dump", "Final-state text dump", o.output.final_dump));
-  PetscCall(PetscOptionsInt("-output_progress_every", "Steps between progress lines (0 = off)", nullptr, o.output.progress_every, &o.output.progress_every, nullptr));
-  PetscCall(PetscOptionsInt("-output_contacts_every", "Per-contact fields only in snapshots at multiples of this step (0 = every snapshot)",
-                            nullptr, o.output.contacts_every, &o.output.contacts_every, nullptr));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(string_option(in, {"-output_dir", "", "output folder, created (`mkdir -p`) by rank 0", "must be creatable *(setup)*"}, o.output.dir));
+  PetscCall(int_option(in, {"-output_series_every", "steps", "steps between series rows (also step 0 of a fresh run and the last step)", "≥ 1"},
+                       o.output.series_every));
+  PetscCall(int_option(in, {"-output_snapshot_every", "steps", "steps between snapshots; ≤ 0 = final snapshot only", ""},
+                       o.output.snapshot_every));
+  PetscCall(bool_option(in, {"-output_snapshots", "", "write `snap_*.h5` and `snapshots.xmf`", ""}, o.output.snapshots));
+  PetscCall(bool_option(in, {"-output_contacts", "", "write the `/contacts` group in snapshots", ""}, o.output.contacts));
+  PetscCall(string_option(in, {"-output_final_dump", "", "LAMMPS-style text dump of the final state (`id radius x y z vx vy vz`); the path is "
+                               "used as given (not under `-output_dir`) and its folder must exist", ""}, o.output.final_dump));
+  PetscCall(int_option(in, {"-output_progress_every", "steps", "steps between progress lines on stdout; ≤ 0 = off", ""}, o.output.progress_every));
+  PetscCall(int_option(in, {"-output_contacts_every", "steps", "the `/contacts` and `/bonds` groups only in snapshots whose step is a multiple "
+                            "of this; 0 = in every snapshot (volume limit at track scale, `docs/output.md`, \"Volume\")", "≥ 0"},
+                       o.output.contacts_every));
   {
     PetscReal r[6] = {0, 0, 0, 0, 0, 0};
-    PetscInt n = 6;
     PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsRealArray("-output_contacts_region", "Only contacts and bonds whose point lies in xlo,ylo,zlo,xhi,yhi,zhi [m]", nullptr,
-                                    r, &n, &set));
-    PetscCheck(!set || n == 6, comm, PETSC_ERR_USER_INPUT, "Option -output_contacts_region needs 6 values xlo,ylo,zlo,xhi,yhi,zhi, got %d", (int)n);
+    PetscCall(real_list_option(in, {"-output_contacts_region", "m", "only contacts and bonds whose point lies in the box xlo,ylo,zlo,xhi,yhi,zhi",
+                                    "hi > lo on every axis"}, "(everywhere)", r, 6, &set));
     if (set) {
       o.output.contacts_region_set = true;
       o.output.contacts_region_lo = Vec3(r[0], r[1], r[2]);
@@ -249,79 +460,86 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                    r[d], r[d + 3]);
     }
   }
-  PetscCall(bits_option(PetscOptionsObject, "-output_contact_fields", "Per-contact field groups: geometry,force,energy | all",
+  PetscCall(bits_option(in, {"-output_contact_fields", "", "field groups written: `geometry` (contact normal; bond type, sub, face, normal, "
+                             "area, radius, stiffnesses), `force` (normal and shear force; bond moments), `energy` (strain, slip, dashpot "
+                             "energy); keys (`lo`, `hi`, pebble indices) and `point` always", ""},
                         {"geometry", "force", "energy"}, o.output.contact_fields));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.output.series_every >= 1, comm, "Option -output_series_every must be >= 1, got %d", (int)o.output.series_every);
   DEM_CHECK_COLLECTIVE(o.output.contacts_every >= 0, comm, "Option -output_contacts_every must be >= 0, got %d", (int)o.output.contacts_every);
 
   PetscOptionsBegin(comm, nullptr, "Checkpoint and restart", nullptr);
-  PetscCall(PetscOptionsInt("-checkpoint_every", "Steps between checkpoints (0 = off)", nullptr, o.checkpoint.every, &o.checkpoint.every, nullptr));
-  PetscCall(string_option(PetscOptionsObject, "-checkpoint_file", "Checkpoint file", o.checkpoint.file));
-  PetscCall(string_option(PetscOptionsObject, "-checkpoint_restart", "Restart from this checkpoint", o.checkpoint.restart));
-  PetscCall(real_option(PetscOptionsObject, "-checkpoint_walltime", "Checkpoint and stop after this many seconds (0 = off)", o.checkpoint.walltime));
-  PetscCall(real_option(PetscOptionsObject, "-checkpoint_debug_stall", "Seconds to sleep before the rename (tests)", o.checkpoint.debug_stall));
-  PetscCall(PetscOptionsBool("-checkpoint_at_end", "Write a checkpoint at the end", nullptr, o.checkpoint.at_end, &o.checkpoint.at_end, nullptr));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(int_option(in, {"-checkpoint_every", "steps", "steps between checkpoints; ≤ 0 = off", ""}, o.checkpoint.every));
+  PetscCall(string_option(in, {"-checkpoint_file", "", "checkpoint path, empty = `<output_dir>/checkpoint.h5`; every checkpoint replaces it; "
+                               "the folder is not created", ""}, o.checkpoint.file));
+  PetscCall(string_option(in, {"-checkpoint_restart", "", "restart from this checkpoint",
+                               "file exists, is HDF5, `format_version` " + std::to_string(kCheckpointVersion) +
+                                   ", body count = header, wall count = walls defined by the options *(setup)*"}, o.checkpoint.restart));
+  PetscCall(real_option(in, {"-checkpoint_walltime", "s", "checkpoint and stop once the time loop has run this long (rank 0's clock, checked "
+                             "every 100 steps); 0 = off", ""}, o.checkpoint.walltime));
+  PetscCall(real_option(in, {"-checkpoint_debug_stall", "s", "sleep between closing `PATH.tmp` and the rename, after creating `PATH.stalling` "
+                             "(tests)", ""}, o.checkpoint.debug_stall));
+  PetscCall(bool_option(in, {"-checkpoint_at_end", "", "write a checkpoint after the last step", ""}, o.checkpoint.at_end));
   PetscOptionsEnd();
   if (o.checkpoint.file.empty()) o.checkpoint.file = o.output.dir + "/checkpoint.h5";
 
   auto& s = o.sleeper;
-  PetscInt nbins = 2;
-  PetscBool bins_set = PETSC_FALSE;
+  const SleeperBody sleeper{"-sleeper_", "infinite", "kinematic: moves with `-sleeper_velocity`", s.size, s.mass, s.free, s.force};
   PetscOptionsBegin(comm, nullptr, "Sleeper (finite box wall)", nullptr);
-  PetscCall(PetscOptionsBool("-sleeper_enable", "Add the sleeper", nullptr, s.enable, &s.enable, nullptr));
-  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_center", "Centre [m]", s.center));
-  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_size", "Full extents [m]", s.size));
-  PetscCall(real_option(PetscOptionsObject, "-sleeper_mass", "Mass [kg], 0 = infinite", s.mass));
-  PetscCall(string_option(PetscOptionsObject, "-sleeper_free", "Free directions (xyz translations, XYZ rotations)", s.free));
-  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_force", "Constant applied force [N]", s.force));
-  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_force_amplitude", "Amplitude of a sinusoidal applied force [N]", s.force_amplitude));
-  PetscCall(real_option(PetscOptionsObject, "-sleeper_force_frequency", "Frequency of the sinusoidal force [Hz]", s.force_frequency));
-  PetscCall(vec3_option(PetscOptionsObject, "-sleeper_velocity", "Prescribed velocity when kinematic [m/s]", s.velocity));
-  PetscCall(PetscOptionsBool("-sleeper_bondable", "Faces accept glue bonds", nullptr, s.bondable, &s.bondable, nullptr));
-  PetscCall(PetscOptionsIntArray("-sleeper_bins", "Energy bins per face: nu (along the sleeper, y), nv (across: x on the bottom, z on the sides)",
-                                 nullptr, s.bins.data(), &nbins, &bins_set));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(bool_option(in, {"-sleeper_enable", "", "add the sleeper", ""}, s.enable));
+  PetscCall(vec3_option(in, {"-sleeper_center", "m", "centre of the sleeper", ""}, s.center));
+  PetscCall(sleeper_body_options(in, sleeper));
+  PetscCall(vec3_option(in, {"-sleeper_force_amplitude", "N", "amplitude A of the sinusoidal force: F(t) = F + A·sin(2π·ν·t)", ""},
+                        s.force_amplitude));
+  PetscCall(real_option(in, {"-sleeper_force_frequency", "Hz", "frequency ν of the sinusoidal force; 0 = constant force only", ""}, s.force_frequency));
+  PetscCall(vec3_option(in, {"-sleeper_velocity", "m/s", "prescribed velocity when kinematic (mass 0)", ""}, s.velocity));
+  PetscCall(bool_option(in, {"-sleeper_bondable", "", "its faces accept glue bonds (ballast–sleeper bonds BS-C, BS-N); box walls never bond",
+                             ""}, s.bondable));
+  PetscCall(int_list_option(in, {"-sleeper_bins", "", "energy bins nu,nv per sleeper face (docs/output.md, \"Sleeper faces\"): nu along the "
+                                 "sleeper (its y axis), nv across it (x on the bottom, z on the sides); about 29 mm × 50 mm (bottom) and "
+                                 "29 mm × 33 mm (sides) on the default 0.3 × 0.35 × 0.2 m sleeper, one stone size. Output only; a restart "
+                                 "needs the checkpoint's values", "each in [1, 10000]"}, s.bins));
   PetscOptionsEnd();
-  DEM_CHECK_COLLECTIVE(!bins_set || nbins == 2, comm, "Option -sleeper_bins needs 2 comma-separated integers nu,nv, got %d values", (int)nbins);
   DEM_CHECK_COLLECTIVE(s.bins[0] > 0 && s.bins[1] > 0 && s.bins[0] <= 10000 && s.bins[1] <= 10000, comm,
                        "Option -sleeper_bins %d,%d: both counts must be in [1, 10000]", (int)s.bins[0], (int)s.bins[1]);
-  DEM_CHECK_COLLECTIVE(s.mass >= 0, comm, "Option -sleeper_mass must be >= 0 (0 = infinite), got %g", s.mass);
+  PetscCall(check_sleeper_body(comm, sleeper));
   DEM_CHECK_COLLECTIVE(s.size.minCoeff() > 0, comm, "Option -sleeper_size must be > 0 on every axis");
-  DEM_CHECK_COLLECTIVE(std::strspn(s.free.c_str(), "xyzXYZ") == s.free.size(), comm,
-                       "Option -sleeper_free: '%s' has characters other than xyzXYZ", s.free.c_str());
 
   auto& tr = o.train.load;
   PetscOptionsBegin(comm, nullptr, "Train load on the sleeper", nullptr);
-  PetscCall(PetscOptionsBool("-train_load", "Apply the train load to the sleeper", nullptr, o.train.enable, &o.train.enable, nullptr));
-  PetscCall(real_option(PetscOptionsObject, "-train_axle_load", "Axle load P0 [N]", tr.axle_load));
-  PetscCall(real_option(PetscOptionsObject, "-train_speed", "Train speed v [m/s]", tr.speed));
-  PetscCall(real_option(PetscOptionsObject, "-train_amplitude", "Gaussian amplitude factor A", tr.amplitude));
-  PetscCall(real_option(PetscOptionsObject, "-train_width", "Gaussian width W = 2 w^2 [m^2]", tr.width));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(bool_option(in, {"-train_load", "", "apply the train load to the sleeper (or to every track sleeper, delayed by x_k / v)",
+                             "needs the sleeper (`-sleeper_enable`) or a track, with dynamic sleepers (`-sleeper_mass` or `-track_sleeper_mass` > 0)"}, o.train.enable));
+  PetscCall(real_option(in, {"-train_axle_load", "N", "axle load P₀ (17 t × 9.81, A23)", "≥ 0"}, tr.axle_load));
+  PetscCall(real_option(in, {"-train_speed", "m/s", "train speed v (300 km/h)", "> 0"}, tr.speed));
+  PetscCall(real_option(in, {"-train_amplitude", "", "Gaussian amplitude factor A", "≥ 0"}, tr.amplitude));
+  PetscCall(real_option(in, {"-train_width", "m²", "Gaussian width W = 2w²", "> 0"}, tr.width));
   {
     PetscReal centres[2] = {tr.centre1, tr.centre2};
-    PetscInt n = 2;
-    PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsRealArray("-train_centres", "Axle positions c1,c2 [m]", nullptr, centres, &n, &set));
-    PetscCheck(!set || n == 2, comm, PETSC_ERR_USER_INPUT, "Option -train_centres needs 2 values, got %d", (int)n);
+    PetscCall(real_list_option(in, {"-train_centres", "m", "axle positions c1,c2 of the two Gaussians", ""}, format_list(centres, 2),
+                               centres, 2));
     tr.centre1 = centres[0];
     tr.centre2 = centres[1];
   }
-  PetscCall(real_option(PetscOptionsObject, "-train_length", "Loaded length: one cycle lasts length / speed [m]", tr.length));
-  PetscCall(real_option(PetscOptionsObject, "-train_fconst", "Constant part f_const [N]", tr.f_const));
-  {
-    PetscInt n = (PetscInt)tr.cycles;
-    PetscCall(PetscOptionsInt("-train_cycles", "Number of cycles (0: no limit)", nullptr, n, &n, nullptr));
-    tr.cycles = n;
-  }
-  PetscCall(real_option(PetscOptionsObject, "-train_ramp", "Ramp from 0 to f(0) [s]", tr.ramp));
-  PetscCall(real_option(PetscOptionsObject, "-train_hold", "Hold f(0) before the first cycle [s]", tr.hold));
-  PetscCall(real_option(PetscOptionsObject, "-train_start",
-                        "Simulation time of the load's t = 0 [s]; < 0: when the load case starts (fresh run: 0; restart: see docs)",
-                        o.train.start));
-  PetscCall(PetscOptionsBool("-train_reset", "At the start of the cycles: restart the energy budget, the face bins and the settlement reference",
-                             nullptr, o.train.reset, &o.train.reset, nullptr));
-  PetscCall(PetscOptionsBool("-train_stop_at_end", "End the run after the last cycle (-train_cycles)", nullptr, o.train.stop_at_end,
-                             &o.train.stop_at_end, nullptr));
+  PetscCall(real_option(in, {"-train_length", "m", "loaded length: one cycle lasts T = length / v", "> 0"}, tr.length));
+  PetscCall(real_option(in, {"-train_fconst", "N", "constant part f_const", "≥ 0"}, tr.f_const));
+  PetscCall(int_option(in, {"-train_cycles", "", "number of cycles, 0 = no limit", "≥ 0"}, tr.cycles));
+  PetscCall(real_option(in, {"-train_ramp", "s", "ramp from 0 to f(0)", "≥ 0"}, tr.ramp));
+  PetscCall(real_option(in, {"-train_hold", "s", "hold f(0) before the first cycle", "≥ 0"}, tr.hold));
+  PetscCall(real_option(in, {"-train_start", "s", "simulation time of the load's t = 0 (ramp, hold and cycles count from it; no train load "
+                             "before it). Negative: when the load case starts — 0 on a fresh run; on a restart, the origin stored in the "
+                             "checkpoint if the run that wrote it had the train load (a restarted case keeps its cycles), otherwise the "
+                             "checkpoint's time (a case that starts from a prepared bed)", ""}, o.train.start));
+  PetscCall(bool_option(in, {"-train_reset", "", "when the cycles start (after ramp and hold, after the bonding of `-bond_create cycles`): "
+                             "restart the energy budget from the state then, empty the sleeper-face bins and take the sleeper's height as "
+                             "the settlement reference (series column `settlement`). Done once per case (a restart of the case does not "
+                             "repeat it). false: the budget runs on from the case's start (the settlement reference is still taken)", ""},
+                        o.train.reset));
+  PetscCall(bool_option(in, {"-train_stop_at_end", "", "end the run normally (final series row, snapshot, checkpoint) at the first step after "
+                             "the last cycle, so a load case needs no step count (`-time_steps` stays an upper bound)",
+                             "needs `-train_load` and `-train_cycles` > 0"}, o.train.stop_at_end));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(tr.speed > 0 && tr.length > 0 && tr.width > 0, comm,
                        "Options -train_speed %g, -train_length %g, -train_width %g must be > 0", tr.speed, tr.length, tr.width);
@@ -334,19 +552,26 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
                        "Option -train_stop_at_end needs -train_load and -train_cycles > 0 (got %lld cycles)", tr.cycles);
 
   auto& t = o.track;
+  const SleeperBody track_sleeper{"-track_sleeper_", "fixed", "kinematic, at rest", t.sleeper_size, t.sleeper_mass, t.sleeper_free,
+                                  t.sleeper_force};
   PetscOptionsBegin(comm, nullptr, "Track section (N sleepers on a bed with shoulders and slopes)", nullptr);
-  PetscCall(PetscOptionsInt("-track_sleepers", "Number of sleepers (0: no track)", nullptr, t.sleepers, &t.sleepers, nullptr));
-  PetscCall(real_option(PetscOptionsObject, "-track_spacing", "Sleeper spacing along x [m]", t.spacing));
-  PetscCall(vec3_option(PetscOptionsObject, "-track_sleeper_size", "Sleeper width (x), length (y), height (z) [m]", t.sleeper_size));
-  PetscCall(real_option(PetscOptionsObject, "-track_sleeper_bottom", "z of the sleepers' underside [m]", t.sleeper_bottom));
-  PetscCall(real_option(PetscOptionsObject, "-track_sleeper_mass", "Mass of each sleeper [kg], 0 = fixed", t.sleeper_mass));
-  PetscCall(string_option(PetscOptionsObject, "-track_sleeper_free", "Free directions of each sleeper (xyzXYZ)", t.sleeper_free));
-  PetscCall(vec3_option(PetscOptionsObject, "-track_sleeper_force", "Constant force on each sleeper [N]", t.sleeper_force));
-  PetscCall(real_option(PetscOptionsObject, "-track_crest_halfwidth", "Half the bed's top width [m]", t.crest_halfwidth));
-  PetscCall(real_option(PetscOptionsObject, "-track_crest_height", "z of the bed's crest [m]", t.crest_height));
-  PetscCall(real_option(PetscOptionsObject, "-track_slope", "Side slopes: horizontal run per unit rise", t.slope));
-  PetscCall(PetscOptionsBool("-track_end_walls", "Planar walls at the track's ends (box_lo.x, box_hi.x)", nullptr, t.end_walls, &t.end_walls, nullptr));
-  PetscCall(bits_option(PetscOptionsObject, "-track_glue_regions", "Where the glue bonds: crib,shoulder,under_sleeper | all",
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(int_option(in, {"-track_sleepers", "", "number of sleepers; 0 = no track",
+                            "[0, 100000]; N × spacing must equal the box length in x"}, t.sleepers));
+  PetscCall(real_option(in, {"-track_spacing", "m", "sleeper spacing along x (sleeper k centred at box_lo.x + (k + ½)·spacing)",
+                             "> sleeper width"}, t.spacing));
+  PetscCall(sleeper_body_options(in, track_sleeper));
+  PetscCall(real_option(in, {"-track_sleeper_bottom", "m", "z of the sleepers' underside", "above the floor, sleeper inside the box"},
+                        t.sleeper_bottom));
+  PetscCall(real_option(in, {"-track_crest_halfwidth", "m", "half the bed's top width (half a sleeper length + the shoulder)",
+                             "≥ half the sleeper length"}, t.crest_halfwidth));
+  PetscCall(real_option(in, {"-track_crest_height", "m", "z of the bed's crest", "above the floor"}, t.crest_height));
+  PetscCall(real_option(in, {"-track_slope", "", "side slopes: horizontal run per unit rise", "≥ 0; the toe must fit the box width"}, t.slope));
+  PetscCall(bool_option(in, {"-track_end_walls", "", "planar walls at box_lo.x and box_hi.x (false: open ends; bodies leaving the domain stop "
+                             "the run); ignored with periodic ends (`-domain_periodic x`)", ""}, t.end_walls));
+  PetscCall(bits_option(in, {"-track_glue_regions", "", "where glue bonds form: `crib` (between the sleepers and above their underside), "
+                             "`shoulder` (|y − axis| > half the sleeper length), `under_sleeper` (in a sleeper's footprint, below its "
+                             "underside); a bond's point is its spheres' midpoint, or the sphere's centre for a sphere–sleeper bond", ""},
                         {"crib", "shoulder", "under_sleeper"}, t.glue_regions));
   PetscOptionsEnd();
   if (t.enabled()) {
@@ -369,9 +594,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
     DEM_CHECK_COLLECTIVE(t.sleeper_bottom > o.box.lo.z() && t.sleeper_bottom + t.sleeper_size.z() <= o.box.hi.z(), comm,
                          "Option -track_sleeper_bottom %g: the sleepers (height %g) must lie between the floor %g and the box top %g",
                          t.sleeper_bottom, t.sleeper_size.z(), o.box.lo.z(), o.box.hi.z());
-    DEM_CHECK_COLLECTIVE(t.sleeper_mass >= 0, comm, "Option -track_sleeper_mass must be >= 0 (0 = fixed), got %g", t.sleeper_mass);
-    DEM_CHECK_COLLECTIVE(t.sleeper_free.find_first_not_of("xyzXYZ") == std::string::npos, comm,
-                         "Option -track_sleeper_free: '%s' has characters other than xyzXYZ", t.sleeper_free.c_str());
+    PetscCall(check_sleeper_body(comm, track_sleeper));
     DEM_CHECK_COLLECTIVE(!o.sleeper.enable, comm, "Options -track_sleepers %d and -sleeper_enable: a track has its own sleepers; drop -sleeper_enable",
                          (int)t.sleepers);
   }
@@ -384,31 +607,41 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
 
   auto& b = o.bond;
   PetscOptionsBegin(comm, nullptr, "Glue bonds (parallel bond models)", nullptr);
-  PetscCall(enum_option(PetscOptionsObject, "-bond_model", "Bond model", {"none", "revised", "classic"}, b.model));
-  PetscCall(enum_option(PetscOptionsObject, "-bond_create", "When bonds form", {"start", "step", "never", "cycles"}, b.create));
-  PetscCall(PetscOptionsInt("-bond_create_step", "Step at which bonds form (-bond_create step)", nullptr, b.create_step, &b.create_step, nullptr));
-  PetscCall(real_option(PetscOptionsObject, "-bond_modulus", "Bond modulus E* [Pa]", b.modulus));
-  PetscCall(real_option(PetscOptionsObject, "-bond_stiffness_ratio", "Normal-to-shear bond stiffness ratio eta", b.stiffness_ratio));
-  PetscCall(PetscOptionsBool("-bond_refine_bsn", "Seven sub-bonds for ballast-sleeper noncontact bonds", nullptr, b.refine_bsn, &b.refine_bsn, nullptr));
-  PetscCall(enum_option(PetscOptionsObject, "-bond_radius_source", "Radii in the bond geometry", {"particle", "pebble"}, b.radius_source));
-  PetscCall(enum_option(PetscOptionsObject, "-bond_section", "Bond cross-section", {"disk", "annulus"}, b.section));
-  PetscCall(real_option(PetscOptionsObject, "-bond_classic_radius_factor", "Classic model: radius multiplier lambda_bar", b.classic_radius_factor));
-  PetscCall(real_option(PetscOptionsObject, "-bond_classic_modulus", "Classic model: bond modulus Ebar [Pa], 0 = -bond_modulus", b.classic_modulus));
-  PetscCall(real_option(PetscOptionsObject, "-bond_classic_stiffness_ratio", "Classic model: kappa_bar, 0 = -bond_stiffness_ratio", b.classic_stiffness_ratio));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(enum_option(in, {"-bond_model", "", "parallel-bond model: `revised` (the seed paper's four types, spec §4), `classic` "
+                             "(Potyondy–Cundall / PFC, spec §2.1)", ""}, {"none", "revised", "classic"}, b.model));
+  PetscCall(enum_option(in, {"-bond_create", "", "when the glue bonds the bed: `start` = at set-up (on a restart from an unbonded bed: after "
+                             "the preparation); `step` = at the end of step `-bond_create_step` (0: after step 1; on a restart past it: "
+                             "after the first step); `never` = only when a driver calls `Simulation::create_bonds()`; `cycles` = when the "
+                             "train load's cycles start, at the end of `-train_hold` (the load-case protocol). Once per run (remembered "
+                             "in checkpoints)", "`cycles` needs `-train_load`"}, {"start", "step", "never", "cycles"}, b.create));
+  PetscCall(int_option(in, {"-bond_create_step", "steps", "step for `-bond_create step`", "≥ 0"}, b.create_step));
+  PetscCall(real_option(in, {"-bond_modulus", "Pa", "bond modulus E*: k̄_n = E*/L_b (Table 2: 19 MPa for 33 kg/m³, 39 MPa for 48 kg/m³)",
+                             "> 0"}, b.modulus));
+  PetscCall(real_option(in, {"-bond_stiffness_ratio", "", "normal-to-shear bond stiffness ratio η = k̄_n/k̄_s", "> 0"}, b.stiffness_ratio));
+  PetscCall(bool_option(in, {"-bond_refine_bsn", "", "ballast–sleeper noncontact (BS-N) bonds as 7 sub-bonds of radius ρ_c/3; `false`: one "
+                             "disk of radius ρ_c", ""}, b.refine_bsn));
+  PetscCall(enum_option(in, {"-bond_radius_source", "", "radii R₁, R₂ of the bond geometry: the body's volume-equivalent radius or the "
+                             "touching pebble's (A11; the same for one-sphere bodies)", ""}, {"particle", "pebble"}, b.radius_source));
+  PetscCall(enum_option(in, {"-bond_section", "", "cross-section for I, J of contact bonds: disk of radius √(S/π) (A7) or the annulus between "
+                             "overlap circle and bond rim", ""}, {"disk", "annulus"}, b.section));
+  PetscCall(real_option(in, {"-bond_classic_radius_factor", "", "classic: λ̄, r̄ = λ̄·min(R_A, R_B) (λ̄·R_A to the sleeper)", "> 0"},
+                        b.classic_radius_factor));
+  PetscCall(real_option(in, {"-bond_classic_modulus", "Pa", "classic: Ē*, k̄_n = Ē*/(R_A + R_B) (Ē*/R_A to the sleeper); 0 = `-bond_modulus`",
+                             "≥ 0 (negative: error)"}, b.classic_modulus));
+  PetscCall(real_option(in, {"-bond_classic_stiffness_ratio", "", "classic: κ̄* = k̄_n/k̄_s; 0 = `-bond_stiffness_ratio`", "≥ 0 (negative: error)"},
+                        b.classic_stiffness_ratio));
+  // Strengths default to infinity (unbreakable, spec A19); PETSc reads "inf" as well.
+  PetscCall(any_real_option(in, {"-bond_tensile_strength", "Pa", "tensile strength σ̄_c; default: unbreakable (A19); `inf` is accepted", "> 0"},
+                            format_real(b.strength.tensile), b.strength.tensile));
+  PetscCall(any_real_option(in, {"-bond_cohesion", "Pa", "cohesion c̄ of the shear strength τ̄_c = c̄ − σ̄₀ tan φ̄; default: unbreakable", "> 0"},
+                            format_real(b.strength.cohesion), b.strength.cohesion));
   {
-    // Strengths default to infinity (unbreakable, spec A19); PETSc reads "inf" as well.
-    PetscReal v = b.strength.tensile;
-    PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsReal("-bond_tensile_strength", "Tensile strength [Pa] (default: unbreakable)", nullptr, v, &v, &set));
-    if (set) b.strength.tensile = v;
-    v = b.strength.cohesion;
-    PetscCall(PetscOptionsReal("-bond_cohesion", "Shear strength (cohesion) [Pa] (default: unbreakable)", nullptr, v, &v, &set));
-    if (set) b.strength.cohesion = v;
     double deg = b.strength.friction_angle * 180.0 / M_PI;
-    PetscCall(real_option(PetscOptionsObject, "-bond_friction_angle", "Friction angle of the bond shear strength [deg]", deg));
+    PetscCall(real_option(in, {"-bond_friction_angle", "deg", "friction angle φ̄ of the bond shear strength", "[0, 90)"}, deg));
     b.strength.friction_angle = deg * M_PI / 180.0;
   }
-  PetscCall(real_option(PetscOptionsObject, "-bond_moment_factor", "Moment contribution factor beta_bar", b.strength.moment_factor));
+  PetscCall(real_option(in, {"-bond_moment_factor", "", "β̄, weight of the moments in the rim stresses", "[0, 1]"}, b.strength.moment_factor));
   PetscOptionsEnd();
   if (b.classic_modulus == 0.0) b.classic_modulus = b.modulus;
   if (b.classic_stiffness_ratio == 0.0) b.classic_stiffness_ratio = b.stiffness_ratio;
@@ -429,12 +662,18 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
 
   auto& gl = o.glue;
   PetscOptionsBegin(comm, nullptr, "Glue layer", nullptr);
-  PetscCall(real_option(PetscOptionsObject, "-glue_amount", "Glue per m^3 of ballast bed [kg/m^3]", gl.amount));
-  PetscCall(real_option(PetscOptionsObject, "-glue_density", "Density of the cured glue [kg/m^3]", gl.density));
-  PetscCall(real_option(PetscOptionsObject, "-glue_bed_volume", "Bed volume [m^3], 0 = from the box and the bed top", gl.bed_volume));
-  PetscCall(real_option(PetscOptionsObject, "-glue_bed_top", "Height of the bed surface [m], 0 = top of the highest sphere", gl.bed_top));
-  PetscCall(real_option(PetscOptionsObject, "-glue_critical_size", "Critical bonding size D [m] (overrides the glue layer)", gl.critical_size));
-  PetscCall(real_option(PetscOptionsObject, "-glue_max_relative_size", "Largest accepted D / smallest radius", gl.max_relative_size));
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(real_option(in, {"-glue_amount", "kg/m³", "glue amount c_g per m³ of ballast bed (bulk volume, A20)", "≥ 0; must be 0 with `-bond_model none`"},
+                        gl.amount));
+  PetscCall(real_option(in, {"-glue_density", "kg/m³", "density ρ_g of the cured glue", "> 0"}, gl.density));
+  PetscCall(real_option(in, {"-glue_bed_volume", "m³", "bed volume V_bed; 0 = box footprint × (surface − `-box_lo` z) − the sleeper's bounding box below "
+                             "the surface (a track: the trapezoid's cross-section below the bed top × the length − the sleepers)", "≥ 0"},
+                        gl.bed_volume));
+  PetscCall(real_option(in, {"-glue_bed_top", "m", "height of the bed surface; 0 (or less) = top of the highest sphere", ""}, gl.bed_top));
+  PetscCall(real_option(in, {"-glue_critical_size", "m", "D given directly, overriding the glue layer; 0 = from the glue layer",
+                             "≥ 0; must be 0 with `-bond_model none`"}, gl.critical_size));
+  PetscCall(real_option(in, {"-glue_max_relative_size", "", "largest accepted D / smallest radius",
+                             "(0, 1]; D above it stops the run at creation *(setup)*"}, gl.max_relative_size));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(gl.amount >= 0, comm, "Option -glue_amount must be >= 0 kg/m^3, got %g", gl.amount);
   DEM_CHECK_COLLECTIVE(gl.density > 0, comm, "Option -glue_density must be > 0, got %g", gl.density);
@@ -445,6 +684,17 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
   DEM_CHECK_COLLECTIVE(b.model != dem::phys::BondModel::None || (gl.amount == 0.0 && gl.critical_size == 0.0), comm,
                        "Option -glue_amount %g / -glue_critical_size %g given with -bond_model none: choose revised or classic",
                        gl.amount, gl.critical_size);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode read_markdown_request(MPI_Comm comm, OptionTable& table, std::string& file) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Option reference", nullptr);
+  const Reader in{PetscOptionsObject, comm, table};
+  PetscCall(string_option(in, {"-options_markdown", "", "write this table of options as Markdown to the file and stop before any simulation: "
+                               "`build/ballast_dem -options_markdown docs/options.md` regenerates the tables between the file's "
+                               "`generated` markers (its prose stays); a new file gets the tables alone", ""}, file));
+  PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -4,9 +4,11 @@
  * -options_file), one prefix per module. All modules are read at start-up, active or not, so an
  * option of an inactive module is accepted; afterwards any option that no module (and not PETSc
  * itself) consumed is an error, so a misspelled option stops the run before step 1.
- * docs/options.md lists every option with its default and unit.
+ * Reading an option records it in an OptionTable (name, default, unit, meaning, valid range):
+ * -help prints that text, and docs/options.md's tables are generated from it (-options_markdown).
  */
 #include "dem/core/types.hpp"
+#include "dem/io/option_table.hpp"
 #include "dem/parallel/decomposition.hpp"
 #include "dem/physics/bond_geometry.hpp"
 #include "dem/physics/bond_law.hpp"
@@ -225,6 +227,12 @@ struct RunOptions {
 
 /// Read every module's options (collective). Checks values and names the option in errors.
 PetscErrorCode read_options(MPI_Comm comm, RunOptions& opt);
+/// The same, recording every option read (with the default `opt` held before) in `table`.
+PetscErrorCode read_options(MPI_Comm comm, RunOptions& opt, OptionTable& table);
+
+/// -options_markdown FILE: the option reference is to be written to FILE instead of a run (empty:
+/// run). Recorded in `table` like every other option.
+PetscErrorCode read_markdown_request(MPI_Comm comm, OptionTable& table, std::string& file);
 
 /// Error out if any option was set that neither a module nor PETSc consumed (collective).
 PetscErrorCode check_unused_options(MPI_Comm comm);
