@@ -56,6 +56,10 @@ dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS phys
 # Golden reference data: the files it compares with (and rewrites, DEM_GOLDEN_REGENERATE=1) live in golden/.
 dem_add_test(test_golden unit/test_golden.cpp NP 1 LABELS physics)
 target_compile_definitions(test_golden PRIVATE DEM_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+# docs/options.md's generated tables against the option table the code fills (and the option
+# names in docs, inputs and scripts against it): fails on drift.
+dem_add_test(test_options_doc unit/test_options_doc.cpp NP 1 LABELS docs)
+target_compile_definitions(test_options_doc PRIVATE DEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with
