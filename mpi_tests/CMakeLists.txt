@@ -55,11 +55,18 @@ dem_add_test(test_bed_insertion unit/test_bed_insertion.cpp NP 1 LABELS physics)
 dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
 # Golden reference data: the files it compares with (and rewrites, DEM_GOLDEN_REGENERATE=1) live in golden/.
 dem_add_test(test_golden unit/test_golden.cpp NP 1 LABELS physics)
-target_compile_definitions(test_golden PRIVATE DEM_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+dem_add_test(test_golden_bonds unit/test_golden_bonds.cpp NP 1 LABELS physics)
+foreach(t test_golden test_golden_bonds)
+  target_compile_definitions(${t} PRIVATE DEM_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+endforeach()
 # docs/options.md's generated tables against the option table the code fills (and the option
 # names in docs, inputs and scripts against it): fails on drift.
 dem_add_test(test_options_doc unit/test_options_doc.cpp NP 1 LABELS docs)
 target_compile_definitions(test_options_doc PRIVATE DEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The house rules on the source tree: layers only look down, file sizes (docs/ARCHITECTURE.md).
+add_test(NAME layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_layers.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers PROPERTIES LABELS docs)
 
 # --- regression scripts ---
 # End-to-end runs of the real executable (bash; the h5py checks use /usr/bin/python3, override with

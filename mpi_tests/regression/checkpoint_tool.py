@@ -1,12 +1,14 @@
 """Small h5py helper of the regression scripts (run with a Python that has h5py).
 
   checkpoint_tool.py step FILE          print the 'step' attribute (fails if FILE is not readable HDF5)
-  checkpoint_tool.py compare A B [--ignore ATTR,...]
+  checkpoint_tool.py compare A B [--ignore ATTR,...] [--dropped DATASET,...]
                                         bitwise comparison of two checkpoints' states: bodies sorted by
-                                        gid, contacts sorted by (lo, hi), the step/time/dt scalars; the
-                                        energy accumulators (rank-local sums, so rounding may differ
-                                        with the rank count) to a relative 1e-9. Differences in the
-                                        --ignore'd attributes are printed but do not fail. Exit 0 if equal.
+                                        gid, contacts and bonds sorted by their keys, the walls, the
+                                        step/time/dt scalars; the energy accumulators (rank-local sums,
+                                        so rounding may differ with the rank count) to a relative 1e-9.
+                                        Differences in the --ignore'd attributes are printed but do not
+                                        fail; a --dropped body dataset may be absent from one file (a
+                                        field a newer format no longer stores). Exit 0 if equal.
 """
 import sys
 
@@ -28,11 +30,18 @@ def bodies(f):
     return {k: g[k][...][order] for k in g.keys()}
 
 
-def contacts(f):
-    g = f["contacts"]
+def keyed(f, group):
+    if group not in f:
+        return {}
+    g = f[group]
     lo = g["lo"][...].reshape(-1)
     hi = g["hi"][...].reshape(-1)
-    order = np.lexsort((hi, lo))
+    # The full key: (lo, hi) and the parts, kind and sub-bond number (several bonds of a BS-N group
+    # share lo and hi).
+    if len(lo) == 0:
+        return {k: g[k][...] for k in g.keys()}
+    extra = g["parts_kind_sub"][...].reshape(len(lo), -1) if "parts_kind_sub" in g else np.zeros((len(lo), 0))
+    order = np.lexsort(tuple(extra[:, c] for c in reversed(range(extra.shape[1]))) + (hi, lo))
     return {k: g[k][...][order] for k in g.keys()}
 
 
@@ -42,7 +51,7 @@ def same_bits(a, b):
     return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
-def compare(pa, pb, ignore=()):
+def compare(pa, pb, ignore=(), dropped=()):
     bad = []
     ignored = []
     with h5py.File(pa, "r") as fa, h5py.File(pb, "r") as fb:
@@ -54,8 +63,19 @@ def compare(pa, pb, ignore=()):
             scale = max(np.max(np.abs(a)), np.max(np.abs(b)), 1e-300)
             if a.shape != b.shape or np.max(np.abs(a - b)) > 1e-9 * scale:
                 bad.append("attribute %s: %s vs %s" % (k, a, b))
-        for group, load in (("bodies", bodies), ("contacts", contacts)):
-            da, db = load(fa), load(fb)
+        for group in ("bodies", "contacts", "bonds", "walls"):
+            if group == "bodies":
+                da, db = bodies(fa), bodies(fb)
+                for k in dropped:
+                    if (k in da) != (k in db):
+                        print("dropped dataset %s/%s: in one file only" % (group, k))
+                        da.pop(k, None)
+                        db.pop(k, None)
+            elif group == "walls":
+                da = {k: fa[group][k][...] for k in fa[group].keys()} if group in fa else {}
+                db = {k: fb[group][k][...] for k in fb[group].keys()} if group in fb else {}
+            else:
+                da, db = keyed(fa, group), keyed(fb, group)
             if sorted(da) != sorted(db):
                 bad.append("%s: datasets %s vs %s" % (group, sorted(da), sorted(db)))
                 continue
@@ -67,21 +87,25 @@ def compare(pa, pb, ignore=()):
                         ndiff = int(np.count_nonzero(np.any(da[k].reshape(len(da[k]), -1) != db[k].reshape(len(db[k]), -1), axis=1)))
                         bad.append("%s/%s: %d of %d rows differ" % (group, k, ndiff, len(da[k])))
         nb, nc = len(fa["bodies/gid"]), len(fa["contacts/lo"])
+        nbond = len(fa["bonds/lo"]) if "bonds" in fa else 0
     for d in ignored:
         print("ignored difference: " + d)
     if bad:
         print("checkpoints differ:\n  " + "\n  ".join(bad))
         return 1
-    print("checkpoints identical: %d bodies, %d contact records, all body and contact fields bitwise" % (nb, nc))
+    print("checkpoints identical: %d bodies, %d contact records, %d bond records, all body, contact, bond and wall "
+          "fields bitwise" % (nb, nc, nbond))
     return 0
 
 
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "step":
         step(sys.argv[2])
-    elif len(sys.argv) == 4 and sys.argv[1] == "compare":
-        sys.exit(compare(sys.argv[2], sys.argv[3]))
-    elif len(sys.argv) == 6 and sys.argv[1] == "compare" and sys.argv[4] == "--ignore":
-        sys.exit(compare(sys.argv[2], sys.argv[3], sys.argv[5].split(",")))
+    elif len(sys.argv) >= 4 and sys.argv[1] == "compare" and len(sys.argv) % 2 == 0:
+        flags = dict(zip(sys.argv[4::2], sys.argv[5::2]))
+        if set(flags) - {"--ignore", "--dropped"}:
+            sys.exit(__doc__)
+        sys.exit(compare(sys.argv[2], sys.argv[3], flags.get("--ignore", "").split(",") if "--ignore" in flags else (),
+                         flags.get("--dropped", "").split(",") if "--dropped" in flags else ()))
     else:
         sys.exit(__doc__)

@@ -110,11 +110,11 @@ TEST(Gradation, FractionFirstThenOneStoneGivesTheWrongCurve) {
   std::vector<Stone> stones;
   double total = 0.0;
   for (std::uint64_t i = 0; total < kBoxBedMass; ++i) {
-    const double u = gradation_uniform(7, 100, i) * 100.0;
+    const double u = dem::counter_uniform(7, 100, i) * 100.0;
     std::size_t k = 1;
     while (k + 1 < t.size() && u >= t[k]) ++k;  // fraction (size[k-1], size[k]] by mass share
     const double lo = c.size[k - 1], hi = c.size[k];
-    const double s = lo * std::pow(hi / lo, 1.0 - gradation_uniform(7, 101, i));
+    const double s = lo * std::pow(hi / lo, 1.0 - dem::counter_uniform(7, 101, i));
     const double m = simple_mass(s, ShapeClass::Cubic, i);
     stones.push_back(Stone{s, ShapeClass::Cubic, m, i, lo, hi});
     total += m;

@@ -96,7 +96,6 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
   const double dt = 2e-6;
-  const DashpotCoefficients dc(law);
   for (int batch = 0; batch < 200; ++batch) {
     BondLanes L{};
     BondHotLanes st{};
@@ -158,7 +157,7 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
       st.load(l, s);
       L.carries[l] = (s.flags & kBondCarriesDashpot) ? 1.0 : 0.0;
     }
-    step_bond_lanes(L, st, dt, dc, spheres);
+    step_bond_lanes(L, st, dt, law, spheres);
     for (int l = 0; l < kBondLanes; ++l) {
       const ScalarOut o = scalar_step(ends[l], states[l], dt, law);
       BondState got = states[l];

@@ -50,13 +50,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     }
     const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
     double cn, cs;
-    if (law.dashpot == phys::DashpotForm::Ratio) {
-      cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
-      cs = 2.0 * law.beta_s * std::sqrt(mc * law.ks);
-    } else {
-      cn = mc * law.gamma_n;
-      cs = mc * law.gamma_s;
-    }
+    phys::dashpot_coefficients(law.dashpot, law, mc, cn, cs);
     const double vn = v_rel.dot(n);
     const Vec3 vt = v_rel - vn * n;
     const Vec3 fd = -cn * vn * n - cs * vt;
@@ -92,7 +86,6 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const double* __restrict meff = bp.meff.data();
   const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
-  const phys::DashpotCoefficients dashpot_coeffs(law);
   const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
@@ -203,7 +196,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     }
     for (int l = 0; l < lanes; ++l) gather(l, lane_bond[l], st);
     phys::lanes::pad_from_first(L, lanes);
-    phys::step_bond_lanes(L, st, dt, dashpot_coeffs, centroids_are_centres);
+    phys::step_bond_lanes(L, st, dt, law, centroids_are_centres);
     for (int l = 0; l < lanes; ++l) scatter(l, st);
     if (!in_place)
       for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);

@@ -1,5 +1,7 @@
 #include "dem/io/particle_input.hpp"
 
+#include "dem/core/counter_random.hpp"
+
 #include "dem/core/clump_shapes.hpp"
 #include "dem/parallel/exchange.hpp"
 #include "dem/util/error.hpp"
@@ -14,18 +16,6 @@
 #include <sys/stat.h>
 
 namespace dem::io {
-
-double counter_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
-  // splitmix64 over a mixed counter.
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull ^ (stream + 0x632BE59BD9B4E019ull) * 0xBF58476D1CE4E5B9ull ^ index;
-  for (int k = 0; k < 2; ++k) {
-    z += 0x9E3779B97F4A7C15ull;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-  }
-  return (double)(z >> 11) * (1.0 / 9007199254740992.0);
-}
 
 namespace {
 

@@ -26,7 +26,7 @@ namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr const char* kMagic = "ballastdem-stones";
 constexpr int kVersion = 1;
-// gradation_uniform streams 1 and 2 belong to the sampler; this one picks random templates.
+// counter_uniform streams 1 and 2 belong to the sampler; this one picks random templates.
 constexpr std::uint64_t kStreamTemplate = 0x7e3;
 // The overlap grid's head array costs 4 bytes a cell; this bounds it at 16 MB for tall columns.
 constexpr double kMaxCells = 4e6;
@@ -307,7 +307,7 @@ BedInsertionResult insert_bed(const std::vector<StoneTemplate>& templates, const
     const std::vector<int>& p = pool[(int)c];
     std::size_t k;
     if (o.choice == TemplateChoice::Random)
-      k = std::min(p.size() - 1, (std::size_t)(gradation_uniform(o.seed, kStreamTemplate, draw) * (double)p.size()));
+      k = std::min(p.size() - 1, (std::size_t)(counter_uniform(o.seed, kStreamTemplate, draw) * (double)p.size()));
     else
       k = turn[(int)c]++ % p.size();
     if (chosen.size() <= draw) chosen.resize(draw + 1, -1);

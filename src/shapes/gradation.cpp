@@ -84,7 +84,7 @@ ShapeClass choose_class(const std::array<double, kShapeClassCount>& mix,
       tied_weight += mix[c];
       last_tied = c;
     }
-  double pick = gradation_uniform(seed, kStreamClassTie, draw) * tied_weight;
+  double pick = counter_uniform(seed, kStreamClassTie, draw) * tied_weight;
   for (int c = 0; c < kShapeClassCount; ++c) {
     if (!(mix[c] > 0.0 && deficit[c] >= best - tol)) continue;
     if (pick < mix[c]) return (ShapeClass)c;
@@ -106,17 +106,6 @@ const char* shape_class_name(ShapeClass c) {
     case ShapeClass::Flat: return "flat";
   }
   return "?";
-}
-
-double gradation_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull ^ (stream + 0x632BE59BD9B4E019ull) * 0xBF58476D1CE4E5B9ull ^ index;
-  for (int k = 0; k < 2; ++k) {
-    z += 0x9E3779B97F4A7C15ull;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-  }
-  return (double)(z >> 11) * (1.0 / 9007199254740992.0);
 }
 
 SieveCurve SieveCurve::tbt2140_special_mid_band() {
@@ -302,7 +291,7 @@ GradationSample sample_gradation(const SieveCurve& curve, double total_mass, con
         return fail(format("more than %llu stones drawn: the mass model gives too small masses for a %g kg bed",
                            (unsigned long long)kMaxDraws, total_mass));
       const ShapeClass shape = choose_class(mixn, class_mass, M, seed, draw);
-      const double v = 1.0 - gradation_uniform(seed, kStreamSize, draw);  // (0, 1]
+      const double v = 1.0 - counter_uniform(seed, kStreamSize, draw);  // (0, 1]
       double s = lo * std::exp(v * log_ratio);
       if (s <= lo) s = std::nextafter(lo, hi);
       if (s > hi) s = hi;

@@ -52,8 +52,5 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
 PetscErrorCode generate_lattice(MPI_Comm comm, const InputOptions& opt, std::vector<BodySeed>& out,
                                 const std::function<bool(const Vec3&)>& keep);
 
-/// Deterministic uniform number in [0, 1) from (seed, stream, index): counter-based, so any rank
-/// can draw any site's numbers without a sequential generator.
-double counter_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
 
 }  // namespace dem::io

@@ -95,14 +95,6 @@ struct alignas(64) BondLanes {
   double touching[N];     ///< 1 where the spheres overlap (the pair loop then applies the dashpot)
 };
 
-/// The pair dashpot's coefficients for the law (ratio or mass-proportional form).
-struct DashpotCoefficients {
-  bool ratio;
-  double beta_n, beta_s, kn, ks, gamma_n, gamma_s;
-  explicit DashpotCoefficients(const ContactLaw& law)
-      : ratio(law.dashpot == DashpotForm::Ratio), beta_n(law.beta_n), beta_s(law.beta_s), kn(law.kn),
-        ks(law.ks), gamma_n(law.gamma_n), gamma_s(law.gamma_s) {}
-};
 
 
 /// One step of every lane of L with the bond states `st` (all lanes are evaluated; the caller pads
@@ -110,7 +102,7 @@ struct DashpotCoefficients {
 /// the comments).
 /// `centroids_are_centres`: every body is its sphere (no clumps), so ca and cb are not gathered
 /// and xa, xb stand for them (the same values).
-__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHotLanes& st, double dt_s, const DashpotCoefficients& dc,
+__attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHotLanes& st, double dt_s, const ContactLaw& law,
                                                            bool centroids_are_centres) {
   using namespace lanes;
   const Vd dt = splat(dt_s), zero = splat(0.0), one = splat(1.0), half = splat(0.5);
@@ -145,8 +137,8 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHot
   const auto touching = dist2 < reach * reach;
   const auto applies = (load(L.carries) != zero) & ~touching;
   const Vd mc = load(L.meff);
-  const Vd cn = dc.ratio ? splat(2.0 * dc.beta_n) * lanes::sqrt(mc * splat(dc.kn)) : mc * splat(dc.gamma_n);
-  const Vd cs = dc.ratio ? splat(2.0 * dc.beta_s) * lanes::sqrt(mc * splat(dc.ks)) : mc * splat(dc.gamma_s);
+  Vd cn, cs;
+  dashpot_coefficients(law.dashpot, law, mc, cn, cs, splat, lanes::sqrt);
   const Vd vn = dot(vr, n);
   const V3 vt = vr - vn * n;
   const V3 fd = select(applies, (-cn) * vn * n - cs * vt, V3{zero, zero, zero});

@@ -104,13 +104,7 @@ __attribute__((always_inline)) inline void step_contact_lanes(ContactLanes& L, c
   const V3 vt = v_rel - vn * n;
   const Vd mc = load(L.meff);
   Vd cn, cs;
-  if (Variant::dashpot(law) == DashpotForm::Ratio) {
-    cn = splat(2.0 * law.beta_n) * lanes::sqrt(mc * splat(law.kn));
-    cs = splat(2.0 * law.beta_s) * lanes::sqrt(mc * splat(law.ks));
-  } else {
-    cn = mc * splat(law.gamma_n);
-    cs = mc * splat(law.gamma_s);
-  }
+  dashpot_coefficients(Variant::dashpot(law), law, mc, cn, cs, lanes::splat, lanes::sqrt);
   const Vd fn_spring = splat(law.kn) * overlap;
   const Vd fn_dashpot = (-cn) * vn;
   const V3 shear = load3(L.shear);

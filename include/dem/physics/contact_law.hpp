@@ -178,6 +178,25 @@ struct FixedVariant {
 using SpecVariant = FixedVariant<TorqueArm::ContactPoint, DashpotForm::Ratio, ShearRotation::Rotate, CoulombBase::Spring>;
 using BenchVariant = FixedVariant<TorqueArm::Radius, DashpotForm::MassProportional, ShearRotation::Project, CoulombBase::Total>;
 
+/// The pair dashpot's coefficients c_n, c_s for the effective mass `mc` (spec §1): 2 beta sqrt(mc k)
+/// in the damping-ratio form, mc gamma in the mass-proportional form. The one place of the formula:
+/// the contact law, the dashpot a bond carries and both lane kernels use it, `Real` being double or
+/// a lane vector (`lift` makes a Real of a constant, `root` takes the square root).
+template <class Real, class Lift, class Root>
+__attribute__((always_inline)) inline void dashpot_coefficients(DashpotForm form, const ContactLaw& law, const Real& mc, Real& cn,
+                                                                Real& cs, Lift lift, Root root) {
+  if (form == DashpotForm::Ratio) {
+    cn = lift(2.0 * law.beta_n) * root(mc * lift(law.kn));
+    cs = lift(2.0 * law.beta_s) * root(mc * lift(law.ks));
+  } else {
+    cn = mc * lift(law.gamma_n);
+    cs = mc * lift(law.gamma_s);
+  }
+}
+inline void dashpot_coefficients(DashpotForm form, const ContactLaw& law, double mc, double& cn, double& cs) {
+  dashpot_coefficients(form, law, mc, cn, cs, [](double c) { return c; }, [](double x) { return std::sqrt(x); });
+}
+
 /// Energy a contact still stores in its shear spring when it opens (the normal spring is zero at
 /// separation). Clears the history. Returns the released energy (spec §3, energy-release).
 /// `v_rel` is the relative velocity of this step (for the last half of the dashpot work, which is
@@ -230,13 +249,7 @@ __attribute__((always_inline)) inline ContactResult evaluate_touching(const Cont
   const Vec3 vt = v_rel - vn * n;
 
   double cn, cs;
-  if (dashpot == DashpotForm::Ratio) {
-    cn = 2.0 * law.beta_n * std::sqrt(mc * law.kn);
-    cs = 2.0 * law.beta_s * std::sqrt(mc * law.ks);
-  } else {
-    cn = mc * law.gamma_n;
-    cs = mc * law.gamma_s;
-  }
+  dashpot_coefficients(dashpot, law, mc, cn, cs);
 
   // Linear springs: the normal one in absolute mode (k_n delta >= 0 while touching).
   const double fn_spring = law.kn * overlap;

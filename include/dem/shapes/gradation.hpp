@@ -60,6 +60,8 @@
  * (ok = true, empty list, the sampled curve is NaN and the report says "no stones"); it never hangs.
  * Generally the list is empty or has a few stones whenever the bed mass is comparable to one stone.
  */
+#include "dem/core/counter_random.hpp"
+
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -187,8 +189,5 @@ double mass_share_between(const std::vector<Stone>& stones, double lower, double
 /// (target, truncated target, sampled, deviation), the 31.5-50 mm share, the class table and totals.
 std::string format_gradation_report(const GradationReport& report);
 
-/// The counter-based generator used by the sampler: uniform in [0, 1), 53 bits, a pure function of
-/// (seed, stream, index) (splitmix64 over a mixed counter).
-double gradation_uniform(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
 
 }  // namespace dem::shapes
