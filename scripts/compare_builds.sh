@@ -44,7 +44,9 @@ same() {
   local a=$out/base/$1/$2 b=$out/new/$1/$2
   local ok=1
   case "$2" in
-    *.h5) "$PY" "$tool" compare "$a" "$b" > "$out/cmp_$1_$2.txt" 2>&1 || ok=0 ;;
+    # A sphere scene no longer stores the clump fields (BodyStore::clump_fields).
+    *.h5) "$PY" "$tool" compare "$a" "$b" --dropped shape,scale,angular_momentum,orientation_reference \
+            > "$out/cmp_$1_$2.txt" 2>&1 || ok=0 ;;
     *) cmp -s "$a" "$b" || ok=0 ;;
   esac
   if [ "$ok" = 1 ]; then echo "SAME $1/$2"; else echo "DIFF $1/$2"; failed=1; fi

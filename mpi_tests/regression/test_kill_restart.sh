@@ -6,6 +6,8 @@
 #  2. SIGTERM to the ranks of a running job (as a batch system sends it): a checkpoint is written,
 #     the job exits 0, and a restart from that checkpoint again reproduces the uninterrupted run.
 #     SIGTERM to one rank only stops the whole job the same way.
+#  3. Resuming a run that had already reached -time_steps (twice): no step runs and series.csv and
+#     series.h5 stay the uninterrupted run's, row for row.
 #  Signals go to the ranks, not to mpirun: Open MPI's mpirun forwards a SIGTERM but SIGKILLs the
 #  ranks odls_base_sigkill_timeout (1 s) later, usually before the checkpoint is committed.
 #
@@ -176,5 +178,21 @@ echo "  one-rank SIGTERM run: rc $rc_one, checkpoint at step ${step_one:-none}"
 check sigterm_one_rank_exits_0 test $rc_one = 0
 check sigterm_one_rank_checkpoint bash -c "[[ -n '$step_one' && '$step_one' -ge 3000 && '$step_one' -lt $N ]]"
 if [[ $rc_one -ne 0 ]]; then log_tail term1.log; fi
+
+# ---- (e) resuming a run that had already reached its end (a chain whose kill came too late) ----
+# Twice from the reference's final checkpoint, in a copy of its folder: no step runs, and the
+# series stays the uninterrupted one row for row (no copy of the last row per resume).
+rm -rf resumed && mkdir -p resumed && cp ref/series.csv ref/series.h5 resumed/
+for k in 1 2; do
+  check resume_finished_run_$k run resumed_$k.log 2 -checkpoint_restart ref/final.h5 -output_dir resumed \
+    -checkpoint_file resumed/final.h5 -output_final_dump resumed/resumed.txt
+done
+check resume_finished_run_ran_no_step grep -q "^done: 0 steps" resumed_2.log
+check resumed_series_csv_equals_reference cmp ref/series.csv resumed/series.csv
+check resumed_series_h5_rows_equal_reference "$PY" -c "import h5py, numpy as np, sys
+a, b = (h5py.File(p, 'r') for p in sys.argv[1:])
+same = sorted(a) == sorted(b) and all(np.array_equal(a[k][...], b[k][...], equal_nan=True) for k in a.keys())
+sys.exit(0 if same else 1)" \
+  ref/series.h5 resumed/series.h5
 
 finish

@@ -35,18 +35,14 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
         loc[0] += fx(0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om)));
       }
   const auto& law = opt_.contact;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    const int a = pairs_.a[k], b = pairs_.b[k];
-    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
     const double overlap = S.radius[a] + S.radius[b] - (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
     loc[1] += fx(phys::strain_energy(law, pairs_.hist[k], overlap));
-  }
-  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
-    if (!wall_pairs_.hist[k].active) continue;
-    const int i = wall_pairs_.body[k];
+  });
+  wall_pairs_.for_each_active([&](std::size_t k, int i) {
     const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
     loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
-  }
+  });
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
     if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.bond(k)));
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) loc[2] += fx(phys::bond_strain_energy(bonds_.walls.bond(k)));
@@ -74,19 +70,18 @@ PetscErrorCode Simulation::count_contacts(long long& npair, long long& nwall, do
   PetscFunctionBeginUser;
   long long loc[2] = {0, 0};
   double fmax = 0.0;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if ((std::size_t)pairs_.a[k] >= rows().n_owned || !pairs_.hist[k].active) continue;
+  // |F|^2 of a contact from its normal force and shear spring.
+  const auto force2 = [](const phys::ContactHistory& h) {
+    return h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
+  };
+  pairs_.for_each_owned_active(rows().n_owned, [&](std::size_t k, int, int) {
     ++loc[0];
-    const auto& h = pairs_.hist[k];
-    const double f2 = h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
-    fmax = std::max(fmax, f2);
-  }
-  for (std::size_t k = 0; k < wall_pairs_.size(); ++k)
-    if (wall_pairs_.hist[k].active) {
-      ++loc[1];
-      const auto& h = wall_pairs_.hist[k];
-      fmax = std::max(fmax, h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2]);
-    }
+    fmax = std::max(fmax, force2(pairs_.hist[k]));
+  });
+  wall_pairs_.for_each_active([&](std::size_t k, int) {
+    ++loc[1];
+    fmax = std::max(fmax, force2(wall_pairs_.hist[k]));
+  });
   long long glob[2];
   PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_LONG_LONG, MPI_SUM, comm_));
   double gmax;

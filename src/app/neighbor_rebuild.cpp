@@ -22,7 +22,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   if (reset_reference) {
     for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
       bodies_.x_ref[i] = bodies_.x[i];
-      bodies_.q_ref[i] = bodies_.q[i];
+      if (clumps_) bodies_.q_ref[i] = bodies_.q[i];
     }
     for (Wall& w : walls_) {
       w.x_ref = w.x;
@@ -179,7 +179,7 @@ PetscErrorCode Simulation::repartition_now() {
   PetscFunctionBeginUser;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     bodies_.x_ref[i] = bodies_.x[i];
-    bodies_.q_ref[i] = bodies_.q[i];
+    if (clumps_) bodies_.q_ref[i] = bodies_.q[i];
   }
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;

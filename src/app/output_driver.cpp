@@ -24,41 +24,80 @@ PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
+  std::vector<SeriesGroup> groups;
+  // Every run: time, the energy budget, contact and bond counts.
+  SeriesGroup run{{"step", "time", "dt"}, [this](const EnergyReport& r, std::vector<double>& row) -> PetscErrorCode {
+                    PetscFunctionBeginUser;
+                    long long np, nw;
+                    double fmax;
+                    PetscCall(count_contacts(np, nw, fmax));
+                    for (double c : {(double)step_, time_, dt_}) row.push_back(c);
+                    for (double c : energy_columns(r)) row.push_back(c);
+                    BondCensus census;
+                    long long broken = 0;
+                    PetscCall(count_bonds(census, broken));
+                    const long long nbonds = census.by_type[0] + census.by_type[1] + census.by_type[2] + census.by_type[3];
+                    for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_, (double)nbonds, (double)broken})
+                      row.push_back(c);
+                    PetscFunctionReturn(PETSC_SUCCESS);
+                  }};
+  for (const char* c : energy_column_names()) run.names.push_back(c);
+  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
+    run.names.push_back(c);
+  groups.push_back(std::move(run));
+  if (sleeper_faces_.enabled()) {
+    // The box test's sleeper: contacts and energy by face, its motion (settlement = its z against
+    // the start of a load case), the forces on it, and the paper's contact counts (A29).
+    SeriesGroup sleeper{sleeper_face_column_names(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+                          PetscFunctionBeginUser;
+                          SleeperFaceTable faces;
+                          PetscCall(sleeper_face_table(faces));
+                          for (double c : sleeper_face_columns(faces)) row.push_back(c);
+                          const std::size_t k = (std::size_t)sleeper_faces_.wall();
+                          const Wall& w = walls_[k];
+                          // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold;
+                          // NaN without the train load); settlement: how far the sleeper sank since the
+                          // cycles started (NaN before).
+                          for (double c : {w.x.z(), wall_full_velocity(k).z(), w.force.z(), w.dynamic() ? applied_force(k, time_).z() : 0.0,
+                                           train_cycle(), w.settlement_z0 - w.x.z()})
+                            row.push_back(c);
+                          // Bonded or touching pairs once, bond force included.
+                          ContactCensus a29;
+                          PetscCall(reduce_contact_census(
+                              comm_, census_contacts(rows(), clumps_ ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_, (int)k),
+                              a29));
+                          for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast,
+                                           (double)a29.box_wall, a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
+                            row.push_back(c);
+                          PetscFunctionReturn(PETSC_SUCCESS);
+                        }};
+    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
+                          "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
+                          "max_force_ballast_ballast", "max_force_sleeper_ballast"})
+      sleeper.names.push_back(c);
+    groups.push_back(std::move(sleeper));
+  }
+  if (opt_.track.enabled())
+    groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+                        append_track_series(walls_, train_, time_, train_cycle(), row);
+                        return PETSC_SUCCESS;
+                      }});
+  return groups;
+}
+
 PetscErrorCode Simulation::write_series_row() {
   PetscFunctionBeginUser;
   EnergyReport r;
   PetscCall(energy_report(r));
-  long long np, nw;
-  double fmax;
-  PetscCall(count_contacts(np, nw, fmax));
-  std::vector<double> row = {(double)step_, time_, dt_};
-  for (double c : energy_columns(r)) row.push_back(c);
-  BondCensus census;
-  long long broken = 0;
-  PetscCall(count_bonds(census, broken));
-  const long long nbonds = census.by_type[0] + census.by_type[1] + census.by_type[2] + census.by_type[3];
-  for (double c : {(double)np, (double)nw, fmax, (double)n_global_, (double)rebuilds_, (double)nbonds, (double)broken})
-    row.push_back(c);
-  if (sleeper_faces_.enabled()) {
-    SleeperFaceTable faces;
-    PetscCall(sleeper_face_table(faces));
-    for (double c : sleeper_face_columns(faces)) row.push_back(c);
-    const Wall& w = walls_[(std::size_t)sleeper_faces_.wall()];
-    // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold; NaN without the
-    // train load); settlement: how far the sleeper sank since the cycles started (NaN before).
-    for (double c : {w.x.z(), wall_full_velocity((std::size_t)sleeper_faces_.wall()).z(), w.force.z(), w.dynamic() ? applied_force((std::size_t)sleeper_faces_.wall(), time_).z() : 0.0, train_cycle(),
-                     w.settlement_z0 - w.x.z()})
-      row.push_back(c);
-    // The paper's counts and peak forces (A29): bonded or touching pairs once, bond force included.
-    ContactCensus a29;
-    PetscCall(reduce_contact_census(comm_, census_contacts(rows(), clumps_ ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_,
-                                                           sleeper_faces_.wall()),
-                                    a29));
-    for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast, (double)a29.box_wall,
-                     a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
-      row.push_back(c);
+  std::vector<double> row;
+  for (const SeriesGroup& g : series_groups_) {
+    const std::size_t before = row.size();
+    PetscCall(g.values(r, row));
+    // Names and values of a group are written side by side: a mismatch is a bug here, not input.
+    PetscCheck(row.size() - before == g.names.size(), comm_, PETSC_ERR_PLIB, "series group '%s...' gave %zu values for %zu columns",
+               g.names.front().c_str(), row.size() - before, g.names.size());
   }
-  if (opt_.track.enabled()) append_track_series(walls_, train_, time_, train_cycle(), row);
   PetscCall(series_->append(row));
   last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
@@ -136,23 +175,19 @@ PetscErrorCode Simulation::write_snapshot() {
       s.contact_slip.push_back(h.slip_energy);
       s.contact_dashpot.push_back(h.dashpot_energy);
     };
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const int a = pairs_.a[k], b = pairs_.b[k];
-      if ((std::size_t)a >= nr || !pairs_.hist[k].active) continue;
+    pairs_.for_each_owned_active(nr, [&](std::size_t k, int a, int b) {
       const Vec3 d = pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
       const double dist = d.norm();
       const double overlap = S.radius[a] + S.radius[b] - dist;
       const Vec3 nrm = d / dist;
       add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
-    }
-    for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
-      if (!wall_pairs_.hist[k].active) continue;
-      const int i = wall_pairs_.body[k];
+    });
+    wall_pairs_.for_each_active([&](std::size_t k, int i) {
       const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
       const double overlap = S.radius[i] - f.distance;
       add(S.gid[i], nbr::wall_key(wall_pairs_.wall[k]), S.x[i] + (S.radius[i] - 0.5 * overlap) * f.normal,
           f.normal, wall_pairs_.hist[k], overlap);
-    }
+    });
   }
   s.with_bonds = bonds_created_ && s.with_contacts;
   if (s.with_bonds) {
@@ -312,20 +347,16 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   // Each contact once: by the rank owning its lower end (wall contacts by the body's owner).
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    const int a = pairs_.a[k], b = pairs_.b[k];
-    if ((std::size_t)a >= S.n_owned || !pairs_.hist[k].active) continue;
+  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
     recs.push_back({nbr::sphere_key(S.gid[a], S.gid[b]), pairs_.hist[k]});
     blo.push_back(block_of(body_of_row(a)));
     bhi.push_back(block_of(body_of_row(b)));
-  }
-  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
-    if (!wall_pairs_.hist[k].active) continue;
-    const int i = wall_pairs_.body[k];
+  });
+  wall_pairs_.for_each_active([&](std::size_t k, int i) {
     recs.push_back({nbr::wall_contact_key(S.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
     blo.push_back(block_of(body_of_row(i)));
     bhi.push_back(block_of(body_of_row(i)));
-  }
+  });
   // Each bond once: sphere-sphere bonds by the owner of their lower-id end, wall bonds by the body's.
   io::BondRows bond_rows;
   for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {

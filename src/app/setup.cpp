@@ -102,6 +102,7 @@ PetscErrorCode Simulation::setup_fresh() {
     const auto mine = [this](const Vec3& x) { return block_owner_[grid_.block_of(x)] == rank_; };
     PetscCall(io::generate_lattice(comm_, opt_.input, seeds, mine));
   }
+  bodies_.clump_fields = clumps_;  // a sphere scene stores and ships no clump fields
   bodies_.n_owned = seeds.size();
   bodies_.resize(seeds.size());
   for (std::size_t i = 0; i < seeds.size(); ++i) {
@@ -111,14 +112,16 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.x_ref[i] = s.x;
     bodies_.v[i] = s.v + opt_.input.gen_velocity * (generated ? 0.0 : 1.0);
     bodies_.w[i] = Vec3::Zero();
-    bodies_.q[i] = Quat::Identity();
     bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
     bodies_.radius[i] = s.radius;
-    bodies_.shape[i] = s.shape;
-    bodies_.q_ref[i] = bodies_.q[i] = s.q;
-    bodies_.angmom[i] = Vec3::Zero();
+    bodies_.q[i] = s.q;
+    if (clumps_) {
+      bodies_.shape[i] = s.shape;
+      bodies_.q_ref[i] = s.q;
+      bodies_.angmom[i] = Vec3::Zero();
+      bodies_.scale[i] = 1.0;  // a stone's is set below
+    }
     if (s.shape < 0) {
-      bodies_.scale[i] = 1.0;
       bodies_.mass[i] = opt_.input.density * 4.0 / 3.0 * M_PI * s.radius * s.radius * s.radius;
       const double inertia = 0.4 * bodies_.mass[i] * s.radius * s.radius;
       bodies_.inertia[i] = Vec3::Constant(inertia);

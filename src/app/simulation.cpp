@@ -61,21 +61,11 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
   if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
-  std::vector<std::string> cols = {"step", "time", "dt"};
-  for (const char* c : energy_column_names()) cols.push_back(c);
-  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
-    cols.push_back(c);
-  if (sleeper_faces_.enabled()) {
-    for (const std::string& c : sleeper_face_column_names()) cols.push_back(c);
-    // The sleeper's motion (settlement = its z against the start of a load case) and the forces on it.
-    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
-                          "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
-                          "max_force_ballast_ballast", "max_force_sleeper_ballast"})
-      cols.push_back(c);
-  }
-  if (opt_.track.enabled())
-    for (const std::string& c : track_series_columns(walls_)) cols.push_back(c);
+  series_groups_ = make_series_groups();
+  std::vector<std::string> cols;
+  for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
+  last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
   if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
   PetscCall(maybe_start_cycles());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());

@@ -98,27 +98,16 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   hid_t file;
   PetscCall(h5_create(comm, tmp, file));
   PetscCall(h5_attr_write(file, "format_version", kCheckpointVersion));
-  PetscCall(h5_attr_write(file, "step", sc.step));
-  PetscCall(h5_attr_write(file, "time", sc.time));
-  PetscCall(h5_attr_write(file, "dt", sc.dt));
-  PetscCall(h5_attr_write(file, "dt_next", sc.dt_next));
-  PetscCall(h5_attr_write(file, "pending_half_dt", sc.pending_half_dt));
-  PetscCall(h5_attr_write(file, "n_global", sc.n_global));
-  PetscCall(h5_attr_write(file, "rebuilds", sc.rebuilds));
-  PetscCall(h5_attr_write(file, "rebuilds_since_check", sc.rebuilds_since_check));
-  PetscCall(h5_attr_write_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
-  PetscCall(h5_attr_write_array(file, "energy_baseline", sc.baseline.data(), 3));
-  PetscCall(h5_attr_write(file, "energy_work_scale", sc.work_scale));
-  PetscCall(h5_attr_write_array(file, "grid_lo", sc.grid_lo.data(), 3));
-  PetscCall(h5_attr_write_array(file, "grid_hi", sc.grid_hi.data(), 3));
-  PetscCall(h5_attr_write_array(file, "grid_n", sc.grid_n.data(), 3));
-  PetscCall(h5_attr_write(file, "halo_width", sc.halo_width));
-  PetscCall(h5_attr_write(file, "bonds_created", sc.bonds_created));
-  PetscCall(h5_attr_write(file, "train_origin", sc.train_origin));
-  PetscCall(h5_attr_write(file, "cycles_started", sc.cycles_started));
-  PetscCall(h5_attr_write(file, "settlement_reference", sc.settlement_reference));
-  PetscCall(h5_attr_write(file, "critical_size", sc.critical_size));
-  PetscCall(h5_attr_write(file, "bonds_broken", sc.bonds_broken));
+  {
+    PetscErrorCode err = PETSC_SUCCESS;
+    CheckpointScalars::for_each_attribute(sc, [&](const char* name, const auto& v, bool) {
+      using T = std::decay_t<decltype(v)>;
+      if (err) return;
+      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_write(file, name, v);
+      else err = h5_attr_write_array(file, name, v.data(), (int)v.size());
+    });
+    PetscCall(err);
+  }
 
   PetscCall(h5_group(file, "bodies"));
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
@@ -256,30 +245,18 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCheck(version == kCheckpointVersion, comm, PETSC_ERR_FILE_UNEXPECTED,
              "Option -checkpoint_restart: '%s' has format version %lld, this build reads %lld", path.c_str(),
              (long long)version, (long long)kCheckpointVersion);
-  PetscCall(h5_attr_read(file, "step", sc.step));
-  PetscCall(h5_attr_read(file, "time", sc.time));
-  PetscCall(h5_attr_read(file, "dt", sc.dt));
-  PetscCall(h5_attr_read(file, "dt_next", sc.dt_next));
-  PetscCall(h5_attr_read(file, "pending_half_dt", sc.pending_half_dt));
-  PetscCall(h5_attr_read(file, "n_global", sc.n_global));
-  PetscCall(h5_attr_read(file, "rebuilds", sc.rebuilds));
-  PetscCall(h5_attr_read(file, "rebuilds_since_check", sc.rebuilds_since_check));
-  PetscCall(h5_attr_read_array(file, "energy_accumulators", sc.energy_acc.data(), 7));
-  PetscCall(h5_attr_read_array(file, "energy_baseline", sc.baseline.data(), 3));
-  PetscCall(h5_attr_read(file, "energy_work_scale", sc.work_scale));
-  PetscCall(h5_attr_read_array(file, "grid_lo", sc.grid_lo.data(), 3));
-  PetscCall(h5_attr_read_array(file, "grid_hi", sc.grid_hi.data(), 3));
-  PetscCall(h5_attr_read_array(file, "grid_n", sc.grid_n.data(), 3));
-  PetscCall(h5_attr_read(file, "halo_width", sc.halo_width));
-  PetscCall(h5_attr_read(file, "bonds_created", sc.bonds_created));
-  sc.train_origin = -1.0;  // written since the train load's origin exists; absent: none
-  if (H5Aexists(file, "train_origin") > 0) PetscCall(h5_attr_read(file, "train_origin", sc.train_origin));
-  sc.cycles_started = 0;  // absent in checkpoints written before the load-case protocol
-  sc.settlement_reference = std::numeric_limits<double>::quiet_NaN();
-  if (H5Aexists(file, "cycles_started") > 0) PetscCall(h5_attr_read(file, "cycles_started", sc.cycles_started));
-  if (H5Aexists(file, "settlement_reference") > 0) PetscCall(h5_attr_read(file, "settlement_reference", sc.settlement_reference));
-  PetscCall(h5_attr_read(file, "critical_size", sc.critical_size));
-  PetscCall(h5_attr_read(file, "bonds_broken", sc.bonds_broken));
+  {
+    // Attributes that older checkpoints lack keep the defaults of CheckpointScalars.
+    sc = CheckpointScalars{};
+    PetscErrorCode err = PETSC_SUCCESS;
+    CheckpointScalars::for_each_attribute(sc, [&](const char* name, auto& v, bool optional) {
+      using T = std::decay_t<decltype(v)>;
+      if (err || (optional && H5Aexists(file, name) <= 0)) return;
+      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_read(file, name, v);
+      else err = h5_attr_read_array(file, name, v.data(), (int)v.size());
+    });
+    PetscCall(err);
+  }
 
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
   std::size_t n = 0;
@@ -287,6 +264,15 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCheck((std::int64_t)n == sc.n_global, comm, PETSC_ERR_FILE_UNEXPECTED, "Checkpoint '%s': %zu body rows, header says %lld",
              path.c_str(), n, (long long)sc.n_global);
   const std::size_t first = n * rank / size, count = n * (rank + 1) / size - first;
+  {
+    // A sphere scene's checkpoint has no templates; its bodies then have no clump fields (older
+    // checkpoints of sphere scenes still hold them: they are not read).
+    hid_t sg = H5Gopen2(file, "shapes", H5P_DEFAULT);
+    std::size_t templates = 0;
+    PetscCall(h5_rows(sg, "properties", templates));
+    H5Gclose(sg);
+    bodies.clump_fields = templates > 0;
+  }
   bodies.n_owned = count;
   bodies.resize(count);
   PetscErrorCode err = PETSC_SUCCESS;

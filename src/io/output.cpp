@@ -11,6 +11,14 @@ SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::stri
                            long long resume_step)
     : comm_(comm), dir_(std::move(dir)), columns_(std::move(columns)) {
   MPI_Comm_rank(comm, &rank_);
+  keep_rows(resume, resume_step);
+  // A resumed run must not write again the row at its checkpoint's step (a chain that restarts a
+  // run which had already reached its end): every rank needs the step of the last kept row.
+  last_step_ = rows_.empty() ? -1 : (long long)rows_.back()[0];
+  MPI_Bcast(&last_step_, 1, MPI_LONG_LONG, 0, comm_);
+}
+
+void SeriesWriter::keep_rows(bool resume, long long resume_step) {
   if (rank_ != 0) return;
   const std::string csv = dir_ + "/series.csv";
   if (resume) {
@@ -50,6 +58,7 @@ SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::stri
 
 PetscErrorCode SeriesWriter::append(const std::vector<double>& row) {
   PetscFunctionBeginUser;
+  last_step_ = (long long)row[0];
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   rows_.push_back(row);
   const std::string csv = dir_ + "/series.csv";

@@ -30,6 +30,7 @@
 #include "dem/util/error.hpp"
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -201,6 +202,13 @@ class Simulation {
   double bed_volume_below(double top) const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
   double box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const;
+  /// A group of series columns and what gives their values at a row (collective): the run's own,
+  /// and those of the sleeper and the track when the scene has them.
+  struct SeriesGroup {
+    std::vector<std::string> names;
+    std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
+  };
+  std::vector<SeriesGroup> make_series_groups();
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
   std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }
@@ -241,6 +249,7 @@ class Simulation {
   double work_scale_ = 0.0;
   std::array<double, EnergyAccumulators::kCount> acc_mask_{};
   std::unique_ptr<io::SeriesWriter> series_;
+  std::vector<SeriesGroup> series_groups_;           ///< the columns of series_, in order
   std::vector<std::pair<long long, double>> snapshots_written_;
   std::vector<long long> snapshot_counts_;
   double dt_next_ = 0.0;                            ///< time step from the next step on

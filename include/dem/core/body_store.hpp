@@ -31,6 +31,10 @@ enum FieldRole : unsigned {
 
 struct BodyStore {
   std::size_t n_owned = 0;  ///< bodies [0, n_owned) are owned, the rest are ghosts
+  /// The table has the clump fields (shape, scale, angular_momentum, orientation_reference). A
+  /// sphere scene clears this before the first resize: it then stores, ships, checkpoints and
+  /// outputs none of them (LAMMPS's per-style field lists).
+  bool clump_fields = true;
 
   std::vector<GlobalId> gid;
   std::vector<Vec3> x;        ///< centroid [m]
@@ -47,6 +51,7 @@ struct BodyStore {
   std::vector<double> inv_mass;     ///< 1/mass (the kicks multiply; divisions dominate otherwise)
   std::vector<double> inv_inertia;  ///< 1/I of a sphere's isotropic inertia
   std::vector<std::uint64_t> order_key;  ///< Morton code of x_ref (nbr/order_key.hpp), set at rebuilds
+  // Clump fields (only with clump_fields):
   std::vector<std::int64_t> shape;  ///< clump template id, -1 = a single sphere
   std::vector<double> scale;        ///< length scale of the template (clumps; 1 for spheres)
   std::vector<Vec3> angmom;         ///< world angular momentum at the half step (clumps only) [kg m^2/s]
@@ -78,10 +83,12 @@ struct BodyStore {
     visit("inverse_inertia", inv_inertia, kExchange | kRestart);
     // Derived from x_ref at every rebuild on every rank (owned and ghosts): never communicated.
     visit("order_key", order_key, 0u);
-    visit("shape", shape, kExchange | kGhost | kRestart | kOutput);
-    visit("scale", scale, kExchange | kGhost | kRestart | kOutput);
-    visit("angular_momentum", angmom, kExchange | kRestart);
-    visit("orientation_reference", q_ref, kExchange | kGhost | kRestart);
+    if (clump_fields) {
+      visit("shape", shape, kExchange | kGhost | kRestart | kOutput);
+      visit("scale", scale, kExchange | kGhost | kRestart | kOutput);
+      visit("angular_momentum", angmom, kExchange | kRestart);
+      visit("orientation_reference", q_ref, kExchange | kGhost | kRestart);
+    }
     // Set by the halo for each ghost it receives (a body may arrive as a plain ghost and as an
     // image); never communicated as a field.
     visit("image", image, 0u);

@@ -18,6 +18,7 @@
 #include "dem/util/error.hpp"
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,11 +42,39 @@ struct CheckpointScalars {
   std::int64_t bonds_broken = 0;    ///< bonds broken so far
   double train_origin = -1.0;       ///< time origin of the train load; < 0: no train load in this run (older checkpoints: absent)
   std::int64_t cycles_started = 0;  ///< the train load's cycles have started (the protocol's reset is done; absent: 0)
-  double settlement_reference = 0.0; ///< sleeper height when the cycles started [m] (NaN before)
+  double settlement_reference = std::numeric_limits<double>::quiet_NaN();  ///< sleeper height when the cycles started [m] (NaN before; older checkpoints: absent)
   /// Sleeper face energy bins (group /sleeper_faces; app/sleeper_faces.hpp): the global totals,
   /// rank 0's are written. bins_u = 0: no group (no sleeper, or a checkpoint written before it).
   std::int64_t sleeper_bins_u = 0, sleeper_bins_v = 0;
   std::vector<double> sleeper_slip, sleeper_dashpot;  ///< SleeperFaceGrid::slots() values each [J]
+
+  /// Every attribute of the file's root as (name, field, optional), in file order: the writer and
+  /// the reader walk this one list. An optional attribute may be absent from a checkpoint written
+  /// before it existed; the field then keeps its default. (The sleeper bins are a group of their own.)
+  template <class Self, class Visit>
+  static void for_each_attribute(Self& s, Visit&& visit) {
+    visit("step", s.step, false);
+    visit("time", s.time, false);
+    visit("dt", s.dt, false);
+    visit("dt_next", s.dt_next, false);
+    visit("pending_half_dt", s.pending_half_dt, false);
+    visit("n_global", s.n_global, false);
+    visit("rebuilds", s.rebuilds, false);
+    visit("rebuilds_since_check", s.rebuilds_since_check, false);
+    visit("energy_accumulators", s.energy_acc, false);
+    visit("energy_baseline", s.baseline, false);
+    visit("energy_work_scale", s.work_scale, false);
+    visit("grid_lo", s.grid_lo, false);
+    visit("grid_hi", s.grid_hi, false);
+    visit("grid_n", s.grid_n, false);
+    visit("halo_width", s.halo_width, false);
+    visit("bonds_created", s.bonds_created, false);
+    visit("train_origin", s.train_origin, true);
+    visit("cycles_started", s.cycles_started, true);
+    visit("settlement_reference", s.settlement_reference, true);
+    visit("critical_size", s.critical_size, false);
+    visit("bonds_broken", s.bonds_broken, false);
+  }
 };
 
 /// Bonds of one rank for a checkpoint: each bond once over all ranks, with the blocks of its ends.

@@ -32,14 +32,20 @@ class SeriesWriter {
   /// Append a row (values identical on every rank; only rank 0 writes). Collective-safe.
   PetscErrorCode append(const std::vector<double>& row);
   const std::vector<std::vector<double>>& rows() const { return rows_; }
+  /// Step of the last row (kept from the run a restart continues, or appended); -1 if none. The
+  /// same on every rank.
+  long long last_step() const { return last_step_; }
 
  private:
+  /// Rank 0: the rows of the series.csv a restart continues, up to resume_step; rewrite the file.
+  void keep_rows(bool resume, long long resume_step);
   PetscErrorCode rewrite_h5();
   MPI_Comm comm_;
   int rank_ = 0;
   std::string dir_;
   std::vector<std::string> columns_;
   std::vector<std::vector<double>> rows_;
+  long long last_step_ = -1;
 };
 
 /// Per-body and per-contact arrays of one snapshot, this rank's part (row-major).

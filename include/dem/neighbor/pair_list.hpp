@@ -82,6 +82,14 @@ struct PairList {
   Vec3 end_b(std::size_t k, const Vec3& xb, const Periodicity* periodic) const {
     return seen_from_a(periodic, image[k], xb);
   }
+  /// Visit (k, a, b) of every touching pair this rank is authoritative for: end a owned (of
+  /// `n_owned` contact rows). The owner of end a books, counts and writes a contact, so each is
+  /// seen once over all ranks.
+  template <class Visit>
+  void for_each_owned_active(std::size_t n_owned, Visit&& visit) const {
+    for (std::size_t k = 0; k < a.size(); ++k)
+      if ((std::size_t)a[k] < n_owned && hist[k].active) visit(k, a[k], b[k]);
+  }
 };
 
 struct WallPairList {
@@ -89,6 +97,12 @@ struct WallPairList {
   std::vector<std::int32_t> wall;
   std::vector<phys::ContactHistory> hist;
   std::size_t size() const { return body.size(); }
+  /// Visit (k, body) of every touching wall contact (their bodies are owned: each is seen once).
+  template <class Visit>
+  void for_each_active(Visit&& visit) const {
+    for (std::size_t k = 0; k < body.size(); ++k)
+      if (hist[k].active) visit(k, body[k]);
+  }
 };
 
 /// Records of every active contact in the lists (valid before bodies are moved).
