@@ -94,6 +94,7 @@ add_library(dem STATIC
   src/util/log_events.cpp
   src/util/fixed_point.cpp
   src/io/options.cpp
+  src/io/options_files.cpp
   src/io/option_table.cpp
   src/io/particle_input.cpp
   src/io/hdf5_util.cpp

@@ -103,7 +103,8 @@ inline std::vector<double> gather_pose(const Simulation& sim) {
     for (const Vec3* v : {&b.x[i], &b.v[i], &b.w[i]})
       for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
     for (double c : {b.q[i].w(), b.q[i].x(), b.q[i].y(), b.q[i].z()}) mine.push_back(c);
-    for (const Vec3* v : {&b.angmom[i], &b.force[i], &b.torque[i]})
+    const Vec3 angmom = b.clump_fields ? b.angmom[i] : Vec3::Zero();  // a sphere scene has no clump fields
+    for (const Vec3* v : {&angmom, &b.force[i], &b.torque[i]})
       for (int d = 0; d < 3; ++d) mine.push_back((*v)[d]);
   }
   return gather_sorted_rows(sim.comm(), mine, 23);

@@ -69,6 +69,18 @@ run_case() {
 
 # ---- input files -------------------------------------------------------------------------------
 setup_none() { :; }
+setup_huge() { echo "0 0 0.05 1.0" >huge.txt; }
+# A valid run's final checkpoint, for the restart cases.
+setup_checkpoint() {
+  setup_valid
+  "$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file valid.txt -output_dir ck_run -checkpoint_at_end true -checkpoint_file ck.h5 \
+    >ck_run.log 2>&1
+}
+setup_options_loops() {
+  echo "-options_file self.opts" >self.opts
+  printf -- "-time_steps 10\n-options_file b.opts\n" >a.opts
+  printf -- "# back to the first\n-options_file a.opts\n" >b.opts
+}
 setup_valid() {
   cat >valid.txt <<'EOF'
 # x y z r
@@ -181,6 +193,26 @@ for np in 1 2; do
     -options_markdown reference.md
   run_case options_markdown_no_markers "$np" fail "Option -options_markdown 'valid\.txt' exists but has no generated blocks" setup_valid -- \
     -options_markdown valid.txt
+
+  # Options files that include themselves (directly, or through each other) are refused before
+  # PETSc reads them (PETSc's reader recursed until signal 11), naming the loop.
+  run_case options_file_includes_itself "$np" fail "options file 'self\.opts' includes itself: 'self\.opts' -> 'self\.opts'" \
+    setup_options_loops -- -options_file self.opts
+  run_case options_files_include_each_other "$np" fail "includes itself: 'a\.opts' -> 'b\.opts' -> 'a\.opts' \(line 2 of 'b\.opts'\)" \
+    setup_options_loops -- -options_file a.opts
+  # Folders that a run writes into but does not create are checked at start-up, before step 1.
+  run_case final_dump_folder_missing "$np" fail "Option -output_final_dump 'nowhere/dump\.txt': the folder 'nowhere' does not exist" \
+    setup_valid -- -input_file valid.txt -output_final_dump nowhere/dump.txt
+  run_case checkpoint_folder_missing "$np" fail "Option -checkpoint_file 'nowhere/ckpt\.h5': the folder 'nowhere' does not exist" \
+    setup_valid -- -input_file valid.txt -checkpoint_file nowhere/ckpt.h5
+  # Bodies the box walls cannot hold: a sphere wider than the box; a restart with a smaller box.
+  run_case sphere_wider_than_box "$np" fail 'Body 1 of the input is wider than the box \[-0\.05 -0\.05 0\.?\] - \[0\.05 0\.05 0\.1\]' \
+    setup_huge -- -input_file huge.txt
+  run_case restart_with_smaller_box "$np" fail 'Body [5-8] of the checkpoint has its centre outside the box .*a restart needs the box' \
+    setup_checkpoint -- -checkpoint_restart ck.h5 -box_hi 0.05,0.05,0.04
+  # Generator radii are checked with any input, as documented.
+  run_case radius_min_negative_with_file "$np" fail 'Options -input_radius_min -1\.? / -input_radius_max 0\.005: need 0 < min <= max' \
+    setup_valid -- -input_file valid.txt -input_radius_min -1
 
   # Misspelled option: stopped before step 1, the message names it.
   run_case misspelled_option "$np" fail 'unknown option -contact_frictoin' setup_valid -- \

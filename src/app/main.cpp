@@ -5,9 +5,14 @@
  */
 #include "dem/app/simulation.hpp"
 #include "dem/io/options.hpp"
+#include "dem/io/options_files.hpp"
 #include "dem/util/error.hpp"
 
 #include <petscsys.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 
 static const char help[] = "ballastdem: MPI DEM for glued railway ballast. Options: docs/options.md\n";
 
@@ -31,6 +36,13 @@ static PetscErrorCode run_main() {
 }
 
 int main(int argc, char** argv) {
+  // Before PETSc reads the options files: one that includes itself would overflow its stack.
+  const std::string loop = dem::io::options_file_cycle(argc, argv);
+  if (!loop.empty()) {
+    const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");  // every rank finds it; one reports it
+    if (!rank || std::string(rank) == "0") std::fprintf(stderr, "ERROR: Option -options_file: %s\n", loop.c_str());
+    return 1;
+  }
   PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
   dem::install_error_handler();
   PetscErrorCode ierr = run_main();

@@ -12,6 +12,7 @@
 #include "dem/util/error.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 
@@ -26,6 +27,33 @@ PetscErrorCode Simulation::check_periodic_grid() {
                          "Option -domain_periodic: the box is %g m long on periodic axis %c, less than 3 halo widths (3 x %g m); "
                          "lengthen it or drop the axis",
                          grid_.hi[d] - grid_.lo[d], "xyz"[d], halo_width_);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::check_bodies_in_box() {
+  PetscFunctionBeginUser;
+  // Only the six box walls bound the bodies (a track has its own walls; a periodic axis none).
+  if (!opt_.box.walls || opt_.track.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
+  const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
+  long long outside = -1, too_big = -1;  // lowest offending ids
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i)
+    for (int d = 0; d < 3; ++d) {
+      if (opt_.domain.periodic[d]) continue;
+      const long long id = (long long)bodies_.gid[i];
+      if (!(bodies_.x[i][d] >= lo[d] && bodies_.x[i][d] <= hi[d]) && (outside < 0 || id < outside)) outside = id;
+      if (2.0 * bodies_.radius[i] > hi[d] - lo[d] && (too_big < 0 || id < too_big)) too_big = id;
+    }
+  long long mine[2] = {outside < 0 ? LLONG_MAX : outside, too_big < 0 ? LLONG_MAX : too_big}, all[2];
+  PetscCallMPI(MPI_Allreduce(mine, all, 2, MPI_LONG_LONG, MPI_MIN, comm_));
+  const char* whence = opt_.checkpoint.restart.empty() ? "the input" : "the checkpoint";
+  PetscCheck(all[1] == LLONG_MAX, comm_, PETSC_ERR_USER_INPUT,
+             "Body %lld of %s is wider than the box [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi): it cannot fit between "
+             "the walls",
+             all[1], whence, lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+  PetscCheck(all[0] == LLONG_MAX, comm_, PETSC_ERR_USER_INPUT,
+             "Body %lld of %s has its centre outside the box [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi; a restart "
+             "needs the box its checkpoint was run with)",
+             all[0], whence, lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -139,6 +167,7 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.inv_mass[i] = 1.0 / bodies_.mass[i];
   }
   std::vector<io::BodySeed>().swap(seeds);
+  PetscCall(check_bodies_in_box());
   if (!generated) {
     std::vector<nbr::HistoryRecord> none;
     std::vector<nbr::BondRecord> no_bonds;
@@ -311,6 +340,7 @@ PetscErrorCode Simulation::setup_restart() {
                          d, opt_.checkpoint.restart.c_str(), grid_.lo[d], grid_.hi[d], opt_.box.lo[d], opt_.box.hi[d]);
   }
   PetscCall(check_periodic_grid());
+  PetscCall(check_bodies_in_box());
   // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
   PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
   {

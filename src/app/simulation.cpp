@@ -58,6 +58,10 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
+  // Files whose folders are not created: refused now rather than at their first write.
+  if (!opt_.output.final_dump.empty()) PetscCall(io::check_file_folder(comm_, "-output_final_dump", opt_.output.final_dump));
+  // Any run may write a checkpoint: at a SIGTERM or the wall-clock limit, whatever the cadence.
+  PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
   if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));

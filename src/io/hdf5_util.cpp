@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace dem::io {
 
@@ -245,6 +246,24 @@ PetscErrorCode make_dir(MPI_Comm comm, const std::string& dir) {
   }
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
   PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "Option -output_dir: cannot create folder '%s'", dir.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode check_file_folder(MPI_Comm comm, const char* option, const std::string& path) {
+  PetscFunctionBeginUser;
+  int rank, ok = 1;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  const std::size_t slash = path.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  if (rank == 0) {
+    struct stat st {};
+    ok = stat(folder.c_str(), &st) == 0 && S_ISDIR(st.st_mode) && access(folder.c_str(), W_OK | X_OK) == 0;
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCheck(ok, comm, PETSC_ERR_FILE_OPEN,
+             "Option %s '%s': the folder '%s' does not exist or is not writable (it is not created); create it or choose "
+             "another path",
+             option, path.c_str(), folder.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

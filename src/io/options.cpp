@@ -267,8 +267,8 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(real_option(in, {"-input_spacing", "m", "lattice spacing", ""}, o.input.gen_spacing));
   PetscCall(vec3_option(in, {"-input_origin", "m", "first lattice site", ""}, o.input.gen_origin));
   PetscCall(real_option(in, {"-input_radius_min", "m", "smallest generated radius (radius uniform in [min, max))",
-                             "0 < min ≤ max when generating"}, o.input.gen_rmin));
-  PetscCall(real_option(in, {"-input_radius_max", "m", "largest generated radius", "0 < min ≤ max when generating"}, o.input.gen_rmax));
+                             "0 < min ≤ max (checked with any input)"}, o.input.gen_rmin));
+  PetscCall(real_option(in, {"-input_radius_max", "m", "largest generated radius", "0 < min ≤ max (checked with any input)"}, o.input.gen_rmax));
   PetscCall(real_option(in, {"-input_jitter", "m", "random site displacement, uniform ± value per axis", ""}, o.input.gen_jitter));
   PetscCall(int_option(in, {"-input_seed", "", "seed of the counter-based generator (radius, jitter, velocity noise); the result does not "
                             "depend on the rank count", ""}, o.input.gen_seed));
@@ -281,7 +281,8 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(bool_option(in, {"-input_lock_rotation", "", "bodies never spin (inverse inertia set to 0)", ""}, o.input.lock_rotation));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
-  DEM_CHECK_COLLECTIVE(o.input.generate.empty() || (o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin), comm,
+  // Checked whatever the input: a value that makes no sense is refused, not ignored.
+  DEM_CHECK_COLLECTIVE(o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin, comm,
                        "Options -input_radius_min %g / -input_radius_max %g: need 0 < min <= max", o.input.gen_rmin, o.input.gen_rmax);
   DEM_CHECK_COLLECTIVE(o.input.generate.empty() || o.input.generate == "lattice", comm,
                        "Option -input_generate: unknown generator '%s' (known: lattice)", o.input.generate.c_str());
@@ -441,7 +442,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(bool_option(in, {"-output_snapshots", "", "write `snap_*.h5` and `snapshots.xmf`", ""}, o.output.snapshots));
   PetscCall(bool_option(in, {"-output_contacts", "", "write the `/contacts` group in snapshots", ""}, o.output.contacts));
   PetscCall(string_option(in, {"-output_final_dump", "", "LAMMPS-style text dump of the final state (`id radius x y z vx vy vz`); the path is "
-                               "used as given (not under `-output_dir`) and its folder must exist", ""}, o.output.final_dump));
+                               "used as given (not under `-output_dir`)", "its folder exists and is writable (checked at start-up)"}, o.output.final_dump));
   PetscCall(int_option(in, {"-output_progress_every", "steps", "steps between progress lines on stdout; ≤ 0 = off", ""}, o.output.progress_every));
   PetscCall(int_option(in, {"-output_contacts_every", "steps", "the `/contacts` and `/bonds` groups only in snapshots whose step is a multiple "
                             "of this; 0 = in every snapshot (volume limit at track scale, `docs/output.md`, \"Volume\")", "≥ 0"},
@@ -472,7 +473,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   const Reader in{PetscOptionsObject, comm, table};
   PetscCall(int_option(in, {"-checkpoint_every", "steps", "steps between checkpoints; ≤ 0 = off", ""}, o.checkpoint.every));
   PetscCall(string_option(in, {"-checkpoint_file", "", "checkpoint path, empty = `<output_dir>/checkpoint.h5`; every checkpoint replaces it; "
-                               "the folder is not created", ""}, o.checkpoint.file));
+                               "the folder is not created", "its folder exists and is writable (checked at start-up)"}, o.checkpoint.file));
   PetscCall(string_option(in, {"-checkpoint_restart", "", "restart from this checkpoint",
                                "file exists, is HDF5, `format_version` " + std::to_string(kCheckpointVersion) +
                                    ", body count = header, wall count = walls defined by the options *(setup)*"}, o.checkpoint.restart));

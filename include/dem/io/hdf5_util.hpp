@@ -58,5 +58,8 @@ PetscErrorCode commit_file(MPI_Comm comm, const std::string& tmp, const std::str
 
 /// mkdir -p on rank 0. Collective.
 PetscErrorCode make_dir(MPI_Comm comm, const std::string& dir);
+/// The folder of the file `path` that `option` names exists and is writable: checked at start-up,
+/// so a run never loses its work at the first write. Collective.
+PetscErrorCode check_file_folder(MPI_Comm comm, const char* option, const std::string& path);
 
 }  // namespace dem::io
