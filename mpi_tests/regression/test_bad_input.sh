@@ -205,8 +205,8 @@ for np in 1 2; do
     setup_valid -- -input_file valid.txt -output_final_dump nowhere/dump.txt
   run_case checkpoint_folder_missing "$np" fail "Option -checkpoint_file 'nowhere/ckpt\.h5': the folder 'nowhere' does not exist" \
     setup_valid -- -input_file valid.txt -checkpoint_file nowhere/ckpt.h5
-  # Bodies the box walls cannot hold: a sphere wider than the box; a restart with a smaller box.
-  run_case sphere_wider_than_box "$np" fail 'Body 1 of the input is wider than the box \[-0\.05 -0\.05 0\.?\] - \[0\.05 0\.05 0\.1\]' \
+  # Bodies the box walls cannot hold: a sphere larger than the box; a restart with a smaller box.
+  run_case sphere_larger_than_box "$np" fail 'Body 1 of the input is larger than the box \[-0\.05 -0\.05 0\.?\] - \[0\.05 0\.05 0\.1\]' \
     setup_huge -- -input_file huge.txt
   run_case restart_with_smaller_box "$np" fail 'Body [5-8] of the checkpoint has its centre outside the box .*a restart needs the box' \
     setup_checkpoint -- -checkpoint_restart ck.h5 -box_hi 0.05,0.05,0.04

@@ -41,14 +41,16 @@ PetscErrorCode Simulation::check_bodies_in_box() {
       if (opt_.domain.periodic[d]) continue;
       const long long id = (long long)bodies_.gid[i];
       if (!(bodies_.x[i][d] >= lo[d] && bodies_.x[i][d] <= hi[d]) && (outside < 0 || id < outside)) outside = id;
-      if (2.0 * bodies_.radius[i] > hi[d] - lo[d] && (too_big < 0 || id < too_big)) too_big = id;
+      // A sphere may be squeezed between two walls (overlapping both); one whose radius exceeds the
+      // box's extent cannot be in it at all.
+      if (bodies_.radius[i] > hi[d] - lo[d] && (too_big < 0 || id < too_big)) too_big = id;
     }
   long long mine[2] = {outside < 0 ? LLONG_MAX : outside, too_big < 0 ? LLONG_MAX : too_big}, all[2];
   PetscCallMPI(MPI_Allreduce(mine, all, 2, MPI_LONG_LONG, MPI_MIN, comm_));
   const char* whence = opt_.checkpoint.restart.empty() ? "the input" : "the checkpoint";
   PetscCheck(all[1] == LLONG_MAX, comm_, PETSC_ERR_USER_INPUT,
-             "Body %lld of %s is wider than the box [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi): it cannot fit between "
-             "the walls",
+             "Body %lld of %s is larger than the box [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi): its radius exceeds the "
+             "box's extent, it cannot be between the walls",
              all[1], whence, lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
   PetscCheck(all[0] == LLONG_MAX, comm_, PETSC_ERR_USER_INPUT,
              "Body %lld of %s has its centre outside the box [%g %g %g] - [%g %g %g] (options -box_lo/-box_hi; a restart "

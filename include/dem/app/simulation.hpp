@@ -158,8 +158,8 @@ class Simulation {
  private:
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
-  /// With the six box walls: every body's centre inside the box, and no body wider than it
-  /// (collective error naming the lowest such id).
+  /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
+  /// extent (collective error naming the lowest such id).
   PetscErrorCode check_bodies_in_box();
   /// Block -> rank map from METIS on the bodies' positions (weights 10 per body). Collective.
   PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions);
