@@ -48,7 +48,7 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   Fixed128 loc[3] = {0, 0, 0};  // potential, solid volume, radius sum
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     loc[0] += to_fixed(-bodies_.mass[i] * g.dot(bodies_.x[i] - lo), kReportFixedScale);
-    if (clumps_ && bodies_.shape[i] >= 0)
+    if (clumps() && bodies_.shape[i] >= 0)
       loc[1] += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].volume * std::pow(bodies_.scale[i], 3), kReportFixedScale);
     else
       loc[1] += to_fixed(4.0 / 3.0 * M_PI * std::pow(bodies_.radius[i], 3), kReportFixedScale);
@@ -138,7 +138,7 @@ PetscErrorCode Simulation::bed_report(BedReport& r, bool interior) {
   }
   long long solid = 0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    const std::size_t r0 = clumps_ ? (std::size_t)pebbles_.first[i] : i, r1 = clumps_ ? (std::size_t)pebbles_.first[i + 1] : i + 1;
+    const std::size_t r0 = clumps() ? (std::size_t)pebbles_.first[i] : i, r1 = clumps() ? (std::size_t)pebbles_.first[i + 1] : i + 1;
     std::array<long long, 3> a, b;  // grid points of the stone's bounding box, clipped to the window
     bool empty = false;
     for (int d = 0; d < 3; ++d) {

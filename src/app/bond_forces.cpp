@@ -86,7 +86,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const double* __restrict meff = bp.meff.data();
   const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
-  const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
+  const bool centroids_are_centres = !clumps();  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
   phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding

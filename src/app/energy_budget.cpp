@@ -19,7 +19,7 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   Fixed128 loc[3] = {0, 0, 0};
   const auto fx = [](double x) { return to_fixed(x, kReportFixedScale); };
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    if (clumps_ && bodies_.shape[i] >= 0) {
+    if (clumps() && bodies_.shape[i] >= 0) {
       const Vec3 L = bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
       loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() +
                    phys::rotational_energy(bodies_.q[i], bodies_.inertia[i], L));
@@ -106,7 +106,7 @@ PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
 }
 
 double Simulation::bytes_per_body() {
-  const double b = (double)bodies_.bytes() + (clumps_ ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() + (double)bonds_.bytes() +
+  const double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() + (double)bonds_.bytes() +
                    (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }

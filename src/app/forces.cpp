@@ -51,7 +51,7 @@ void Simulation::pair_forces(double* inc) {
   constexpr bool kInLanes = !std::is_same_v<Variant, phys::RuntimeVariant>;
   constexpr bool kCentroidArms = lever_arms_from_centroids<Variant>();
   const double inv_ks = 1.0 / law.ks;
-  const bool centroids_are_centres = !clumps_;  // a sphere body's centroid is its centre: not gathered
+  const bool centroids_are_centres = !clumps();  // a sphere body's centroid is its centre: not gathered
   phys::ContactLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   std::size_t lane_pair[phys::kContactLanes];
   int lanes = 0;
@@ -210,7 +210,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     bodies_.torque[i] = Vec3::Zero();
   }
   // Pebbles sum their own contacts; reduce() below adds them onto the bodies.
-  if (clumps_) pebbles_.clear_forces();
+  if (clumps()) pebbles_.clear_forces();
   const bool track = accumulate && opt_.energy.track;
   double inc[4] = {0, 0, 0, 0};  // slip, dashpot, release, bond break
   {
@@ -243,7 +243,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     if (track) wall_forces<true>(inc, wf, wt);
     else wall_forces<false>(inc, wf, wt);
   }
-  if (clumps_) pebbles_.reduce(bodies_);
+  if (clumps()) pebbles_.reduce(bodies_);
   // Local (Cundall) damping: F_ld = -alpha |F| sign(v), per component (spec §1; preparation only).
   const double alpha = opt_.time.local_damping;
   if (alpha > 0.0) {

@@ -35,7 +35,7 @@ PetscErrorCode Simulation::glue_layer(GlueReport& g) {
   Fixed128 area = 0;
   double top = -kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-    if (clumps_ && bodies_.shape[i] >= 0)
+    if (clumps() && bodies_.shape[i] >= 0)
       area += to_fixed(shapes_[(std::size_t)bodies_.shape[i]].area * bodies_.scale[i] * bodies_.scale[i], kAreaFixedScale);
     else
       area += to_fixed(4.0 * M_PI * bodies_.radius[i] * bodies_.radius[i], kAreaFixedScale);
@@ -63,7 +63,7 @@ PetscErrorCode Simulation::create_bonds() {
   // Bonds join contact rows: spheres, or pebbles of different stones (spec A11: each bonded pebble
   // contact carries its own bond; the radii of its geometry follow -bond_radius_source).
   const BodyStore& S = rows();
-  const double* particle_radius = clumps_ ? pebbles_.particle_radius.data() : nullptr;
+  const double* particle_radius = clumps() ? pebbles_.particle_radius.data() : nullptr;
   double rmin = kInf;
   for (std::size_t k = 0; k < S.n_owned; ++k) rmin = std::min(rmin, bond_radius(S, particle_radius, k, opt_.bond.radius_source));
   double rmin_all = kInf;
@@ -119,7 +119,7 @@ PetscErrorCode Simulation::create_bonds() {
                         "bonds (%s model) at step %lld: BB-C %lld, BB-N %lld, BS-C %lld, BS-N %lld (%lld stored bonds, sum K_n %.6g N/m)\n",
                         opt_.bond.model == phys::BondModel::Revised ? "revised" : "classic", step_, all.by_type[0], all.by_type[1],
                         all.by_type[2], all.by_type[3], all.entries, all.stiffness));
-  if (clumps_) {
+  if (clumps()) {
     // Spec A11 diagnostic: each bonded pebble contact carries its own bond, so a stone pair may hold
     // several. Bond groups (a refined BS-N group once) per bonded stone pair, from the owner of the
     // lower stone (its pebble ids are the lower ones).

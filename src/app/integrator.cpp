@@ -107,7 +107,8 @@ double Simulation::kick_drift(double kick_dt) {
               (long long)bodies_.gid[bad], step_ + 1, x.x(), x.y(), x.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
   }
   kick_walls(half_dt);
-  for (Wall& w : walls_) {
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    Wall& w = walls_[k];
     const Vec3 dx = dt * w.v;
     if (dx.squaredNorm() == 0.0 && w.w.squaredNorm() == 0.0) continue;
     w.x += dx;
@@ -116,10 +117,10 @@ double Simulation::kick_drift(double kick_dt) {
     if (angle > 0.0) w.q = (Quat(Eigen::AngleAxisd(angle, dth / angle)) * w.q).normalized();
     if (track && rank_ == 0) {
       // Walls are replicated: rank 0 books their work once.
-      if (w.dynamic()) body_work += 0.5 * applied_force((std::size_t)(&w - walls_.data()), time_).dot(dx);
+      if (w.dynamic()) body_work += 0.5 * applied_force(k, time_).dot(dx);
       else boundary -= 0.5 * w.force.dot(dx);
     }
-    wall_dx_[&w - walls_.data()] = dx;
+    wall_dx_[k] = dx;
   }
   time_ += dt;
   // With clumps the rebuild watches the pebbles, rotation included.
@@ -135,13 +136,13 @@ Vec3 Simulation::full_velocity(std::size_t i) const {
 }
 
 Vec3 Simulation::full_spin(std::size_t i) const {
-  if (clumps_ && bodies_.shape[i] >= 0)
+  if (clumps() && bodies_.shape[i] >= 0)
     return phys::world_spin(bodies_.q[i], bodies_.inertia[i], bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i]);
   return bodies_.w[i] + (pending_half_dt_ * bodies_.inv_inertia[i]) * bodies_.torque[i];
 }
 
 Vec3 Simulation::full_angular_momentum(std::size_t i) const {
-  if (clumps_ && bodies_.shape[i] >= 0) return bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
+  if (clumps() && bodies_.shape[i] >= 0) return bodies_.angmom[i] + pending_half_dt_ * bodies_.torque[i];
   return bodies_.inertia[i].cwiseProduct(full_spin(i));  // a sphere: isotropic inertia
 }
 

@@ -22,7 +22,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   if (reset_reference) {
     for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
       bodies_.x_ref[i] = bodies_.x[i];
-      if (clumps_) bodies_.q_ref[i] = bodies_.q[i];
+      if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
     }
     for (Wall& w : walls_) {
       w.x_ref = w.x;
@@ -62,7 +62,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, bodies_, halo_));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
-  if (clumps_) {
+  if (clumps()) {
     // Contacts join pebbles: expand every owned and ghost body into its rows, keyed like spheres.
     pebbles_.build(bodies_, shapes_);
     BodyStore& pr = pebbles_.rows;
@@ -179,7 +179,7 @@ PetscErrorCode Simulation::repartition_now() {
   PetscFunctionBeginUser;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     bodies_.x_ref[i] = bodies_.x[i];
-    if (clumps_) bodies_.q_ref[i] = bodies_.q[i];
+    if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
   }
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;

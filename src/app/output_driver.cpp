@@ -65,7 +65,7 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
                           // Bonded or touching pairs once, bond force included.
                           ContactCensus a29;
                           PetscCall(reduce_contact_census(
-                              comm_, census_contacts(rows(), clumps_ ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_, (int)k),
+                              comm_, census_contacts(rows(), clumps() ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_, (int)k),
                               a29));
                           for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast,
                                            (double)a29.box_wall, a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
@@ -130,8 +130,8 @@ PetscErrorCode Simulation::write_snapshot() {
       s.spin[3 * i + d] = full_spin(i)[d];
     }
   }
-  s.with_clumps = clumps_;
-  if (clumps_) {
+  s.with_clumps = clumps();
+  if (clumps()) {
     s.orientation.resize(4 * n);
     s.shape.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -161,7 +161,7 @@ PetscErrorCode Simulation::write_snapshot() {
       // Keys hold pebble ids: written as body id + pebble index.
       s.contact_lo.push_back(body_of_pebble(lo, stride));
       s.contact_hi.push_back(body_of_pebble(hi, stride));
-      if (clumps_) {
+      if (clumps()) {
         s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
         s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
       }
@@ -197,7 +197,7 @@ PetscErrorCode Simulation::write_snapshot() {
       // Keys hold pebble ids: written as body id + pebble index, like the contacts.
       s.bond_lo.push_back(body_of_pebble(lo, stride));
       s.bond_hi.push_back(body_of_pebble(hi, stride));
-      if (clumps_) {
+      if (clumps()) {
         s.bond_pebble_lo.push_back((std::int32_t)(lo % stride));
         s.bond_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
       }
@@ -266,7 +266,7 @@ PetscErrorCode Simulation::write_text_dump(const std::string& path) {
   PetscFunctionBeginUser;
   // Gather to rank 0 in chunks is enough for benchmark sizes (10^5 bodies); rows sorted by id.
   // Clump scenes add the orientation (qw qx qy qz): a stone's pose is not its centroid alone.
-  const std::size_t n = bodies_.n_owned, nc = clumps_ ? 12 : 8;
+  const std::size_t n = bodies_.n_owned, nc = clumps() ? 12 : 8;
   std::vector<double> rows(n * nc);
   for (std::size_t i = 0; i < n; ++i) {
     double* r = &rows[nc * i];
@@ -276,7 +276,7 @@ PetscErrorCode Simulation::write_text_dump(const std::string& path) {
       r[2 + d] = bodies_.x[i][d];
       r[5 + d] = full_velocity(i)[d];
     }
-    if (clumps_) {
+    if (clumps()) {
       r[8] = bodies_.q[i].w();
       r[9] = bodies_.q[i].x();
       r[10] = bodies_.q[i].y();
@@ -304,12 +304,12 @@ PetscErrorCode Simulation::write_text_dump(const std::string& path) {
     else {
       std::fprintf(f, "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS ff ff ff\n", step_, nb);
       for (int d = 0; d < 3; ++d) std::fprintf(f, "%.10e %.10e\n", opt_.box.lo[d], opt_.box.hi[d]);
-      std::fprintf(f, clumps_ ? "ITEM: ATOMS id radius x y z vx vy vz qw qx qy qz\n" : "ITEM: ATOMS id radius x y z vx vy vz\n");
+      std::fprintf(f, clumps() ? "ITEM: ATOMS id radius x y z vx vy vz qw qx qy qz\n" : "ITEM: ATOMS id radius x y z vx vy vz\n");
       for (std::size_t k : order) {
         const double* r = &all[nc * k];
         std::fprintf(f, "%lld %.10e %.10e %.10e %.10e %.10e %.10e %.10e", (long long)r[0], r[1], r[2], r[3], r[4], r[5],
                      r[6], r[7]);
-        if (clumps_) std::fprintf(f, " %.10e %.10e %.10e %.10e", r[8], r[9], r[10], r[11]);
+        if (clumps()) std::fprintf(f, " %.10e %.10e %.10e %.10e", r[8], r[9], r[10], r[11]);
         std::fprintf(f, "\n");
       }
       ok = std::fclose(f) == 0 && std::rename(tmp.c_str(), path.c_str()) == 0;

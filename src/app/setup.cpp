@@ -35,17 +35,17 @@ PetscErrorCode Simulation::check_bodies_in_box() {
   // Only the six box walls bound the bodies (a track has its own walls; a periodic axis none).
   if (!opt_.box.walls || opt_.track.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
   const Vec3 lo = opt_.box.lo, hi = opt_.box.hi;
-  long long outside = -1, too_big = -1;  // lowest offending ids
+  // The lowest offending ids (LLONG_MAX: none): [0] centre outside, [1] larger than the box.
+  long long mine[2] = {LLONG_MAX, LLONG_MAX}, all[2];
   for (std::size_t i = 0; i < bodies_.n_owned; ++i)
     for (int d = 0; d < 3; ++d) {
       if (opt_.domain.periodic[d]) continue;
       const long long id = (long long)bodies_.gid[i];
-      if (!(bodies_.x[i][d] >= lo[d] && bodies_.x[i][d] <= hi[d]) && (outside < 0 || id < outside)) outside = id;
+      if (!(bodies_.x[i][d] >= lo[d] && bodies_.x[i][d] <= hi[d])) mine[0] = std::min(mine[0], id);
       // A sphere may be squeezed between two walls (overlapping both); one whose radius exceeds the
       // box's extent cannot be in it at all.
-      if (bodies_.radius[i] > hi[d] - lo[d] && (too_big < 0 || id < too_big)) too_big = id;
+      if (bodies_.radius[i] > hi[d] - lo[d]) mine[1] = std::min(mine[1], id);
     }
-  long long mine[2] = {outside < 0 ? LLONG_MAX : outside, too_big < 0 ? LLONG_MAX : too_big}, all[2];
   PetscCallMPI(MPI_Allreduce(mine, all, 2, MPI_LONG_LONG, MPI_MIN, comm_));
   const char* whence = opt_.checkpoint.restart.empty() ? "the input" : "the checkpoint";
   PetscCheck(all[1] == LLONG_MAX, comm_, PETSC_ERR_USER_INPUT,
@@ -64,6 +64,7 @@ PetscErrorCode Simulation::setup_fresh() {
   set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
   std::vector<io::BodySeed> seeds;
   const bool stones = !opt_.input.stones.empty();
+  bodies_.clump_fields = stones;  // a sphere scene stores and ships no clump fields (and clumps() is false)
   const bool generated = opt_.input.file.empty() && !stones;
   double stone_density = 0.0;
   if (stones) PetscCall(read_stones(seeds, stone_density));
@@ -132,7 +133,6 @@ PetscErrorCode Simulation::setup_fresh() {
     const auto mine = [this](const Vec3& x) { return block_owner_[grid_.block_of(x)] == rank_; };
     PetscCall(io::generate_lattice(comm_, opt_.input, seeds, mine));
   }
-  bodies_.clump_fields = clumps_;  // a sphere scene stores and ships no clump fields
   bodies_.n_owned = seeds.size();
   bodies_.resize(seeds.size());
   for (std::size_t i = 0; i < seeds.size(); ++i) {
@@ -145,7 +145,7 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
     bodies_.radius[i] = s.radius;
     bodies_.q[i] = s.q;
-    if (clumps_) {
+    if (clumps()) {
       bodies_.shape[i] = s.shape;
       bodies_.q_ref[i] = s.q;
       bodies_.angmom[i] = Vec3::Zero();
@@ -264,7 +264,6 @@ PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double&
   DEM_CHECK_COLLECTIVE(opt_.contact.arm == phys::TorqueArm::ContactPoint, comm_,
                        "Option -contact_torque_arm radius: a pebble's lever arm reaches from its clump's centroid; "
                        "use contact_point with -input_stones");
-  clumps_ = true;
   for (io::BodySeed& b : seeds) b.radius = b.sieve_size / shapes_[(std::size_t)b.shape].intermediate * shapes_[(std::size_t)b.shape].bounding_radius();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -288,7 +287,7 @@ PetscErrorCode Simulation::setup_restart() {
   std::vector<std::int64_t> blo, bhi;
   io::BondRows bond_rows;
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
-  clumps_ = !shapes_.empty();
+  // The reader gave the bodies their clump fields if the checkpoint has templates: that is clumps().
   bonds_created_ = sc.bonds_created != 0;
   glue_.layer.critical = sc.critical_size;
   if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;

@@ -54,7 +54,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   }
   walls_ = make_walls(opt_);
   train_ = make_train_loading(opt_, walls_);
-  train_delay_max_ = train_.delay_max();
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
@@ -113,7 +112,7 @@ PetscErrorCode Simulation::step() {
   double local[2] = {0.0, termination_requested() ? 1.0 : 0.0};
   {
     ScopedEvent e(ev.integrate);
-    local[0] = clumps_ ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
+    local[0] = clumps() ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
   for (const Wall& w : walls_) {
@@ -133,7 +132,7 @@ PetscErrorCode Simulation::step() {
     }
   } else {
     ScopedEvent e(ev.halo);
-    if (clumps_) {
+    if (clumps()) {
       PetscCall(par::forward_halo(comm_, halo_, bodies_, kForward | kForwardClump));
       pebbles_.update(bodies_, bodies_.n_owned, bodies_.size());
     } else {
@@ -174,7 +173,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
   if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    left = std::min(left, std::max(0.0, (train_.origin + opt_.train.load.cycles_end() + train_delay_max_ - time_) / dt_));
+    left = std::min(left, std::max(0.0, (train_.origin + opt_.train.load.cycles_end() + train_.delay_max() - time_) / dt_));
   }
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",

@@ -29,7 +29,7 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (xb - S.x[a]);
     for (int e : {a, b}) {
       const Vec3 ce = e == b ? pairs_.end_b(k, cen[e], per) : cen[e];
-      const double arm = clumps_ ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
+      const double arm = clumps() ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
       s[e].k_tran += law.kn;
       s[e].k_rot += law.ks * arm * arm;
     }
@@ -39,7 +39,7 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const int i = wall_pairs_.body[k];
     const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
     if (f.distance >= S.radius[i]) continue;
-    const double arm = clumps_ ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - cen[i]).norm()
+    const double arm = clumps() ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - cen[i]).norm()
                                : S.radius[i] - 0.5 * (S.radius[i] - f.distance);
     s[i].k_tran += law.kn;
     s[i].k_rot += law.ks * arm * arm;
@@ -65,7 +65,7 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const Vec3 xcb = bonds_.pairs.end_b(k, S.x[c], per);
     const double dist = (xcb - S.x[a]).norm();
     const double gap = dist - S.radius[a] - S.radius[c];
-    if (clumps_) {
+    if (clumps()) {
       // A pebble's lever arm reaches from its stone's centroid to the bond point.
       const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * gap) / dist * (xcb - S.x[a]);
       add_bond(a, b, (xc - cen[a]).squaredNorm(), gap < 0.0);
@@ -82,11 +82,11 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     const phys::ClosestFeature cf = walls_[bonds_.walls.b[k]].closest(S.x[i]);
     const double gap = cf.distance - S.radius[i];
     const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
-    const double arm2 = clumps_ ? (S.x[i] + (S.radius[i] + 0.5 * gap) * cf.normal - cen[i]).squaredNorm() : std::pow(S.radius[i] + 0.5 * gap, 2);
+    const double arm2 = clumps() ? (S.x[i] + (S.radius[i] + 0.5 * gap) * cf.normal - cen[i]).squaredNorm() : std::pow(S.radius[i] + 0.5 * gap, 2);
     add_bond(i, b, arm2 + off2, gap < 0.0);
     wall_bond_k[bonds_.walls.b[k]] += b.Kn() + (gap >= 0.0 && (b.flags & phys::kBondCarriesDashpot) ? law.kn : 0.0);
   }
-  if (clumps_) {
+  if (clumps()) {
     std::vector<phys::BodyStiffness> sb(bodies_.n_owned);
     for (std::size_t i = 0; i < bodies_.n_owned; ++i)
       for (std::int32_t k = pebbles_.first[i]; k < pebbles_.first[i + 1]; ++k) {

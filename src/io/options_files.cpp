@@ -16,33 +16,32 @@ struct Include {
 };
 
 /// Depth-first through the -options_file tokens of `path`; `chain` holds the files being read.
+/// Returns the message of the first loop found, which names the line that closes it.
 std::string follow(const std::string& path, std::vector<Include>& chain) {
   char resolved[PATH_MAX];
   if (!realpath(path.c_str(), resolved)) return "";  // missing: PETSc reports it
-  const std::string canonical = resolved;
-  for (std::size_t k = 0; k < chain.size(); ++k)
-    if (chain[k].canonical == canonical) {
-      std::string loop;
-      for (std::size_t j = k; j < chain.size(); ++j) loop += "'" + chain[j].shown + "' -> ";
-      return "options file '" + path + "' includes itself: " + loop + "'" + path + "'";
-    }
-  std::ifstream in(canonical);
+  std::ifstream in(resolved);
   if (!in) return "";
-  chain.push_back({canonical, path});
+  chain.push_back({resolved, path});
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
     ++number;
-    const std::string text = line.substr(0, line.find('#'));
-    std::istringstream words(text);
+    std::istringstream words(line.substr(0, line.find('#')));
     std::string word, next;
     while (words >> word) {
       if (word != "-options_file" || !(words >> next)) continue;
-      std::string loop = follow(next, chain);
-      if (!loop.empty()) {
-        if (loop.find(" (line ") == std::string::npos) loop += " (line " + std::to_string(number) + " of '" + path + "')";
-        return loop;
-      }
+      char target[PATH_MAX];
+      const bool exists = realpath(next.c_str(), target) != nullptr;
+      for (std::size_t k = 0; exists && k < chain.size(); ++k)
+        if (chain[k].canonical == target) {
+          std::string loop;
+          for (std::size_t j = k; j < chain.size(); ++j) loop += "'" + chain[j].shown + "' -> ";
+          return "options file '" + next + "' includes itself: " + loop + "'" + next + "' (line " + std::to_string(number) +
+                 " of '" + path + "')";
+        }
+      const std::string found = follow(next, chain);
+      if (!found.empty()) return found;
     }
   }
   chain.pop_back();

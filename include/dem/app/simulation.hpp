@@ -91,11 +91,11 @@ class Simulation {
   // Read access for tests and output.
   const BodyStore& bodies() const { return bodies_; }
   /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
-  const BodyStore& contact_rows() const { return clumps_ ? pebbles_.rows : bodies_; }
-  bool has_clumps() const { return clumps_; }
+  const BodyStore& contact_rows() const { return clumps() ? pebbles_.rows : bodies_; }
+  bool has_clumps() const { return clumps(); }
   const ShapeTable& shapes() const { return shapes_; }
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
-  GlobalId pebble_stride() const { return clumps_ ? kPebbleStride : 1; }
+  GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
   /// Wall k's applied force at time t: its own and the train load's.
   Vec3 applied_force(std::size_t wall, double t) const { return train_.applied_force(walls_, wall, t); }
@@ -106,7 +106,7 @@ class Simulation {
   /// track: at the last sleeper, which the load reaches last, so the run's end after -train_cycles
   /// cycles comes when every sleeper had them all.
   double train_cycle() const {
-    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_.origin, train_delay_max_) : std::numeric_limits<double>::quiet_NaN();
+    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_.origin, train_.delay_max()) : std::numeric_limits<double>::quiet_NaN();
   }
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
   bool cycles_started() const { return cycles_started_; }
@@ -181,11 +181,13 @@ class Simulation {
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   /// Bodies from the -input_stones file (templates into shapes_). Collective.
   PetscErrorCode read_stones(std::vector<io::BodySeed>& seeds, double& density);
-  BodyStore& rows() { return clumps_ ? pebbles_.rows : bodies_; }
+  /// The scene has multi-sphere clumps: its bodies carry the clump fields (set at set-up).
+  bool clumps() const { return bodies_.clump_fields; }
+  BodyStore& rows() { return clumps() ? pebbles_.rows : bodies_; }
   /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
-  const Vec3* centroids() const { return clumps_ ? pebbles_.centroid.data() : bodies_.x.data(); }
+  const Vec3* centroids() const { return clumps() ? pebbles_.centroid.data() : bodies_.x.data(); }
   /// Local body of contact row k.
-  std::size_t body_of_row(std::size_t k) const { return clumps_ ? (std::size_t)pebbles_.body[k] : k; }
+  std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles_.body[k] : k; }
   template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   template <bool kTrack> void bond_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
@@ -224,13 +226,11 @@ class Simulation {
   int rank_ = 0, size_ = 1;
   io::RunOptions opt_;
   BodyStore bodies_;
-  bool clumps_ = false;                             ///< some body is a multi-sphere clump
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
   TrainLoading train_;                  ///< the train load on the walls it drives (origin: see train_origin())
   bool cycles_started_ = false;         ///< see cycles_started()
-  double train_delay_max_ = 0.0;                    ///< train_.delay_max() (a track's last sleeper) [s]
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
