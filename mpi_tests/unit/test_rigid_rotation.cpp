@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 using namespace dem;
@@ -196,4 +197,24 @@ TEST(RigidRotation, IsotropicIsPlainRotation) {
   EXPECT_LE(dq, 1e-12);
   EXPECT_LE(dw, 1e-14);
   EXPECT_LE(iters_max, 2);
+}
+
+// The hot loops' scalar rotation (core/types.hpp) must give Eigen's q * v bit for bit: a pebble's
+// position is the same whichever of the two a loop uses, so results do not depend on it.
+TEST(RigidRotation, ScalarRotationIsEigensBitForBit) {
+  std::mt19937_64 gen(20261222);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  long long differing = 0;
+  for (int n = 0; n < 200000; ++n) {
+    const dem::Quat q = dem::Quat(u(gen), u(gen), u(gen), u(gen)).normalized();
+    const double scale = std::pow(10.0, 6.0 * u(gen));  // offsets from microns to metres and beyond
+    const dem::Vec3 v(scale * u(gen), scale * u(gen), scale * u(gen));
+    const dem::Vec3 eigen = q * v, scalar = dem::rotate_vector(q, v);
+    for (int d = 0; d < 3; ++d) differing += std::memcmp(&eigen[d], &scalar[d], sizeof(double)) != 0;
+  }
+  EXPECT_EQ(differing, 0);
+  // And it is a rotation (not a copy of the input): a quarter turn about z maps x to y.
+  const dem::Vec3 y = dem::rotate_vector(dem::Quat(Eigen::AngleAxisd(M_PI / 2, dem::Vec3::UnitZ())), dem::Vec3::UnitX());
+  EXPECT_NEAR(y.x(), 0.0, 1e-15);
+  EXPECT_NEAR(y.y(), 1.0, 1e-15);
 }

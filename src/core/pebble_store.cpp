@@ -41,18 +41,41 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
 }
 
 double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t end) {
+  // Restrict-qualified raw pointers: the tables never alias, so the compiler keeps every pointer
+  // in a register instead of reloading it from the vectors after each store (this loop touches
+  // every pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v).
+  const Vec3* __restrict bx = b.x.data();
+  const Vec3* __restrict bv = b.v.data();
+  const Vec3* __restrict bw = b.w.data();
+  const Quat* __restrict bq = b.q.data();
+  const std::int32_t* __restrict fst = first.data();
+  const Vec3* __restrict off = offset.data();
+  const Vec3* __restrict ref = rows.x_ref.data();
+  Vec3* __restrict rx = rows.x.data();
+  Vec3* __restrict rv = rows.v.data();
+  Vec3* __restrict rw = rows.w.data();
+  Quat* __restrict rq = rows.q.data();
+  Vec3* __restrict rc = centroid.data();
   double d2max = 0.0;
   for (std::size_t i = begin; i < end; ++i) {
-    const Vec3 X = b.x[i], v = b.v[i], w = b.w[i];
-    const Quat q = b.q[i];
-    for (std::int32_t k = first[i]; k < first[i + 1]; ++k) {
-      const Vec3 x = X + q * offset[k];
-      rows.x[k] = x;
-      rows.v[k] = v;
-      rows.w[k] = w;
-      rows.q[k] = q;
-      centroid[k] = X;
-      const double d2 = (x - rows.x_ref[k]).squaredNorm();
+    const Vec3 v = bv[i], w = bw[i];
+    const Quat q = bq[i];
+    const double X = bx[i].x(), Y = bx[i].y(), Z = bx[i].z();
+    for (std::int32_t k = fst[i]; k < fst[i + 1]; ++k) {
+      // Component by component, as Eigen's X + q * offset (and the squared norm's (x^2 + y^2) + z^2).
+      double ox, oy, oz;
+      rotate_components(q, off[k].x(), off[k].y(), off[k].z(), ox, oy, oz);
+      const double x = X + ox, y = Y + oy, z = Z + oz;
+      double* __restrict p = rx[k].data();
+      p[0] = x;
+      p[1] = y;
+      p[2] = z;
+      rv[k] = v;
+      rw[k] = w;
+      rq[k] = q;
+      rc[k] = bx[i];
+      const double dx = x - ref[k].x(), dy = y - ref[k].y(), dz = z - ref[k].z();
+      const double d2 = (dx * dx + dy * dy) + dz * dz;
       d2max = d2 > d2max ? d2 : d2max;
     }
   }

@@ -24,6 +24,7 @@
  */
 #include "dem/core/types.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace dem::phys {
@@ -49,13 +50,6 @@ inline double rotational_energy(const Quat& q, const Vec3& inertia, const Vec3& 
   return 0.5 * Lb.dot(body_spin_from_momentum(Lb, inertia));
 }
 
-/// Cayley transform of a = dt wm / 2 applied to v with the implicit-midpoint sign:
-/// (1 + [a]x)^-1 (1 - [a]x) v, a rotation of v about a by -2 atan(|a|).
-inline Vec3 cayley_midpoint_apply(const Vec3& a, const Vec3& v) {
-  const Vec3 axv = a.cross(v);
-  return v - 2.0 / (1.0 + a.squaredNorm()) * (axv - a.cross(axv));
-}
-
 /// One implicit-midpoint step of the body-frame Euler equation.
 struct EulerMidpointStep {
   Vec3 L1;         ///< body-frame momentum at the end of the step
@@ -65,28 +59,47 @@ struct EulerMidpointStep {
 
 /// Solves L1 = L0 + dt (Lm x wm) by fixed-point iteration on the Cayley form, from L1 = L0, until
 /// the max-abs change is <= 1e-15 |L0| (cap 50 passes; the contraction factor is ~dt |w| I_max/I_min).
+/// The Cayley form with a = dt wm / 2: L1 = (1 + [a]x)^-1 (1 - [a]x) L0, a rotation of L0 about a by
+/// -2 atan(|a|). Written in scalars (every stone runs it every step): the operations and their order are those
+/// of the Eigen expressions v - 2 / (1 + |a|^2) (a x v - a x (a x v)), wm = (L0 + L1) / 2 ./ I,
+/// so the bits are the same, without Eigen's half-vector spills through the stack.
 inline EulerMidpointStep euler_midpoint(const Vec3& L0, const Vec3& inertia, double dt) {
-  const double tol = 1e-15 * L0.norm();
-  EulerMidpointStep s{L0, body_spin_from_momentum(L0, inertia), 0};
-  while (s.iterations < 50) {
-    ++s.iterations;
-    const Vec3 L1 = cayley_midpoint_apply(0.5 * dt * s.wm, L0);
-    const double change = (L1 - s.L1).cwiseAbs().maxCoeff();
-    s.L1 = L1;
-    s.wm = body_spin_from_momentum(0.5 * (L0 + L1), inertia);
+  const double l0x = L0.x(), l0y = L0.y(), l0z = L0.z();
+  const double ix = inertia.x(), iy = inertia.y(), iz = inertia.z();
+  const double tol = 1e-15 * std::sqrt((l0x * l0x + l0y * l0y) + l0z * l0z);
+  const double h = 0.5 * dt;
+  double l1x = l0x, l1y = l0y, l1z = l0z;
+  double wx = l0x / ix, wy = l0y / iy, wz = l0z / iz;
+  int iterations = 0;
+  while (iterations < 50) {
+    ++iterations;
+    const double ax = h * wx, ay = h * wy, az = h * wz;
+    // cayley_midpoint_apply(a, L0)
+    const double cx = ay * l0z - az * l0y, cy = az * l0x - ax * l0z, cz = ax * l0y - ay * l0x;
+    const double ccx = ay * cz - az * cy, ccy = az * cx - ax * cz, ccz = ax * cy - ay * cx;
+    const double c = 2.0 / (1.0 + ((ax * ax + ay * ay) + az * az));
+    const double nx = l0x - c * (cx - ccx), ny = l0y - c * (cy - ccy), nz = l0z - c * (cz - ccz);
+    const double dx = std::abs(nx - l1x), dy = std::abs(ny - l1y), dz = std::abs(nz - l1z);
+    const double change = std::max(std::max(dx, dy), dz);
+    l1x = nx;
+    l1y = ny;
+    l1z = nz;
+    wx = (0.5 * (l0x + l1x)) / ix;
+    wy = (0.5 * (l0y + l1y)) / iy;
+    wz = (0.5 * (l0z + l1z)) / iz;
     if (change <= tol) break;
   }
-  return s;
+  return EulerMidpointStep{Vec3(l1x, l1y, l1z), Vec3(wx, wy, wz), iterations};
 }
 
 /// Torque-free drift over dt: advances q (renormalised), leaves L_world unchanged, and returns the
 /// world-frame spin of the rotation performed over the step (the half-step spin for contact
 /// kinematics; its axis is the same in the q and q_new frames).
 inline Vec3 rotate_free(Quat& q, const Vec3& L_world, const Vec3& inertia, double dt) {
-  const EulerMidpointStep s = euler_midpoint(q.conjugate() * L_world, inertia, dt);
+  const EulerMidpointStep s = euler_midpoint(rotate_vector(q.conjugate(), L_world), inertia, dt);
   const Vec3 a = 0.5 * dt * s.wm;
   q = (q * Quat(1.0, a.x(), a.y(), a.z()).normalized()).normalized();
-  return q * s.wm;
+  return rotate_vector(q, s.wm);
 }
 
 }  // namespace dem::phys
