@@ -6,6 +6,8 @@
 #   PARTIAL_STEPS=0: if > 0, stop that many steps after the cycles start (with ramp and hold of 5 ms
 #   each) instead of running whole cycles: the rate in the cycles, for slow rank counts; the steps
 #   per cycle then come from a whole-cycle run of the same case in OUT, if there is one.
+#   SHORT_RAMP=0: if 1, whole-cycle runs too start with a ramp and a hold of 5 ms each (instead of
+#   the cases' 50 + 50 ms): the cycle is the same load, reached sooner (scripts/bench_main_job.sh).
 # The cycle part is timed from the engine's progress lines (every 10 000 steps, each with the mean
 # rate since the run started, so elapsed = steps done / rate): from the first line at or after the
 # cycles' start to the last line (scripts/load_cycle_rate.py). Results: OUT/load_cycle.md
@@ -18,6 +20,7 @@ NP=${NP:-2}
 CASES=${CASES:-"conventional glue33 glue48"}
 CYCLES=${CYCLES:-1}
 PARTIAL_STEPS=${PARTIAL_STEPS:-0}
+SHORT_RAMP=${SHORT_RAMP:-0}
 PY=${PY:-/usr/bin/python3}
 mkdir -p "$out"
 [ -f "$out/load_cycle.csv" ] || echo "case,ranks,mode,steps_in_cycles,wall_in_cycles_s,steps_per_s,steps_per_cycle,wall_per_cycle_s,projected_100_cycles_h" >"$out/load_cycle.csv"
@@ -28,6 +31,7 @@ for np in $NP; do
     extra=(-output_progress_every 10000 -output_snapshot_every 0 -checkpoint_every 0 -checkpoint_at_end false)
     mode=whole
     first=$("$PY" mpi_tests/regression/checkpoint_tool.py step "$bed/bed.h5")
+    [ "$SHORT_RAMP" = 1 ] && extra+=(-train_ramp 0.005 -train_hold 0.005)
     if [ "$PARTIAL_STEPS" -gt 0 ]; then
       mode=partial
       # ramp + hold of 10 ms are about 10-15k steps; the bound stops the run inside the first cycle.

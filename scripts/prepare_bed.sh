@@ -27,6 +27,8 @@
 #     --shake-start T0     start shaking at T0 [s], once the stones have landed (default 0.5)
 #     --shake-time T       shake for T seconds; 0 = no shaking (default 0.6: 18 cycles); the bed
 #                          then settles to rest unshaken
+#     --prep-safety F      time-step safety factor while settling (default 0.4, twice the load cases'
+#                          -time_safety; the load cases keep theirs: this one is not written to bed.opts)
 #     --porosity-guess P   settled bulk porosity (walls and surface included) the stone count and the
 #                          sleeper start height assume with --sleeper
 #                          (default 0.5)
@@ -39,6 +41,7 @@ cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/prepare_bed.sh OUT_DIR [options]}
 shift
 box=0.6,0.35,0.5 height= spheres=10 templates=3,1,1 seed=1 np=2 friction=0.5 max_steps=3000000
+prep_safety=0.4
 sleeper=0 depth_under=0.3 sleeper_size=0.3,0.2 sleeper_mass=46 seat_force=451 porosity=0.5 shake=20,0,20 shake_frequency=30 shake_start=0.5 shake_time=0.6
 extra=()
 while [ $# -gt 0 ]; do
@@ -57,6 +60,7 @@ while [ $# -gt 0 ]; do
     --sleeper-mass) sleeper_mass=$2; shift 2 ;;
     --seat-force) seat_force=$2; shift 2 ;;
     --porosity-guess) porosity=$2; shift 2 ;;
+    --prep-safety) prep_safety=$2; shift 2 ;;
     --shake) shake=$2; shift 2 ;;
     --shake-frequency) shake_frequency=$2; shift 2 ;;
     --shake-time) shake_time=$2; shift 2 ;;
@@ -125,12 +129,14 @@ if python3 -c "import sys; sys.exit(0 if $shake_time > 0 else 1)"; then
   shake_opts=(-time_shake_acceleration "$shake" -time_shake_frequency "$shake_frequency" -time_shake_from "$shake_start"
               -time_shake_until "$(python3 -c "print($shake_start + $shake_time)")")
 fi
+kn=5e7 ks=3.3e7
+settle=(-contact_friction "$friction" -contact_damping_ratio 0.3 -time_local_damping 0.1 -time_safety "$prep_safety"
+        -time_steps "$max_steps" -time_stop_at_rest 1e-6 -time_rest_check_every 500
+        -output_series_every 5000 -output_progress_every 50000 -output_snapshots false -checkpoint_at_end true)
 "$MPIRUN" -np "$np" "$BUILD/ballast_dem" -input_stones "$out/stones.txt" -box_lo 0,0,0 -box_hi "$bx,$by,$top" \
-  -contact_kn 5e7 -contact_ks 3.3e7 -contact_friction "$friction" -contact_damping_ratio 0.3 -time_local_damping 0.1 \
-  -time_steps "$max_steps" -time_stop_at_rest 1e-6 -time_rest_check_every 500 -output_dir "$out/settle" \
-  -output_series_every 5000 -output_progress_every 50000 -output_snapshots false \
+  -contact_kn "$kn" -contact_ks "$ks" "${settle[@]}" -output_dir "$out/settle" \
   "${shake_opts[@]}" \
-  -checkpoint_at_end true -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" | tee "$out/settle.log"
+  -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" | tee "$out/settle.log"
 grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did not come to rest within $max_steps steps" >&2; exit 1; }
 # The options a load case restarting from this bed needs (the box and stiffnesses the bed was made
 # with, the sleeper's shape; the state itself comes from the checkpoint): scripts/run_case.sh reads it.
@@ -139,8 +145,8 @@ grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did 
   echo "-checkpoint_restart $(cd "$out" && pwd)/bed.h5"
   echo "-box_lo 0,0,0"
   echo "-box_hi $bx,$by,$top"
-  echo "-contact_kn 5e7"
-  echo "-contact_ks 3.3e7"
+  echo "-contact_kn $kn"
+  echo "-contact_ks $ks"
   # The glue's bed volume (spec §6, A20) from the measured surface (mean of the column tops), not
   # from the highest stone top, which sticks out of the rough surface by up to a stone.
   echo "-glue_bed_top $(sed -n 's/^bed at rest.*surface at z = \([0-9.e+-]*\) m.*/\1/p' "$out/settle.log")"
@@ -155,6 +161,7 @@ grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did 
 {
   echo "prepared bed: $out/bed.h5 (load cases: -options_file $out/bed.opts)"
   echo "shaken at $shake m/s^2, $shake_frequency Hz, for $shake_time s from t = $shake_start s"
+  echo "settled at time-step safety $prep_safety"
   echo "box $box m, target height $height m$([ "$sleeper" = 1 ] && echo ", sleeper with $depth_under m below it, seated by $seat_force N"), $spheres pebbles per stone, templates $templates, seed $seed, $np ranks, friction $friction"
   grep "^ballast_bed:" "$out/insertion.log" || true
   grep "^bed at rest" "$out/settle.log"

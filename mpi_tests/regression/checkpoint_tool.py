@@ -17,6 +17,8 @@ import numpy as np
 
 EXACT_ATTRS = ["format_version", "step", "time", "dt", "dt_next", "n_global", "rebuilds", "grid_lo", "grid_hi", "grid_n"]
 CLOSE_ATTRS = ["energy_accumulators", "energy_baseline", "energy_work_scale"]
+# Compared bit for bit where both files have them (older checkpoints lack them).
+OPTIONAL_EXACT_ATTRS = ["dt_estimate"]
 
 
 def step(path):
@@ -57,6 +59,9 @@ def compare(pa, pb, ignore=(), dropped=()):
     with h5py.File(pa, "r") as fa, h5py.File(pb, "r") as fb:
         for k in EXACT_ATTRS:
             if not same_bits(np.asarray(fa.attrs[k]), np.asarray(fb.attrs[k])):
+                (ignored if k in ignore else bad).append("attribute %s: %s vs %s" % (k, fa.attrs[k], fb.attrs[k]))
+        for k in OPTIONAL_EXACT_ATTRS:
+            if k in fa.attrs and k in fb.attrs and not same_bits(np.asarray(fa.attrs[k]), np.asarray(fb.attrs[k])):
                 (ignored if k in ignore else bad).append("attribute %s: %s vs %s" % (k, fa.attrs[k], fb.attrs[k]))
         for k in CLOSE_ATTRS:
             a, b = np.asarray(fa.attrs[k], float), np.asarray(fb.attrs[k], float)

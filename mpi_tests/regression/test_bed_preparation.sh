@@ -18,14 +18,14 @@ export MPIRUN
 (cd "$WORK" && rm -rf np2 np1 seed2)
 box=(--box 0.3,0.175,0.25 --bed-height 0.15)
 
-bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np2" "${box[@]}" --np 2 --seed 1 >"$WORK/np2.log" 2>&1
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np2" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 >"$WORK/np2.log" 2>&1
 check prepared_on_2_ranks test $? = 0
 check at_rest grep -q "^bed at rest" "$WORK/np2/settle.log"
 porosity=$(sed -n 's/.*interior ([^)]*) porosity \([0-9.]*\).*/\1/p' "$WORK/np2/settle.log" | tail -1)
 echo "interior porosity: ${porosity:-none}"
 check interior_porosity_in_range python3 -c "import sys; p = float('${porosity:-nan}'); sys.exit(0 if 0.38 <= p <= 0.45 else 1)"
 
-bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np1" "${box[@]}" --np 1 --seed 1 >"$WORK/np1.log" 2>&1
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np1" "${box[@]}" --np 1 --seed 1 --prep-safety 0.4 >"$WORK/np1.log" 2>&1
 check prepared_on_1_rank test $? = 0
 # The template lines name each run's own folder; every other line must be the same.
 check same_seed_same_stone_file cmp -s <(grep -v '^template ' "$WORK/np1/stones.txt") <(grep -v '^template ' "$WORK/np2/stones.txt")
@@ -41,7 +41,17 @@ check other_seed_other_stone_file bash -c "! cmp -s <(grep -v '^template ' '$WOR
 "$MPIRUN" -np 2 "$BIN" -checkpoint_restart "$WORK/np2/bed.h5" -box_lo 0,0,0 -box_hi 0.3,0.175,0.28 \
   -contact_kn 5e7 -contact_ks 3.3e7 -contact_damping_ratio 0.3 -time_local_damping 0.1 \
   -time_steps "$(( $("$PY" "$HERE/checkpoint_tool.py" step "$WORK/np2/bed.h5") + 2000 ))" \
-  -output_dir "$WORK/np2/case" -output_snapshots false -checkpoint_at_end false >"$WORK/case.log" 2>&1
+  -output_dir "$WORK/np2/case" -output_series_every 1 -output_snapshots false -checkpoint_at_end false >"$WORK/case.log" 2>&1
 check load_case_restarts_from_the_bed test $? = 0
+# The bed settled at -time_safety 0.4 (--prep-safety); the case runs at the default 0.2 from its
+# first step: its time step is 0.2 x the f = 1 estimate stored in the bed, not the bed's own step.
+check load_case_takes_its_own_safety_factor "$PY" - "$WORK/np2/bed.h5" "$WORK/np2/case/series.csv" <<'PY'
+import csv, sys, h5py
+a = h5py.File(sys.argv[1], "r").attrs
+rows = list(csv.DictReader(open(sys.argv[2])))
+print(f"bed: dt_next {a['dt_next']:.6e} s, f = 1 estimate {a['dt_estimate']:.6e} s; case: dt {float(rows[0]['dt']):.6e} s")
+ok = a["dt_next"] == 0.4 * a["dt_estimate"] and float(rows[0]["dt"]) == 0.2 * a["dt_estimate"]
+sys.exit(0 if ok else 1)
+PY
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

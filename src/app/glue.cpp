@@ -142,6 +142,7 @@ PetscErrorCode Simulation::create_bonds() {
   // Bonds are stiff: the time step follows at once.
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
+  dt_estimate_ = dt_f1;
   if (auto_dt_) dt_next_ = opt_.time.safety * dt_f1;
   else
     PetscCheck(dt_ <= dt_f1 || opt_.time.force_dt, comm_, PETSC_ERR_USER_INPUT,

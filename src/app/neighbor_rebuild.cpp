@@ -124,6 +124,14 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+Simulation::WorkWeights Simulation::work_weights() const {
+  // Measured per item with -log_view (docs/benchmarks.md, "Load balance"). Sphere scenes (S2): a
+  // body 10, a contact 1, a bond 2 (a bond costs about 2.3 contacts). Stone scenes (the glued box
+  // on 1 rank): a stone of 10 pebbles 127 ns (its rotation and pebble rows), a pebble contact 36 ns
+  // (its share of the pair and wall loops), a bond 33 ns: in units of 4 ns.
+  return clumps() ? WorkWeights{32, 9, 8} : WorkWeights{10, 1, 2};
+}
+
 PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
                                              std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now) {
   PetscFunctionBeginUser;
@@ -134,23 +142,23 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   rebuilds_since_check_ = 0;
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
-  // Block weights: 10 per body plus 1 per contact and 2 per bond (contacts dominate in dense beds).
+  // Block weights from the cost model: its bodies, and the contacts and bonds of its lo ends.
+  const WorkWeights work = work_weights();
   std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
   std::unordered_map<GlobalId, std::int64_t> block_by_gid;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     const std::int64_t b = block_of(i);
-    w[b] += 10;
+    w[b] += work.body;
     block_by_gid[bodies_.gid[i]] = b;
   }
   const GlobalId stride = pebble_stride();
   for (const nbr::HistoryRecord& r : records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += 1;
+    if (it != block_by_gid.end()) w[it->second] += work.contact;
   }
-  // A bond costs about 2.3 contacts per step (docs/benchmarks.md, glued S2): weight 2.
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += 2;
+    if (it != block_by_gid.end()) w[it->second] += work.bond;
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
   const double before = par::partition_imbalance(size_, wsum, block_owner_);

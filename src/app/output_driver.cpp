@@ -333,6 +333,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.n_global = n_global_;
   sc.rebuilds = rebuilds_;
   sc.rebuilds_since_check = rebuilds_since_check_;
+  sc.dt_estimate = dt_estimate_;
   EnergyAccumulators glob;
   PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
   std::copy(glob.data(), glob.data() + EnergyAccumulators::kCount, sc.energy_acc.begin());

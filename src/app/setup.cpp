@@ -192,6 +192,7 @@ PetscErrorCode Simulation::setup_fresh() {
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
   auto_dt_ = opt_.time.dt == 0.0;
+  dt_estimate_ = dt_f1;
   if (auto_dt_) dt_ = opt_.time.safety * dt_f1;
   else {
     dt_ = opt_.time.dt;
@@ -268,10 +269,14 @@ PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double&
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions) {
+PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions, const std::vector<std::int64_t>& contact_blocks,
+                                                  const std::vector<std::int64_t>& bond_blocks) {
   PetscFunctionBeginUser;
+  const WorkWeights work = work_weights();
   std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
-  for (const Vec3& x : positions) weights[grid_.block_of(x)] += 10;
+  for (const Vec3& x : positions) weights[grid_.block_of(x)] += work.body;
+  for (std::int64_t b : contact_blocks) weights[b] += work.contact;
+  for (std::int64_t b : bond_blocks) weights[b] += work.bond;
   PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
   par::PartitionStats stats;
   PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
@@ -308,8 +313,13 @@ PetscErrorCode Simulation::setup_restart() {
     walls_[(std::size_t)sleeper].settlement_z0 = sc.settlement_reference;
   dt_ = sc.dt;
   dt_next_ = sc.dt_next;
+  dt_estimate_ = sc.dt_estimate;
   pending_half_dt_ = sc.pending_half_dt;
   auto_dt_ = opt_.time.dt == 0.0;
+  // -time_safety may differ from the run that wrote the checkpoint (a bed settled at a larger one,
+  // its load cases at the default): the next step takes this run's factor of the stored f = 1
+  // estimate. Unchanged, that is the stored dt_next bit for bit (the same product).
+  if (auto_dt_ && dt_estimate_ > 0.0) dt_next_ = opt_.time.safety * dt_estimate_;
   n_global_ = sc.n_global;
   rebuilds_ = sc.rebuilds;
   if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
@@ -343,7 +353,10 @@ PetscErrorCode Simulation::setup_restart() {
   PetscCall(check_periodic_grid());
   PetscCall(check_bodies_in_box());
   // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
-  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned)));
+  // A load case from a prepared bed rarely rebuilds, so this first partition is the one it runs
+  // with: weigh the contacts and bonds it starts with, not the bodies alone.
+  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned), blo,
+                                   bond_rows.block_lo));
   {
     std::vector<nbr::HistoryRecord> none;
     std::vector<nbr::BondRecord> no_bonds;

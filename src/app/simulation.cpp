@@ -128,6 +128,7 @@ PetscErrorCode Simulation::step() {
     if (auto_dt_) {
       double dt_f1 = 0.0;
       PetscCall(estimate_time_step(dt_f1));
+      dt_estimate_ = dt_f1;
       dt_next_ = opt_.time.safety * dt_f1;  // takes effect from the next step
     }
   } else {
@@ -264,12 +265,20 @@ PetscErrorCode Simulation::run() {
   double bpb = bytes_per_body(), bpb_max = 0.0;
   PetscCallMPI(MPI_Allreduce(&bpb, &bpb_max, 1, MPI_DOUBLE, MPI_MAX, comm_));
   const double steps = (double)(step_ - first_step_);
+  // The decomposition at the end: owned bodies per rank (min, max), ghosts per owned body and halo
+  // bytes sent per step (max over ranks): what a second rank pays for (docs/scaling.md).
+  double dec[4] = {-(double)bodies_.n_owned, (double)bodies_.n_owned,
+                   bodies_.n_owned > 0 ? (double)bodies_.n_ghost() / (double)bodies_.n_owned : 0.0, (double)halo_.bytes_forward};
+  double dec_max[4];
+  PetscCallMPI(MPI_Allreduce(dec, dec_max, 4, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCall(PetscPrintf(comm_,
                         "done: %lld steps in %.3f s (%.3f Mparticle-steps/s), %lld bodies, %lld rebuilds, %lld repartitions, %lld migrated\n"
                         "      contacts %lld pair + %lld wall, max contact force %.6e N, E_kin %.6e J, energy residual %.3e (relative %.3e)\n"
-                        "      memory: %.0f bytes per body (max over ranks)\n",
+                        "      memory: %.0f bytes per body (max over ranks)\n"
+                        "      decomposition: %d ranks, %.0f-%.0f owned bodies per rank, %.3f ghosts per owned body, %.0f halo bytes sent per step (max over ranks)\n",
                         (long long)steps, elapsed, elapsed > 0 ? steps * n_global_ / elapsed * 1e-6 : 0.0, n_global_, rebuilds_,
-                        repartitions_, moved_all, np, nw, fmax, r.stored.kinetic, r.residual, r.relative_residual, bpb_max));
+                        repartitions_, moved_all, np, nw, fmax, r.stored.kinetic, r.residual, r.relative_residual, bpb_max, size_,
+                        -dec_max[0], dec_max[1], dec_max[2], dec_max[3]));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

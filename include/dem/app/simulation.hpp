@@ -161,8 +161,16 @@ class Simulation {
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
   /// extent (collective error naming the lowest such id).
   PetscErrorCode check_bodies_in_box();
-  /// Block -> rank map from METIS on the bodies' positions (weights 10 per body). Collective.
-  PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions);
+  /// The partitioner's cost model: what one body, one active contact (a history record, pair or
+  /// wall) and one bond cost per step, relative to each other (docs/benchmarks.md, "Load balance").
+  struct WorkWeights {
+    std::int64_t body, contact, bond;
+  };
+  WorkWeights work_weights() const;
+  /// Block -> rank map from METIS on the bodies' positions and, at a restart, the blocks of the
+  /// contacts and bonds read with them (the lo end's block). Collective.
+  PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions, const std::vector<std::int64_t>& contact_blocks = {},
+                                        const std::vector<std::int64_t>& bond_blocks = {});
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
   PetscErrorCode rebuild(bool reset_reference);
@@ -245,6 +253,7 @@ class Simulation {
   long long n_global_ = 0;
   long long step_ = 0;
   double time_ = 0.0, dt_ = 0.0;
+  double dt_estimate_ = 0.0;                        ///< the f = 1 estimate of the last time-step estimate (automatic dt)
   bool auto_dt_ = true;
   long long rebuilds_ = 0, rebuilds_since_check_ = 0, repartitions_ = 0;
   EnergyAccumulators acc_;

@@ -30,6 +30,7 @@ struct CheckpointScalars {
   std::int64_t step = 0;
   double time = 0.0, dt = 0.0, dt_next = 0.0;
   double pending_half_dt = 0.0;  ///< velocities are stored at the half step, lacking this kick
+  double dt_estimate = 0.0;      ///< the f = 1 estimate dt_next came from (automatic dt; absent in older checkpoints: 0)
   std::int64_t n_global = 0, rebuilds = 0, rebuilds_since_check = 0;
   std::array<double, 7> energy_acc{};  ///< global accumulators (EnergyAccumulators order)
   std::array<double, 3> baseline{};    ///< stored energies at the start of tracking
@@ -74,6 +75,7 @@ struct CheckpointScalars {
     visit("settlement_reference", s.settlement_reference, true);
     visit("critical_size", s.critical_size, false);
     visit("bonds_broken", s.bonds_broken, false);
+    visit("dt_estimate", s.dt_estimate, true);
   }
 };
 
