@@ -125,6 +125,7 @@ add_library(dem STATIC
   src/app/energy_budget.cpp
   src/app/output_driver.cpp
   src/app/energy.cpp
+  src/app/modules/local_damping.cpp
 )
 dem_target_defaults(dem)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})

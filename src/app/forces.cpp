@@ -1,6 +1,7 @@
 /*
  * The force phase: pair contacts (in SIMD lanes for the compiled laws), the bonds, wall
- * contacts, local damping and the exact reduction of the wall forces.
+ * contacts, the modules' forces on bodies (local damping) and the exact reduction of the wall
+ * forces.
  */
 #include "dem/app/simulation.hpp"
 
@@ -232,6 +233,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   std::vector<FixedVec3>& wt = wall_torque_fixed_;
   wf.assign(walls_.size(), FixedVec3{});
   wt.assign(walls_.size(), FixedVec3{});
+  ForceContext fc{track, inc, acc_, acc_mask_, wf, wt};
   if (!bonds_.empty()) {
     // No glue, no bond work: unbonded runs never enter this block.
     ScopedEvent e(ev.bonds);
@@ -244,26 +246,8 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     else wall_forces<false>(inc, wf, wt);
   }
   if (clumps()) pebbles_.reduce(bodies_);
-  // Local (Cundall) damping: F_ld = -alpha |F| sign(v), per component (spec §1; preparation only).
-  const double alpha = opt_.time.local_damping;
-  if (alpha > 0.0) {
-    double work = 0.0;
-    for (std::size_t i = 0; i < no; ++i) {
-      Vec3 fd, td;
-      for (int d = 0; d < 3; ++d) {
-        const double sv = bodies_.v[i][d] > 0 ? 1.0 : (bodies_.v[i][d] < 0 ? -1.0 : 0.0);
-        const double sw = bodies_.w[i][d] > 0 ? 1.0 : (bodies_.w[i][d] < 0 ? -1.0 : 0.0);
-        fd[d] = -alpha * std::abs(bodies_.force[i][d]) * sv;
-        td[d] = -alpha * std::abs(bodies_.torque[i][d]) * sw;
-      }
-      bodies_.force[i] += fd;
-      bodies_.torque[i] += td;
-      bodies_.force_damp[i] = fd;
-      // Rotational damping work is booked at once (the torque part is small and not stored).
-      work -= 0.5 * fd.dot(dt_ * bodies_.v[i]) + td.dot(dt_ * bodies_.w[i]);
-    }
-    if (track) acc_.local_damping += acc_mask_[4] * work;
-  }
+  // Modules' forces on the bodies (local damping reads each body's total force).
+  for (const std::unique_ptr<Module>& m : modules_) m->add_body_forces(fc);
   // Exact totals of the wall forces: they drive the sleeper identically on every rank. Static
   // walls only need them for output, where reduce_wall_forces() is called on demand.
   wall_forces_current_ = false;

@@ -36,8 +36,7 @@ double Simulation::kick_drift(double kick_dt) {
   // their mean works on the step's displacement. Equal unless the box is shaken.
   const Vec3 g = opt_.time.gravity_at(time_), g_next = opt_.time.gravity_at(time_ + dt), g_work = 0.5 * (g + g_next);
   const bool track = opt_.energy.track;
-  const bool damped = opt_.time.local_damping > 0.0;
-  double body_work = 0.0, local_damp = 0.0, boundary = 0.0, disp2 = 0.0;
+  double body_work = 0.0, boundary = 0.0, disp2 = 0.0;
   Vec3* __restrict xs = bodies_.x.data();
   Vec3* __restrict vs = bodies_.v.data();
   Vec3* __restrict ws = bodies_.w.data();
@@ -45,7 +44,6 @@ double Simulation::kick_drift(double kick_dt) {
   Vec3* __restrict ts = bodies_.torque.data();
   Quat* __restrict qs = bodies_.q.data();
   const Vec3* __restrict xr = bodies_.x_ref.data();
-  const Vec3* __restrict fd = bodies_.force_damp.data();
   const double* __restrict ms = bodies_.mass.data();
   const double* __restrict im = bodies_.inv_mass.data();
   const double* __restrict ii = bodies_.inv_inertia.data();
@@ -84,10 +82,7 @@ double Simulation::kick_drift(double kick_dt) {
         q.normalize();
       }
     }
-    if (track) {
-      body_work += ms[i] * g_work.dot(dx);
-      if (damped) local_damp -= 0.5 * fd[i].dot(dx);
-    }
+    if (track) body_work += ms[i] * g_work.dot(dx);
     const double d2 = (x - xr[i]).squaredNorm();
     disp2 = d2 > disp2 ? d2 : disp2;
     fs[i] = ms[i] * g_next;
@@ -127,7 +122,6 @@ double Simulation::kick_drift(double kick_dt) {
   if (kClumps) disp2 = pebbles_.update(bodies_, 0, n);
   acc_.body_work += acc_mask_[0] * body_work;
   acc_.boundary_work += acc_mask_[1] * boundary;
-  acc_.local_damping += acc_mask_[4] * local_damp;
   return disp2;
 }
 

@@ -1,5 +1,6 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/modules/local_damping.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
@@ -61,6 +62,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   if (!opt_.output.final_dump.empty()) PetscCall(io::check_file_folder(comm_, "-output_final_dump", opt_.output.final_dump));
   // Any run may write a checkpoint: at a SIGTERM or the wall-clock limit, whatever the cadence.
   PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
+  build_modules();
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
   if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
@@ -104,6 +106,12 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 
 
 
+void Simulation::build_modules() {
+  // The fixed order of every phase's hooks. A feature the scene does not use is not built.
+  modules_.clear();
+  if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
+}
+
 PetscErrorCode Simulation::step() {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
@@ -113,6 +121,8 @@ PetscErrorCode Simulation::step() {
   {
     ScopedEvent e(ev.integrate);
     local[0] = clumps() ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
+    const DriftContext drift{opt_.energy.track, acc_, acc_mask_};
+    for (const std::unique_ptr<Module>& m : modules_) m->after_drift(drift);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
   for (const Wall& w : walls_) {

@@ -12,6 +12,7 @@
  */
 #include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
+#include "dem/app/module.hpp"
 #include "dem/app/sleeper_faces.hpp"
 #include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
@@ -156,6 +157,8 @@ class Simulation {
   PetscErrorCode sleeper_face_table(SleeperFaceTable& t);
 
  private:
+  /// The modules this scene uses, in their fixed order (once, at set-up).
+  void build_modules();
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
@@ -268,6 +271,11 @@ class Simulation {
   EnergyReport last_report_;
   long long last_row_step_ = -1;                    ///< step of the last series row
   SleeperFaceEnergy sleeper_faces_;                 ///< rank-local energy bins of the sleeper faces (output only)
+  /// What the modules see of the run (declared after everything it refers to).
+  Scene scene_{*this, opt_, comm_, rank_, bodies_, pebbles_, shapes_, walls_, grid_, sleeper_faces_, step_, time_, dt_};
+  /// The modules the scene uses, built once at set-up in the order of build_modules(); every phase
+  /// calls its hook of each in this order.
+  std::vector<std::unique_ptr<Module>> modules_;
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.

@@ -1,0 +1,93 @@
+#pragma once
+/*
+ * A module: a feature that exists only when a scene uses it (local damping, glue bonds, ...).
+ * `Simulation` builds the modules a scene asks for once, at set-up, in a fixed order, and every
+ * phase of the step calls the same hook of each module in that order (docs/ARCHITECTURE.md, "Modules").
+ * A hook a module does not override does nothing; a scene without modules runs an empty list. One
+ * virtual call per phase per step: the hot loops stay templated and inlined inside the module.
+ *
+ * A module owns its state and reads the shared scene through `Scene` (as a LAMMPS fix holds `lmp`):
+ * the bodies and their contact rows, the walls, the grid, the options, time and step.
+ */
+#include "dem/app/energy.hpp"
+#include "dem/app/sleeper_faces.hpp"
+#include "dem/core/body_store.hpp"
+#include "dem/core/clump_shapes.hpp"
+#include "dem/core/pebble_store.hpp"
+#include "dem/io/options.hpp"
+#include "dem/parallel/decomposition.hpp"
+#include "dem/physics/wall.hpp"
+#include "dem/util/fixed_point.hpp"
+
+#include <petscsys.h>
+
+#include <array>
+#include <vector>
+
+namespace dem {
+
+class Simulation;
+
+/// The shared state of a run as modules see it: references into the `Simulation` that owns it.
+struct Scene {
+  Simulation& engine;  ///< the services a module may ask for (a fresh neighbour build, the time step, ...)
+  const io::RunOptions& opt;
+  const MPI_Comm& comm;
+  const int& rank;
+  BodyStore& bodies;
+  PebbleStore& pebbles;  ///< the contact rows of a clump scene
+  const ShapeTable& shapes;
+  std::vector<Wall>& walls;
+  const par::BlockGrid& grid;
+  SleeperFaceEnergy& sleeper_faces;  ///< rank-local energy bins of the sleeper faces (output only)
+  const long long& step;
+  const double& time;
+  const double& dt;
+
+  /// The scene has multi-sphere clumps (its bodies carry the clump fields).
+  bool clumps() const { return bodies.clump_fields; }
+  /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
+  BodyStore& rows() const { return clumps() ? pebbles.rows : bodies; }
+  /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
+  const Vec3* centroids() const { return clumps() ? pebbles.centroid.data() : bodies.x.data(); }
+  /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
+  GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
+  /// Local body of contact row k.
+  std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles.body[k] : k; }
+  /// Block of contact row k's body (by its reference position: ownership as at the last rebuild).
+  std::int64_t block_of_row(std::size_t k) const { return grid.block_of(bodies.x_ref[body_of_row(k)]); }
+};
+
+/// After the drift of a step (energy tracking on or off).
+struct DriftContext {
+  bool track;
+  EnergyAccumulators& acc;
+  const std::array<double, EnergyAccumulators::kCount>& mask;  ///< -energy_debug_skip: 0 for the skipped term
+};
+
+/// The force phase: this evaluation's energy increments and the rank's exact wall sums.
+struct ForceContext {
+  bool track;  ///< energy is booked at this evaluation
+  /// Rank-local increments of this evaluation, summed in phase order (pairs, bonds, walls):
+  /// slip, dashpot, release, bond break.
+  double* increments;
+  EnergyAccumulators& acc;  ///< terms a module books at once (local damping)
+  const std::array<double, EnergyAccumulators::kCount>& mask;
+  std::vector<FixedVec3>& wall_force;   ///< this rank's contact force on each wall (fixed point)
+  std::vector<FixedVec3>& wall_torque;  ///< and torque
+};
+
+class Module {
+ public:
+  virtual ~Module() = default;
+  Module() = default;
+  Module(const Module&) = delete;
+  Module& operator=(const Module&) = delete;
+
+  // The step, in phase order.
+  virtual void after_drift(const DriftContext&) {}
+  /// Forces on bodies, after the contact rows are summed onto their bodies.
+  virtual void add_body_forces(ForceContext&) {}
+};
+
+}  // namespace dem
