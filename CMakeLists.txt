@@ -116,16 +116,16 @@ add_library(dem STATIC
   src/app/setup.cpp
   src/app/neighbor_rebuild.cpp
   src/app/time_step.cpp
-  src/app/glue.cpp
   src/app/bed_report.cpp
   src/app/integrator.cpp
   src/app/forces.cpp
-  src/app/bond_forces.cpp
   src/app/load_case.cpp
   src/app/energy_budget.cpp
   src/app/output_driver.cpp
   src/app/energy.cpp
   src/app/modules/local_damping.cpp
+  src/app/modules/glue_bonds.cpp
+  src/app/modules/glue_bond_forces.cpp
 )
 dem_target_defaults(dem)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})

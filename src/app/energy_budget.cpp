@@ -43,9 +43,12 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
     const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
     loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
   });
-  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k)
-    if ((std::size_t)bonds_.pairs.a[k] < S.n_owned) loc[2] += fx(phys::bond_strain_energy(bonds_.pairs.bond(k)));
-  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) loc[2] += fx(phys::bond_strain_energy(bonds_.walls.bond(k)));
+  // The modules' stored energies (the bonds' strain).
+  StoredEnergySums sums;
+  for (const std::unique_ptr<Module>& m : modules_) m->add_stored_energy(sums);
+  loc[0] += sums.kinetic;
+  loc[1] += sums.strain;
+  loc[2] += sums.bond_strain;
   double glob[3];
   PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
   s.kinetic = glob[0];
@@ -106,8 +109,9 @@ PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
 }
 
 double Simulation::bytes_per_body() {
-  const double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() + (double)bonds_.bytes() +
+  double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() +
                    (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
+  for (const std::unique_ptr<Module>& m : modules_) b += m->bytes();
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }
 

@@ -1,7 +1,7 @@
 /*
- * The force phase: pair contacts (in SIMD lanes for the compiled laws), the bonds, wall
- * contacts, the modules' forces on bodies (local damping) and the exact reduction of the wall
- * forces.
+ * The force phase: pair contacts (in SIMD lanes for the compiled laws), the modules' forces on
+ * contact rows (bonds), wall contacts, the modules' forces on bodies (local damping) and the exact
+ * reduction of the wall forces.
  */
 #include "dem/app/simulation.hpp"
 
@@ -234,12 +234,8 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   wf.assign(walls_.size(), FixedVec3{});
   wt.assign(walls_.size(), FixedVec3{});
   ForceContext fc{track, inc, acc_, acc_mask_, wf, wt};
-  if (!bonds_.empty()) {
-    // No glue, no bond work: unbonded runs never enter this block.
-    ScopedEvent e(ev.bonds);
-    if (track) bond_forces<true>(inc, wf, wt);
-    else bond_forces<false>(inc, wf, wt);
-  }
+  // Modules' forces on contact rows (bonds): after the pairs, before the walls.
+  for (const std::unique_ptr<Module>& m : modules_) m->add_row_forces(fc);
   {
     ScopedEvent e(ev.walls);
     if (track) wall_forces<true>(inc, wf, wt);

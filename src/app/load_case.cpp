@@ -20,7 +20,7 @@ PetscErrorCode Simulation::maybe_start_cycles() {
   if (!opt_.train.enable || cycles_started_ || time_ < train_.origin + opt_.train.load.cycles_start())
     PetscFunctionReturn(PETSC_SUCCESS);
   cycles_started_ = true;
-  if (!bonds_created_ && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());
+  if (!bonds_created() && opt_.bond.create == io::BondCreate::Cycles && opt_.bonds_requested()) PetscCall(create_bonds());
   // Every sleeper (the box test's one, a track's N) measures its settlement from its z now.
   for (Wall& w : walls_)
     if (w.shape == phys::WallShape::Box) w.settlement_z0 = w.x.z();
@@ -36,7 +36,7 @@ PetscErrorCode Simulation::maybe_start_cycles() {
   if (opt_.track.enabled()) std::snprintf(where, sizeof where, "of each of the %d sleepers measured from its z now", (int)opt_.track.sleepers);
   else std::snprintf(where, sizeof where, "measured from the sleeper at z = %.9g m", settlement_reference());
   PetscCall(PetscPrintf(comm_, "train cycles start at step %lld (t = %.9g s): %s%ssettlement %s\n", step_, time_,
-                        bonds_created_ ? "the bed is bonded; " : "",
+                        bonds_created() ? "the bed is bonded; " : "",
                         opt_.train.reset ? (sleeper_faces_.enabled() ? "energy budget and sleeper-face bins restarted; " : "energy budget restarted; ") : "",
                         where));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -1,6 +1,6 @@
 /*
  * Neighbour rebuilds: new Verlet references, migration of bodies with their records,
- * repartition, order keys, halo, pair, wall and bond lists.
+ * repartition, order keys, halo, pair and wall lists and the modules' bond lists.
  */
 #include "dem/app/simulation.hpp"
 
@@ -14,29 +14,33 @@
 
 namespace dem {
 
-PetscErrorCode Simulation::rebuild(bool reset_reference) {
+void Simulation::collect_travelling_records(std::vector<nbr::HistoryRecord>& records,
+                                            std::vector<nbr::BondRecord>& bond_records) const {
+  nbr::collect_records(contact_rows(), pairs_, wall_pairs_, records);
+  for (const std::unique_ptr<Module>& m : modules_) m->collect_bond_records(bond_records);
+}
+
+PetscErrorCode Simulation::rebuild() {
   PetscFunctionBeginUser;
-  const LogEvents& ev = log_events();
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    bodies_.x_ref[i] = bodies_.x[i];
+    if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
+  }
+  for (Wall& w : walls_) {
+    w.x_ref = w.x;
+    w.q_ref = w.q;
+  }
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
-  if (reset_reference) {
-    for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
-      bodies_.x_ref[i] = bodies_.x[i];
-      if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
-    }
-    for (Wall& w : walls_) {
-      w.x_ref = w.x;
-      w.q_ref = w.q;
-    }
-    nbr::collect_records(rows(), pairs_, wall_pairs_, records);
-    nbr::collect_bond_records(rows(), bonds_, bond_records);
-    wrap_periodic();
-  } else {
-    records = std::move(restart_records_);
-    restart_records_.clear();
-    bond_records = std::move(restart_bond_records_);
-    restart_bond_records_.clear();
-  }
+  collect_travelling_records(records, bond_records);
+  wrap_periodic();
+  PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records) {
+  PetscFunctionBeginUser;
+  const LogEvents& ev = log_events();
   {
     ScopedEvent e(ev.migrate);
     PetscCall(migrate(false, records, bond_records));
@@ -70,7 +74,7 @@ PetscErrorCode Simulation::rebuild(bool reset_reference) {
   }
   nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride(), &grid_.periodic);
   nbr::build_wall_pairs(rows(), walls_, opt_.neighbor.skin, records, wall_pairs_);
-  if (!bond_records.empty() || !bonds_.empty()) list_bonds(bond_records);
+  for (const std::unique_ptr<Module>& m : modules_) m->list_bond_records(bond_records);
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -91,18 +95,6 @@ void Simulation::wrap_periodic() {
       bodies_.x[i][d] += shift;
       bodies_.x_ref[i][d] = bodies_.x[i][d];
     }
-}
-
-void Simulation::list_bonds(std::vector<nbr::BondRecord>& records) {
-  nbr::sort_unique(records);
-  std::vector<double> wall_mass(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w) wall_mass[w] = walls_[w].mass;
-  GlobalId orphan = -1, partner = -1;
-  if (!nbr::build_bond_lists(rows(), wall_mass, records, bonds_, orphan, partner, &grid_.periodic))
-    DEM_ABORT("bond between bodies %lld and %lld at step %lld: body %lld is owned by rank %d but its partner is not in "
-              "the halo (they are further apart than the halo width %g m); the bonded pair has been torn apart",
-              (long long)std::min(orphan, partner), (long long)std::max(orphan, partner), step_, (long long)orphan, rank_,
-              halo_width_);
 }
 
 PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records,
@@ -183,12 +175,21 @@ PetscErrorCode Simulation::repartition_now() {
   }
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
-  nbr::collect_records(rows(), pairs_, wall_pairs_, records);
-  nbr::collect_bond_records(rows(), bonds_, bond_records);
+  collect_travelling_records(records, bond_records);
   PetscCall(maybe_repartition(records, bond_records, true, true));
-  restart_records_ = std::move(records);
-  restart_bond_records_ = std::move(bond_records);
-  PetscCall(rebuild(false));
+  PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::rebalance_if_needed() {
+  PetscFunctionBeginUser;
+  if (size_ == 1) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<nbr::HistoryRecord> records;
+  std::vector<nbr::BondRecord> bond_records;
+  collect_travelling_records(records, bond_records);
+  const long long before = repartitions_;
+  PetscCall(maybe_repartition(records, bond_records, false, true));
+  if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -19,7 +19,7 @@ PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
   PetscFunctionBeginUser;
   t = SleeperFaceTable{};
   if (!sleeper_faces_.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
-  const SleeperFaceCensus mine = census_sleeper_faces(rows(), wall_pairs_, bonds_.walls, walls_, sleeper_faces_.wall());
+  const SleeperFaceCensus mine = census_sleeper_faces(rows(), wall_pairs_, bonds().walls, walls_, sleeper_faces_.wall());
   PetscCall(reduce_sleeper_faces(comm_, sleeper_faces_, mine, t));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -65,7 +65,7 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
                           // Bonded or touching pairs once, bond force included.
                           ContactCensus a29;
                           PetscCall(reduce_contact_census(
-                              comm_, census_contacts(rows(), clumps() ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds_, (int)k),
+                              comm_, census_contacts(rows(), clumps() ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds(), (int)k),
                               a29));
                           for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast,
                                            (double)a29.box_wall, a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
@@ -189,57 +189,10 @@ PetscErrorCode Simulation::write_snapshot() {
           f.normal, wall_pairs_.hist[k], overlap);
     });
   }
-  s.with_bonds = bonds_created_ && s.with_contacts;
-  if (s.with_bonds) {
-    // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
-    auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
-      if (!in_region(point)) return;
-      // Keys hold pebble ids: written as body id + pebble index, like the contacts.
-      s.bond_lo.push_back(body_of_pebble(lo, stride));
-      s.bond_hi.push_back(body_of_pebble(hi, stride));
-      if (clumps()) {
-        s.bond_pebble_lo.push_back((std::int32_t)(lo % stride));
-        s.bond_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
-      }
-      s.bond_type.push_back(b.type);
-      s.bond_sub.push_back(sub);
-      s.bond_face.push_back(face);
-      for (int d = 0; d < 3; ++d) {
-        s.bond_point.push_back(point[d]);
-        s.bond_normal.push_back(b.normal_old[d]);
-        s.bond_fs.push_back(b.fs[d]);
-        s.bond_mb.push_back(b.mb[d]);
-      }
-      s.bond_area.push_back(b.area);
-      s.bond_radius.push_back(b.radius);
-      s.bond_kn.push_back(b.kn);
-      s.bond_ks.push_back(b.ks);
-      s.bond_fn.push_back(b.fn);
-      s.bond_mt.push_back(b.mt);
-      s.bond_strain.push_back(phys::bond_strain_energy(b));
-      s.bond_dashpot.push_back(b.dashpot_energy);
-    };
-    for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
-      const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
-      if ((std::size_t)a >= nr || bonds_.pairs.broken(k)) continue;
-      const phys::BondState st = bonds_.pairs.bond(k);
-      const Vec3 d = bonds_.pairs.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
-      const double dist = d.norm();
-      const Vec3 nrm = d / dist;
-      const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * (dist - S.radius[a] - S.radius[b])) * nrm;
-      add_bond(S.gid[a], S.gid[b], 0, bonds_.pairs.sub[k], xc, st);
-    }
-    for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
-      const int i = bonds_.walls.a[k];
-      if (bonds_.walls.broken(k)) continue;
-      const phys::BondState st = bonds_.walls.bond(k);
-      const phys::ClosestFeature f = walls_[bonds_.walls.b[k]].closest(S.x[i]);
-      Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
-      off -= off.dot(f.normal) * f.normal;
-      const Vec3 xk = S.x[i] + (S.radius[i] + 0.5 * (f.distance - S.radius[i])) * f.normal + off;
-      add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
-    }
-  }
+  // The modules' per-record fields (the bonds').
+  const std::function<bool(const Vec3&)> region_test = in_region;
+  SnapshotContext sc{s, s.with_contacts, region_test};
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->add_snapshot_fields(sc));
   PetscCall(reduce_wall_forces());
   for (const Wall& w : walls_) {
     s.wall_names.push_back(w.name);
@@ -357,32 +310,13 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
     blo.push_back(block_of(body_of_row(i)));
     bhi.push_back(block_of(body_of_row(i)));
   });
-  // Each bond once: sphere-sphere bonds by the owner of their lower-id end, wall bonds by the body's.
+  // The modules' scalars and records (the bonds').
   io::BondRows bond_rows;
-  for (std::size_t k = 0; k < bonds_.pairs.size(); ++k) {
-    const int a = bonds_.pairs.a[k], b = bonds_.pairs.b[k];
-    if ((std::size_t)a >= S.n_owned || bonds_.pairs.broken(k)) continue;
-    bond_rows.recs.push_back({nbr::bond_key(S.gid[a], S.gid[b], bonds_.pairs.sub[k]), bonds_.pairs.bond(k)});
-    bond_rows.block_lo.push_back(block_of(body_of_row(a)));
-    bond_rows.block_hi.push_back(block_of(body_of_row(b)));
-  }
-  for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
-    if (bonds_.walls.broken(k)) continue;
-    const int i = bonds_.walls.a[k];
-    bond_rows.recs.push_back({nbr::wall_bond_key(S.gid[i], bonds_.walls.b[k], bonds_.walls.face[k], bonds_.walls.sub[k]),
-                              bonds_.walls.bond(k)});
-    bond_rows.block_lo.push_back(block_of(body_of_row(i)));
-    bond_rows.block_hi.push_back(block_of(body_of_row(i)));
-  }
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->write_checkpoint(sc, bond_rows));
   sc.halo_width = halo_width_;
-  sc.bonds_created = bonds_created_ ? 1 : 0;
   sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
   sc.cycles_started = cycles_started_ ? 1 : 0;
   sc.settlement_reference = settlement_reference();  // also in the walls; kept for older readers
-  sc.critical_size = glue_.layer.critical;
-  long long broken_all = 0;
-  PetscCallMPI(MPI_Allreduce(&bonds_broken_local_, &broken_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  sc.bonds_broken = broken_all;
   if (sleeper_faces_.enabled()) {
     // The bins' global totals (rank 0 writes them; a restart gives them back to its rank 0).
     SleeperFaceTable faces;

@@ -8,7 +8,6 @@
 #include "dem/io/particle_input.hpp"
 #include "dem/parallel/migration.hpp"
 #include "dem/shapes/stone_template.hpp"
-#include "dem/util/fixed_point.hpp"
 #include "dem/util/error.hpp"
 
 #include <algorithm>
@@ -62,6 +61,7 @@ PetscErrorCode Simulation::check_bodies_in_box() {
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
   set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
+  build_modules(false);
   std::vector<io::BodySeed> seeds;
   const bool stones = !opt_.input.stones.empty();
   bodies_.clump_fields = stones;  // a sphere scene stores and ships no clump fields (and clumps() is false)
@@ -78,32 +78,14 @@ PetscErrorCode Simulation::setup_fresh() {
   PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));
   long long nloc = (long long)seeds.size();
   PetscCallMPI(MPI_Allreduce(&nloc, &n_global_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  halo_width_ = 2.0 * r_max_ + opt_.neighbor.skin;
-  if (opt_.bonds_requested()) {
-    // Bond creation needs every partner within D in the halo: make room for the D this bed
-    // would get now (a settled bed is lower, so its D is smaller), with 10 % to spare.
-    // Exact sums: the halo width fixes the block grid and the order keys, so its bits must not
-    // depend on how the bodies are spread over ranks.
-    Fixed128 area = 0;
-    double top = -kInf;
-    for (const io::BodySeed& b : seeds) {
-      if (b.shape >= 0) {
-        // A stone: its template's true area scaled by the size squared (spec A21).
-        const ClumpShape& c = shapes_[(std::size_t)b.shape];
-        const double scale = b.sieve_size / c.intermediate;
-        area += to_fixed(c.area * scale * scale, kAreaFixedScale);
-      } else {
-        area += to_fixed(4.0 * M_PI * b.radius * b.radius, kAreaFixedScale);
-      }
-      top = std::max(top, b.x.z() + b.radius);
-    }
-    double area_all = 0.0, top_all = 0.0;
-    PetscCallMPI(allreduce_exact(comm_, area, kAreaFixedScale, area_all));
-    PetscCallMPI(MPI_Allreduce(&top, &top_all, 1, MPI_DOUBLE, MPI_MAX, comm_));
-    GlueReport estimate;
-    glue_from(area_all, top_all, estimate);
-    halo_width_ = 2.0 * r_max_ + std::max(opt_.neighbor.skin, 1.1 * estimate.layer.critical);
+  // The halo is at least the skin wide, and as wide as the modules need (room for the glue's D).
+  double room = opt_.neighbor.skin;
+  for (const std::unique_ptr<Module>& m : modules_) {
+    double r = 0.0;
+    PetscCall(m->halo_room(seeds, r));
+    room = std::max(room, r);
   }
+  halo_width_ = 2.0 * r_max_ + room;
   // No margin along a periodic axis: the box is the period there.
   Vec3 margin = Vec3::Constant(opt_.domain.margin);
   for (int d = 0; d < 3; ++d)
@@ -175,18 +157,16 @@ PetscErrorCode Simulation::setup_fresh() {
     std::vector<nbr::BondRecord> no_bonds;
     PetscCall(migrate(true, none, no_bonds));
   }
-  PetscCall(rebuild(true));
-  // The first partition only knew bodies; with the contacts now listed, rebalance if needed.
+  PetscCall(rebuild());
+  // The first partition only knew bodies; with the contacts now listed, rebalance if needed (the
+  // contacts have no history yet: only their count weighs, and the lists start afresh).
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> records;
     std::vector<nbr::BondRecord> no_bonds;
     nbr::collect_contact_keys(rows(), pairs_, records, &grid_.periodic);
     const long long before = repartitions_;
     PetscCall(maybe_repartition(records, no_bonds, false, true));
-    if (repartitions_ > before) {
-      restart_records_.clear();
-      PetscCall(rebuild(false));
-    }
+    if (repartitions_ > before) PetscCall(rebuild_from({}, {}));
   }
   // Time step: the f = 1 estimate from the initial contacts decides; a user step above it is refused.
   double dt_f1 = 0.0;
@@ -288,9 +268,9 @@ PetscErrorCode Simulation::setup_restart() {
   io::BondRows bond_rows;
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
   // The reader gave the bodies their clump fields if the checkpoint has templates: that is clumps().
-  bonds_created_ = sc.bonds_created != 0;
-  glue_.layer.critical = sc.critical_size;
-  if (rank_ == 0) bonds_broken_local_ = sc.bonds_broken;
+  // A bonded bed keeps its bonds whatever the options (its glue is in the checkpoint).
+  build_modules(sc.bonds_created != 0);
+  for (const std::unique_ptr<Module>& m : modules_) m->read_checkpoint(sc);
   step_ = sc.step;
   time_ = sc.time;
   // A restarted load case keeps the origin its checkpoint stored; a case started from a prepared
@@ -362,10 +342,7 @@ PetscErrorCode Simulation::setup_restart() {
   halo_.peers.clear();
   pairs_ = nbr::PairList{};
   wall_pairs_ = nbr::WallPairList{};
-  restart_records_ = std::move(mine);
-  restart_bond_records_ = std::move(my_bonds);
-  bonds_ = nbr::BondLists{};
-  PetscCall(rebuild(false));
+  PetscCall(rebuild_from(std::move(mine), std::move(my_bonds)));
   rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
   rebuilds_since_check_ = sc.rebuilds_since_check;
   PetscFunctionReturn(PETSC_SUCCESS);

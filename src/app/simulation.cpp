@@ -1,5 +1,6 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/local_damping.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
@@ -62,7 +63,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   if (!opt_.output.final_dump.empty()) PetscCall(io::check_file_folder(comm_, "-output_final_dump", opt_.output.final_dump));
   // Any run may write a checkpoint: at a SIGTERM or the wall-clock limit, whatever the cadence.
   PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
-  build_modules();
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
   if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
@@ -71,7 +71,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
-  if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());
   PetscCall(maybe_start_cycles());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
@@ -106,10 +106,42 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 
 
 
-void Simulation::build_modules() {
+void Simulation::build_modules(bool bonded_bed) {
   // The fixed order of every phase's hooks. A feature the scene does not use is not built.
   modules_.clear();
+  glue_bonds_ = nullptr;
+  if (opt_.bonds_requested() || bonded_bed) {
+    auto glue = std::make_unique<GlueBonds>(scene_);
+    glue_bonds_ = glue.get();
+    modules_.push_back(std::move(glue));
+  }
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
+}
+
+const nbr::BondLists& Simulation::bonds() const {
+  static const nbr::BondLists none;
+  return glue_bonds_ ? glue_bonds_->bonds() : none;
+}
+bool Simulation::bonds_created() const { return glue_bonds_ && glue_bonds_->created(); }
+const GlueReport& Simulation::glue() const {
+  static const GlueReport none;
+  return glue_bonds_ ? glue_bonds_->glue() : none;
+}
+
+PetscErrorCode Simulation::count_bonds(BondCensus& c, long long& broken) {
+  PetscFunctionBeginUser;
+  c = BondCensus{};
+  broken = 0;
+  if (glue_bonds_) PetscCall(glue_bonds_->count_bonds(c, broken));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::create_bonds() {
+  PetscFunctionBeginUser;
+  PetscCheck(glue_bonds_, comm_, PETSC_ERR_USER_INPUT,
+             "create_bonds: the scene has no glue (-bond_model none, or neither -glue_amount nor -glue_critical_size)");
+  PetscCall(glue_bonds_->create_bonds());
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode Simulation::step() {
@@ -134,7 +166,7 @@ PetscErrorCode Simulation::step() {
   stop_requested_ = global[1] > 0.0;
   const double half_skin = 0.5 * opt_.neighbor.skin;
   if (global[0] > half_skin * half_skin) {
-    PetscCall(rebuild(true));
+    PetscCall(rebuild());
     if (auto_dt_) {
       double dt_f1 = 0.0;
       PetscCall(estimate_time_step(dt_f1));
@@ -154,8 +186,7 @@ PetscErrorCode Simulation::step() {
   // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
   pending_half_dt_ = 0.5 * dt_;
   ++step_;
-  if (!bonds_created_ && opt_.bond.create == io::BondCreate::Step && step_ >= opt_.bond.create_step && opt_.bonds_requested())
-    PetscCall(create_bonds());
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->end_of_step());
   PetscCall(maybe_start_cycles());
   PetscFunctionReturn(PETSC_SUCCESS);
 }

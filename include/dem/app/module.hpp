@@ -15,18 +15,27 @@
 #include "dem/core/clump_shapes.hpp"
 #include "dem/core/pebble_store.hpp"
 #include "dem/io/options.hpp"
+#include "dem/io/particle_input.hpp"
+#include "dem/neighbor/bond_list.hpp"
 #include "dem/parallel/decomposition.hpp"
+#include "dem/physics/timestep.hpp"
 #include "dem/physics/wall.hpp"
 #include "dem/util/fixed_point.hpp"
 
 #include <petscsys.h>
 
 #include <array>
+#include <functional>
 #include <vector>
 
 namespace dem {
 
 class Simulation;
+namespace io {
+struct CheckpointScalars;
+struct BondRows;
+struct SnapshotData;
+}  // namespace io
 
 /// The shared state of a run as modules see it: references into the `Simulation` that owns it.
 struct Scene {
@@ -68,13 +77,31 @@ struct DriftContext {
 /// The force phase: this evaluation's energy increments and the rank's exact wall sums.
 struct ForceContext {
   bool track;  ///< energy is booked at this evaluation
-  /// Rank-local increments of this evaluation, summed in phase order (pairs, bonds, walls):
-  /// slip, dashpot, release, bond break.
+  /// Rank-local increments of this evaluation, summed in phase order (pairs, row-force modules,
+  /// walls): slip, dashpot, release, bond break.
   double* increments;
   EnergyAccumulators& acc;  ///< terms a module books at once (local damping)
   const std::array<double, EnergyAccumulators::kCount>& mask;
   std::vector<FixedVec3>& wall_force;   ///< this rank's contact force on each wall (fixed point)
   std::vector<FixedVec3>& wall_torque;  ///< and torque
+};
+
+/// The automatic time step's sums (spec T12).
+struct StiffnessContext {
+  std::vector<phys::BodyStiffness>& rows;  ///< per contact row
+  std::vector<double>& wall;               ///< per wall: stiffness beyond its contacts' (summed over ranks)
+};
+
+/// The stored energies, exact sums of this rank (kReportFixedScale fixed point).
+struct StoredEnergySums {
+  Fixed128 kinetic = 0, strain = 0, bond_strain = 0;
+};
+
+/// A snapshot being filled: a module adds its per-record fields (and groups) to `data`.
+struct SnapshotContext {
+  io::SnapshotData& data;
+  bool with_contacts;                                ///< this snapshot has per-contact fields
+  const std::function<bool(const Vec3&)>& in_region;  ///< -output_contacts_region
 };
 
 class Module {
@@ -84,10 +111,35 @@ class Module {
   Module(const Module&) = delete;
   Module& operator=(const Module&) = delete;
 
+  // Set-up.
+  /// Halo room beyond 2 r_max the module needs at a fresh start, from the bodies about to be placed [m].
+  virtual PetscErrorCode halo_room(const std::vector<io::BodySeed>&, double& room) { room = 0.0; return PETSC_SUCCESS; }
+  /// A restart: the module's scalars from the checkpoint (its records come through list_bond_records).
+  virtual void read_checkpoint(const io::CheckpointScalars&) {}
+  /// Set-up is done (series open, before the first row).
+  virtual PetscErrorCode after_setup() { return PETSC_SUCCESS; }
+
   // The step, in phase order.
   virtual void after_drift(const DriftContext&) {}
+  /// Records that travel with their bodies through a rebuild: collected from the module's lists
+  /// before migration, listed again after the halo is built (bonds).
+  virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}
+  virtual void list_bond_records(std::vector<nbr::BondRecord>&) {}
+  /// Forces on contact rows, after the pair contacts and before the wall contacts.
+  virtual void add_row_forces(ForceContext&) {}
   /// Forces on bodies, after the contact rows are summed onto their bodies.
   virtual void add_body_forces(ForceContext&) {}
+  /// The step is done (step and time advanced).
+  virtual PetscErrorCode end_of_step() { return PETSC_SUCCESS; }
+
+  // Time step, energy, output.
+  virtual void add_stiffness(StiffnessContext&) const {}
+  virtual void add_stored_energy(StoredEnergySums&) const {}
+  virtual PetscErrorCode add_snapshot_fields(SnapshotContext&) { return PETSC_SUCCESS; }
+  /// Fill the module's checkpoint scalars and records (collective).
+  virtual PetscErrorCode write_checkpoint(io::CheckpointScalars&, io::BondRows&) { return PETSC_SUCCESS; }
+  /// Bytes this rank's module state holds.
+  virtual double bytes() const { return 0.0; }
 };
 
 }  // namespace dem

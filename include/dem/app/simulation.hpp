@@ -39,6 +39,7 @@
 namespace dem {
 
 namespace io { class SeriesWriter; }
+class GlueBonds;
 
 /// The bed as bed preparation sees it (Simulation::bed_report).
 struct BedReport {
@@ -85,8 +86,8 @@ class Simulation {
   PetscErrorCode write_text_dump(const std::string& path);
   /// Write a snapshot file (bodies and per-contact fields). Collective.
   PetscErrorCode write_snapshot();
-  /// Glue the bed now (spec §4.2, §6): compute D, bond every pair and sphere-face pair with gap
-  /// < D, log the glue layer and the bond counts, re-estimate the time step. Once per run. Collective.
+  /// Glue the bed now (GlueBonds::create_bonds; -bond_create never leaves it to a driver). Once
+  /// per run; refused in a scene without glue. Collective.
   PetscErrorCode create_bonds();
 
   // Read access for tests and output.
@@ -118,12 +119,13 @@ class Simulation {
   }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
-  const nbr::BondLists& bonds() const { return bonds_; }
-  bool bonds_created() const { return bonds_created_; }
+  /// The glue bonds' lists (empty in a scene without glue).
+  const nbr::BondLists& bonds() const;
+  bool bonds_created() const;
   /// Critical bonding size D of the glue, 0 before bonds are created [m].
-  double critical_size() const { return glue_.layer.critical; }
-  const GlueReport& glue() const { return glue_; }
-  /// Global bond census (each bond once). Collective.
+  double critical_size() const { return glue().layer.critical; }
+  const GlueReport& glue() const;
+  /// Global bond census (each bond once; zero without glue). Collective.
   PetscErrorCode count_bonds(BondCensus& c, long long& broken);
   const par::BlockGrid& grid() const { return grid_; }
   const std::vector<int>& block_owner() const { return block_owner_; }
@@ -156,9 +158,23 @@ class Simulation {
   /// an empty table without a sleeper. Collective.
   PetscErrorCode sleeper_face_table(SleeperFaceTable& t);
 
+  // Services for modules (app/module.hpp), all collective.
+  /// A fresh neighbour build: positions become the Verlet references; records travel with bodies.
+  PetscErrorCode rebuild();
+  /// Repartition now if the imbalance exceeds -domain_max_imbalance (new work, e.g. bonds, that
+  /// the partition has not seen); the lists are rebuilt after a repartition.
+  PetscErrorCode rebalance_if_needed();
+  /// Bonds are stiff: the automatic time step follows the new estimate from the next step; a
+  /// -time_dt above it is refused (unless -time_force_dt).
+  PetscErrorCode retime_after_bonding();
+  double r_max() const { return r_max_; }         ///< largest (bounding) radius [m]
+  double halo_width() const { return halo_width_; }  ///< block edge at least, order-key scale [m]
+  /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
+  double bed_volume_below(double top) const;
+
  private:
   /// The modules this scene uses, in their fixed order (once, at set-up).
-  void build_modules();
+  void build_modules(bool bonded_bed);
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
@@ -168,19 +184,15 @@ class Simulation {
   PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions);
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
-  PetscErrorCode rebuild(bool reset_reference);
+  /// Rebuild from the given records without new references (a restart, after a repartition).
+  PetscErrorCode rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records);
+  /// Records of the current lists that travel with bodies: contact histories, the modules' bonds.
+  void collect_travelling_records(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records) const;
   PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records);
   /// Repartition if the imbalance exceeds the threshold (checked every -domain_check_every
   /// rebuilds, or now with check_now; always with force). Migrates bodies and the records.
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
                                    bool force, bool check_now);
-  /// Build the bond lists from `records` (sorted here); a bond whose owned end finds no partner in
-  /// the halo aborts the run with both ids and the step.
-  void list_bonds(std::vector<nbr::BondRecord>& records);
-  /// D from the glue layer (spec §6) or -glue_critical_size, with its inputs. Collective.
-  PetscErrorCode glue_layer(GlueReport& g);
-  /// The glue layer for a bed of total surface `area` whose surface is at height `top`.
-  void glue_from(double area, double top, GlueReport& g) const;
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   /// Bodies from the -input_stones file (templates into shapes_). Collective.
   PetscErrorCode read_stones(std::vector<io::BodySeed>& seeds, double& density);
@@ -193,7 +205,6 @@ class Simulation {
   std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles_.body[k] : k; }
   template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
-  template <bool kTrack> void bond_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
@@ -206,8 +217,6 @@ class Simulation {
   PetscErrorCode maybe_start_cycles();
   /// Axis-aligned bounding boxes of the box walls (the sleeper), the sleeper's place in the bed.
   std::vector<Eigen::AlignedBox3d> sleeper_bounds() const;
-  /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
-  double bed_volume_below(double top) const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
   double box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const;
   /// A group of series columns and what gives their values at a row (collective): the run's own,
@@ -240,10 +249,6 @@ class Simulation {
   par::HaloPlan halo_;
   nbr::PairList pairs_;
   nbr::WallPairList wall_pairs_;
-  nbr::BondLists bonds_;                            ///< empty unless the glue bonded the bed
-  bool bonds_created_ = false;
-  long long bonds_broken_local_ = 0;                ///< bonds broken on this rank (each once)
-  GlueReport glue_;
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;
@@ -260,8 +265,6 @@ class Simulation {
   std::vector<long long> snapshot_counts_;
   double dt_next_ = 0.0;                            ///< time step from the next step on
   double pending_half_dt_ = 0.0;                    ///< velocities lack this much of a kick by the last forces
-  std::vector<nbr::HistoryRecord> restart_records_; ///< history to seed a rebuild(false)
-  std::vector<nbr::BondRecord> restart_bond_records_; ///< bonds to seed a rebuild(false)
   long long moved_total_local_ = 0;
   std::vector<Vec3> wall_dx_;                       ///< wall displacement of the current step
   std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums
@@ -276,6 +279,7 @@ class Simulation {
   /// The modules the scene uses, built once at set-up in the order of build_modules(); every phase
   /// calls its hook of each in this order.
   std::vector<std::unique_ptr<Module>> modules_;
+  GlueBonds* glue_bonds_ = nullptr;  ///< the glue-bond module among modules_, if the scene has glue
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.

@@ -2,7 +2,7 @@
  * The bond loop: sphere-sphere bonds a block of eight at a time in SIMD lanes, then the
  * sphere-face bonds of the sleeper, with the carried pair dashpot and breakage.
  */
-#include "dem/app/simulation.hpp"
+#include "dem/app/modules/glue_bonds.hpp"
 
 #include "dem/core/prefetch.hpp"
 #include "dem/physics/bond_batch.hpp"
@@ -13,14 +13,14 @@
 namespace dem {
 
 template <bool kTrack>
-void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
-  BodyStore& S = rows();
-  const Vec3* __restrict c = centroids();
-  const phys::ContactLaw law = opt_.contact;
-  const phys::BondStrength strength = opt_.bond.strength;
+void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
+  BodyStore& S = scene_.rows();
+  const Vec3* __restrict c = scene_.centroids();
+  const phys::ContactLaw law = scene_.opt.contact;
+  const phys::BondStrength strength = scene_.opt.bond.strength;
   const bool breakable = strength.breakable();
   const std::size_t no = S.n_owned;
-  const double dt = dt_;
+  const double dt = scene_.dt;
   // Restrict: bond states, body fields and sums never alias, so the compiler may keep values in
   // registers across the stores.
   const Vec3* __restrict x = S.x.data();
@@ -86,7 +86,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const double* __restrict meff = bp.meff.data();
   const std::int8_t* __restrict img = bp.image.data();
   const std::size_t nb = bp.size();
-  const bool centroids_are_centres = !clumps();  // a sphere body's centroid is its centre: not gathered
+  const bool centroids_are_centres = !scene_.clumps();  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
   phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
@@ -104,7 +104,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     const int a = ia[k], b = ib[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[b];
-    apply_image(grid_.periodic, img[k], xb, cb);
+    apply_image(scene_.grid.periodic, img[k], xb, cb);
     for (int d = 0; d < 3; ++d) {
       L.xa[d][l] = x[a][d];
       L.xb[d][l] = xb[d];
@@ -207,12 +207,13 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
-  const int sleeper = kTrack ? sleeper_faces_.wall() : -1;  // its bonds' dashpot energy is binned by face too
+  SleeperFaceEnergy& sleeper_faces = scene_.sleeper_faces;
+  const int sleeper = kTrack ? sleeper_faces.wall() : -1;  // its bonds' dashpot energy is binned by face too
   for (std::size_t k = 0; k < bw.size(); ++k) {
     if (bw.broken(k)) continue;
     phys::BondState s = bw.bond(k);  // advanced whole here (wall bonds are few), stored back below
     const int i = bw.a[k];
-    const Wall& wall = walls_[bw.b[k]];
+    const Wall& wall = scene_.walls[bw.b[k]];
     if (i != cf_body || bw.b[k] != cf_wall) {
       cf = wall.closest(x[i]);
       cf_body = i;
@@ -232,7 +233,7 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (wall.w - w[i]) * dt);
     const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
-    if (bw.b[k] == sleeper) sleeper_faces_.add(wall, bw.face[k], xk, 0.0, booked);
+    if (bw.b[k] == sleeper) sleeper_faces.add(wall, bw.face[k], xk, 0.0, booked);
     const Vec3& F = load.force_on_b;
     f[i] -= F;
     t[i] -= arm_a.cross(F) + load.moment_on_b;
@@ -247,11 +248,11 @@ void Simulation::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   }
   inc[1] += dash;
   inc[3] += brk;
-  bonds_broken_local_ += broken;
+  broken_local_ += broken;
 }
 
-// compute_forces (forces.cpp) calls both.
-template void Simulation::bond_forces<true>(double*, std::vector<FixedVec3>&, std::vector<FixedVec3>&);
-template void Simulation::bond_forces<false>(double*, std::vector<FixedVec3>&, std::vector<FixedVec3>&);
+// add_row_forces (glue_bonds.cpp) calls both.
+template void GlueBonds::bond_forces<true>(double*, std::vector<FixedVec3>&, std::vector<FixedVec3>&);
+template void GlueBonds::bond_forces<false>(double*, std::vector<FixedVec3>&, std::vector<FixedVec3>&);
 
 }  // namespace dem
