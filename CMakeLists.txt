@@ -119,13 +119,13 @@ add_library(dem STATIC
   src/app/bed_report.cpp
   src/app/integrator.cpp
   src/app/forces.cpp
-  src/app/load_case.cpp
   src/app/energy_budget.cpp
   src/app/output_driver.cpp
   src/app/energy.cpp
   src/app/modules/local_damping.cpp
   src/app/modules/glue_bonds.cpp
   src/app/modules/glue_bond_forces.cpp
+  src/app/modules/load_case.cpp
 )
 dem_target_defaults(dem)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})

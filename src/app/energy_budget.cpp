@@ -57,6 +57,15 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::restart_energy_budget() {
+  PetscFunctionBeginUser;
+  acc_ = EnergyAccumulators{};
+  PetscCall(stored_energy(baseline_));
+  work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+  sleeper_faces_.clear();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::energy_report(EnergyReport& r) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();

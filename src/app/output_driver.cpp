@@ -80,7 +80,7 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
   }
   if (opt_.track.enabled())
     groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
-                        append_track_series(walls_, train_, time_, train_cycle(), row);
+                        append_track_series(walls_, [this](std::size_t k) { return applied_force(k, time_); }, train_cycle(), row);
                         return PETSC_SUCCESS;
                       }});
   return groups;
@@ -314,8 +314,6 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   io::BondRows bond_rows;
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->write_checkpoint(sc, bond_rows));
   sc.halo_width = halo_width_;
-  sc.train_origin = opt_.train.enable ? train_origin() : -1.0;
-  sc.cycles_started = cycles_started_ ? 1 : 0;
   sc.settlement_reference = settlement_reference();  // also in the walls; kept for older readers
   if (sleeper_faces_.enabled()) {
     // The bins' global totals (rank 0 writes them; a restart gives them back to its rank 0).

@@ -60,8 +60,7 @@ PetscErrorCode Simulation::check_bodies_in_box() {
 
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
-  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : 0.0);
-  build_modules(false);
+  build_modules(false, walls_);
   std::vector<io::BodySeed> seeds;
   const bool stones = !opt_.input.stones.empty();
   bodies_.clump_fields = stones;  // a sphere scene stores and ships no clump fields (and clumps() is false)
@@ -266,25 +265,20 @@ PetscErrorCode Simulation::setup_restart() {
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
   io::BondRows bond_rows;
+  const std::vector<Wall> initial_walls = walls_;  // as the options build them: the train load's walls and delays
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
   // The reader gave the bodies their clump fields if the checkpoint has templates: that is clumps().
   // A bonded bed keeps its bonds whatever the options (its glue is in the checkpoint).
-  build_modules(sc.bonds_created != 0);
+  build_modules(sc.bonds_created != 0, initial_walls);
   for (const std::unique_ptr<Module>& m : modules_) m->read_checkpoint(sc);
   step_ = sc.step;
   time_ = sc.time;
-  // A restarted load case keeps the origin its checkpoint stored; a case started from a prepared
-  // bed (no train load in it) counts from its own start, the checkpoint's time.
-  set_train_origin(opt_.train.start >= 0.0 ? opt_.train.start : sc.train_origin >= 0.0 ? sc.train_origin : time_);
-  // The protocol's state belongs to the load case whose origin the checkpoint stored.
-  const bool same_case = opt_.train.enable && opt_.train.start < 0.0 && sc.train_origin >= 0.0;
-  cycles_started_ = same_case && sc.cycles_started != 0;
   // Settlement references belong to the case too: a new case measures from its own cycles' start.
   // Checkpoints written before the walls stored theirs keep the box sleeper's in the scalars.
   const int sleeper = sleeper_faces_.wall();
   for (Wall& w : walls_)
-    if (!cycles_started_) w.settlement_z0 = kNaN;
-  if (cycles_started_ && sleeper >= 0 && std::isnan(walls_[(std::size_t)sleeper].settlement_z0))
+    if (!cycles_started()) w.settlement_z0 = kNaN;
+  if (cycles_started() && sleeper >= 0 && std::isnan(walls_[(std::size_t)sleeper].settlement_z0))
     walls_[(std::size_t)sleeper].settlement_z0 = sc.settlement_reference;
   dt_ = sc.dt;
   dt_next_ = sc.dt_next;

@@ -1,6 +1,7 @@
 #include "dem/app/simulation.hpp"
 
 #include "dem/app/modules/glue_bonds.hpp"
+#include "dem/app/modules/load_case.hpp"
 #include "dem/app/modules/local_damping.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
@@ -55,7 +56,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
-  train_ = make_train_loading(opt_, walls_);
   sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
@@ -65,14 +65,13 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
-  if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
+  if (load_case_) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin()));
   series_groups_ = make_series_groups();
   std::vector<std::string> cols;
   for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());
-  PetscCall(maybe_start_cycles());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -106,17 +105,31 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 
 
 
-void Simulation::build_modules(bool bonded_bed) {
-  // The fixed order of every phase's hooks. A feature the scene does not use is not built.
+void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls) {
+  // The fixed order of every phase's hooks. A feature the scene does not use is not built. The
+  // glue comes before the load case: a step's bonding (-bond_create step) precedes the protocol.
   modules_.clear();
   glue_bonds_ = nullptr;
+  load_case_ = nullptr;
   if (opt_.bonds_requested() || bonded_bed) {
     auto glue = std::make_unique<GlueBonds>(scene_);
     glue_bonds_ = glue.get();
     modules_.push_back(std::move(glue));
   }
+  if (opt_.train.enable) {
+    auto load = std::make_unique<LoadCase>(scene_, initial_walls);
+    load_case_ = load.get();
+    modules_.push_back(std::move(load));
+  }
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
 }
+
+Vec3 Simulation::applied_force(std::size_t wall, double t) const {
+  return load_case_ ? load_case_->loading().applied_force(walls_, wall, t) : walls_[wall].applied_force(t);
+}
+double Simulation::train_origin() const { return load_case_ ? load_case_->origin() : kNaN; }
+double Simulation::train_cycle() const { return load_case_ ? load_case_->cycle(time_) : kNaN; }
+bool Simulation::cycles_started() const { return load_case_ && load_case_->cycles_started(); }
 
 const nbr::BondLists& Simulation::bonds() const {
   static const nbr::BondLists none;
@@ -187,7 +200,6 @@ PetscErrorCode Simulation::step() {
   pending_half_dt_ = 0.5 * dt_;
   ++step_;
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->end_of_step());
-  PetscCall(maybe_start_cycles());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -213,9 +225,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // Steps left: to -time_steps, or to the end of the last train cycle when that ends the run
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
-  if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    left = std::min(left, std::max(0.0, (train_.origin + opt_.train.load.cycles_end() + train_.delay_max() - time_) / dt_));
-  }
+  if (load_case_ && opt_.train.stop_at_end && dt_ > 0.0) left = std::min(left, std::max(0.0, (load_case_->end_time() - time_) / dt_));
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
                         step_, time_, dt_, rate, eta, r.stored.kinetic, r.relative_residual));

@@ -67,8 +67,8 @@ std::vector<std::string> track_series_columns(const std::vector<Wall>& walls) {
   return cols;
 }
 
-void append_track_series(const std::vector<Wall>& walls, const TrainLoading& train, double t, double train_cycle,
-                         std::vector<double>& row) {
+void append_track_series(const std::vector<Wall>& walls, const std::function<Vec3(std::size_t)>& applied_force,
+                         double train_cycle, std::vector<double>& row) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   double sum = 0.0, most = -std::numeric_limits<double>::infinity();
   int n = 0;
@@ -83,7 +83,7 @@ void append_track_series(const std::vector<Wall>& walls, const TrainLoading& tra
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const Wall& w = walls[k];
     if (is_track_sleeper(w))
-      for (double c : {w.x.z(), w.force.z(), w.dynamic() ? train.applied_force(walls, k, t).z() : 0.0}) row.push_back(c);
+      for (double c : {w.x.z(), w.force.z(), w.dynamic() ? applied_force(k).z() : 0.0}) row.push_back(c);
   }
 }
 

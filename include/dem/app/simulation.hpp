@@ -1,12 +1,15 @@
 #pragma once
 /*
- * Simulation: owns the stores, the walls and the communication plans and runs the step sequence
- * (docs/ARCHITECTURE.md):
- *   1. kick (half) + drift of owned bodies and dynamic walls
- *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists; else halo forward
- *   3. forces: gravity, pairs in canonical order, bonds in canonical order, walls, local damping;
- *      exact wall-force reduction
- *   4. the second half kick is left pending (merged into the next step's first: leapfrog form)
+ * Simulation: owns the stores, the walls, the communication plans and the modules the scene uses
+ * (app/module.hpp), and runs the step sequence (docs/ARCHITECTURE.md), calling each phase's hook
+ * of every module in their fixed order:
+ *   1. kick (half) + drift of owned bodies and dynamic walls; the modules' after_drift
+ *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists, the modules'
+ *      bond lists; else halo forward
+ *   3. forces: gravity, pairs in canonical order, the modules' row forces (bonds), walls, the
+ *      modules' body forces (local damping); exact wall-force reduction
+ *   4. the second half kick is left pending (merged into the next step's first: leapfrog form);
+ *      the modules' end_of_step (bonding at a step, the load-case protocol)
  *   5. series / snapshots / checkpoint / progress
  * It is the only class that calls every layer.
  */
@@ -14,7 +17,6 @@
 #include "dem/app/energy.hpp"
 #include "dem/app/module.hpp"
 #include "dem/app/sleeper_faces.hpp"
-#include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
@@ -40,6 +42,7 @@ namespace dem {
 
 namespace io { class SeriesWriter; }
 class GlueBonds;
+class LoadCase;
 
 /// The bed as bed preparation sees it (Simulation::bed_report).
 struct BedReport {
@@ -100,18 +103,15 @@ class Simulation {
   GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
   /// Wall k's applied force at time t: its own and the train load's.
-  Vec3 applied_force(std::size_t wall, double t) const { return train_.applied_force(walls_, wall, t); }
-  const TrainLoading& train_loading() const { return train_; }
-  /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
-  double train_origin() const { return train_.origin; }
+  Vec3 applied_force(std::size_t wall, double t) const;
+  /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start); NaN without it.
+  double train_origin() const;
   /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it). On a
   /// track: at the last sleeper, which the load reaches last, so the run's end after -train_cycles
   /// cycles comes when every sleeper had them all.
-  double train_cycle() const {
-    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_.origin, train_.delay_max()) : std::numeric_limits<double>::quiet_NaN();
-  }
+  double train_cycle() const;
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
-  bool cycles_started() const { return cycles_started_; }
+  bool cycles_started() const;
   /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.
   double settlement_reference() const {
     const int s = sleeper_faces_.wall();
@@ -167,6 +167,9 @@ class Simulation {
   /// Bonds are stiff: the automatic time step follows the new estimate from the next step; a
   /// -time_dt above it is refused (unless -time_force_dt).
   PetscErrorCode retime_after_bonding();
+  /// A new energy budget from the state now: accumulators to zero, baseline = the stored energies,
+  /// the sleeper-face bins emptied (the load case's -train_reset).
+  PetscErrorCode restart_energy_budget();
   double r_max() const { return r_max_; }         ///< largest (bounding) radius [m]
   double halo_width() const { return halo_width_; }  ///< block edge at least, order-key scale [m]
   /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
@@ -174,7 +177,8 @@ class Simulation {
 
  private:
   /// The modules this scene uses, in their fixed order (once, at set-up).
-  void build_modules(bool bonded_bed);
+  /// `initial_walls`: the walls as the options build them (a restart moves walls_ after).
+  void build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls);
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
@@ -209,12 +213,6 @@ class Simulation {
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
-  /// Sets the train load's time origin in the simulation and every wall (once, at setup).
-  void set_train_origin(double t0);
-  /// The load-case protocol at the start of the train's cycles (once): bond the bed
-  /// (-bond_create cycles), restart the energy budget and the face bins, take the settlement
-  /// reference (-train_reset). Collective; called after set-up and after every step.
-  PetscErrorCode maybe_start_cycles();
   /// Axis-aligned bounding boxes of the box walls (the sleeper), the sleeper's place in the bed.
   std::vector<Eigen::AlignedBox3d> sleeper_bounds() const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
@@ -241,8 +239,6 @@ class Simulation {
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
-  TrainLoading train_;                  ///< the train load on the walls it drives (origin: see train_origin())
-  bool cycles_started_ = false;         ///< see cycles_started()
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
@@ -280,6 +276,7 @@ class Simulation {
   /// calls its hook of each in this order.
   std::vector<std::unique_ptr<Module>> modules_;
   GlueBonds* glue_bonds_ = nullptr;  ///< the glue-bond module among modules_, if the scene has glue
+  LoadCase* load_case_ = nullptr;    ///< the load-case module among modules_, with -train_enable
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.
