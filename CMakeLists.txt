@@ -126,6 +126,7 @@ add_library(dem STATIC
   src/app/modules/glue_bonds.cpp
   src/app/modules/glue_bond_forces.cpp
   src/app/modules/load_case.cpp
+  src/app/modules/sleeper_report.cpp
 )
 dem_target_defaults(dem)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})

@@ -62,7 +62,7 @@ PetscErrorCode Simulation::restart_energy_budget() {
   acc_ = EnergyAccumulators{};
   PetscCall(stored_energy(baseline_));
   work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
-  sleeper_faces_.clear();
+  for (const std::unique_ptr<Module>& m : modules_) m->restart_budget();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -166,7 +166,8 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
   const Vec3* c = centroids();
   const phys::ContactLaw& law = opt_.contact;
   // Energy of sleeper contacts also goes into its face bins (output only; -1: nothing to bin).
-  const int sleeper = kTrack ? sleeper_faces_.wall() : -1;
+  SleeperFaceEnergy* const bins = sleeper_bins_;
+  const int sleeper = kTrack && bins ? bins->wall() : -1;
   double slip = 0.0, dash = 0.0, rel = 0.0;
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     const int i = wall_pairs_.body[k];
@@ -181,7 +182,7 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
         double tail = 0.0;
         rel += phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt_, tail);
         dash += tail;
-        if (wall_pairs_.wall[k] == sleeper) sleeper_faces_.add(wall, cf.face, cf.point, 0.0, tail);
+        if (wall_pairs_.wall[k] == sleeper) bins->add(wall, cf.face, cf.point, 0.0, tail);
       }
       continue;
     }
@@ -193,7 +194,7 @@ void Simulation::wall_forces(double* inc, std::vector<FixedVec3>& wf, std::vecto
     wt[wall_pairs_.wall[k]].add(res.torque_on_b);
     slip += res.d_slip;
     dash += res.d_dashpot;
-    if (wall_pairs_.wall[k] == sleeper) sleeper_faces_.add(wall, cf.face, res.point, res.d_slip, res.d_dashpot);
+    if (wall_pairs_.wall[k] == sleeper) bins->add(wall, cf.face, res.point, res.d_slip, res.d_dashpot);
   }
   inc[0] += slip;
   inc[1] += dash;

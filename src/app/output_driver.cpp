@@ -1,6 +1,6 @@
 /*
- * What the run writes: series rows, snapshots with per-contact and per-bond fields, the
- * final text dump, checkpoints, and the sleeper-face table they share.
+ * What the run writes: series rows, snapshots with per-contact fields, the final text dump,
+ * checkpoints; the modules add their columns, fields, groups, scalars and records.
  */
 #include "dem/app/simulation.hpp"
 
@@ -14,15 +14,6 @@
 #include <cstdio>
 
 namespace dem {
-
-PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
-  PetscFunctionBeginUser;
-  t = SleeperFaceTable{};
-  if (!sleeper_faces_.enabled()) PetscFunctionReturn(PETSC_SUCCESS);
-  const SleeperFaceCensus mine = census_sleeper_faces(rows(), wall_pairs_, bonds().walls, walls_, sleeper_faces_.wall());
-  PetscCall(reduce_sleeper_faces(comm_, sleeper_faces_, mine, t));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
 
 std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
   std::vector<SeriesGroup> groups;
@@ -46,38 +37,8 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
     run.names.push_back(c);
   groups.push_back(std::move(run));
-  if (sleeper_faces_.enabled()) {
-    // The box test's sleeper: contacts and energy by face, its motion (settlement = its z against
-    // the start of a load case), the forces on it, and the paper's contact counts (A29).
-    SeriesGroup sleeper{sleeper_face_column_names(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
-                          PetscFunctionBeginUser;
-                          SleeperFaceTable faces;
-                          PetscCall(sleeper_face_table(faces));
-                          for (double c : sleeper_face_columns(faces)) row.push_back(c);
-                          const std::size_t k = (std::size_t)sleeper_faces_.wall();
-                          const Wall& w = walls_[k];
-                          // train_cycle: the load's cycle number counted from 0 (< 0 in ramp and hold;
-                          // NaN without the train load); settlement: how far the sleeper sank since the
-                          // cycles started (NaN before).
-                          for (double c : {w.x.z(), wall_full_velocity(k).z(), w.force.z(), w.dynamic() ? applied_force(k, time_).z() : 0.0,
-                                           train_cycle(), w.settlement_z0 - w.x.z()})
-                            row.push_back(c);
-                          // Bonded or touching pairs once, bond force included.
-                          ContactCensus a29;
-                          PetscCall(reduce_contact_census(
-                              comm_, census_contacts(rows(), clumps() ? pebbles_.body.data() : nullptr, pairs_, wall_pairs_, bonds(), (int)k),
-                              a29));
-                          for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast,
-                                           (double)a29.box_wall, a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
-                            row.push_back(c);
-                          PetscFunctionReturn(PETSC_SUCCESS);
-                        }};
-    for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
-                          "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
-                          "max_force_ballast_ballast", "max_force_sleeper_ballast"})
-      sleeper.names.push_back(c);
-    groups.push_back(std::move(sleeper));
-  }
+  // The modules' groups (the sleeper's).
+  for (const std::unique_ptr<Module>& m : modules_) m->add_series_groups(groups);
   if (opt_.track.enabled())
     groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
                         append_track_series(walls_, [this](std::size_t k) { return applied_force(k, time_); }, train_cycle(), row);
@@ -201,12 +162,6 @@ PetscErrorCode Simulation::write_snapshot() {
       s.wall_force.push_back(w.force[d]);
     }
   }
-  SleeperFaceTable faces;
-  if (sleeper_faces_.enabled()) {
-    PetscCall(sleeper_face_table(faces));
-    s.module_groups.push_back(
-        [&faces](MPI_Comm c, hid_t file) { return write_sleeper_faces_group(c, file, "sleeper_faces", faces); });
-  }
   std::string path;
   PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));
   snapshots_written_.emplace_back(step_, time_);
@@ -315,15 +270,6 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->write_checkpoint(sc, bond_rows));
   sc.halo_width = halo_width_;
   sc.settlement_reference = settlement_reference();  // also in the walls; kept for older readers
-  if (sleeper_faces_.enabled()) {
-    // The bins' global totals (rank 0 writes them; a restart gives them back to its rank 0).
-    SleeperFaceTable faces;
-    PetscCall(sleeper_face_table(faces));
-    sc.sleeper_bins_u = faces.grid.nu;
-    sc.sleeper_bins_v = faces.grid.nv;
-    sc.sleeper_slip = std::move(faces.slip);
-    sc.sleeper_dashpot = std::move(faces.dashpot);
-  }
   PetscCall(io::write_checkpoint_file(comm_, path, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_, opt_.checkpoint.debug_stall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

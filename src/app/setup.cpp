@@ -189,7 +189,7 @@ PetscErrorCode Simulation::setup_fresh() {
   const EnergyAccumulators before = acc_;
   PetscCall(compute_forces(true, true));
   acc_ = before;
-  sleeper_faces_.clear();
+  for (const std::unique_ptr<Module>& m : modules_) m->restart_budget();
   auto restart_history = [](phys::ContactHistory& h) {
     const std::uint32_t active = h.active;
     const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
@@ -270,12 +270,12 @@ PetscErrorCode Simulation::setup_restart() {
   // The reader gave the bodies their clump fields if the checkpoint has templates: that is clumps().
   // A bonded bed keeps its bonds whatever the options (its glue is in the checkpoint).
   build_modules(sc.bonds_created != 0, initial_walls);
-  for (const std::unique_ptr<Module>& m : modules_) m->read_checkpoint(sc);
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->read_checkpoint(sc));
   step_ = sc.step;
   time_ = sc.time;
   // Settlement references belong to the case too: a new case measures from its own cycles' start.
   // Checkpoints written before the walls stored theirs keep the box sleeper's in the scalars.
-  const int sleeper = sleeper_faces_.wall();
+  const int sleeper = sleeper_wall();
   for (Wall& w : walls_)
     if (!cycles_started()) w.settlement_z0 = kNaN;
   if (cycles_started() && sleeper >= 0 && std::isnan(walls_[(std::size_t)sleeper].settlement_z0))
@@ -287,14 +287,6 @@ PetscErrorCode Simulation::setup_restart() {
   n_global_ = sc.n_global;
   rebuilds_ = sc.rebuilds;
   if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
-  if (sleeper_faces_.enabled() && sc.sleeper_bins_u > 0) {
-    // The face bins continue from the global totals, held by rank 0 (the others start from zero).
-    const SleeperFaceGrid& bins = sleeper_faces_.grid();
-    DEM_CHECK_COLLECTIVE(sc.sleeper_bins_u == bins.nu && sc.sleeper_bins_v == bins.nv && sc.sleeper_slip.size() == bins.slots(),
-                         comm_, "Option -sleeper_bins %d,%d: the checkpoint '%s' has %lld,%lld bins; restart with the same bins",
-                         bins.nu, bins.nv, opt_.checkpoint.restart.c_str(), (long long)sc.sleeper_bins_u, (long long)sc.sleeper_bins_v);
-    if (rank_ == 0) sleeper_faces_.assign(sc.sleeper_slip, sc.sleeper_dashpot);
-  }
   std::copy(sc.baseline.begin(), sc.baseline.end(), baseline_.data());
   work_scale_ = sc.work_scale;
   double rmax = 0.0;

@@ -3,6 +3,7 @@
 #include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/load_case.hpp"
 #include "dem/app/modules/local_damping.hpp"
+#include "dem/app/modules/sleeper_report.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
@@ -56,7 +57,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
-  sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
   // Files whose folders are not created: refused now rather than at their first write.
@@ -111,6 +111,8 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
   modules_.clear();
   glue_bonds_ = nullptr;
   load_case_ = nullptr;
+  sleeper_report_ = nullptr;
+  sleeper_bins_ = nullptr;
   if (opt_.bonds_requested() || bonded_bed) {
     auto glue = std::make_unique<GlueBonds>(scene_);
     glue_bonds_ = glue.get();
@@ -121,6 +123,14 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
     load_case_ = load.get();
     modules_.push_back(std::move(load));
   }
+  SleeperFaceEnergy bins;
+  bins.setup(initial_walls, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
+  if (bins.enabled()) {
+    auto report = std::make_unique<SleeperReport>(scene_, std::move(bins));
+    sleeper_report_ = report.get();
+    sleeper_bins_ = &report->bins();
+    modules_.push_back(std::move(report));
+  }
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
 }
 
@@ -130,6 +140,14 @@ Vec3 Simulation::applied_force(std::size_t wall, double t) const {
 double Simulation::train_origin() const { return load_case_ ? load_case_->origin() : kNaN; }
 double Simulation::train_cycle() const { return load_case_ ? load_case_->cycle(time_) : kNaN; }
 bool Simulation::cycles_started() const { return load_case_ && load_case_->cycles_started(); }
+int Simulation::sleeper_wall() const { return sleeper_report_ ? sleeper_report_->wall() : -1; }
+
+PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
+  PetscFunctionBeginUser;
+  t = SleeperFaceTable{};
+  if (sleeper_report_) PetscCall(sleeper_report_->table(t));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
 const nbr::BondLists& Simulation::bonds() const {
   static const nbr::BondLists none;

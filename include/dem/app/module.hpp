@@ -26,6 +26,7 @@
 
 #include <array>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace dem {
@@ -36,6 +37,13 @@ struct CheckpointScalars;
 struct BondRows;
 struct SnapshotData;
 }  // namespace io
+
+/// A group of series columns and what gives their values at a row (collective): the run's own,
+/// and those of the modules and the track when the scene has them.
+struct SeriesGroup {
+  std::vector<std::string> names;
+  std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
+};
 
 /// The shared state of a run as modules see it: references into the `Simulation` that owns it.
 struct Scene {
@@ -48,7 +56,9 @@ struct Scene {
   const ShapeTable& shapes;
   std::vector<Wall>& walls;
   const par::BlockGrid& grid;
-  SleeperFaceEnergy& sleeper_faces;  ///< rank-local energy bins of the sleeper faces (output only)
+  /// Rank-local energy bins of the sleeper faces that the force loops fill (output only): the
+  /// SleeperReport module's, nullptr without it.
+  SleeperFaceEnergy* const& sleeper_faces;
   const long long& step;
   const double& time;
   const double& dt;
@@ -115,7 +125,7 @@ class Module {
   /// Halo room beyond 2 r_max the module needs at a fresh start, from the bodies about to be placed [m].
   virtual PetscErrorCode halo_room(const std::vector<io::BodySeed>&, double& room) { room = 0.0; return PETSC_SUCCESS; }
   /// A restart: the module's scalars from the checkpoint (its records come through list_bond_records).
-  virtual void read_checkpoint(const io::CheckpointScalars&) {}
+  virtual PetscErrorCode read_checkpoint(const io::CheckpointScalars&) { return PETSC_SUCCESS; }
   /// Set-up is done (series open, before the first row).
   virtual PetscErrorCode after_setup() { return PETSC_SUCCESS; }
 
@@ -131,10 +141,15 @@ class Module {
   virtual void add_body_forces(ForceContext&) {}
   /// The step is done (step and time advanced).
   virtual PetscErrorCode end_of_step() { return PETSC_SUCCESS; }
+  /// The energy budget starts now (after the set-up force evaluation; -train_reset): rank-local
+  /// energy tallies go to zero.
+  virtual void restart_budget() {}
 
   // Time step, energy, output.
   virtual void add_stiffness(StiffnessContext&) const {}
   virtual void add_stored_energy(StoredEnergySums&) const {}
+  /// Series columns, after the run's own and before the track's.
+  virtual void add_series_groups(std::vector<SeriesGroup>&) {}
   virtual PetscErrorCode add_snapshot_fields(SnapshotContext&) { return PETSC_SUCCESS; }
   /// Fill the module's checkpoint scalars and records (collective).
   virtual PetscErrorCode write_checkpoint(io::CheckpointScalars&, io::BondRows&) { return PETSC_SUCCESS; }

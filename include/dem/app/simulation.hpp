@@ -43,6 +43,7 @@ namespace dem {
 namespace io { class SeriesWriter; }
 class GlueBonds;
 class LoadCase;
+class SleeperReport;
 
 /// The bed as bed preparation sees it (Simulation::bed_report).
 struct BedReport {
@@ -114,7 +115,7 @@ class Simulation {
   bool cycles_started() const;
   /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.
   double settlement_reference() const {
-    const int s = sleeper_faces_.wall();
+    const int s = sleeper_wall();
     return s >= 0 ? walls_[(std::size_t)s].settlement_z0 : std::numeric_limits<double>::quiet_NaN();
   }
   const nbr::PairList& pairs() const { return pairs_; }
@@ -217,12 +218,9 @@ class Simulation {
   std::vector<Eigen::AlignedBox3d> sleeper_bounds() const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
   double box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const;
-  /// A group of series columns and what gives their values at a row (collective): the run's own,
-  /// and those of the sleeper and the track when the scene has them.
-  struct SeriesGroup {
-    std::vector<std::string> names;
-    std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
-  };
+  using SeriesGroup = dem::SeriesGroup;  ///< app/module.hpp
+  /// Index of the box test's sleeper among the walls, -1 without it.
+  int sleeper_wall() const;
   std::vector<SeriesGroup> make_series_groups();
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
@@ -269,14 +267,15 @@ class Simulation {
   long long first_step_ = 0;
   EnergyReport last_report_;
   long long last_row_step_ = -1;                    ///< step of the last series row
-  SleeperFaceEnergy sleeper_faces_;                 ///< rank-local energy bins of the sleeper faces (output only)
+  SleeperFaceEnergy* sleeper_bins_ = nullptr;       ///< the sleeper report's face bins, filled by the force loops
   /// What the modules see of the run (declared after everything it refers to).
-  Scene scene_{*this, opt_, comm_, rank_, bodies_, pebbles_, shapes_, walls_, grid_, sleeper_faces_, step_, time_, dt_};
+  Scene scene_{*this, opt_, comm_, rank_, bodies_, pebbles_, shapes_, walls_, grid_, sleeper_bins_, step_, time_, dt_};
   /// The modules the scene uses, built once at set-up in the order of build_modules(); every phase
   /// calls its hook of each in this order.
   std::vector<std::unique_ptr<Module>> modules_;
   GlueBonds* glue_bonds_ = nullptr;  ///< the glue-bond module among modules_, if the scene has glue
   LoadCase* load_case_ = nullptr;    ///< the load-case module among modules_, with -train_enable
+  SleeperReport* sleeper_report_ = nullptr;  ///< the sleeper-report module, with the box test's sleeper
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.

@@ -207,8 +207,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
-  SleeperFaceEnergy& sleeper_faces = scene_.sleeper_faces;
-  const int sleeper = kTrack ? sleeper_faces.wall() : -1;  // its bonds' dashpot energy is binned by face too
+  SleeperFaceEnergy* const sleeper_faces = scene_.sleeper_faces;
+  const int sleeper = kTrack && sleeper_faces ? sleeper_faces->wall() : -1;  // its bonds' dashpot energy is binned by face too
   for (std::size_t k = 0; k < bw.size(); ++k) {
     if (bw.broken(k)) continue;
     phys::BondState s = bw.bond(k);  // advanced whole here (wall bonds are few), stored back below
@@ -233,7 +233,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (wall.w - w[i]) * dt);
     const double released = maybe_break(s, load, e_before);
     const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
-    if (bw.b[k] == sleeper) sleeper_faces.add(wall, bw.face[k], xk, 0.0, booked);
+    if (bw.b[k] == sleeper) sleeper_faces->add(wall, bw.face[k], xk, 0.0, booked);
     const Vec3& F = load.force_on_b;
     f[i] -= F;
     t[i] -= arm_a.cross(F) + load.moment_on_b;

@@ -248,11 +248,12 @@ void GlueBonds::list_bonds(std::vector<nbr::BondRecord>& records) {
               scene_.rank, scene_.engine.halo_width());
 }
 
-void GlueBonds::read_checkpoint(const io::CheckpointScalars& sc) {
+PetscErrorCode GlueBonds::read_checkpoint(const io::CheckpointScalars& sc) {
   created_ = sc.bonds_created != 0;
   glue_.layer.critical = sc.critical_size;
   // The global count of broken bonds continues on rank 0 (the others count their own from zero).
   if (scene_.rank == 0) broken_local_ = sc.bonds_broken;
+  return PETSC_SUCCESS;
 }
 
 PetscErrorCode GlueBonds::write_checkpoint(io::CheckpointScalars& sc, io::BondRows& rows) {

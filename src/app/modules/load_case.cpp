@@ -17,12 +17,13 @@ LoadCase::LoadCase(Scene& scene, const std::vector<Wall>& walls)
   train_.origin = scene.opt.train.start >= 0.0 ? scene.opt.train.start : 0.0;
 }
 
-void LoadCase::read_checkpoint(const io::CheckpointScalars& sc) {
+PetscErrorCode LoadCase::read_checkpoint(const io::CheckpointScalars& sc) {
   const io::TrainOptions& o = scene_.opt.train;
   train_.origin = o.start >= 0.0 ? o.start : sc.train_origin >= 0.0 ? sc.train_origin : sc.time;
   // The protocol's state belongs to the load case whose origin the checkpoint stored.
   const bool same_case = o.start < 0.0 && sc.train_origin >= 0.0;
   cycles_started_ = same_case && sc.cycles_started != 0;
+  return PETSC_SUCCESS;
 }
 
 PetscErrorCode LoadCase::write_checkpoint(io::CheckpointScalars& sc, io::BondRows&) {
@@ -51,7 +52,7 @@ PetscErrorCode LoadCase::maybe_start_cycles() {
   else std::snprintf(where, sizeof where, "measured from the sleeper at z = %.9g m", engine.settlement_reference());
   PetscCall(PetscPrintf(scene_.comm, "train cycles start at step %lld (t = %.9g s): %s%ssettlement %s\n", scene_.step, scene_.time,
                         engine.bonds_created() ? "the bed is bonded; " : "",
-                        opt.train.reset ? (scene_.sleeper_faces.enabled() ? "energy budget and sleeper-face bins restarted; " : "energy budget restarted; ") : "",
+                        opt.train.reset ? (scene_.sleeper_faces ? "energy budget and sleeper-face bins restarted; " : "energy budget restarted; ") : "",
                         where));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -16,7 +16,7 @@ class GlueBonds final : public Module {
   explicit GlueBonds(Scene& scene) : scene_(scene) {}
 
   PetscErrorCode halo_room(const std::vector<io::BodySeed>& seeds, double& room) override;
-  void read_checkpoint(const io::CheckpointScalars& sc) override;
+  PetscErrorCode read_checkpoint(const io::CheckpointScalars& sc) override;
   /// -bond_create start.
   PetscErrorCode after_setup() override;
   void collect_bond_records(std::vector<nbr::BondRecord>& out) const override;

@@ -16,7 +16,7 @@ class LoadCase final : public Module {
 
   /// A restarted load case keeps its origin and protocol state; a case started from a prepared
   /// bed (no train load in it) counts from its own start, the checkpoint's time.
-  void read_checkpoint(const io::CheckpointScalars& sc) override;
+  PetscErrorCode read_checkpoint(const io::CheckpointScalars& sc) override;
   /// The protocol, checked after set-up and after every step (maybe_start_cycles).
   PetscErrorCode after_setup() override { return maybe_start_cycles(); }
   PetscErrorCode end_of_step() override { return maybe_start_cycles(); }

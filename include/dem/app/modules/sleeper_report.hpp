@@ -1,0 +1,39 @@
+#pragma once
+/*
+ * The box test's sleeper report (spec §10, A29; app/sleeper_faces.hpp): the fixed energy bins on
+ * the sleeper's faces that the force loops fill, its contacts and bonds by face, its motion and the
+ * paper's contact counts — series columns, the snapshot group /sleeper_faces and the bins in
+ * checkpoints. Built only when the walls have the box test's sleeper. Output only: nothing is read
+ * back into the physics.
+ */
+#include "dem/app/module.hpp"
+#include "dem/app/sleeper_faces.hpp"
+
+namespace dem {
+
+class SleeperReport final : public Module {
+ public:
+  /// `bins`: set up on the walls (SleeperFaceEnergy::setup), enabled.
+  SleeperReport(Scene& scene, SleeperFaceEnergy bins) : scene_(scene), bins_(std::move(bins)) {}
+
+  /// The bins continue from the checkpoint's global totals, held by rank 0 (the others start at zero).
+  PetscErrorCode read_checkpoint(const io::CheckpointScalars& sc) override;
+  /// What the bins booked before the budget's start is forgotten.
+  void restart_budget() override { bins_.clear(); }
+  void add_series_groups(std::vector<SeriesGroup>& groups) override;
+  PetscErrorCode add_snapshot_fields(SnapshotContext& c) override;
+  PetscErrorCode write_checkpoint(io::CheckpointScalars& sc, io::BondRows& rows) override;
+
+  /// The rank-local bins the force loops fill (energy tracking on, owned rows).
+  SleeperFaceEnergy& bins() { return bins_; }
+  int wall() const { return bins_.wall(); }
+  /// Sleeper contacts, bonds and accumulated energy bins by face, global. Collective.
+  PetscErrorCode table(SleeperFaceTable& t) const;
+
+ private:
+  Scene& scene_;
+  SleeperFaceEnergy bins_;
+  SleeperFaceTable snapshot_table_;  ///< the table of the snapshot being written (its group writes it)
+};
+
+}  // namespace dem
