@@ -1,5 +1,9 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/modules/glue_bonds.hpp"
+#include "dem/app/modules/load_case.hpp"
+#include "dem/app/modules/local_damping.hpp"
+#include "dem/app/modules/sleeper_report.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
@@ -53,8 +57,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
     acc_mask_[k] = 0.0;
   }
   walls_ = make_walls(opt_);
-  train_ = make_train_loading(opt_, walls_);
-  sleeper_faces_.setup(walls_, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
   // Files whose folders are not created: refused now rather than at their first write.
@@ -63,14 +65,13 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
-  if (opt_.train.enable) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_.origin));
+  if (load_case_) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin()));
   series_groups_ = make_series_groups();
   std::vector<std::string> cols;
   for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
-  if (opt_.bonds_requested() && opt_.bond.create == io::BondCreate::Start && !bonds_created_) PetscCall(create_bonds());
-  PetscCall(maybe_start_cycles());
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -104,6 +105,76 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
 
 
 
+void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls) {
+  // The fixed order of every phase's hooks. A feature the scene does not use is not built. The
+  // glue comes before the load case: a step's bonding (-bond_create step) precedes the protocol.
+  modules_.clear();
+  glue_bonds_ = nullptr;
+  load_case_ = nullptr;
+  sleeper_report_ = nullptr;
+  sleeper_bins_ = nullptr;
+  if (opt_.bonds_requested() || bonded_bed) {
+    auto glue = std::make_unique<GlueBonds>(scene_);
+    glue_bonds_ = glue.get();
+    modules_.push_back(std::move(glue));
+  }
+  if (opt_.train.enable) {
+    auto load = std::make_unique<LoadCase>(scene_, initial_walls);
+    load_case_ = load.get();
+    modules_.push_back(std::move(load));
+  }
+  SleeperFaceEnergy bins;
+  bins.setup(initial_walls, (int)opt_.sleeper.bins[0], (int)opt_.sleeper.bins[1]);
+  if (bins.enabled()) {
+    auto report = std::make_unique<SleeperReport>(scene_, std::move(bins));
+    sleeper_report_ = report.get();
+    sleeper_bins_ = &report->bins();
+    modules_.push_back(std::move(report));
+  }
+  if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
+}
+
+Vec3 Simulation::applied_force(std::size_t wall, double t) const {
+  return load_case_ ? load_case_->loading().applied_force(walls_, wall, t) : walls_[wall].applied_force(t);
+}
+double Simulation::train_origin() const { return load_case_ ? load_case_->origin() : kNaN; }
+double Simulation::train_cycle() const { return load_case_ ? load_case_->cycle(time_) : kNaN; }
+bool Simulation::cycles_started() const { return load_case_ && load_case_->cycles_started(); }
+int Simulation::sleeper_wall() const { return sleeper_report_ ? sleeper_report_->wall() : -1; }
+
+PetscErrorCode Simulation::sleeper_face_table(SleeperFaceTable& t) {
+  PetscFunctionBeginUser;
+  t = SleeperFaceTable{};
+  if (sleeper_report_) PetscCall(sleeper_report_->table(t));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+const nbr::BondLists& Simulation::bonds() const {
+  static const nbr::BondLists none;
+  return glue_bonds_ ? glue_bonds_->bonds() : none;
+}
+bool Simulation::bonds_created() const { return glue_bonds_ && glue_bonds_->created(); }
+const GlueReport& Simulation::glue() const {
+  static const GlueReport none;
+  return glue_bonds_ ? glue_bonds_->glue() : none;
+}
+
+PetscErrorCode Simulation::count_bonds(BondCensus& c, long long& broken) {
+  PetscFunctionBeginUser;
+  c = BondCensus{};
+  broken = 0;
+  if (glue_bonds_) PetscCall(glue_bonds_->count_bonds(c, broken));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::create_bonds() {
+  PetscFunctionBeginUser;
+  PetscCheck(glue_bonds_, comm_, PETSC_ERR_USER_INPUT,
+             "create_bonds: the scene has no glue (-bond_model none, or neither -glue_amount nor -glue_critical_size)");
+  PetscCall(glue_bonds_->create_bonds());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::step() {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
@@ -113,6 +184,8 @@ PetscErrorCode Simulation::step() {
   {
     ScopedEvent e(ev.integrate);
     local[0] = clumps() ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
+    const DriftContext drift{opt_.energy.track, acc_, acc_mask_};
+    for (const std::unique_ptr<Module>& m : modules_) m->after_drift(drift);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
   for (const Wall& w : walls_) {
@@ -124,7 +197,7 @@ PetscErrorCode Simulation::step() {
   stop_requested_ = global[1] > 0.0;
   const double half_skin = 0.5 * opt_.neighbor.skin;
   if (global[0] > half_skin * half_skin) {
-    PetscCall(rebuild(true));
+    PetscCall(rebuild());
     if (auto_dt_) {
       double dt_f1 = 0.0;
       PetscCall(estimate_time_step(dt_f1));
@@ -145,9 +218,7 @@ PetscErrorCode Simulation::step() {
   // full-step values are formed on demand (full_velocity), so each step touches the bodies once.
   pending_half_dt_ = 0.5 * dt_;
   ++step_;
-  if (!bonds_created_ && opt_.bond.create == io::BondCreate::Step && step_ >= opt_.bond.create_step && opt_.bonds_requested())
-    PetscCall(create_bonds());
-  PetscCall(maybe_start_cycles());
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->end_of_step());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -173,9 +244,7 @@ PetscErrorCode Simulation::progress_line(double elapsed) {
   // Steps left: to -time_steps, or to the end of the last train cycle when that ends the run
   // (estimated with the current time step).
   double left = (double)(opt_.time.steps - step_);
-  if (opt_.train.enable && opt_.train.stop_at_end && dt_ > 0.0) {
-    left = std::min(left, std::max(0.0, (train_.origin + opt_.train.load.cycles_end() + train_.delay_max() - time_) / dt_));
-  }
+  if (load_case_ && opt_.train.stop_at_end && dt_ > 0.0) left = std::min(left, std::max(0.0, (load_case_->end_time() - time_) / dt_));
   const double eta = rate > 0 ? left / rate : 0.0;
   PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
                         step_, time_, dt_, rate, eta, r.stored.kinetic, r.relative_residual));

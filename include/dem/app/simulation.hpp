@@ -1,19 +1,22 @@
 #pragma once
 /*
- * Simulation: owns the stores, the walls and the communication plans and runs the step sequence
- * (docs/ARCHITECTURE.md):
- *   1. kick (half) + drift of owned bodies and dynamic walls
- *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists; else halo forward
- *   3. forces: gravity, pairs in canonical order, bonds in canonical order, walls, local damping;
- *      exact wall-force reduction
- *   4. the second half kick is left pending (merged into the next step's first: leapfrog form)
+ * Simulation: owns the stores, the walls, the communication plans and the modules the scene uses
+ * (app/module.hpp), and runs the step sequence (docs/ARCHITECTURE.md), calling each phase's hook
+ * of every module in their fixed order:
+ *   1. kick (half) + drift of owned bodies and dynamic walls; the modules' after_drift
+ *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists, the modules'
+ *      bond lists; else halo forward
+ *   3. forces: gravity, pairs in canonical order, the modules' row forces (bonds), walls, the
+ *      modules' body forces (local damping); exact wall-force reduction
+ *   4. the second half kick is left pending (merged into the next step's first: leapfrog form);
+ *      the modules' end_of_step (bonding at a step, the load-case protocol)
  *   5. series / snapshots / checkpoint / progress
  * It is the only class that calls every layer.
  */
 #include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
+#include "dem/app/module.hpp"
 #include "dem/app/sleeper_faces.hpp"
-#include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
@@ -38,6 +41,9 @@
 namespace dem {
 
 namespace io { class SeriesWriter; }
+class GlueBonds;
+class LoadCase;
+class SleeperReport;
 
 /// The bed as bed preparation sees it (Simulation::bed_report).
 struct BedReport {
@@ -84,8 +90,8 @@ class Simulation {
   PetscErrorCode write_text_dump(const std::string& path);
   /// Write a snapshot file (bodies and per-contact fields). Collective.
   PetscErrorCode write_snapshot();
-  /// Glue the bed now (spec §4.2, §6): compute D, bond every pair and sphere-face pair with gap
-  /// < D, log the glue layer and the bond counts, re-estimate the time step. Once per run. Collective.
+  /// Glue the bed now (GlueBonds::create_bonds; -bond_create never leaves it to a driver). Once
+  /// per run; refused in a scene without glue. Collective.
   PetscErrorCode create_bonds();
 
   // Read access for tests and output.
@@ -98,31 +104,29 @@ class Simulation {
   GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
   const std::vector<Wall>& walls() const { return walls_; }
   /// Wall k's applied force at time t: its own and the train load's.
-  Vec3 applied_force(std::size_t wall, double t) const { return train_.applied_force(walls_, wall, t); }
-  const TrainLoading& train_loading() const { return train_; }
-  /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start).
-  double train_origin() const { return train_.origin; }
+  Vec3 applied_force(std::size_t wall, double t) const;
+  /// Simulation time of the train load's t = 0 (-train_start; TrainOptions::start); NaN without it.
+  double train_origin() const;
   /// The train load's cycle number now (0-based; negative in ramp and hold; NaN without it). On a
   /// track: at the last sleeper, which the load reaches last, so the run's end after -train_cycles
   /// cycles comes when every sleeper had them all.
-  double train_cycle() const {
-    return opt_.train.enable ? opt_.train.load.cycle_of(time_ - train_.origin, train_.delay_max()) : std::numeric_limits<double>::quiet_NaN();
-  }
+  double train_cycle() const;
   /// The train load's cycles have started (and the protocol's bonding and reset are done).
-  bool cycles_started() const { return cycles_started_; }
+  bool cycles_started() const;
   /// Sleeper height when the cycles started [m]; NaN before. Settlement = this - the height now.
   double settlement_reference() const {
-    const int s = sleeper_faces_.wall();
+    const int s = sleeper_wall();
     return s >= 0 ? walls_[(std::size_t)s].settlement_z0 : std::numeric_limits<double>::quiet_NaN();
   }
   const nbr::PairList& pairs() const { return pairs_; }
   const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
-  const nbr::BondLists& bonds() const { return bonds_; }
-  bool bonds_created() const { return bonds_created_; }
+  /// The glue bonds' lists (empty in a scene without glue).
+  const nbr::BondLists& bonds() const;
+  bool bonds_created() const;
   /// Critical bonding size D of the glue, 0 before bonds are created [m].
-  double critical_size() const { return glue_.layer.critical; }
-  const GlueReport& glue() const { return glue_; }
-  /// Global bond census (each bond once). Collective.
+  double critical_size() const { return glue().layer.critical; }
+  const GlueReport& glue() const;
+  /// Global bond census (each bond once; zero without glue). Collective.
   PetscErrorCode count_bonds(BondCensus& c, long long& broken);
   const par::BlockGrid& grid() const { return grid_; }
   const std::vector<int>& block_owner() const { return block_owner_; }
@@ -155,7 +159,27 @@ class Simulation {
   /// an empty table without a sleeper. Collective.
   PetscErrorCode sleeper_face_table(SleeperFaceTable& t);
 
+  // Services for modules (app/module.hpp), all collective.
+  /// A fresh neighbour build: positions become the Verlet references; records travel with bodies.
+  PetscErrorCode rebuild();
+  /// Repartition now if the imbalance exceeds -domain_max_imbalance (new work, e.g. bonds, that
+  /// the partition has not seen); the lists are rebuilt after a repartition.
+  PetscErrorCode rebalance_if_needed();
+  /// Bonds are stiff: the automatic time step follows the new estimate from the next step; a
+  /// -time_dt above it is refused (unless -time_force_dt).
+  PetscErrorCode retime_after_bonding();
+  /// A new energy budget from the state now: accumulators to zero, baseline = the stored energies,
+  /// the sleeper-face bins emptied (the load case's -train_reset).
+  PetscErrorCode restart_energy_budget();
+  double r_max() const { return r_max_; }         ///< largest (bounding) radius [m]
+  double halo_width() const { return halo_width_; }  ///< block edge at least, order-key scale [m]
+  /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
+  double bed_volume_below(double top) const;
+
  private:
+  /// The modules this scene uses, in their fixed order (once, at set-up).
+  /// `initial_walls`: the walls as the options build them (a restart moves walls_ after).
+  void build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls);
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
@@ -173,19 +197,15 @@ class Simulation {
                                         const std::vector<std::int64_t>& bond_blocks = {});
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
-  PetscErrorCode rebuild(bool reset_reference);
+  /// Rebuild from the given records without new references (a restart, after a repartition).
+  PetscErrorCode rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records);
+  /// Records of the current lists that travel with bodies: contact histories, the modules' bonds.
+  void collect_travelling_records(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records) const;
   PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records);
   /// Repartition if the imbalance exceeds the threshold (checked every -domain_check_every
   /// rebuilds, or now with check_now; always with force). Migrates bodies and the records.
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
                                    bool force, bool check_now);
-  /// Build the bond lists from `records` (sorted here); a bond whose owned end finds no partner in
-  /// the halo aborts the run with both ids and the step.
-  void list_bonds(std::vector<nbr::BondRecord>& records);
-  /// D from the glue layer (spec §6) or -glue_critical_size, with its inputs. Collective.
-  PetscErrorCode glue_layer(GlueReport& g);
-  /// The glue layer for a bed of total surface `area` whose surface is at height `top`.
-  void glue_from(double area, double top, GlueReport& g) const;
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   /// Bodies from the -input_stones file (templates into shapes_). Collective.
   PetscErrorCode read_stones(std::vector<io::BodySeed>& seeds, double& density);
@@ -198,29 +218,17 @@ class Simulation {
   std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles_.body[k] : k; }
   template <bool kTrack, class Variant> void pair_forces(double* acc);
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
-  template <bool kTrack> void bond_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
-  /// Sets the train load's time origin in the simulation and every wall (once, at setup).
-  void set_train_origin(double t0);
-  /// The load-case protocol at the start of the train's cycles (once): bond the bed
-  /// (-bond_create cycles), restart the energy budget and the face bins, take the settlement
-  /// reference (-train_reset). Collective; called after set-up and after every step.
-  PetscErrorCode maybe_start_cycles();
   /// Axis-aligned bounding boxes of the box walls (the sleeper), the sleeper's place in the bed.
   std::vector<Eigen::AlignedBox3d> sleeper_bounds() const;
-  /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
-  double bed_volume_below(double top) const;
   /// Volume of the axis-aligned region [lo, hi] minus the box walls' (the sleeper's) bounding boxes in it [m^3].
   double box_volume_minus_sleeper(const Vec3& lo, const Vec3& hi) const;
-  /// A group of series columns and what gives their values at a row (collective): the run's own,
-  /// and those of the sleeper and the track when the scene has them.
-  struct SeriesGroup {
-    std::vector<std::string> names;
-    std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
-  };
+  using SeriesGroup = dem::SeriesGroup;  ///< app/module.hpp
+  /// Index of the box test's sleeper among the walls, -1 without it.
+  int sleeper_wall() const;
   std::vector<SeriesGroup> make_series_groups();
   PetscErrorCode write_series_row();
   PetscErrorCode progress_line(double elapsed);
@@ -237,18 +245,12 @@ class Simulation {
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
   std::vector<Wall> walls_;
-  TrainLoading train_;                  ///< the train load on the walls it drives (origin: see train_origin())
-  bool cycles_started_ = false;         ///< see cycles_started()
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
   par::HaloPlan halo_;
   nbr::PairList pairs_;
   nbr::WallPairList wall_pairs_;
-  nbr::BondLists bonds_;                            ///< empty unless the glue bonded the bed
-  bool bonds_created_ = false;
-  long long bonds_broken_local_ = 0;                ///< bonds broken on this rank (each once)
-  GlueReport glue_;
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;
@@ -266,8 +268,6 @@ class Simulation {
   std::vector<long long> snapshot_counts_;
   double dt_next_ = 0.0;                            ///< time step from the next step on
   double pending_half_dt_ = 0.0;                    ///< velocities lack this much of a kick by the last forces
-  std::vector<nbr::HistoryRecord> restart_records_; ///< history to seed a rebuild(false)
-  std::vector<nbr::BondRecord> restart_bond_records_; ///< bonds to seed a rebuild(false)
   long long moved_total_local_ = 0;
   std::vector<Vec3> wall_dx_;                       ///< wall displacement of the current step
   std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums
@@ -276,7 +276,15 @@ class Simulation {
   long long first_step_ = 0;
   EnergyReport last_report_;
   long long last_row_step_ = -1;                    ///< step of the last series row
-  SleeperFaceEnergy sleeper_faces_;                 ///< rank-local energy bins of the sleeper faces (output only)
+  SleeperFaceEnergy* sleeper_bins_ = nullptr;       ///< the sleeper report's face bins, filled by the force loops
+  /// What the modules see of the run (declared after everything it refers to).
+  Scene scene_{*this, opt_, comm_, rank_, bodies_, pebbles_, shapes_, walls_, grid_, sleeper_bins_, step_, time_, dt_};
+  /// The modules the scene uses, built once at set-up in the order of build_modules(); every phase
+  /// calls its hook of each in this order.
+  std::vector<std::unique_ptr<Module>> modules_;
+  GlueBonds* glue_bonds_ = nullptr;  ///< the glue-bond module among modules_, if the scene has glue
+  LoadCase* load_case_ = nullptr;    ///< the load-case module among modules_, with -train_enable
+  SleeperReport* sleeper_report_ = nullptr;  ///< the sleeper-report module, with the box test's sleeper
 };
 
 /// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.

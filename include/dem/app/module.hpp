@@ -1,0 +1,160 @@
+#pragma once
+/*
+ * A module: a feature that exists only when a scene uses it (local damping, glue bonds, ...).
+ * `Simulation` builds the modules a scene asks for once, at set-up, in a fixed order, and every
+ * phase of the step calls the same hook of each module in that order (docs/ARCHITECTURE.md, "Modules").
+ * A hook a module does not override does nothing; a scene without modules runs an empty list. One
+ * virtual call per phase per step: the hot loops stay templated and inlined inside the module.
+ *
+ * A module owns its state and reads the shared scene through `Scene` (as a LAMMPS fix holds `lmp`):
+ * the bodies and their contact rows, the walls, the grid, the options, time and step.
+ */
+#include "dem/app/energy.hpp"
+#include "dem/app/sleeper_faces.hpp"
+#include "dem/core/body_store.hpp"
+#include "dem/core/clump_shapes.hpp"
+#include "dem/core/pebble_store.hpp"
+#include "dem/io/options.hpp"
+#include "dem/io/particle_input.hpp"
+#include "dem/neighbor/bond_list.hpp"
+#include "dem/parallel/decomposition.hpp"
+#include "dem/physics/timestep.hpp"
+#include "dem/physics/wall.hpp"
+#include "dem/util/fixed_point.hpp"
+
+#include <petscsys.h>
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace dem {
+
+class Simulation;
+namespace io {
+struct CheckpointScalars;
+struct BondRows;
+struct SnapshotData;
+}  // namespace io
+
+/// A group of series columns and what gives their values at a row (collective): the run's own,
+/// and those of the modules and the track when the scene has them.
+struct SeriesGroup {
+  std::vector<std::string> names;
+  std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
+};
+
+/// The shared state of a run as modules see it: references into the `Simulation` that owns it.
+struct Scene {
+  Simulation& engine;  ///< the services a module may ask for (a fresh neighbour build, the time step, ...)
+  const io::RunOptions& opt;
+  const MPI_Comm& comm;
+  const int& rank;
+  BodyStore& bodies;
+  PebbleStore& pebbles;  ///< the contact rows of a clump scene
+  const ShapeTable& shapes;
+  std::vector<Wall>& walls;
+  const par::BlockGrid& grid;
+  /// Rank-local energy bins of the sleeper faces that the force loops fill (output only): the
+  /// SleeperReport module's, nullptr without it.
+  SleeperFaceEnergy* const& sleeper_faces;
+  const long long& step;
+  const double& time;
+  const double& dt;
+
+  /// The scene has multi-sphere clumps (its bodies carry the clump fields).
+  bool clumps() const { return bodies.clump_fields; }
+  /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
+  BodyStore& rows() const { return clumps() ? pebbles.rows : bodies; }
+  /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
+  const Vec3* centroids() const { return clumps() ? pebbles.centroid.data() : bodies.x.data(); }
+  /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
+  GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
+  /// Local body of contact row k.
+  std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles.body[k] : k; }
+  /// Block of contact row k's body (by its reference position: ownership as at the last rebuild).
+  std::int64_t block_of_row(std::size_t k) const { return grid.block_of(bodies.x_ref[body_of_row(k)]); }
+};
+
+/// After the drift of a step (energy tracking on or off).
+struct DriftContext {
+  bool track;
+  EnergyAccumulators& acc;
+  const std::array<double, EnergyAccumulators::kCount>& mask;  ///< -energy_debug_skip: 0 for the skipped term
+};
+
+/// The force phase: this evaluation's energy increments and the rank's exact wall sums.
+struct ForceContext {
+  bool track;  ///< energy is booked at this evaluation
+  /// Rank-local increments of this evaluation, summed in phase order (pairs, row-force modules,
+  /// walls): slip, dashpot, release, bond break.
+  double* increments;
+  EnergyAccumulators& acc;  ///< terms a module books at once (local damping)
+  const std::array<double, EnergyAccumulators::kCount>& mask;
+  std::vector<FixedVec3>& wall_force;   ///< this rank's contact force on each wall (fixed point)
+  std::vector<FixedVec3>& wall_torque;  ///< and torque
+};
+
+/// The automatic time step's sums (spec T12).
+struct StiffnessContext {
+  std::vector<phys::BodyStiffness>& rows;  ///< per contact row
+  std::vector<double>& wall;               ///< per wall: stiffness beyond its contacts' (summed over ranks)
+};
+
+/// The stored energies, exact sums of this rank (kReportFixedScale fixed point).
+struct StoredEnergySums {
+  Fixed128 kinetic = 0, strain = 0, bond_strain = 0;
+};
+
+/// A snapshot being filled: a module adds its per-record fields (and groups) to `data`.
+struct SnapshotContext {
+  io::SnapshotData& data;
+  bool with_contacts;                                ///< this snapshot has per-contact fields
+  const std::function<bool(const Vec3&)>& in_region;  ///< -output_contacts_region
+};
+
+class Module {
+ public:
+  virtual ~Module() = default;
+  Module() = default;
+  Module(const Module&) = delete;
+  Module& operator=(const Module&) = delete;
+
+  // Set-up.
+  /// Halo room beyond 2 r_max the module needs at a fresh start, from the bodies about to be placed [m].
+  virtual PetscErrorCode halo_room(const std::vector<io::BodySeed>&, double& room) { room = 0.0; return PETSC_SUCCESS; }
+  /// A restart: the module's scalars from the checkpoint (its records come through list_bond_records).
+  virtual PetscErrorCode read_checkpoint(const io::CheckpointScalars&) { return PETSC_SUCCESS; }
+  /// Set-up is done (series open, before the first row).
+  virtual PetscErrorCode after_setup() { return PETSC_SUCCESS; }
+
+  // The step, in phase order.
+  virtual void after_drift(const DriftContext&) {}
+  /// Records that travel with their bodies through a rebuild: collected from the module's lists
+  /// before migration, listed again after the halo is built (bonds).
+  virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}
+  virtual void list_bond_records(std::vector<nbr::BondRecord>&) {}
+  /// Forces on contact rows, after the pair contacts and before the wall contacts.
+  virtual void add_row_forces(ForceContext&) {}
+  /// Forces on bodies, after the contact rows are summed onto their bodies.
+  virtual void add_body_forces(ForceContext&) {}
+  /// The step is done (step and time advanced).
+  virtual PetscErrorCode end_of_step() { return PETSC_SUCCESS; }
+  /// The energy budget starts now (after the set-up force evaluation; -train_reset): rank-local
+  /// energy tallies go to zero.
+  virtual void restart_budget() {}
+
+  // Time step, energy, output.
+  virtual void add_stiffness(StiffnessContext&) const {}
+  virtual void add_stored_energy(StoredEnergySums&) const {}
+  /// Series columns, after the run's own and before the track's.
+  virtual void add_series_groups(std::vector<SeriesGroup>&) {}
+  virtual PetscErrorCode add_snapshot_fields(SnapshotContext&) { return PETSC_SUCCESS; }
+  /// Fill the module's checkpoint scalars and records (collective).
+  virtual PetscErrorCode write_checkpoint(io::CheckpointScalars&, io::BondRows&) { return PETSC_SUCCESS; }
+  /// Bytes this rank's module state holds.
+  virtual double bytes() const { return 0.0; }
+};
+
+}  // namespace dem
