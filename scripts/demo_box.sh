@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README demo: a reduced glued ballast box under the train load, about 5 minutes on 2 cores (4 min 41 s measured).
+# The README demo: a reduced glued ballast box under the train load, about 1.5 minutes on 2 cores (90 s measured, 2026-12-22).
 #   scripts/demo_box.sh [OUT]     (default out; BUILD, MPIRUN as for the scripts it calls)
 # A quarter of the paper's box (0.3 x 0.175 x 0.25 m, about 250 full-size stones of 10 pebbles),
 # a sleeper of half the paper's width and height (0.15 x 0.175 x 0.1 m, 5.75 kg) with 0.15 m of
