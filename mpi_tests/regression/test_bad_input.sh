@@ -76,6 +76,13 @@ setup_checkpoint() {
   "$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file valid.txt -output_dir ck_run -checkpoint_at_end true -checkpoint_file ck.h5 \
     >ck_run.log 2>&1
 }
+# The same valid run with its snapshot at the end.
+setup_checkpoint_and_snapshot() {
+  setup_valid
+  "$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file valid.txt -output_dir ck_run -output_snapshots true -checkpoint_at_end false \
+    >ck_run.log 2>&1
+}
+setup_foreign_hdf5() { "${DEM_H5PY_PYTHON:-/usr/bin/python3}" -c "import h5py; h5py.File('foreign.h5', 'w').create_dataset('x', data=[1.0, 2.0])"; }
 setup_options_loops() {
   echo "-options_file self.opts" >self.opts
   printf -- "-time_steps 10\n-options_file b.opts\n" >a.opts
@@ -210,6 +217,11 @@ for np in 1 2; do
     setup_huge -- -input_file huge.txt
   run_case restart_with_smaller_box "$np" fail 'Body [5-8] of the checkpoint has its centre outside the box .*a restart needs the box' \
     setup_checkpoint -- -checkpoint_restart ck.h5 -box_hi 0.05,0.05,0.04
+  # A snapshot or another program's HDF5 file given as a checkpoint: named as such, with the option.
+  run_case snapshot_as_checkpoint "$np" fail "Option -checkpoint_restart: 'ck_run/snap_000000050\.h5' is an HDF5 file but not a ballastdem checkpoint" \
+    setup_checkpoint_and_snapshot -- -checkpoint_restart ck_run/snap_000000050.h5
+  run_case foreign_hdf5_as_checkpoint "$np" fail "Option -checkpoint_restart: 'foreign\.h5' is an HDF5 file but not a ballastdem checkpoint" \
+    setup_foreign_hdf5 -- -checkpoint_restart foreign.h5
   # Generator radii are checked with any input, as documented.
   run_case radius_min_negative_with_file "$np" fail 'Options -input_radius_min -1\.? / -input_radius_max 0\.005: need 0 < min <= max' \
     setup_valid -- -input_file valid.txt -input_radius_min -1

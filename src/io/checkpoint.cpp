@@ -240,6 +240,12 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
   PetscCallMPI(MPI_Comm_size(comm, &size));
   hid_t file;
   PetscCall(h5_open_read(comm, path, file));
+  // A snapshot, or another program's HDF5 file, has no format version: say so with the option and
+  // the file (every rank opens the same file, so all take the same branch).
+  PetscCheck(H5Aexists(file, "format_version") > 0, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Option -checkpoint_restart: '%s' is an HDF5 file but not a ballastdem checkpoint (it has no attribute "
+             "'format_version'; a snapshot or another program's file?): restart from a file written by -checkpoint_file",
+             path.c_str());
   std::int64_t version = 0;
   PetscCall(h5_attr_read(file, "format_version", version));
   PetscCheck(version == kCheckpointVersion, comm, PETSC_ERR_FILE_UNEXPECTED,
@@ -249,13 +255,21 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     // Attributes that older checkpoints lack keep the defaults of CheckpointScalars.
     sc = CheckpointScalars{};
     PetscErrorCode err = PETSC_SUCCESS;
+    const char* missing = nullptr;  // a required attribute the file lacks
     CheckpointScalars::for_each_attribute(sc, [&](const char* name, auto& v, bool optional) {
       using T = std::decay_t<decltype(v)>;
-      if (err || (optional && H5Aexists(file, name) <= 0)) return;
+      if (err || missing || (optional && H5Aexists(file, name) <= 0)) return;
+      if (H5Aexists(file, name) <= 0) {
+        missing = name;
+        return;
+      }
       if constexpr (std::is_arithmetic_v<T>) err = h5_attr_read(file, name, v);
       else err = h5_attr_read_array(file, name, v.data(), (int)v.size());
     });
     PetscCall(err);
+    PetscCheck(!missing, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "Option -checkpoint_restart: '%s' lacks the attribute '%s' of its format version %lld (a damaged file?)",
+               path.c_str(), missing, (long long)version);
   }
 
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
