@@ -46,8 +46,6 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
   // The modules' stored energies (the bonds' strain).
   StoredEnergySums sums;
   for (const std::unique_ptr<Module>& m : modules_) m->add_stored_energy(sums);
-  loc[0] += sums.kinetic;
-  loc[1] += sums.strain;
   loc[2] += sums.bond_strain;
   double glob[3];
   PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));

@@ -171,7 +171,6 @@ PetscErrorCode Simulation::setup_fresh() {
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
   auto_dt_ = opt_.time.dt == 0.0;
-  dt_estimate_ = dt_f1;
   if (auto_dt_) dt_ = opt_.time.safety * dt_f1;
   else {
     dt_ = opt_.time.dt;

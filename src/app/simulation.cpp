@@ -77,34 +77,6 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls) {
   // The fixed order of every phase's hooks. A feature the scene does not use is not built. The
   // glue comes before the load case: a step's bonding (-bond_create step) precedes the protocol.
@@ -201,7 +173,6 @@ PetscErrorCode Simulation::step() {
     if (auto_dt_) {
       double dt_f1 = 0.0;
       PetscCall(estimate_time_step(dt_f1));
-      dt_estimate_ = dt_f1;
       dt_next_ = opt_.time.safety * dt_f1;  // takes effect from the next step
     }
   } else {
@@ -221,19 +192,6 @@ PetscErrorCode Simulation::step() {
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->end_of_step());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 PetscErrorCode Simulation::progress_line(double elapsed) {
   PetscFunctionBeginUser;

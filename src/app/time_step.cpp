@@ -74,6 +74,7 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
     if (walls_[w].dynamic())
       local = std::min(local, std::sqrt(walls_[w].mass / (law.kn * std::max(1LL, wsum[w]) + wbond[w])));
   PetscCallMPI(MPI_Allreduce(&local, &dt_f1, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  dt_estimate_ = dt_f1;  // every estimate is the one a checkpoint keeps (a restart scales it by its -time_safety)
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -81,7 +82,6 @@ PetscErrorCode Simulation::retime_after_bonding() {
   PetscFunctionBeginUser;
   double dt_f1 = 0.0;
   PetscCall(estimate_time_step(dt_f1));
-  dt_estimate_ = dt_f1;
   if (auto_dt_) dt_next_ = opt_.time.safety * dt_f1;
   else
     PetscCheck(dt_ <= dt_f1 || opt_.time.force_dt, comm_, PETSC_ERR_USER_INPUT,

@@ -104,7 +104,7 @@ struct StiffnessContext {
 
 /// The stored energies, exact sums of this rank (kReportFixedScale fixed point).
 struct StoredEnergySums {
-  Fixed128 kinetic = 0, strain = 0, bond_strain = 0;
+  Fixed128 bond_strain = 0;
 };
 
 /// A snapshot being filled: a module adds its per-record fields (and groups) to `data`.

@@ -255,7 +255,7 @@ class Simulation {
   long long n_global_ = 0;
   long long step_ = 0;
   double time_ = 0.0, dt_ = 0.0;
-  double dt_estimate_ = 0.0;                        ///< the f = 1 estimate of the last time-step estimate (automatic dt)
+  double dt_estimate_ = 0.0;                        ///< the f = 1 value of the last estimate_time_step (kept in checkpoints)
   bool auto_dt_ = true;
   long long rebuilds_ = 0, rebuilds_since_check_ = 0, repartitions_ = 0;
   EnergyAccumulators acc_;

@@ -10,14 +10,13 @@ namespace dem {
 void LocalDamping::after_drift(const DriftContext& c) {
   // The force of the last evaluation (force_damp, a body field: migrated and checkpointed) works
   // on the first half of this step's displacement dt v.
+  if (!c.track) return;
+  const BodyStore& B = scene_.bodies;
+  const double dt = scene_.dt;
   double work = 0.0;
-  if (c.track) {
-    const BodyStore& B = scene_.bodies;
-    const double dt = scene_.dt;
-    for (std::size_t i = 0; i < B.n_owned; ++i) {
-      const Vec3 dx = dt * B.v[i];
-      work -= 0.5 * B.force_damp[i].dot(dx);
-    }
+  for (std::size_t i = 0; i < B.n_owned; ++i) {
+    const Vec3 dx = dt * B.v[i];
+    work -= 0.5 * B.force_damp[i].dot(dx);
   }
   c.acc.local_damping += c.mask[4] * work;
 }
