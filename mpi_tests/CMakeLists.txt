@@ -89,3 +89,12 @@ dem_add_regression(bed_preparation test_bed_preparation.sh 1200)
 dem_add_regression(postproc test_postproc.sh 600)
 dem_add_regression(track_scene test_track_scene.sh 300)
 dem_add_regression(scaling test_scaling.sh 600)
+
+# --- post-processing on synthetic data (python, no engine run) ---
+# The settlement-law fitter recovers known laws within its own bands (issue 19); the reproduction
+# scoring fails a row on a fabricated pair of runs where it must fail.
+foreach(t settlement_laws score_reproduction)
+  add_test(NAME postproc.${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/postproc/test_${t}.py)
+  set_tests_properties(postproc.${t} PROPERTIES LABELS postproc TIMEOUT 300)
+endforeach()
+dem_add_regression(campaign test_campaign.sh 600)

@@ -1,13 +1,17 @@
 #!/usr/bin/python3
 """The reproduction table: the three box-test cases against the paper (spec §10, issue 5).
 
-usage: compare_cases.py CONVENTIONAL_DIR GLUE33_DIR GLUE48_DIR [--out DIR]
+usage: compare_cases.py CASE [CASE ...] [--out DIR]
+       CASE = DIR or NAME=DIR; three bare DIRs are conventional, glue33, glue48 in this order
 
 Each DIR is the output of scripts/run_case.sh (series.h5, snapshots). Per case it runs the
-per-cycle analysis of cycle_analysis.py; then it forms every number of spec §10 that the output
-determines, ours beside the paper's, and marks each by the §10 criterion: the same ordering and
-direction of every trend, values within +-30 %, shares within +-5 percentage points. Numbers that
-need more cycles than were run are taken at the last complete cycle and say so.
+per-cycle analysis of cycle_analysis.py. Any number of cases gets the overview table (cycles,
+settlement, last cycle's shares, cumulative friction and damping, forces) and the figures. When the
+paper's three cases are among them (names conventional, glue33, glue48) it also forms every number
+of spec §10 that the output determines, ours beside the paper's, and marks each by the §10
+criterion: the same ordering and direction of every trend, values within +-30 %, shares within +-5
+percentage points. Numbers that need more cycles than were run are taken at the last complete cycle
+and say so. postproc/score_reproduction.py scores the same rows over several bed seeds.
 
 Writes DIR/summary.md and DIR/summary.csv (DIR defaults to the parent of the first case), and the
 comparison figures DIR/compare_energy.png (Figs 13-16 of the three cases side by side),
@@ -68,6 +72,8 @@ def summarise(case_dir):
         "first": rows[0],
         "last": last,
         "force_sb": float(np.mean([r["max_force_sleeper_ballast"] for r in pick])),
+        "force_sb_later": float(np.mean([r["max_force_sleeper_ballast"] for r in pick[1:]])) if len(pick) > 1 else float("nan"),
+        "force_bb_later": float(np.mean([r["max_force_ballast_ballast"] for r in pick[1:]])) if len(pick) > 1 else float("nan"),
         "force_bb": float(np.mean([r["max_force_ballast_ballast"] for r in pick])),
         "force_cycles": [r["cycle"] for r in pick],
         "density": face_density(case_dir),
@@ -89,14 +95,18 @@ def within(ours, paper, tol=0.30):
     return abs(ours - paper) <= tol * abs(paper)
 
 
-def main(argv):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("cases", nargs=3)
-    ap.add_argument("--out", default=None)
-    a = ap.parse_args(argv[1:])
-    out = a.out or os.path.dirname(os.path.normpath(a.cases[0]))
-    os.makedirs(out, exist_ok=True)
-    c = {name: summarise(d) for name, d in zip(CASES, a.cases)}
+# Rows whose verdict the model's definitions or inputs decide, not the bed's response (issue 19):
+# bonded gaps below D count as contacts (A29), so glue raises every contact count; the damping
+# ratios are inputs (0.01 < 0.10 < 0.15, Table 2); a conventional bed has no bonds.
+BY_CONSTRUCTION = {
+    "contact counts: conventional fewest, 48 most (Figs 20-21)": "bonded gaps count as contacts (A29)",
+    "contact density relative to conventional, bottom / sides (Fig 26)": "bonded gaps count as contacts (A29)",
+    "damping: 48 > 33 > conventional (Fig 16)": "the damping ratios are inputs (Table 2)",
+}
+
+
+def score(c):
+    """The §10 rows for the three paper cases in `c` (name -> summarise()). Returns (rows, cycles)."""
     conv, g33, g48 = c["conventional"], c["glue33"], c["glue48"]
     n = min(x["cycles"] for x in c.values())
     rows = []
@@ -144,6 +154,14 @@ def main(argv):
             f"{psb} / {pbb} N", ok, "cycles " + ",".join(map(str, x["force_cycles"])))
     trend = conv["force_sb"] > g33["force_sb"] > g48["force_sb"] and conv["force_bb"] > g33["force_bb"] > g48["force_bb"]
     add("max contact forces: conventional > 33 > 48 (Fig 22)", "all", "yes" if trend else "no", "yes", trend)
+    # The same without cycle 1: the conventional case's first cycle can carry a collapse alone.
+    later = {k: (x["force_sb_later"], x["force_bb_later"]) for k, x in c.items() if k in CASES}
+    if all(np.isfinite(v[0]) for v in later.values()):
+        trend = (later["conventional"][0] > later["glue33"][0] > later["glue48"][0]
+                 and later["conventional"][1] > later["glue33"][1] > later["glue48"][1])
+        add("max contact forces without cycle 1: conventional > 33 > 48 (Fig 22)", "all",
+            "; ".join(f"{k} {v[0]:.0f} / {v[1]:.0f} N" for k, v in later.items()), "yes", trend,
+            "cycles " + ",".join(map(str, conv["force_cycles"][1:])))
     # Fig 26: contact density on the sleeper.
     if all(x["density"] for x in c.values()):
         b0, s0 = conv["density"]
@@ -192,17 +210,66 @@ def main(argv):
     trend = ke[0] > ke[1] > ke[2]
     add("kinetic energy: conventional highest, 48 lowest (Fig 33)", "all", " > ".join(f"{v:.3g}" for v in ke) + " J (mean)",
         "highest > low > lowest", trend)
+    for r in rows:
+        r["by_construction"] = BY_CONSTRUCTION.get(r["quantity"], "")
+    return rows, n
 
+
+def overview_rows(c):
+    """One row per case (any cases): what every case has, paper or not."""
+    out = []
+    for name, x in c.items():
+        last = x["last"]
+        out.append({"case": name, "cycles": x["cycles"], "settlement_mm": 1e3 * x["settlement"],
+                    "resilient_last_mm": 1e3 * last.get("resilient_settlement", float("nan")),
+                    "friction_J": x["friction_cum"], "damping_J": x["damping_cum"],
+                    "shares_last": f"{last['share_elastic']:.1f} / {last['share_viscous']:.1f} / {last['share_friction']:.1f} / "
+                                   f"{last['share_damping']:.1f}",
+                    "force_sb_N": x["force_sb"], "force_bb_N": x["force_bb"]})
+    return out
+
+
+def parse_cases(args):
+    """[(name, dir)]: NAME=DIR, or three bare DIRs = the paper's cases in order, else basenames."""
+    if len(args) == 3 and not any("=" in a for a in args):
+        return list(zip(CASES, args))
+    named = []
+    for a in args:
+        name, d = a.split("=", 1) if "=" in a else (os.path.basename(os.path.normpath(a)), a)
+        named.append((name, d))
+    return named
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("cases", nargs="+")
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv[1:])
+    named = parse_cases(a.cases)
+    out = a.out or os.path.dirname(os.path.normpath(named[0][1]))
+    os.makedirs(out, exist_ok=True)
+    c = {name: summarise(d) for name, d in named}
+    over = overview_rows(c)
+    rows, n = score(c) if all(k in c for k in CASES) else ([], min(x["cycles"] for x in c.values()))
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+        if rows:
+            w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
     with open(os.path.join(out, "summary.md"), "w") as f:
-        f.write(f"# Reproduction table (spec §10): {n} cycles\n\n")
-        f.write("| quantity | case | ours | paper | match | note |\n|---|---|---|---|---|---|\n")
-        for r in rows:
-            f.write(f"| {r['quantity']} | {r['case']} | {r['ours']} | {r['paper']} | {r['match']} | {r['note']} |\n")
-        f.write(f"\n{sum(r['match'] == 'yes' for r in rows)} of {len(rows)} match.\n")
+        f.write(f"# Cases compared: {', '.join(c)}\n\n")
+        f.write("| case | cycles | settlement [mm] | resilient, last cycle [mm] | friction [J] | damping [J] "
+                "| shares last cycle e/v/f/d [%] | mean max force sleeper / ballast [N] |\n|---|---:|---:|---:|---:|---:|---|---:|\n")
+        for r in over:
+            f.write(f"| {r['case']} | {r['cycles']} | {r['settlement_mm']:.4f} | {r['resilient_last_mm']:.4f} | {r['friction_J']:.4g} | "
+                    f"{r['damping_J']:.4g} | {r['shares_last']} | {r['force_sb_N']:.0f} / {r['force_bb_N']:.0f} |\n")
+        if rows:
+            f.write(f"\n## Reproduction table (spec §10): {n} cycles\n\n")
+            f.write("| quantity | case | ours | paper | match | note |\n|---|---|---|---|---|---|\n")
+            for r in rows:
+                note = "; ".join(x for x in (r["note"], f"by construction: {r['by_construction']}" if r["by_construction"] else "") if x)
+                f.write(f"| {r['quantity']} | {r['case']} | {r['ours']} | {r['paper']} | {r['match']} | {note} |\n")
+            f.write(f"\n{sum(r['match'] == 'yes' for r in rows)} of {len(rows)} match.\n")
     plot(c, out)
     sys.stdout.write(open(os.path.join(out, "summary.md")).read())
     return 0
@@ -215,7 +282,7 @@ def plot(c, out):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True)
-    for name in CASES:
+    for name in c:
         s = c[name]["series"]
         k0 = cycle_analysis.cycle_bounds(s)[0]
         t = s["time"][k0:] - s["time"][k0]
@@ -233,7 +300,7 @@ def plot(c, out):
     plt.close(fig)
 
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-    for name in CASES:
+    for name in c:
         rows = c[name]["rows"]
         cyc = [r["cycle"] for r in rows]
         a1.plot(cyc, [r["contacts_sleeper_ballast_mean"] for r in rows], "o-", ms=3, label=name)
@@ -252,7 +319,7 @@ def plot(c, out):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for name in CASES:
+    for name in c:
         rows = c[name]["rows"]
         ax.plot([r["cycle"] for r in rows], [1e3 * r["settlement"] for r in rows], "o-", ms=3, label=name)
     ax.set_xlabel("cycle")

@@ -11,7 +11,8 @@ boundary row of cycle N + 1, and every accumulated column counts from the cycles
 Per cycle (A15): the stored terms (elastic = `strain`, viscous = `bond_strain`) are their peak in
 the cycle, the dissipated terms (friction = `slip`, damping = `dashpot`) their increment in it;
 the shares are these four over their sum, in %. Also: the kinetic energy's peak, the largest
-contact force, the sleeper's settlement at the cycle's end and its increment, the contacts on the
+contact force, the sleeper's settlement at the cycle's end (permanent) and its increment, its peak in the cycle
+and the resilient part (peak minus end of cycle), the contacts on the
 sleeper's faces, and the energy balance of the cycle (work in minus stored change and
 dissipation, relative to the work in).
 
@@ -62,6 +63,12 @@ def analyse(s):
         stored = lambda k: s["kinetic"][k] + s["strain"][k] + s["bond_strain"][k]  # noqa: E731
         dissipated = lambda k: sum(s[n][k] for n in ("slip", "dashpot", "local_damping", "release", "bond_break"))  # noqa: E731
         work = inc("body_work") + inc("boundary_work")
+        # The peak settlement of the cycle: tracked every step by the engine (the boundary row's
+        # settlement_previous_cycle_peak), else the largest of the cycle's rows.
+        if "settlement_previous_cycle_peak" in s and np.isfinite(s["settlement_previous_cycle_peak"][b]):
+            peak = float(s["settlement_previous_cycle_peak"][b])
+        else:
+            peak = float(np.nanmax(s["settlement"][win]))
         mismatch = work - (stored(b) - stored(a) + dissipated(b) - dissipated(a))
         row = {
             "cycle": c + 1,
@@ -78,6 +85,10 @@ def analyse(s):
             "max_contact_force": float(np.max(s["max_contact_force"][win])),
             "settlement": float(s["settlement"][b]),
             "settlement_increment": float(s["settlement"][b] - s["settlement"][a]),
+            "settlement_peak": peak,
+            # permanent = what stays at the cycle's end (`settlement`); resilient = what the
+            # sleeper gives back after its peak in the cycle
+            "resilient_settlement": peak - float(s["settlement"][b]),
             "work_in": work,
             "balance_mismatch": abs(mismatch) / abs(work) if work != 0 else math.nan,
         }
@@ -111,9 +122,9 @@ def write_tables(rows, out, label):
     with open(os.path.join(out, "cycles.md"), "w") as f:
         f.write(f"# {label}: per-cycle energy shares (A15) and settlement\n\n")
         f.write("| cycle | elastic % | viscous % | friction % | damping % | elastic peak [J] | friction [J] | damping [J] "
-                "| max force sleeper-ballast / ballast-ballast [N] | contacts sleeper-ballast / ballast-ballast | settlement [mm] "
-                "| increment [mm] | balance mismatch |\n")
-        f.write("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+                "| max force sleeper-ballast / ballast-ballast [N] | contacts sleeper-ballast / ballast-ballast | permanent settlement [mm] "
+                "| increment [mm] | resilient [mm] | balance mismatch |\n")
+        f.write("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
         for r in pick:
             forces = (f"{r['max_force_sleeper_ballast']:.4g} / {r['max_force_ballast_ballast']:.4g}"
                       if "max_force_sleeper_ballast" in r else f"{r['max_contact_force']:.4g}")
@@ -122,6 +133,7 @@ def write_tables(rows, out, label):
             f.write(f"| {r['cycle']} | {r['share_elastic']:.2f} | {r['share_viscous']:.2f} | {r['share_friction']:.2f} | "
                     f"{r['share_damping']:.2f} | {r['elastic_peak']:.4g} | {r['friction']:.4g} | {r['damping']:.4g} | "
                     f"{forces} | {counts} | {1e3 * r['settlement']:.4f} | {1e3 * r['settlement_increment']:.4f} | "
+                    f"{1e3 * r['resilient_settlement']:.4f} | "
                     f"{r['balance_mismatch']:.1e} |\n")
 
 
@@ -191,6 +203,7 @@ def plot(s, rows, out, label):
     c = [r["cycle"] for r in rows]
     ax.plot(c, [1e3 * r["settlement"] for r in rows], "o-", ms=3, label="settlement")
     ax.plot(c, [1e3 * r["settlement_increment"] for r in rows], "s-", ms=3, label="increment per cycle")
+    ax.plot(c, [1e3 * r["resilient_settlement"] for r in rows], "^-", ms=3, label="resilient (peak - end of cycle)")
     ax.set_xlabel("cycle")
     ax.set_ylabel("[mm]")
     ax.set_title(f"{label}: sleeper settlement (Fig 31)", fontsize=9)

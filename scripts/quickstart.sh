@@ -9,7 +9,7 @@ mode="${1:-demo}"
 
 # Debian 12 packages; installed only when missing (root: apt-get directly, otherwise sudo).
 pkgs=(build-essential cmake pkg-config openmpi-bin libopenmpi-dev petsc-dev libhdf5-openmpi-dev
-      libmetis-dev libeigen3-dev libgtest-dev python3 python3-numpy python3-h5py python3-matplotlib)
+      libmetis-dev libeigen3-dev libgtest-dev python3 python3-numpy python3-h5py python3-matplotlib python3-scipy)
 # The test suite also starts a one-node Slurm cluster (mpi_tests/regression/test_slurm.sh).
 if [ "$mode" = test ]; then pkgs+=(slurmctld slurmd slurm-client munge); fi
 missing=()

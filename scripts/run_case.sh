@@ -2,13 +2,15 @@
 # One load case of the box test from a prepared bed (docs/reproduction.md):
 #   scripts/run_case.sh CASE BED_DIR OUT_DIR [options] [-- further ballast_dem options]
 # CASE is conventional, glue33 or glue48 (inputs/box/CASE.opts) or a path to an options file;
-# BED_DIR holds bed.h5 and bed.opts from scripts/prepare_bed.sh --sleeper.
+# BED_DIR holds bed.h5 and bed.opts from scripts/prepare_bed.sh --sleeper, or a seated bed from
+# scripts/seat_bed.sh (its seat.opts, read after the case's options, starts the case from the
+# seated state: the load's origin there and no ramp, the seating having left the sleeper at f(0)).
 #     --np N        MPI ranks                          (default 2)
 #     --cycles N    train cycles                       (default 100, inputs/box/load_case.opts)
 #     --scale S     train load x S (axle load and f_const), for a sleeper of S times the paper's
 #                   bottom area: the same pressure      (default 1)
-# Writes OUT_DIR/series.csv|h5, snapshots, checkpoint.h5, run.log (the engine's log) and case.txt
-# (what ran, wall time). Restart a case that stopped: run the same command with
+# Writes OUT_DIR/series.csv|h5, snapshots, checkpoint.h5, run.log (the engine's log; a restart
+# appends to it) and case.txt (what ran, wall time of the last slice). Restart a case that stopped: run the same command with
 # -- -checkpoint_restart OUT_DIR/checkpoint.h5 (it keeps its train origin and cycle count).
 # Environment: BUILD (default build), MPIRUN (default mpirun).
 set -euo pipefail
@@ -37,6 +39,7 @@ MPIRUN=${MPIRUN:-mpirun}
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
 export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
 opts=(-options_file "$bed/bed.opts" -options_file inputs/box/load_case.opts -options_file "$case_file")
+[ -f "$bed/seat.opts" ] && opts+=(-options_file "$bed/seat.opts")
 [ -n "$cycles" ] && opts+=(-train_cycles "$cycles")
 if [ "$scale" != 1 ]; then
   opts+=(-train_axle_load "$(python3 -c "print(17000 * 9.81 * $scale)")" -train_fconst "$(python3 -c "print(4000 * $scale)")")
@@ -50,7 +53,7 @@ fi
 mkdir -p "$out"
 t0=$SECONDS
 "$MPIRUN" -np "$np" "$BUILD/ballast_dem" "${opts[@]}" -output_dir "$out" -checkpoint_file "$out/checkpoint.h5" "${extra[@]}" |
-  tee "$out/run.log"
+  tee -a "$out/run.log"
 {
   echo "case $case_name ($case_file) from $bed/bed.h5 on $np ranks${cycles:+, $cycles cycles}, load scale $scale"
   echo "options: ${opts[*]} ${extra[*]}"

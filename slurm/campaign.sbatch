@@ -13,6 +13,15 @@
 #   -- ...      ballast_dem options for every case, after the file (they win over it).
 # Each case stops cleanly BALLAST_MARGIN s (default 300) before the time limit with a checkpoint
 # (-checkpoint_walltime), like run_case.sbatch. Environment as in slurm/lib.sh.
+#
+# A box-test campaign of scripts/campaign.sh (beds, seating, cases x seeds, reports) as an array:
+#   scripts/campaign.sh DIR --config my.conf --plan      # the units; the last line is the report's
+#   jid=$(sbatch --parsable --array=0-$((N - 1)) --ntasks=2 --time=12:00:00 slurm/campaign.sbatch --campaign DIR)
+#   sbatch --dependency=afterany:$jid --ntasks=1 slurm/campaign.sbatch --campaign DIR --report
+# Task i runs unit i (scripts/campaign.sh DIR --only i) with its seed's bed and seating first (tasks
+# of one seed take turns on them) and stops before the time limit with a checkpoint; submitting the
+# same array again continues every unfinished unit and skips the finished ones. Without Slurm,
+# `bash slurm/campaign.sbatch --campaign DIR` runs the whole campaign in this shell.
 #SBATCH --job-name=ballast-campaign
 #SBATCH --output=ballastdem-campaign-%A_%a.out
 #SBATCH --array=0-2
@@ -28,6 +37,21 @@ fi
 # shellcheck source=lib.sh
 . "$_d/lib.sh" || { echo "ERROR: slurm/lib.sh not found; set BALLAST_ROOT to the repository" >&2; exit 2; }
 
+if [[ ${1:-} == --campaign ]]; then
+  cdir=${2:?--campaign needs the campaign folder}
+  shift 2
+  if [[ ${1:-} == --report ]]; then
+    n=$(bash "$BALLAST_ROOT/scripts/campaign.sh" "$cdir" --plan | tail -n 1 | cut -d' ' -f1)
+    exec bash "$BALLAST_ROOT/scripts/campaign.sh" "$cdir" --only "$n"
+  fi
+  i=${BALLAST_CASE:-${SLURM_ARRAY_TASK_ID:-}}
+  w=$(walltime_s)
+  if [[ -n $i ]]; then
+    log "campaign $cdir: unit $i (job ${SLURM_JOB_ID:-(no Slurm)}), wall time ${w:-0} s"
+    exec bash "$BALLAST_ROOT/scripts/campaign.sh" "$cdir" --only "$i" --walltime "${w:-0}"
+  fi
+  exec bash "$BALLAST_ROOT/scripts/campaign.sh" "$cdir" --walltime "${w:-0}"
+fi
 out=""
 cases=()
 extra=()

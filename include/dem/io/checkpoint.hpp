@@ -44,6 +44,12 @@ struct CheckpointScalars {
   double train_origin = -1.0;       ///< time origin of the train load; < 0: no train load in this run (older checkpoints: absent)
   std::int64_t cycles_started = 0;  ///< the train load's cycles have started (the protocol's reset is done; absent: 0)
   double settlement_reference = std::numeric_limits<double>::quiet_NaN();  ///< sleeper height when the cycles started [m] (NaN before; older checkpoints: absent)
+  /// The sleeper report's per-cycle settlement peaks (app/modules/sleeper_report.hpp): the train
+  /// cycle they belong to, its largest settlement so far, and the previous cycle's [m]. NaN:
+  /// none yet (older checkpoints: absent).
+  double settlement_peak_cycle = std::numeric_limits<double>::quiet_NaN();
+  double settlement_cycle_peak = std::numeric_limits<double>::quiet_NaN();
+  double settlement_previous_cycle_peak = std::numeric_limits<double>::quiet_NaN();
   /// Sleeper face energy bins (group /sleeper_faces; app/sleeper_faces.hpp): the global totals,
   /// rank 0's are written. bins_u = 0: no group (no sleeper, or a checkpoint written before it).
   std::int64_t sleeper_bins_u = 0, sleeper_bins_v = 0;
@@ -76,6 +82,9 @@ struct CheckpointScalars {
     visit("critical_size", s.critical_size, false);
     visit("bonds_broken", s.bonds_broken, false);
     visit("dt_estimate", s.dt_estimate, true);
+    visit("settlement_peak_cycle", s.settlement_peak_cycle, true);
+    visit("settlement_cycle_peak", s.settlement_cycle_peak, true);
+    visit("settlement_previous_cycle_peak", s.settlement_previous_cycle_peak, true);
   }
 };
 

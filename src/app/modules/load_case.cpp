@@ -20,8 +20,10 @@ LoadCase::LoadCase(Scene& scene, const std::vector<Wall>& walls)
 PetscErrorCode LoadCase::read_checkpoint(const io::CheckpointScalars& sc) {
   const io::TrainOptions& o = scene_.opt.train;
   train_.origin = o.start >= 0.0 ? o.start : sc.train_origin >= 0.0 ? sc.train_origin : sc.time;
-  // The protocol's state belongs to the load case whose origin the checkpoint stored.
-  const bool same_case = o.start < 0.0 && sc.train_origin >= 0.0;
+  // The protocol's state belongs to the load case whose origin the checkpoint stored: the same case
+  // when the origin is taken from the checkpoint or given as the stored one (a case started from a
+  // seated bed names its origin, and its restarts name the same).
+  const bool same_case = sc.train_origin >= 0.0 && (o.start < 0.0 || o.start == sc.train_origin);
   cycles_started_ = same_case && sc.cycles_started != 0;
   return PETSC_SUCCESS;
 }

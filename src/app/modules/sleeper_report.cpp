@@ -9,6 +9,8 @@
 #include "dem/io/output.hpp"
 #include "dem/util/error.hpp"
 
+#include <cmath>
+
 namespace dem {
 
 PetscErrorCode SleeperReport::table(SleeperFaceTable& t) const {
@@ -35,7 +37,7 @@ void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
                         // cycles started (NaN before).
                         for (double c : {w.x.z(), sim.wall_full_velocity(k).z(), w.force.z(),
                                          w.dynamic() ? sim.applied_force(k, scene_.time).z() : 0.0, sim.train_cycle(),
-                                         w.settlement_z0 - w.x.z()})
+                                         settlement()})
                           row.push_back(c);
                         // Bonded or touching pairs once, bond force included.
                         ContactCensus a29;
@@ -45,13 +47,36 @@ void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
                         for (double c : {(double)a29.ballast_ballast, (double)a29.stone_pairs, (double)a29.sleeper_ballast,
                                          (double)a29.box_wall, a29.max_force_ballast_ballast, a29.max_force_sleeper_ballast})
                           row.push_back(c);
+                        // Permanent and resilient settlement per cycle: the peak since this cycle
+                        // began, and the whole previous cycle's peak (at a cycle's first row, the
+                        // peak of the cycle that just ended; its permanent part is `settlement` there).
+                        row.push_back(cycle_peak_);
+                        row.push_back(previous_cycle_peak_);
                         PetscFunctionReturn(PETSC_SUCCESS);
                       }};
   for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
                         "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
-                        "max_force_ballast_ballast", "max_force_sleeper_ballast"})
+                        "max_force_ballast_ballast", "max_force_sleeper_ballast", "settlement_cycle_peak",
+                        "settlement_previous_cycle_peak"})
     sleeper.names.push_back(c);
   groups.push_back(std::move(sleeper));
+}
+
+double SleeperReport::settlement() const {
+  const Wall& w = scene_.walls[(std::size_t)bins_.wall()];
+  return w.settlement_z0 - w.x.z();  // NaN before the cycles start
+}
+
+PetscErrorCode SleeperReport::end_of_step() {
+  const double cycle = scene_.engine.train_cycle(), s = settlement();
+  if (!(cycle == peak_cycle_)) {  // a new cycle (or the first step): its peak starts here
+    if (peak_cycle_ >= 0.0) previous_cycle_peak_ = cycle_peak_;
+    peak_cycle_ = cycle;
+    cycle_peak_ = s;
+  } else if (std::isnan(cycle_peak_) || s > cycle_peak_) {
+    cycle_peak_ = s;
+  }
+  return PETSC_SUCCESS;
 }
 
 PetscErrorCode SleeperReport::add_snapshot_fields(SnapshotContext& c) {
@@ -71,11 +96,21 @@ PetscErrorCode SleeperReport::write_checkpoint(io::CheckpointScalars& sc, io::Bo
   sc.sleeper_bins_v = faces.grid.nv;
   sc.sleeper_slip = std::move(faces.slip);
   sc.sleeper_dashpot = std::move(faces.dashpot);
+  sc.settlement_peak_cycle = peak_cycle_;
+  sc.settlement_cycle_peak = cycle_peak_;
+  sc.settlement_previous_cycle_peak = previous_cycle_peak_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode SleeperReport::read_checkpoint(const io::CheckpointScalars& sc) {
   PetscFunctionBeginUser;
+  // The peaks continue within the same load case only (its cycles count from the stored origin;
+  // a case that starts from a bed or a seated bed counts its own).
+  if (sc.train_origin >= 0.0 && sc.train_origin == scene_.engine.train_origin()) {
+    peak_cycle_ = sc.settlement_peak_cycle;
+    cycle_peak_ = sc.settlement_cycle_peak;
+    previous_cycle_peak_ = sc.settlement_previous_cycle_peak;
+  }
   if (sc.sleeper_bins_u == 0) PetscFunctionReturn(PETSC_SUCCESS);  // written without bins: they start at zero
   const SleeperFaceGrid& grid = bins_.grid();
   DEM_CHECK_COLLECTIVE(sc.sleeper_bins_u == grid.nu && sc.sleeper_bins_v == grid.nv && sc.sleeper_slip.size() == grid.slots(),

@@ -3,11 +3,14 @@
  * The box test's sleeper report (spec §10, A29; app/sleeper_faces.hpp): the fixed energy bins on
  * the sleeper's faces that the force loops fill, its contacts and bonds by face, its motion and the
  * paper's contact counts — series columns, the snapshot group /sleeper_faces and the bins in
- * checkpoints. Built only when the walls have the box test's sleeper. Output only: nothing is read
- * back into the physics.
+ * checkpoints, and the settlement's peak in every train cycle (checked every step, so the resilient
+ * settlement of a cycle is exact however sparse the series rows). Built only when the walls have the
+ * box test's sleeper. Output only: nothing is read back into the physics.
  */
 #include "dem/app/module.hpp"
 #include "dem/app/sleeper_faces.hpp"
+
+#include <limits>
 
 namespace dem {
 
@@ -20,6 +23,8 @@ class SleeperReport final : public Module {
   PetscErrorCode read_checkpoint(const io::CheckpointScalars& sc) override;
   /// What the bins booked before the budget's start is forgotten.
   void restart_budget() override { bins_.clear(); }
+  /// The settlement's peak in the current train cycle, and the previous cycle's once it ends.
+  PetscErrorCode end_of_step() override;
   void add_series_groups(std::vector<SeriesGroup>& groups) override;
   PetscErrorCode add_snapshot_fields(SnapshotContext& c) override;
   PetscErrorCode write_checkpoint(io::CheckpointScalars& sc, io::BondRows& rows) override;
@@ -34,6 +39,12 @@ class SleeperReport final : public Module {
   Scene& scene_;
   SleeperFaceEnergy bins_;
   SleeperFaceTable snapshot_table_;  ///< the table of the snapshot being written (its group writes it)
+  double settlement() const;
+  // Largest settlement [m] seen in train cycle peak_cycle_ (0-based; negative in ramp and hold) and
+  // in the cycle before it; NaN until known. Equal on every rank (the sleeper's state is).
+  double peak_cycle_ = std::numeric_limits<double>::quiet_NaN();
+  double cycle_peak_ = std::numeric_limits<double>::quiet_NaN();
+  double previous_cycle_peak_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace dem
