@@ -29,6 +29,8 @@
 #                          then settles to rest unshaken
 #     --prep-safety F      time-step safety factor while settling (default 0.4, twice the load cases'
 #                          -time_safety; the load cases keep theirs: this one is not written to bed.opts)
+#     --checkpoint-every N  write bed.h5 every N steps while settling (default 100000), so a stopped
+#                          preparation resumes (below)
 #     --porosity-guess P   settled bulk porosity (walls and surface included) the stone count and the
 #                          sleeper start height assume with --sleeper
 #                          (default 0.5)
@@ -36,12 +38,15 @@
 # Writes OUT_DIR/templates/, OUT_DIR/stones.txt (+ insertion report), OUT_DIR/bed.h5 (the prepared
 # bed), OUT_DIR/bed.opts (the options a load case restarting from it needs), OUT_DIR/settle.log
 # (the engine's log with the "bed at rest" line) and OUT_DIR/bed.txt (a summary). Environment: BUILD (default build), MPIRUN (default mpirun).
+# Resumable: run the same command again after a crash, a kill or a wall-clock stop and the settling
+# continues from the last bed.h5 (bit for bit the bed an uninterrupted run gives); a folder with
+# bed.txt is a finished bed and is kept as it is.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/prepare_bed.sh OUT_DIR [options]}
 shift
 box=0.6,0.35,0.5 height= spheres=10 templates=3,1,1 seed=1 np=2 friction=0.5 max_steps=3000000
-prep_safety=0.4
+prep_safety=0.4 checkpoint_every=100000
 sleeper=0 depth_under=0.3 sleeper_size=0.3,0.2 sleeper_mass=46 seat_force=451 porosity=0.5 shake=20,0,20 shake_frequency=30 shake_start=0.5 shake_time=0.6
 extra=()
 while [ $# -gt 0 ]; do
@@ -61,6 +66,7 @@ while [ $# -gt 0 ]; do
     --seat-force) seat_force=$2; shift 2 ;;
     --porosity-guess) porosity=$2; shift 2 ;;
     --prep-safety) prep_safety=$2; shift 2 ;;
+    --checkpoint-every) checkpoint_every=$2; shift 2 ;;
     --shake) shake=$2; shift 2 ;;
     --shake-frequency) shake_frequency=$2; shift 2 ;;
     --shake-time) shake_time=$2; shift 2 ;;
@@ -74,8 +80,19 @@ MPIRUN=${MPIRUN:-mpirun}
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
 export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
 IFS=, read -r nc nl nf <<<"$templates"
+if [ -f "$out/bed.txt" ]; then
+  echo "prepare_bed.sh: $out holds a prepared bed already ($(grep '^bed at rest' "$out/bed.txt" | cut -c1-60)...); kept"
+  exit 0
+fi
 mkdir -p "$out"
 t0=$SECONDS
+resume=()
+if [ -f "$out/bed.h5" ] && [ -s "$out/stones.txt" ] && [ -s "$out/insertion.fill" ]; then
+  resume=(-checkpoint_restart "$(cd "$out" && pwd)/bed.h5")
+  echo "prepare_bed.sh: resuming the settling from $out/bed.h5 (step $("${PYTHON:-/usr/bin/python3}" -c "import h5py, sys; print(h5py.File(sys.argv[1], 'r').attrs['step'])" "$out/bed.h5"))"
+else
+  rm -f "$out/settle.log"
+fi
 "$BUILD/ballast_templates" --out "$out/templates" --cubic "$nc" --long "$nl" --flat "$nf" --seed "$seed" \
   --spheres "$spheres" >"$out/templates.log"
 IFS=, read -r bx by bz <<<"$box"
@@ -113,9 +130,11 @@ fi
 # Small boxes pack looser when loose (more wall per stone): if the stones find no room, the column
 # grows by 20 % and the insertion is tried again (at most three times).
 for attempt in 1 2 3 4; do
+  [ ${#resume[@]} -gt 0 ] && break  # the stones are in the checkpoint (the column found below is recomputed the same)
   if "$BUILD/ballast_bed" --template-dir "$out/templates" "${mass_opts[@]}" --box-hi "$box" --fill-height "$fill" \
        "${keep_out[@]}" --seed "$seed" --out "$out/stones.txt" --report "$out/insertion.md" >"$out/insertion.log" 2>&1; then
     cat "$out/insertion.log"
+    echo "$fill" >"$out/insertion.fill"  # the column a resumed settling needs (the box top follows from it)
     break
   fi
   grep -q "found no place free of overlap" "$out/insertion.log" && [ "$attempt" -lt 4 ] || { cat "$out/insertion.log" >&2; exit 1; }
@@ -123,6 +142,10 @@ for attempt in 1 2 3 4; do
   fill=$(python3 -c "print(round(1.2 * $fill, 6))")
   echo "prepare_bed.sh: the loose stones found no room in a $old_fill m column; inserting them into a $fill m column" >&2
 done
+if [ ${#resume[@]} -gt 0 ]; then
+  fill=$(cat "$out/insertion.fill" 2>/dev/null || true)
+  [ -n "$fill" ] || { echo "prepare_bed.sh: cannot resume: $out/insertion.fill (the insertion column's height) is missing; remove $out/bed.h5 to start over" >&2; exit 1; }
+fi
 top=$(python3 -c "print(max($bz, $fill) + 0.01)")
 shake_opts=()
 if python3 -c "import sys; sys.exit(0 if $shake_time > 0 else 1)"; then
@@ -132,11 +155,12 @@ fi
 kn=5e7 ks=3.3e7
 settle=(-contact_friction "$friction" -contact_damping_ratio 0.3 -time_local_damping 0.1 -time_safety "$prep_safety"
         -time_steps "$max_steps" -time_stop_at_rest 1e-6 -time_rest_check_every 500
-        -output_series_every 5000 -output_progress_every 50000 -output_snapshots false -checkpoint_at_end true)
+        -output_series_every 5000 -output_progress_every 50000 -output_snapshots false -checkpoint_at_end true
+        -checkpoint_every "$checkpoint_every")
 "$MPIRUN" -np "$np" "$BUILD/ballast_dem" -input_stones "$out/stones.txt" -box_lo 0,0,0 -box_hi "$bx,$by,$top" \
   -contact_kn "$kn" -contact_ks "$ks" "${settle[@]}" -output_dir "$out/settle" \
   "${shake_opts[@]}" \
-  -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" | tee "$out/settle.log"
+  -checkpoint_file "$out/bed.h5" "${sleeper_opts[@]}" "${extra[@]}" "${resume[@]}" | tee -a "$out/settle.log"
 grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did not come to rest within $max_steps steps" >&2; exit 1; }
 # The options a load case restarting from this bed needs (the box and stiffnesses the bed was made
 # with, the sleeper's shape; the state itself comes from the checkpoint): scripts/run_case.sh reads it.

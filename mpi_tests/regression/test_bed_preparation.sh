@@ -4,7 +4,8 @@
 # paper's footprint, 0.15 m of ballast) and settles it on 2 ranks until E_kin < 1e-6 of its
 # potential energy. Checks: it comes to rest; the interior porosity (docs/stones.md) lies in the
 # issue's 0.38-0.45; the same seed on 1 rank gives the same stone file and a bitwise identical
-# prepared bed; another seed gives another stone file; a load case starts from the prepared bed.
+# prepared bed; another seed gives another stone file; a preparation killed midway and run again
+# ends with the same bed bit for bit; a load case starts from the prepared bed.
 #
 #   bash test_bed_preparation.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -15,7 +16,7 @@ PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 export BUILD
 BUILD=$(dirname "$BIN")
 export MPIRUN
-(cd "$WORK" && rm -rf np2 np1 seed2)
+(cd "$WORK" && rm -rf np2 np1 seed2 killed)
 box=(--box 0.3,0.175,0.25 --bed-height 0.15)
 
 bash "$ROOT/scripts/prepare_bed.sh" "$WORK/np2" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 >"$WORK/np2.log" 2>&1
@@ -31,6 +32,29 @@ check prepared_on_1_rank test $? = 0
 check same_seed_same_stone_file cmp -s <(grep -v '^template ' "$WORK/np1/stones.txt") <(grep -v '^template ' "$WORK/np2/stones.txt")
 check same_seed_same_bed_on_1_and_2_ranks "$PY" "$HERE/checkpoint_tool.py" compare "$WORK/np1/bed.h5" "$WORK/np2/bed.h5"
 check same_rest_line test "$(grep '^bed at rest' "$WORK/np1/settle.log")" = "$(grep '^bed at rest' "$WORK/np2/settle.log")"
+
+# Resumable (issue 19): a preparation killed (SIGKILL, its whole process group) after its first
+# periodic bed.h5 is run again with the same command and ends with the same bed, bit for bit; a
+# finished bed is kept.
+setsid bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 --checkpoint-every 20000 \
+  >"$WORK/killed1.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 1500); do
+  [ -f "$WORK/killed/bed.h5" ] && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.2
+done
+kill -9 -- -"$pid" 2>/dev/null
+wait $pid 2>/dev/null
+check killed_before_rest bash -c "! grep -qs '^bed at rest' '$WORK/killed/settle.log'"
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 --checkpoint-every 20000 \
+  >"$WORK/killed2.log" 2>&1
+check resumed_preparation_ran test $? = 0
+check resumed_from_bed_h5 grep -q "resuming the settling from" "$WORK/killed2.log"
+check resumed_bed_is_the_uninterrupted_one "$PY" "$HERE/checkpoint_tool.py" compare "$WORK/np2/bed.h5" "$WORK/killed/bed.h5"
+check resumed_bed_opts_the_same cmp -s <(grep -v checkpoint_restart "$WORK/np2/bed.opts") <(grep -v checkpoint_restart "$WORK/killed/bed.opts")
+bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 >"$WORK/killed3.log" 2>&1
+check finished_bed_is_kept grep -q "holds a prepared bed already" "$WORK/killed3.log"
 
 mkdir -p "$WORK/seed2"
 "$BUILD/ballast_bed" --template-dir "$WORK/np2/templates" --bed-height 0.15 --box-hi 0.3,0.175,0.25 --fill-height 0.27 \
