@@ -288,5 +288,27 @@ for np in 1 2; do
     -input_file overlap.txt -time_dt 1e200 -time_force_dt
 done
 
+# An existing output folder (issue 21): a run refused during its set-up (here: glue far too thick
+# for the thin-layer forms, found when the bonds form at set-up) leaves the earlier run's series as
+# it was; a fresh run in the folder moves the earlier series aside (series.previous-1.csv|h5)
+# instead of truncating it.
+verdict() {
+  if "${@:2}"; then PASS=$((PASS + 1)); echo "PASS $1"; else FAIL=$((FAIL + 1)); echo "FAIL $1"; fi
+}
+new_case_dir series_kept
+d=$CASE_DIR
+(cd "$d" && setup_valid)
+"$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file "$d/valid.txt" -output_dir "$d/out" >"$d/first.txt" 2>&1
+cp "$d/out/series.csv" "$d/first.csv"
+cp "$d/out/series.h5" "$d/first.h5"
+"$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file "$d/valid.txt" -output_dir "$d/out" -bond_model revised -glue_amount 48000 \
+  -bond_create start >"$d/refused.txt" 2>&1
+verdict refused_at_setup test $? -ne 0
+verdict refused_run_leaves_the_series_as_it_was bash -c "cmp -s '$d/out/series.csv' '$d/first.csv' && cmp -s '$d/out/series.h5' '$d/first.h5'"
+"$MPIRUN" -np 1 "$BIN" "${COMMON[@]}" -input_file "$d/valid.txt" -output_dir "$d/out" -time_steps 20 >"$d/second.txt" 2>&1
+verdict fresh_run_in_the_folder_runs test $? -eq 0
+verdict earlier_series_moved_aside_intact bash -c "cmp -s '$d/out/series.previous-1.csv' '$d/first.csv' && cmp -s '$d/out/series.previous-1.h5' '$d/first.h5'"
+verdict new_series_is_the_new_run test "$(tail -n 1 "$d/out/series.csv" | cut -d, -f1)" = 20
+
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

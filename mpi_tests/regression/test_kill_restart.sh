@@ -8,6 +8,7 @@
 #     SIGTERM to one rank only stops the whole job the same way.
 #  3. Resuming a run that had already reached -time_steps (twice): no step runs and series.csv and
 #     series.h5 stay the uninterrupted run's, row for row.
+#  4. A row at every step for 3000 steps: series.h5 and series.csv hold the same 3001 rows.
 #  Signals go to the ranks, not to mpirun: Open MPI's mpirun forwards a SIGTERM but SIGKILLs the
 #  ranks odls_base_sigkill_timeout (1 s) later, usually before the checkpoint is committed.
 #
@@ -16,7 +17,7 @@ set -u
 
 . "$(dirname "$0")/common.sh"
 # Only what this script writes is removed from an existing work folder.
-(cd "$WORK" && rm -rf ref kill restart term restart_term term1 ./*.log)
+(cd "$WORK" && rm -rf ref kill restart term restart_term term1 series1 ./*.log)
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 TOOL="$HERE/checkpoint_tool.py"
@@ -194,5 +195,15 @@ a, b = (h5py.File(p, 'r') for p in sys.argv[1:])
 same = sorted(a) == sorted(b) and all(np.array_equal(a[k][...], b[k][...], equal_nan=True) for k in a.keys())
 sys.exit(0 if same else 1)" \
   ref/series.h5 resumed/series.h5
+
+# ---- (f) series.h5 equals series.csv row for row (it is rebuilt in blocks, issue 21) ----
+# A row at every step: 3001 rows, many more than one 64-row block, the same in both files.
+check series_every_step run series1.log 2 -output_dir series1 -output_series_every 1 -time_steps 3000 -checkpoint_at_end false
+check series_h5_equals_csv "$PY" -c "import csv, h5py, numpy as np, sys
+rows = list(csv.reader(open(sys.argv[1])))
+cols, vals = rows[0], np.array(rows[1:], dtype=float)
+f = h5py.File(sys.argv[2], 'r')
+ok = sorted(cols) == sorted(f) and len(vals) == 3001 and all(np.array_equal(f[c][...], vals[:, k], equal_nan=True) for k, c in enumerate(cols))
+sys.exit(0 if ok else 1)" series1/series.csv series1/series.h5
 
 finish

@@ -232,6 +232,7 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.checkpoint);
+  PetscCall(series_->flush());  // series.h5 holds every row up to the checkpoint's step
   io::CheckpointScalars sc;
   sc.step = step_;
   sc.time = time_;

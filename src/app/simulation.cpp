@@ -262,6 +262,7 @@ PetscErrorCode Simulation::run() {
   }
   PetscCall(PetscLogStagePop());
   if (last_row_step_ != step_) PetscCall(write_series_row());
+  PetscCall(series_->flush());  // series.h5 complete at a normal end (it may lag series.csv in between)
   if (rest_ratio > 0.0) {
     BedReport bed;
     PetscCall(bed_report(bed, true));

@@ -3,93 +3,190 @@
 #include "dem/io/hdf5_util.hpp"
 #include "dem/util/error.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 namespace dem::io {
 
-SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume,
-                           long long resume_step)
-    : comm_(comm), dir_(std::move(dir)), columns_(std::move(columns)) {
-  MPI_Comm_rank(comm, &rank_);
-  keep_rows(resume, resume_step);
-  // A resumed run must not write again the row at its checkpoint's step (a chain that restarts a
-  // run which had already reached its end): every rank needs the step of the last kept row.
-  last_step_ = rows_.empty() ? -1 : (long long)rows_.back()[0];
-  MPI_Bcast(&last_step_, 1, MPI_LONG_LONG, 0, comm_);
+namespace {
+
+/// One csv row of `n` numbers into `row`; false if the line does not hold exactly n.
+bool parse_row(const char* line, std::size_t n, std::vector<double>& row) {
+  row.clear();
+  const char* p = line;
+  while (*p && *p != '\n') {
+    char* e;
+    const double v = std::strtod(p, &e);
+    if (e == p) break;
+    row.push_back(v);
+    p = e;
+    if (*p == ',') ++p;
+  }
+  return row.size() == n;
 }
 
-void SeriesWriter::keep_rows(bool resume, long long resume_step) {
-  if (rank_ != 0) return;
-  const std::string csv = dir_ + "/series.csv";
-  if (resume) {
-    // Keep the rows of the run we continue (the csv is the durable copy).
-    if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
-      char line[8192];
+void print_row(std::FILE* f, const std::vector<double>& row) {
+  for (std::size_t k = 0; k < row.size(); ++k) std::fprintf(f, "%s%.17g", k ? "," : "", row[k]);
+  std::fprintf(f, "\n");
+}
+
+}  // namespace
+
+SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume,
+                           long long resume_step)
+    : comm_(comm), dir_(std::move(dir)), columns_(std::move(columns)), resume_(resume), resume_step_(resume_step) {
+  MPI_Comm_rank(comm, &rank_);
+  // A resumed run must not write again the row at its checkpoint's step (a chain that restarts a
+  // run which had already reached its end): every rank needs the step of the last row it keeps.
+  if (rank_ == 0 && resume_) {
+    if (std::FILE* f = std::fopen((dir_ + "/series.csv").c_str(), "r")) {
+      std::vector<char> line(1 << 16);
+      std::vector<double> row;
       bool header = true;
-      while (std::fgets(line, sizeof line, f)) {
+      while (std::fgets(line.data(), (int)line.size(), f)) {
         if (header) { header = false; continue; }
-        std::vector<double> row;
-        char* p = line;
-        while (*p && *p != '\n') {
-          char* e;
-          row.push_back(std::strtod(p, &e));
-          if (e == p) break;
-          p = e;
-          if (*p == ',') ++p;
-        }
-        if (row.size() == columns_.size() && row[0] <= (double)resume_step) rows_.push_back(row);
+        if (parse_row(line.data(), columns_.size(), row) && row[0] <= (double)resume_step_) last_step_ = (long long)row[0];
       }
       std::fclose(f);
     }
   }
-  // Rewrite under a temporary name so a crash here cannot lose the rows kept above.
-  const std::string tmp = csv + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) return;
-  for (std::size_t k = 0; k < columns_.size(); ++k) std::fprintf(f, "%s%s", k ? "," : "", columns_[k].c_str());
-  std::fprintf(f, "\n");
-  for (const auto& row : rows_) {
-    for (std::size_t k = 0; k < row.size(); ++k) std::fprintf(f, "%s%.17g", k ? "," : "", row[k]);
-    std::fprintf(f, "\n");
+  MPI_Bcast(&last_step_, 1, MPI_LONG_LONG, 0, comm_);
+}
+
+PetscErrorCode SeriesWriter::open() {
+  PetscFunctionBeginUser;
+  opened_ = true;
+  const std::string csv = dir_ + "/series.csv", h5 = dir_ + "/series.h5";
+  if (resume_) {
+    keep_rows();
+    PetscFunctionReturn(PETSC_SUCCESS);
   }
-  std::fclose(f);
+  // Another run's series stays: moved aside under the first free name, never truncated.
+  if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
+    std::fclose(f);
+    for (int k = 1;; ++k) {
+      const std::string stem = dir_ + "/series.previous-" + std::to_string(k);
+      if (std::FILE* g = std::fopen((stem + ".csv").c_str(), "r")) { std::fclose(g); continue; }
+      PetscCheck(std::rename(csv.c_str(), (stem + ".csv").c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+                 "Option -output_dir %s: cannot move the earlier run's series.csv aside to %s.csv", dir_.c_str(), stem.c_str());
+      std::rename(h5.c_str(), (stem + ".h5").c_str());  // absent h5: nothing to move
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "series: %s held another run's series: moved to %s.csv|h5\n", dir_.c_str(), stem.c_str()));
+      break;
+    }
+  }
+  keep_rows();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void SeriesWriter::keep_rows() {
+  const bool resume = resume_;
+  const long long resume_step = resume_step_;
+  const std::string csv = dir_ + "/series.csv";
+  // Rewrite under a temporary name so a crash here cannot lose the rows kept: the rows of the run
+  // we continue are streamed over (the csv is the durable copy), never held in memory.
+  const std::string tmp = csv + ".tmp";
+  std::FILE* out = std::fopen(tmp.c_str(), "w");
+  if (!out) return;
+  for (std::size_t k = 0; k < columns_.size(); ++k) std::fprintf(out, "%s%s", k ? "," : "", columns_[k].c_str());
+  std::fprintf(out, "\n");
+  if (resume) {
+    if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
+      std::vector<char> line(1 << 16);
+      std::vector<double> row;
+      bool header = true;
+      while (std::fgets(line.data(), (int)line.size(), f)) {
+        if (header) { header = false; continue; }
+        if (parse_row(line.data(), columns_.size(), row) && row[0] <= (double)resume_step) {
+          print_row(out, row);
+          ++n_rows_;
+        }
+      }
+      std::fclose(f);
+    }
+  }
+  std::fclose(out);
   std::rename(tmp.c_str(), csv.c_str());
+  if (resume) (void)rewrite_h5();  // the h5 of the rows kept (a failure shows at the next flush)
 }
 
 PetscErrorCode SeriesWriter::append(const std::vector<double>& row) {
   PetscFunctionBeginUser;
   last_step_ = (long long)row[0];
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
-  rows_.push_back(row);
+  if (!opened_) PetscCall(open());
   const std::string csv = dir_ + "/series.csv";
   std::FILE* f = std::fopen(csv.c_str(), "a");
   PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot append to '%s'", csv.c_str());
-  for (std::size_t k = 0; k < row.size(); ++k) std::fprintf(f, "%s%.17g", k ? "," : "", row[k]);
-  std::fprintf(f, "\n");
+  print_row(f, row);
   std::fflush(f);
   std::fclose(f);
-  PetscCall(rewrite_h5());
+  ++n_rows_;
+  const long long behind = n_rows_ - std::max(0LL, rows_in_h5_);
+  if (rows_in_h5_ < 0 || behind >= std::max(64LL, n_rows_ / 8)) PetscCall(rewrite_h5());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SeriesWriter::flush() {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!opened_) PetscCall(open());
+  if (rows_in_h5_ != n_rows_) PetscCall(rewrite_h5());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode SeriesWriter::rewrite_h5() {
   PetscFunctionBeginUser;
-  const std::string path = dir_ + "/series.h5", tmp = path + ".tmp";
+  const std::string csv = dir_ + "/series.csv", path = dir_ + "/series.h5", tmp = path + ".tmp";
   hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   PetscCheck(file >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot create '%s'", tmp.c_str());
-  const hsize_t n = rows_.size();
-  for (std::size_t c = 0; c < columns_.size(); ++c) {
-    std::vector<double> col(n);
-    for (hsize_t r = 0; r < n; ++r) col[r] = rows_[r][c];
+  const hsize_t n = (hsize_t)n_rows_;
+  const std::size_t nc = columns_.size();
+  std::vector<hid_t> sets(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
     hid_t space = H5Screate_simple(1, &n, nullptr);
-    hid_t d = H5Dcreate2(file, columns_[c].c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    DEM_H5(d, columns_[c].c_str());
-    if (n > 0) DEM_H5(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col.data()), columns_[c].c_str());
-    H5Dclose(d);
+    sets[c] = H5Dcreate2(file, columns_[c].c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     H5Sclose(space);
+    DEM_H5(sets[c], columns_[c].c_str());
   }
+  // Stream the csv in blocks: each block's rows go to every column as one hyperslab.
+  std::FILE* f = std::fopen(csv.c_str(), "r");
+  PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot read '%s'", csv.c_str());
+  constexpr hsize_t kBlock = 4096;
+  std::vector<std::vector<double>> block(nc, std::vector<double>(kBlock));
+  std::vector<char> line(1 << 16);
+  std::vector<double> row;
+  hsize_t done = 0, fill = 0;
+  bool header = true;
+  auto write_block = [&]() -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    if (fill == 0) PetscFunctionReturn(PETSC_SUCCESS);
+    hid_t mem = H5Screate_simple(1, &fill, nullptr);
+    for (std::size_t c = 0; c < nc; ++c) {
+      hid_t space = H5Dget_space(sets[c]);
+      H5Sselect_hyperslab(space, H5S_SELECT_SET, &done, nullptr, &fill, nullptr);
+      DEM_H5(H5Dwrite(sets[c], H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, block[c].data()), columns_[c].c_str());
+      H5Sclose(space);
+    }
+    H5Sclose(mem);
+    done += fill;
+    fill = 0;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
+  while (done + fill < n && std::fgets(line.data(), (int)line.size(), f)) {
+    if (header) { header = false; continue; }
+    if (!parse_row(line.data(), nc, row)) continue;
+    for (std::size_t c = 0; c < nc; ++c) block[c][fill] = row[c];
+    if (++fill == kBlock) PetscCall(write_block());
+  }
+  std::fclose(f);
+  PetscCall(write_block());
+  PetscCheck(done == n, PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "'%s' holds %llu rows, %llu expected", csv.c_str(),
+             (unsigned long long)done, (unsigned long long)n);
+  for (hid_t d : sets) H5Dclose(d);
   DEM_H5(H5Fclose(file), "close series");
   PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
+  rows_in_h5_ = n_rows_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -27,24 +27,39 @@ namespace dem::io {
 class SeriesWriter {
  public:
   /// With `resume`, the rows of series.csv up to `resume_step` are kept (a restart continues the
-  /// series; rows after the checkpoint, written before a crash, are dropped).
+  /// series; rows after the checkpoint, written before a crash, are dropped), and series.h5 is
+  /// rebuilt from them. Nothing is written before the first row (or flush): a run refused during
+  /// its set-up leaves the folder as it was. A fresh run in a folder that holds another run's
+  /// series moves it aside to series.previous-<k>.csv|h5 (the first free k) instead of truncating it.
   SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume, long long resume_step);
-  /// Append a row (values identical on every rank; only rank 0 writes). Collective-safe.
+  /// Append a row (values identical on every rank; only rank 0 writes). series.csv gets it at once
+  /// (appended and flushed: the durable record); series.h5 is rewritten from series.csv, under a
+  /// temporary name, once the rows since its last rewrite reach max(64, 1/8 of all rows) — O(1)
+  /// amortised per row, memory bounded — and at every flush().
   PetscErrorCode append(const std::vector<double>& row);
-  const std::vector<std::vector<double>>& rows() const { return rows_; }
+  /// Bring series.h5 up to series.csv (rank 0; a no-op when it is). Called at checkpoints and at the
+  /// end of a run.
+  PetscErrorCode flush();
   /// Step of the last row (kept from the run a restart continues, or appended); -1 if none. The
   /// same on every rank.
   long long last_step() const { return last_step_; }
 
  private:
+  /// Rank 0, at the first row or flush: keep the rows a restart continues, or move another run's
+  /// series aside; then the header.
+  PetscErrorCode open();
   /// Rank 0: the rows of the series.csv a restart continues, up to resume_step; rewrite the file.
-  void keep_rows(bool resume, long long resume_step);
+  void keep_rows();
+  /// Rank 0: series.h5 from series.csv, streamed in blocks of rows.
   PetscErrorCode rewrite_h5();
   MPI_Comm comm_;
   int rank_ = 0;
   std::string dir_;
   std::vector<std::string> columns_;
-  std::vector<std::vector<double>> rows_;
+  bool resume_ = false, opened_ = false;
+  long long resume_step_ = -1;
+  long long n_rows_ = 0;          ///< rows in series.csv (rank 0)
+  long long rows_in_h5_ = -1;     ///< rows series.h5 holds (rank 0); -1: not written by this run yet
   long long last_step_ = -1;
 };
 
