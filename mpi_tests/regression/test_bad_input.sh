@@ -284,6 +284,22 @@ for np in 1 2; do
   # Unstable: a step of 1e200 s on a 5 mm overlap. v after the half kick is ~1e205 m/s, x = dt v
   # overflows to inf: the non-finite message (the left-the-domain one is accepted as well, with the
   # body and the step, in case the engine reports the escape first).
+  # Values PETSc cannot parse, and lists of the wrong length (issue 20: they ran, or ended in an MPI
+  # abort with PETSc's code): refused with the option and the value, exit 1.
+  run_case integer_in_float_notation 1 fail "Option -time_steps: '1e3' is not an integer" setup_valid -- \
+    -input_file valid.txt -time_steps 1e3
+  run_case bool_not_a_bool 1 fail "Option -train_reset: 'maybe' is not true or false" setup_valid -- \
+    -input_file valid.txt -train_reset maybe
+  run_case lattice_four_values 1 fail 'Option -input_lattice 4,4,4,4: needs 3 comma-separated values, got 4' setup_none -- \
+    -input_generate lattice -input_lattice 4,4,4,4
+  run_case box_four_values 1 fail 'Option -box_hi 0\.05,0\.05,0\.1,5: needs 3 comma-separated values, got 4' setup_valid -- \
+    -input_file valid.txt -box_hi 0.05,0.05,0.1,5
+  run_case box_value_not_a_number 1 fail "Option -box_hi 0\.05,x,0\.1: value 2, 'x', is not a number" setup_valid -- \
+    -input_file valid.txt -box_hi 0.05,x,0.1
+  run_case sleeper_bins_three_values 1 fail 'Option -sleeper_bins 3,4,5: needs 2 comma-separated values, got 3' setup_valid -- \
+    -input_file valid.txt -sleeper_bins 3,4,5
+  run_case classic_modulus_negative 1 fail 'Option -bond_classic_modulus must be >= 0 \(0: the -bond_modulus\), got -1' setup_valid -- \
+    -input_file valid.txt -bond_classic_modulus -1
   run_case unstable_nan 1 fail 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
     -input_file overlap.txt -time_dt 1e200 -time_force_dt
 done

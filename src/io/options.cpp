@@ -3,6 +3,8 @@
 #include "dem/io/checkpoint.hpp"
 #include "dem/util/error.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -85,11 +87,70 @@ PetscErrorCode string_option(const Reader& in, const OptionDoc& doc, std::string
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// The option's text as given (PETSc parses it next); `given` false when it is absent.
+PetscErrorCode raw_value(const std::string& name, std::string& raw, PetscBool& given) {
+  PetscFunctionBeginUser;
+  char buf[PETSC_MAX_PATH_LEN] = "";
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, name.c_str(), buf, sizeof buf, &given));
+  raw = buf;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+enum class ValueKind { Int, Real, Bool };
+
+/// Whether `word` is a whole value of `kind` as PETSc reads it (a PETSc parse error would end the
+/// run with an MPI abort and a code of its own, not with a message naming the option).
+bool parses_as(const std::string& word, ValueKind kind) {
+  if (word.empty()) return false;
+  const char* p = word.c_str();
+  char* end = nullptr;
+  switch (kind) {
+    case ValueKind::Int: (void)std::strtoll(p, &end, 10); return *end == '\0';
+    case ValueKind::Real: (void)std::strtod(p, &end); return *end == '\0';
+    case ValueKind::Bool: {
+      std::string w;
+      for (char c : word) w += (char)std::tolower((unsigned char)c);
+      for (const char* t : {"true", "false", "yes", "no", "on", "off", "1", "0"})
+        if (w == t) return true;
+      return false;
+    }
+  }
+  return false;
+}
+
+/// Refuse, collectively and naming the option and value, a value PETSc would not parse, or a list
+/// of other than `count` values (count 0: a single value; an empty bool is a flag: true).
+PetscErrorCode check_value_text(MPI_Comm comm, const std::string& name, ValueKind kind, int count = 0) {
+  PetscFunctionBeginUser;
+  std::string raw;
+  PetscBool given = PETSC_FALSE;
+  PetscCall(raw_value(name, raw, given));
+  if (!given || (kind == ValueKind::Bool && raw.empty())) PetscFunctionReturn(PETSC_SUCCESS);
+  const char* what = kind == ValueKind::Int ? "an integer" : kind == ValueKind::Real ? "a number" : "true or false";
+  if (count == 0) {
+    DEM_CHECK_COLLECTIVE(parses_as(raw, kind), comm, "Option %s: '%s' is not %s", name.c_str(), raw.c_str(), what);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  int n = 0;
+  std::size_t at = 0;
+  while (at <= raw.size()) {
+    const std::size_t comma = std::min(raw.find(',', at), raw.size());
+    const std::string word = raw.substr(at, comma - at);
+    ++n;
+    DEM_CHECK_COLLECTIVE(parses_as(word, kind), comm, "Option %s %s: value %d, '%s', is not %s", name.c_str(), raw.c_str(), n,
+                         word.c_str(), what);
+    at = comma + 1;
+  }
+  DEM_CHECK_COLLECTIVE(n == count, comm, "Option %s %s: needs %d comma-separated values, got %d", name.c_str(), raw.c_str(), count, n);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode bool_option(const Reader& in, OptionDoc doc, PetscBool& b) {
   PetscFunctionBeginUser;
   PetscOptionItems* PetscOptionsObject = in.items;
   if (doc.range.empty()) doc.range = "bool";
   const std::string help = record(in, doc, b ? "true" : "false");
+  PetscCall(check_value_text(in.comm, doc.name, ValueKind::Bool));
   PetscCall(PetscOptionsBool(doc.name.c_str(), help.c_str(), nullptr, b, &b, nullptr));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -100,6 +161,7 @@ PetscErrorCode int_option(const Reader& in, const OptionDoc& doc, Int& v) {
   PetscOptionItems* PetscOptionsObject = in.items;
   PetscInt n = (PetscInt)v;
   const std::string help = record(in, doc, std::to_string((long long)v));
+  PetscCall(check_value_text(in.comm, doc.name, ValueKind::Int));
   PetscCall(PetscOptionsInt(doc.name.c_str(), help.c_str(), nullptr, n, &n, nullptr));
   v = (Int)n;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -111,6 +173,7 @@ PetscErrorCode any_real_option(const Reader& in, const OptionDoc& doc, const std
   PetscFunctionBeginUser;
   PetscOptionItems* PetscOptionsObject = in.items;
   const std::string help = record(in, doc, default_value);
+  PetscCall(check_value_text(in.comm, doc.name, ValueKind::Real));
   PetscCall(PetscOptionsReal(doc.name.c_str(), help.c_str(), nullptr, v, &v, set));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -130,6 +193,7 @@ PetscErrorCode real_list_option(const Reader& in, const OptionDoc& doc, const st
   PetscInt n = count;
   PetscBool given = PETSC_FALSE;
   const std::string help = record(in, with_range_prefix(doc, std::to_string(count) + " values"), default_value);
+  PetscCall(check_value_text(in.comm, doc.name, ValueKind::Real, (int)count));
   PetscCall(PetscOptionsRealArray(doc.name.c_str(), help.c_str(), nullptr, values, &n, &given));
   PetscCheck(!given || n == count, in.comm, PETSC_ERR_USER_INPUT, "Option %s needs %d comma-separated values, got %d", doc.name.c_str(),
              (int)count, (int)n);
@@ -154,6 +218,7 @@ PetscErrorCode int_list_option(const Reader& in, const OptionDoc& doc, std::arra
   for (std::size_t k = 0; k < N; ++k) a[k] = (PetscInt)v[k];
   PetscBool given = PETSC_FALSE;
   const std::string help = record(in, with_range_prefix(doc, std::to_string(N) + " integers"), format_list(a, (int)N));
+  PetscCall(check_value_text(in.comm, doc.name, ValueKind::Int, (int)N));
   PetscCall(PetscOptionsIntArray(doc.name.c_str(), help.c_str(), nullptr, a, &n, &given));
   PetscCheck(!given || n == (PetscInt)N, in.comm, PETSC_ERR_USER_INPUT, "Option %s needs %d comma-separated values, got %d",
              doc.name.c_str(), (int)N, (int)n);
@@ -644,12 +709,15 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   }
   PetscCall(real_option(in, {"-bond_moment_factor", "", "β̄, weight of the moments in the rim stresses", "[0, 1]"}, b.strength.moment_factor));
   PetscOptionsEnd();
+  // 0 stands for the revised model's value (the documented default); a negative value is an error.
+  DEM_CHECK_COLLECTIVE(b.classic_modulus >= 0, comm, "Option -bond_classic_modulus must be >= 0 (0: the -bond_modulus), got %g",
+                       b.classic_modulus);
+  DEM_CHECK_COLLECTIVE(b.classic_stiffness_ratio >= 0, comm,
+                       "Option -bond_classic_stiffness_ratio must be >= 0 (0: the -bond_stiffness_ratio), got %g", b.classic_stiffness_ratio);
   if (b.classic_modulus == 0.0) b.classic_modulus = b.modulus;
   if (b.classic_stiffness_ratio == 0.0) b.classic_stiffness_ratio = b.stiffness_ratio;
   DEM_CHECK_COLLECTIVE(b.modulus > 0, comm, "Option -bond_modulus must be > 0, got %g", b.modulus);
   DEM_CHECK_COLLECTIVE(b.stiffness_ratio > 0, comm, "Option -bond_stiffness_ratio must be > 0, got %g", b.stiffness_ratio);
-  DEM_CHECK_COLLECTIVE(b.classic_modulus > 0, comm, "Option -bond_classic_modulus must be > 0, got %g", b.classic_modulus);
-  DEM_CHECK_COLLECTIVE(b.classic_stiffness_ratio > 0, comm, "Option -bond_classic_stiffness_ratio must be > 0, got %g", b.classic_stiffness_ratio);
   DEM_CHECK_COLLECTIVE(b.classic_radius_factor > 0, comm, "Option -bond_classic_radius_factor must be > 0, got %g", b.classic_radius_factor);
   DEM_CHECK_COLLECTIVE(b.create_step >= 0, comm, "Option -bond_create_step must be >= 0, got %d", (int)b.create_step);
   DEM_CHECK_COLLECTIVE(b.create != BondCreate::Cycles || o.train.enable, comm,
