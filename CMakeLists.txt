@@ -87,7 +87,15 @@ dem_target_defaults(dem_shapes)
 target_link_libraries(dem_shapes PUBLIC Eigen3::Eigen)
 
 # ---- dem: the parallel engine ------------------------------------------------
+# The code version (git describe) every output file records, refreshed at every build.
+set(DEM_VERSION_CPP ${CMAKE_BINARY_DIR}/generated/code_version.cpp)
+add_custom_target(dem_code_version ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${DEM_VERSION_CPP} -P ${PROJECT_SOURCE_DIR}/cmake/code_version.cmake
+  BYPRODUCTS ${DEM_VERSION_CPP}
+  COMMENT "code version")
 add_library(dem STATIC
+  ${DEM_VERSION_CPP}
+  src/io/provenance.cpp
   src/core/body_store.cpp
   src/core/pebble_store.cpp
   src/util/error.cpp
@@ -96,6 +104,7 @@ add_library(dem STATIC
   src/io/options.cpp
   src/io/options_files.cpp
   src/io/option_table.cpp
+  src/io/option_values.cpp
   src/io/particle_input.cpp
   src/io/hdf5_util.cpp
   src/io/output.cpp
@@ -129,6 +138,7 @@ add_library(dem STATIC
   src/app/modules/sleeper_report.cpp
 )
 dem_target_defaults(dem)
+add_dependencies(dem dem_code_version)
 target_include_directories(dem SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})
 target_compile_definitions(dem PUBLIC ${HDF5_C_DEFINITIONS})
 target_link_libraries(dem PUBLIC dem_physics dem_shapes MPI::MPI_CXX PkgConfig::PETSC ${HDF5_C_LIBRARIES} ${METIS_LIBRARY})

@@ -111,14 +111,20 @@ def analyse(s):
     return rows
 
 
+def report_rows(rows):
+    """The cycles the table and the shares figure show: REPORT_CYCLES, and the last cycle always."""
+    pick = [r for r in rows if r["cycle"] in REPORT_CYCLES]
+    if rows and rows[-1] not in pick:
+        pick.append(rows[-1])
+    return pick
+
+
 def write_tables(rows, out, label):
     with open(os.path.join(out, "cycles.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
-    pick = [r for r in rows if r["cycle"] in REPORT_CYCLES]
-    if rows[-1] not in pick:
-        pick.append(rows[-1])
+    pick = report_rows(rows)
     with open(os.path.join(out, "cycles.md"), "w") as f:
         f.write(f"# {label}: per-cycle energy shares (A15) and settlement\n\n")
         f.write("| cycle | elastic % | viscous % | friction % | damping % | elastic peak [J] | friction [J] | damping [J] "
@@ -159,7 +165,7 @@ def plot(s, rows, out, label):
     fig.savefig(os.path.join(out, "energy_series.png"), dpi=110)
     plt.close(fig)
 
-    pick = [r for r in rows if r["cycle"] in REPORT_CYCLES] or rows
+    pick = report_rows(rows)
     fig, ax = plt.subplots(figsize=(7, 4))
     x = np.arange(len(pick))
     bottom = np.zeros(len(pick))

@@ -16,6 +16,10 @@
 #   --walltime S  stop cleanly after S seconds: the running engine checkpoints and stops
 #                 (-checkpoint_walltime), nothing else starts; run the command again to continue
 #   --no-report   skip the analyses
+#   --export OUT  copy what must survive the campaign's machine to OUT (configuration, log without
+#                 progress lines, bed and seating summaries, every run's case.txt and cycle tables,
+#                 the report with its figures; no snapshots, checkpoints or series files) and exit:
+#                 for docs/bench/
 # Layout: DIR/beds/seed<S> (scripts/prepare_bed.sh), DIR/seated/seed<S> (scripts/seat_bed.sh),
 # DIR/runs/<case>/seed<S> (scripts/run_case.sh, then postproc/cycle_analysis.py into analysis/),
 # DIR/report/ (compare_cases.py on the first seed, score_reproduction.py over the seeds,
@@ -40,10 +44,10 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
-usage="usage: scripts/campaign.sh DIR [--config FILE] [--plan] [--only K] [--walltime S] [--no-report]"
+usage="usage: scripts/campaign.sh DIR [--config FILE] [--plan] [--only K] [--walltime S] [--no-report] [--export OUT]"
 dir=${1:?$usage}
 shift
-config="" plan=0 only="" walltime=0 report=1
+config="" plan=0 only="" walltime=0 report=1 export=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=${2:?--config needs a file}; shift 2 ;;
@@ -51,6 +55,7 @@ while [ $# -gt 0 ]; do
     --only) only=${2:?--only needs a unit number}; shift 2 ;;
     --walltime) walltime=${2:?--walltime needs seconds}; shift 2 ;;
     --no-report) report=0; shift ;;
+    --export) export=${2:?--export needs a folder}; shift 2 ;;
     *) echo "campaign.sh: unknown option '$1'" >&2; echo "$usage" >&2; exit 2 ;;
   esac
 done
@@ -87,6 +92,29 @@ out_of_time() { [ "$walltime" -gt 0 ] && [ $((walltime - (SECONDS - t_start))) -
 # engine options that stop a run cleanly at the campaign's wall time
 walltime_opts() { local left; left=$(time_left); [ "$walltime" -gt 0 ] && echo "-checkpoint_walltime $((left > 60 ? left - 30 : 30))"; }
 
+if [ -n "$export" ]; then
+  mkdir -p "$export"
+  cp "$dir/campaign.conf" "$export/"
+  grep -v '^step \|^repartition at' "$dir/campaign.log" >"$export/campaign.log" 2>/dev/null || true
+  for f in "$dir"/seated/seed*/seat.txt "$dir"/beds/seed*/bed.txt; do
+    [ -f "$f" ] || continue
+    rel=${f#"$dir"/}
+    mkdir -p "$export/$(dirname "$rel")"
+    cp "$f" "$export/$rel"
+  done
+  for a in "$dir"/seated/seed*/seating/analysis "$dir"/runs/*/seed*/analysis "$dir"/report; do
+    [ -d "$a" ] || continue
+    rel=${a#"$dir"/}
+    mkdir -p "$export/$rel"
+    # figures of the report only (the runs' tables are enough to redraw theirs)
+    pat=(-name '*.md' -o -name '*.csv'); [ "$rel" = report ] && pat+=(-o -name '*.png' -o -name '*.log')
+    find "$a" -maxdepth 3 -type f \( "${pat[@]}" \) -print0 |
+      while IFS= read -r -d '' f; do mkdir -p "$export/$rel/$(dirname "${f#"$a"/}")"; cp "$f" "$export/$rel/${f#"$a"/}"; done
+  done
+  for f in "$dir"/runs/*/seed*/case.txt; do [ -f "$f" ] && { rel=${f#"$dir"/}; mkdir -p "$export/$(dirname "$rel")"; cp "$f" "$export/$rel"; }; done
+  echo "campaign.sh: exported $dir to $export ($(du -sh "$export" | cut -f1))"
+  exit 0
+fi
 cycles_of() { [ "$1" = "${seed_list[0]}" ] && echo "$cycles" || echo "$seed_cycles"; }
 # units: case x seed, first seed first (its long runs), then the report
 units=()

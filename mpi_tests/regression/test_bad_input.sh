@@ -326,5 +326,10 @@ verdict fresh_run_in_the_folder_runs test $? -eq 0
 verdict earlier_series_moved_aside_intact bash -c "cmp -s '$d/out/series.previous-1.csv' '$d/first.csv' && cmp -s '$d/out/series.previous-1.h5' '$d/first.h5'"
 verdict new_series_is_the_new_run test "$(tail -n 1 "$d/out/series.csv" | cut -d, -f1)" = 20
 
+# The tools answer --help with their usage on stdout and exit 0 (issue 20).
+for tool in ballast_bed ballast_templates ballast_track ballast_partition; do
+  verdict "${tool}_help" bash -c "'$(dirname "$BIN")/$tool' --help >'$WORK/$tool.help' 2>&1 && grep -q '^usage: $tool' '$WORK/$tool.help'"
+done
+
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

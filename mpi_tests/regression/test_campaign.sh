@@ -10,7 +10,7 @@
 # engine work; the seating's per-cycle settlement table and every report exist (comparison table,
 # the scoring over both seeds, settlement laws per case); progress lines are printed; --plan lists
 # the units; the seated bed's cases start at f(0) without a ramp and continue their settlement peak
-# columns.
+# columns; --export copies the tables and reports and no HDF5 file.
 #
 #   bash test_campaign.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -109,5 +109,11 @@ t0=$SECONDS
 bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --no-report >"$WORK/run3.log" 2>&1
 check rerun_of_finished_campaign_succeeds test $? = 0
 check rerun_does_no_engine_work bash -c "! grep -q 'starting\|continuing\|preparing\|seating seed' '$WORK/run3.log'"
+# --export: what must survive the machine, without snapshots, checkpoints or series files
+rm -rf "$WORK/export"
+bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --export "$WORK/export" >"$WORK/export.log" 2>&1
+check export_ran test $? = 0
+check export_has_tables_and_report bash -c "test -s '$WORK/export/campaign.conf' && test -s '$WORK/export/runs/glue48/seed1/analysis/cycles.csv' && test -s '$WORK/export/report/score/score.md' && test -s '$WORK/export/seated/seed1/seat.txt'"
+check export_has_no_h5 test -z "$(find "$WORK/export" -name '*.h5')"
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

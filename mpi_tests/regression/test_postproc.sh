@@ -19,7 +19,7 @@ ROOT=$(cd "$HERE/../.." && pwd)
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 export BUILD MPIRUN
 BUILD=$(dirname "$BIN")
-(cd "$WORK" && rm -rf bed conventional glue33 glue48 summary)
+(cd "$WORK" && rm -rf bed conventional glue33 glue48 summary glue48_as_conventional glue48_as_33)
 mkdir -p "$WORK/bed"
 scene=(-input_generate lattice -input_lattice 12,6,6 -input_spacing 0.0105 -input_origin 0.00525,0.00525,0.006
        -input_radius_min 0.0035 -input_radius_max 0.005 -input_jitter 0.0003 -input_seed 3 -input_density 2650
@@ -48,6 +48,10 @@ for c in conventional glue33 glue48; do
   "$PY" "$ROOT/postproc/cycle_analysis.py" "$WORK/$c" >"$WORK/$c.cycles.log" 2>&1
   check "${c}_cycle_analysis" test $? = 0
   check "${c}_cycle_table_has_both_cycles" test "$(grep -c '^[0-9]' "$WORK/$c/analysis/cycles.csv")" = 2
+  # the shares figure shows the last cycle too (2 is not a report cycle; it had 1 bar, issue 20)
+  check "${c}_shares_figure_has_the_last_cycle" "$PY" -c "import sys; sys.path.insert(0, '$ROOT/postproc'); import cycle_analysis as ca
+rows = ca.analyse(ca.read_series('$WORK/$c'))
+sys.exit(0 if [r['cycle'] for r in ca.report_rows(rows)] == [1, 2] else 1)"
   "$PY" "$ROOT/postproc/face_maps.py" "$WORK/$c" >"$WORK/$c.faces.log" 2>&1
   check "${c}_face_maps" test $? = 0
   for png in energy_series shares contacts settlement contact_points face_energy velocity; do
@@ -77,5 +81,26 @@ check tracking_off_leaves_the_trajectory_bitwise bitwise track_off
 check output_off_leaves_the_trajectory_bitwise bitwise output_off
 bash "$ROOT/scripts/run_case.sh" glue48 "$WORK/bed" "$WORK/glue48" --np 1 >"$WORK/refused.log" 2>&1
 check run_case_refuses_a_used_folder grep -q "already holds a case" "$WORK/refused.log"
+
+# Provenance (issue 20): series.h5, every snapshot and the checkpoint carry the options as run, the
+# code version, ranks, host and date; a restart of the bonded glue-48 case with other glue options
+# (conventional.opts: -bond_model none; -glue_amount 33) is refused naming both values.
+check provenance_in_every_h5 "$PY" - "$WORK/glue48" <<'PY'
+import glob, sys, h5py
+files = [f"{sys.argv[1]}/series.h5", f"{sys.argv[1]}/checkpoint.h5"] + sorted(glob.glob(f"{sys.argv[1]}/snap_*.h5"))
+ok = True
+for p in files:
+    a = h5py.File(p, "r").attrs
+    ok &= a["provenance_version"].decode().startswith("ballastdem ") and a["provenance_ranks"] == 2
+    ok &= b"-glue_amount 48" in a["provenance_options"] and len(a["provenance_date"]) == 20 and len(a["provenance_host"]) > 0
+print(len(files), "files", ok)
+sys.exit(0 if ok else 1)
+PY
+bash "$ROOT/scripts/run_case.sh" conventional "$WORK/bed" "$WORK/glue48_as_conventional" --np 1 -- "${short[@]}" \
+  -checkpoint_restart "$WORK/glue48/checkpoint.h5" >"$WORK/contradiction1.log" 2>&1
+check restart_with_bond_model_none_refused grep -q "Option -bond_model none: the checkpoint .* holds a bonded bed" "$WORK/contradiction1.log"
+bash "$ROOT/scripts/run_case.sh" glue48 "$WORK/bed" "$WORK/glue48_as_33" --np 1 -- "${short[@]}" -glue_amount 33 \
+  -checkpoint_restart "$WORK/glue48/checkpoint.h5" >"$WORK/contradiction2.log" 2>&1
+check restart_with_other_glue_amount_refused grep -q "Option -glue_amount 33: the checkpoint .* was bonded with -glue_amount 48" "$WORK/contradiction2.log"
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

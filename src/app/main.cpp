@@ -6,6 +6,7 @@
 #include "dem/app/simulation.hpp"
 #include "dem/io/options.hpp"
 #include "dem/io/options_files.hpp"
+#include "dem/io/provenance.hpp"
 #include "dem/util/error.hpp"
 
 #include <petscsys.h>
@@ -28,6 +29,7 @@ static PetscErrorCode run_main() {
     PetscCall(dem::io::write_options_markdown(PETSC_COMM_WORLD, table, markdown_file));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  PetscCall(dem::io::collect_provenance(PETSC_COMM_WORLD));  // recorded in every HDF5 file the run writes
   dem::install_signal_handlers();
   dem::Simulation sim;
   PetscCall(sim.setup(PETSC_COMM_WORLD, opt));

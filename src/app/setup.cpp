@@ -3,6 +3,7 @@
  * partition, lists, time step, initial forces) and a restart from a checkpoint.
  */
 #include "dem/app/simulation.hpp"
+#include "dem/io/provenance.hpp"
 
 #include "dem/io/checkpoint.hpp"
 #include "dem/io/particle_input.hpp"
@@ -263,6 +264,40 @@ PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& posit
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::check_glue_options(const std::string& stored) const {
+  PetscFunctionBeginUser;
+  // The options that shaped the stored bonds (docs/output.md, "Restarts"); every other option may
+  // change at a restart.
+  static const char* const fixed[] = {"-bond_model", "-glue_amount", "-glue_density", "-glue_critical_size", "-glue_bed_top",
+                                      "-glue_bed_volume", "-bond_modulus", "-bond_stiffness_ratio", "-bond_refine_bsn",
+                                      "-bond_radius_source", "-bond_section"};
+  for (const char* name : fixed) {
+    char buf[PETSC_MAX_PATH_LEN] = "";
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set));
+    if (!set) continue;
+    const std::string now = buf;
+    DEM_CHECK_COLLECTIVE(!(std::string(name) == "-bond_model" && now == "none"), comm_,
+                         "Option -bond_model none: the checkpoint '%s' holds a bonded bed (its bonds are kept on a restart); "
+                         "restart it with its own glue options, or start the unglued case from an unbonded bed",
+                         opt_.checkpoint.restart.c_str());
+    std::string before;
+    bool found = false;
+    io::option_in(stored, name, before, found);
+    if (!found) continue;  // the checkpoint's run took the default: not compared
+    char* end_a = nullptr;
+    char* end_b = nullptr;
+    const double a = std::strtod(now.c_str(), &end_a), b = std::strtod(before.c_str(), &end_b);
+    const bool numbers = !now.empty() && !before.empty() && *end_a == '\0' && *end_b == '\0';
+    const bool same = numbers ? a == b : now == before;
+    DEM_CHECK_COLLECTIVE(same, comm_,
+                         "Option %s %s: the checkpoint '%s' was bonded with %s %s, and its bonds are kept on a restart; restart "
+                         "with %s %s (or without the option)",
+                         name, now.c_str(), opt_.checkpoint.restart.c_str(), name, before.c_str(), name, before.c_str());
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::setup_restart() {
   PetscFunctionBeginUser;
   io::CheckpointScalars sc;
@@ -271,8 +306,10 @@ PetscErrorCode Simulation::setup_restart() {
   io::BondRows bond_rows;
   const std::vector<Wall> initial_walls = walls_;  // as the options build them: the train load's walls and delays
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
+  // A bonded bed keeps its bonds (its glue is in the checkpoint), so the glue options it was bonded
+  // with cannot change: a restart naming other values would run on with the old bonds.
+  if (sc.bonds_created != 0) PetscCall(check_glue_options(sc.provenance_options));
   // The reader gave the bodies their clump fields if the checkpoint has templates: that is clumps().
-  // A bonded bed keeps its bonds whatever the options (its glue is in the checkpoint).
   build_modules(sc.bonds_created != 0, initial_walls);
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->read_checkpoint(sc));
   step_ = sc.step;

@@ -1,4 +1,5 @@
 #include "dem/io/checkpoint.hpp"
+#include "dem/io/provenance.hpp"
 
 #include "dem/io/hdf5_util.hpp"
 #include "dem/util/error.hpp"
@@ -98,6 +99,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   hid_t file;
   PetscCall(h5_create(comm, tmp, file));
   PetscCall(h5_attr_write(file, "format_version", kCheckpointVersion));
+  PetscCall(write_provenance(file));
   {
     PetscErrorCode err = PETSC_SUCCESS;
     CheckpointScalars::for_each_attribute(sc, [&](const char* name, const auto& v, bool) {
@@ -270,6 +272,8 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     PetscCheck(!missing, comm, PETSC_ERR_FILE_UNEXPECTED,
                "Option -checkpoint_restart: '%s' lacks the attribute '%s' of its format version %lld (a damaged file?)",
                path.c_str(), missing, (long long)version);
+    bool found = false;
+    PetscCall(h5_attr_read_string(file, "provenance_options", sc.provenance_options, found));
   }
 
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);

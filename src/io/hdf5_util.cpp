@@ -1,5 +1,7 @@
 #include "dem/io/hdf5_util.hpp"
 
+#include <vector>
+
 #include "dem/util/error.hpp"
 
 #include <cerrno>
@@ -211,6 +213,24 @@ PetscErrorCode h5_attr_write_string(hid_t loc, const char* name, const std::stri
   H5Aclose(a);
   H5Sclose(space);
   H5Tclose(type);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+PetscErrorCode h5_attr_read_string(hid_t loc, const char* name, std::string& v, bool& found) {
+  PetscFunctionBeginUser;
+  v.clear();
+  found = H5Aexists(loc, name) > 0;
+  if (!found) PetscFunctionReturn(PETSC_SUCCESS);
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  hid_t type = H5Aget_type(a);
+  const std::size_t n = H5Tget_size(type);
+  std::vector<char> buf(n + 1, '\0');
+  hid_t mem = H5Tcopy(H5T_C_S1);
+  H5Tset_size(mem, n);
+  DEM_H5(H5Aread(a, mem, buf.data()), name);
+  H5Tclose(mem);
+  H5Tclose(type);
+  H5Aclose(a);
+  v = buf.data();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v) { return attr_read(loc, name, &v); }

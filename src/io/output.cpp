@@ -1,6 +1,7 @@
 #include "dem/io/output.hpp"
 
 #include "dem/io/hdf5_util.hpp"
+#include "dem/io/provenance.hpp"
 #include "dem/util/error.hpp"
 
 #include <algorithm>
@@ -140,6 +141,7 @@ PetscErrorCode SeriesWriter::rewrite_h5() {
   const std::string csv = dir_ + "/series.csv", path = dir_ + "/series.h5", tmp = path + ".tmp";
   hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   PetscCheck(file >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot create '%s'", tmp.c_str());
+  PetscCall(write_provenance(file));
   const hsize_t n = (hsize_t)n_rows_;
   const std::size_t nc = columns_.size();
   std::vector<hid_t> sets(nc);
@@ -200,6 +202,7 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
   PetscCall(h5_create(comm, tmp, file));
   PetscCall(h5_attr_write(file, "step", (std::int64_t)s.step));
   PetscCall(h5_attr_write(file, "time", s.time));
+  PetscCall(write_provenance(file));
   PetscCall(h5_group(file, "bodies"));
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
   const std::size_t nb = s.id.size();

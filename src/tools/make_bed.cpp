@@ -28,13 +28,15 @@ namespace fs = std::filesystem;
 namespace {
 
 int usage(const char* why) {
-  std::fprintf(stderr,
+  // why == nullptr: --help, the usage on stdout and exit 0 (tools behave like tools)
+  std::FILE* out = why ? stderr : stdout;
+  std::fprintf(out,
                "ballast_bed: %s\nusage: ballast_bed (--templates A,B,... | --template-dir DIR) (--mass KG | "
                "--bed-height H) [--out FILE] [--box-lo X,Y,Z] [--box-hi X,Y,Z] [--fill-height H] [--density RHO] "
                "[--seed S] [--gap G] [--smallest S] [--curve FILE] [--max-attempts N] [--pick round-robin|random] "
                "[--report FILE] [--keep-out XLO,YLO,ZLO,XHI,YHI,ZHI ...]\n(lengths in m, or with the suffix mm)\n",
-               why);
-  return 2;
+               why ? why : "sample the gradation and insert the stones into the box (bed preparation, step 1; docs/stones.md)");
+  return why ? 2 : 0;
 }
 
 [[noreturn]] void bad_value(const char* name, const std::string& v, const char* expected) {
@@ -71,6 +73,7 @@ int main(int argc, char** argv) {
   bool have_mass = false, have_height = false, have_list = false;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
+    if (a == "--help" || a == "-h") return usage(nullptr);
     auto value = [&](const char* name) -> std::string {
       if (k + 1 >= argc) { std::fprintf(stderr, "ballast_bed: %s needs a value\n", name); std::exit(2); }
       return argv[++k];

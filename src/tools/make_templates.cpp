@@ -29,9 +29,11 @@ const char* class_name(StoneClass c) {
 }
 
 int usage(const char* why) {
-  std::fprintf(stderr, "ballast_templates: %s\nusage: ballast_templates [--out DIR] [--cubic N] [--long N] [--flat N] "
-                       "[--seed S] [--spheres N] [--div N] [--stl FILE ...]\n", why);
-  return 2;
+  // why == nullptr: --help, the usage on stdout and exit 0 (tools behave like tools)
+  std::FILE* out = why ? stderr : stdout;
+  std::fprintf(out, "ballast_templates: %s\nusage: ballast_templates [--out DIR] [--cubic N] [--long N] [--flat N] "
+                       "[--seed S] [--spheres N] [--div N] [--stl FILE ...]\n", why ? why : "generate stone templates: convex polyhedra filled with spheres (docs/stones.md)");
+  return why ? 2 : 0;
 }
 
 bool emit(const std::string& dir, const StoneTemplate& t, const TriangleMesh& mesh, std::FILE* csv) {
@@ -58,6 +60,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> stls;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
+    if (a == "--help" || a == "-h") return usage(nullptr);
     auto value = [&](const char* name) -> const char* {
       if (k + 1 >= argc) { std::fprintf(stderr, "ballast_templates: %s needs a value\n", name); std::exit(2); }
       return argv[++k];

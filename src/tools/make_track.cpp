@@ -35,12 +35,14 @@ using namespace dem::shapes;
 namespace {
 
 int usage(const char* why) {
-  std::fprintf(stderr,
+  // why == nullptr: --help, the usage on stdout and exit 0 (tools behave like tools)
+  std::FILE* out = why ? stderr : stdout;
+  std::fprintf(out,
                "ballast_track: %s\nusage: ballast_track --out DIR [--sleepers N] [--spacing S] [--sleeper-size W,L,H] "
                "[--depth-under D] [--shoulder B] [--slope S] [--crest-height H] [--radius RMIN,RMAX] [--gap G] [--seed K] "
                "[--headroom H] [--periodic] [--stones DIR [--density RHO] [--porosity P] [--loose F]]\n(lengths in m, or with the suffix mm)\n",
-               why);
-  return 2;
+               why ? why : "write a track section's scene: sleepers, bed with shoulders and slopes, ballast (docs/track.md)");
+  return why ? 2 : 0;
 }
 
 [[noreturn]] void bad_value(const char* name, const std::string& v, const char* expected) {
@@ -176,6 +178,7 @@ int main(int argc, char** argv) {
   };
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
+    if (a == "--help" || a == "-h") return usage(nullptr);
     auto value = [&](const char* name) -> std::string {
       if (k + 1 >= argc) bad_value(name, "", "a value is missing");
       return argv[++k];

@@ -66,6 +66,11 @@ int main(int argc, char** argv) {
   std::string out;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
+    if (a == "--help" || a == "-h") {
+      std::printf("ballast_partition: METIS partitions of a track section, their edge cut and halo (docs/scaling.md)\nusage: ballast_partition "
+                  "[--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S] [--max-blocks B] [--out FILE.md]\n");
+      return 0;
+    }
     auto value = [&]() -> std::string {
       if (k + 1 >= argc) bad(a.c_str(), "", "a value is missing");
       return argv[++k];

@@ -182,6 +182,9 @@ class Simulation {
   void build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls);
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
+  /// A restart of a bonded bed: the glue options named now must be those the bonds were made with
+  /// (`stored`: the checkpoint's provenance_options).
+  PetscErrorCode check_glue_options(const std::string& stored) const;
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
   /// extent (collective error naming the lowest such id).
   PetscErrorCode check_bodies_in_box();

@@ -54,6 +54,9 @@ struct CheckpointScalars {
   /// rank 0's are written. bins_u = 0: no group (no sleeper, or a checkpoint written before it).
   std::int64_t sleeper_bins_u = 0, sleeper_bins_v = 0;
   std::vector<double> sleeper_slip, sleeper_dashpot;  ///< SleeperFaceGrid::slots() values each [J]
+  /// The options of the run that wrote it (root attribute provenance_options, io/provenance.hpp);
+  /// empty in older checkpoints. Read only: a writer writes the current run's provenance.
+  std::string provenance_options;
 
   /// Every attribute of the file's root as (name, field, optional), in file order: the writer and
   /// the reader walk this one list. An optional attribute may be absent from a checkpoint written

@@ -49,6 +49,8 @@ PetscErrorCode h5_attr_write(hid_t loc, const char* name, double v);
 PetscErrorCode h5_attr_write(hid_t loc, const char* name, std::int64_t v);
 PetscErrorCode h5_attr_write_array(hid_t loc, const char* name, const double* v, int n);
 PetscErrorCode h5_attr_write_string(hid_t loc, const char* name, const std::string& v);
+/// A fixed-length string attribute; `found` false (and v empty) when the attribute is absent.
+PetscErrorCode h5_attr_read_string(hid_t loc, const char* name, std::string& v, bool& found);
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, double& v);
 PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v);
 PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n);
