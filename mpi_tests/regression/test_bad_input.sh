@@ -175,6 +175,7 @@ setup_stones_missing_template() {
 echo "ballast_dem: $BIN"
 echo "work folder: $WORK"
 
+touch "$WORK/afile"  # a file where -output_dir expects a folder (case output_dir_is_a_file)
 for np in 1 2; do
   # The positive control: a valid tiny run exits 0 and reports its 50 steps.
   run_case valid_run "$np" ok 'done: 50 steps' setup_valid -- -input_file valid.txt
@@ -300,6 +301,8 @@ for np in 1 2; do
     -input_file valid.txt -sleeper_bins 3,4,5
   run_case classic_modulus_negative 1 fail 'Option -bond_classic_modulus must be >= 0 \(0: the -bond_modulus\), got -1' setup_valid -- \
     -input_file valid.txt -bond_classic_modulus -1
+  run_case output_dir_is_a_file 1 fail "Option -output_dir '.*/afile' is a file, not a folder" setup_valid -- \
+    -input_file valid.txt -output_dir "$WORK/afile"
   run_case unstable_nan 1 fail 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
     -input_file overlap.txt -time_dt 1e200 -time_force_dt
 done

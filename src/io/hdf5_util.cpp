@@ -264,8 +264,16 @@ PetscErrorCode make_dir(MPI_Comm comm, const std::string& dir) {
       if (k < dir.size()) cur += dir[k];
     }
   }
+  // mkdir's EEXIST also means "a file of that name": the path must end up a folder.
+  int is_dir = 1;
+  if (rank == 0 && ok) {
+    struct stat st {};
+    is_dir = stat(dir.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+  }
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCallMPI(MPI_Bcast(&is_dir, 1, MPI_INT, 0, comm));
   PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "Option -output_dir: cannot create folder '%s'", dir.c_str());
+  PetscCheck(is_dir, comm, PETSC_ERR_USER_INPUT, "Option -output_dir '%s' is a file, not a folder: choose another path", dir.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
