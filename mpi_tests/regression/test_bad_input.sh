@@ -11,6 +11,7 @@
 set -u
 
 . "$(dirname "$0")/common.sh"
+PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 
 PASS=0
 FAIL=0
@@ -123,6 +124,21 @@ setup_runaway() {
 setup_overlap() {
   # Two spheres overlapping by 5 mm.
   printf '%s\n' '0.0 0.0 0.05 0.01' '0.015 0.0 0.05 0.01' >overlap.txt
+}
+
+setup_coincident() {
+  # Two spheres 1 mm apart at radius 10 mm: nearly coincident.
+  printf '%s\n' '0.0 0.0 0.05 0.01' '0.001 0.0 0.05 0.01' >near.txt
+}
+
+setup_nan_checkpoint() {
+  # A valid run's checkpoint with a NaN in body 3's velocity.
+  setup_valid
+  "$MPIRUN" -np 1 --mca odls_base_sigkill_timeout 0 "$BIN" "${COMMON[@]}" -input_file valid.txt -output_dir ck -checkpoint_file nan.h5 \
+    -checkpoint_at_end true >ck.log 2>&1
+  "$PY" -c "import h5py, numpy as np
+f = h5py.File('nan.h5', 'r+'); v = f['bodies/velocity'][...]; k = list(f['bodies/gid'][...]).index(3); v[k, 1] = np.nan
+f['bodies/velocity'][...] = v"
 }
 
 setup_bonded_pair() {
@@ -303,6 +319,14 @@ for np in 1 2; do
     -input_file valid.txt -bond_classic_modulus -1
   run_case output_dir_is_a_file 1 fail "Option -output_dir '.*/afile' is a file, not a folder" setup_valid -- \
     -input_file valid.txt -output_dir "$WORK/afile"
+  # Named at input time (issue 21), not blamed on the time step or a body leaving the domain later:
+  # coincident spheres, a NaN gravity, a NaN velocity inside a checkpoint.
+  run_case coincident_spheres 1 fail "Input: bodies 1 and 2 overlap by 1\.9 of the smaller radius at the start .*particle file 'near\.txt'" \
+    setup_coincident -- -input_file near.txt
+  run_case gravity_nan 1 fail 'Option -time_gravity: value 1 is not a finite number' setup_valid -- \
+    -input_file valid.txt -time_gravity nan,0,0
+  run_case nan_in_checkpoint 1 fail "Option -checkpoint_restart: '.*nan\.h5' holds a non-finite velocity of body 3" setup_nan_checkpoint -- \
+    -checkpoint_restart nan.h5 -time_steps 60
   run_case unstable_nan 1 fail 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
     -input_file overlap.txt -time_dt 1e200 -time_force_dt
 done

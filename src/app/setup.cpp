@@ -187,6 +187,7 @@ PetscErrorCode Simulation::setup_fresh() {
   // half kick is booked at step 1 (otherwise a start with overlaps and velocities loses it: 25 %
   // of the budget at damping ratio 1); the accumulators themselves start at zero.
   wall_dx_.assign(walls_.size(), Vec3::Zero());
+  PetscCall(check_start_overlaps());
   const EnergyAccumulators before = acc_;
   PetscCall(compute_forces(true, true));
   acc_ = before;
@@ -264,6 +265,40 @@ PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& posit
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::check_start_overlaps() {
+  PetscFunctionBeginUser;
+  if (opt_.input.max_overlap <= 0.0) PetscFunctionReturn(PETSC_SUCCESS);
+  // The deepest overlap relative to the smaller radius over the pairs of the first neighbour list
+  // (every touching pair is in it): coincident or nested bodies would otherwise start with forces
+  // that blow the run up a few steps later, blamed on the time step or a body leaving the domain.
+  const BodyStore& S = rows();
+  struct {
+    double ratio;
+    int rank;
+  } mine{-1.0, rank_}, worst{};
+  GlobalId ids[2] = {-1, -1};
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    const double dist = (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
+    const double ratio = (S.radius[a] + S.radius[b] - dist) / std::min(S.radius[a], S.radius[b]);
+    if (ratio > mine.ratio) {
+      mine.ratio = ratio;
+      ids[0] = body_of_pebble(S.gid[a], pebble_stride());
+      ids[1] = body_of_pebble(S.gid[b], pebble_stride());
+    }
+  }
+  PetscCallMPI(MPI_Allreduce(&mine, &worst, 1, MPI_DOUBLE_INT, MPI_MAXLOC, comm_));
+  PetscCallMPI(MPI_Bcast(ids, 2, MPI_INT64_T, worst.rank, comm_));
+  DEM_CHECK_COLLECTIVE(worst.ratio <= opt_.input.max_overlap, comm_,
+                       "Input: bodies %lld and %lld overlap by %.3g of the smaller radius at the start (coincident or nested; "
+                       "-input_max_overlap %g): correct the %s, or raise -input_max_overlap",
+                       (long long)std::min(ids[0], ids[1]), (long long)std::max(ids[0], ids[1]), worst.ratio, opt_.input.max_overlap,
+                       !opt_.input.file.empty() ? ("particle file '" + opt_.input.file + "'").c_str()
+                       : !opt_.input.stones.empty() ? ("stone file '" + opt_.input.stones + "'").c_str()
+                                                     : "generated lattice (-input_spacing, -input_radius_max, -input_jitter)");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::check_glue_options(const std::string& stored) const {
   PetscFunctionBeginUser;
   // The options that shaped the stored bonds (docs/output.md, "Restarts"); every other option may
@@ -306,6 +341,30 @@ PetscErrorCode Simulation::setup_restart() {
   io::BondRows bond_rows;
   const std::vector<Wall> initial_walls = walls_;  // as the options build them: the train load's walls and delays
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
+  // A damaged state is named here, with the body and the field, not blamed on the time step at step 1.
+  {
+    long long bad = -1;
+    const char* field = "";
+    for (std::size_t i = 0; i < bodies_.n_owned && bad < 0; ++i) {
+      const std::pair<const char*, const Vec3*> fields[] = {{"position", &bodies_.x[i]}, {"velocity", &bodies_.v[i]}, {"spin", &bodies_.w[i]}};
+      for (const auto& [name, value] : fields)
+        if (!value->allFinite()) {
+          bad = (long long)bodies_.gid[i];
+          field = name;
+          break;
+        }
+    }
+    struct {
+      long long id;
+      int rank;
+    } mine{bad, rank_}, first{};
+    PetscCallMPI(MPI_Allreduce(&mine, &first, 1, MPI_LONG_INT, MPI_MAXLOC, comm_));
+    char name[16] = "";
+    if (rank_ == first.rank) std::snprintf(name, sizeof name, "%s", field);
+    PetscCallMPI(MPI_Bcast(name, sizeof name, MPI_CHAR, first.rank, comm_));
+    DEM_CHECK_COLLECTIVE(first.id < 0, comm_, "Option -checkpoint_restart: '%s' holds a non-finite %s of body %lld (a damaged file?)",
+                         opt_.checkpoint.restart.c_str(), name, first.id);
+  }
   // A bonded bed keeps its bonds (its glue is in the checkpoint), so the glue options it was bonded
   // with cannot change: a restart naming other values would run on with the old bonds.
   if (sc.bonds_created != 0) PetscCall(check_glue_options(sc.provenance_options));

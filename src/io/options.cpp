@@ -141,6 +141,9 @@ PetscErrorCode real_list_option(const Reader& in, const OptionDoc& doc, const st
   PetscCall(PetscOptionsRealArray(doc.name.c_str(), help.c_str(), nullptr, values, &n, &given));
   PetscCheck(!given || n == count, in.comm, PETSC_ERR_USER_INPUT, "Option %s needs %d comma-separated values, got %d", doc.name.c_str(),
              (int)count, (int)n);
+  for (PetscInt k = 0; given && k < count; ++k)
+    PetscCheck(std::isfinite(values[k]), in.comm, PETSC_ERR_USER_INPUT, "Option %s: value %d is not a finite number (inf or nan)",
+               doc.name.c_str(), (int)k + 1);
   if (set) *set = given;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -289,7 +292,11 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(real_option(in, {"-input_density", "kg/m³", "solid density: m = ρ·4/3·π·r³, I = 0.4·m·r² (a stone file's own density wins)",
                              "> 0"}, o.input.density));
   PetscCall(bool_option(in, {"-input_lock_rotation", "", "bodies never spin (inverse inertia set to 0)", ""}, o.input.lock_rotation));
+  PetscCall(real_option(in, {"-input_max_overlap", "", "a fresh start refuses two bodies (spheres, or pebbles of two stones) that overlap by "
+                             "more than this fraction of the smaller radius, naming both (coincident or nested bodies are an input error, "
+                             "not a stiff start); 0: no check", "≥ 0"}, o.input.max_overlap));
   PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(o.input.max_overlap >= 0, comm, "Option -input_max_overlap must be >= 0, got %g", o.input.max_overlap);
   DEM_CHECK_COLLECTIVE(o.input.density > 0, comm, "Option -input_density must be > 0, got %g", o.input.density);
   // Checked whatever the input: a value that makes no sense is refused, not ignored.
   DEM_CHECK_COLLECTIVE(o.input.gen_rmin > 0 && o.input.gen_rmax >= o.input.gen_rmin, comm,

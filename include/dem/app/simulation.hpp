@@ -185,6 +185,8 @@ class Simulation {
   /// A restart of a bonded bed: the glue options named now must be those the bonds were made with
   /// (`stored`: the checkpoint's provenance_options).
   PetscErrorCode check_glue_options(const std::string& stored) const;
+  /// A fresh start: no two bodies overlap by more than -input_max_overlap of the smaller radius.
+  PetscErrorCode check_start_overlaps();
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
   /// extent (collective error naming the lowest such id).
   PetscErrorCode check_bodies_in_box();

@@ -37,6 +37,7 @@ struct InputOptions {
   double gen_velocity_noise = 0.0;   ///< -input_velocity_noise: uniform random +-value per axis [m/s]
   double density = 2650.0;      ///< -input_density [kg/m^3]
   PetscBool lock_rotation = PETSC_FALSE;  ///< -input_lock_rotation: bodies never spin (tests, T7)
+  double max_overlap = 0.75;    ///< -input_max_overlap: largest start overlap / smaller radius (0: unchecked)
 };
 
 struct BoxOptions {
