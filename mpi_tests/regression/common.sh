@@ -25,3 +25,20 @@ check() {
     echo "FAIL $name"
   fi
 }
+
+# kill_group_when FILE TIMEOUT_S LOG command...: run the command in a process group of its own and
+# SIGKILL the whole group (scripts, mpirun, ranks) once FILE exists, as a crash at a random moment
+# would; gives up waiting after TIMEOUT_S or when the command ends by itself.
+kill_group_when() {
+  local file=$1 timeout=$2 log=$3
+  shift 3
+  setsid "$@" >"$log" 2>&1 &
+  local pid=$! k
+  for ((k = 0; k < 5 * timeout; ++k)); do
+    [ -f "$file" ] && break
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.2
+  done
+  kill -9 -- -"$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+}

@@ -36,16 +36,8 @@ check same_rest_line test "$(grep '^bed at rest' "$WORK/np1/settle.log")" = "$(g
 # Resumable (issue 19): a preparation killed (SIGKILL, its whole process group) after its first
 # periodic bed.h5 is run again with the same command and ends with the same bed, bit for bit; a
 # finished bed is kept.
-setsid bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 --checkpoint-every 20000 \
-  >"$WORK/killed1.log" 2>&1 &
-pid=$!
-for _ in $(seq 1 1500); do
-  [ -f "$WORK/killed/bed.h5" ] && break
-  kill -0 $pid 2>/dev/null || break
-  sleep 0.2
-done
-kill -9 -- -"$pid" 2>/dev/null
-wait $pid 2>/dev/null
+kill_group_when "$WORK/killed/bed.h5" 300 "$WORK/killed1.log" \
+  bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 --checkpoint-every 20000
 check killed_before_rest bash -c "! grep -qs '^bed at rest' '$WORK/killed/settle.log'"
 bash "$ROOT/scripts/prepare_bed.sh" "$WORK/killed" "${box[@]}" --np 2 --seed 1 --prep-safety 0.4 --checkpoint-every 20000 \
   >"$WORK/killed2.log" 2>&1

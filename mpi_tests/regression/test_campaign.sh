@@ -54,15 +54,8 @@ bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --config "$WORK/camp.conf" --plan 
 check plan_lists_units_and_report test "$(wc -l <"$WORK/plan.log")" = 7
 
 # first attempt: killed once glue48 seed 1 has a checkpoint
-setsid bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --config "$WORK/camp.conf" >"$WORK/run1.log" 2>&1 &
-pid=$!
-for _ in $(seq 1 600); do
-  [ -f "$WORK/camp/runs/glue48/seed1/checkpoint.h5" ] && break
-  kill -0 $pid 2>/dev/null || break
-  sleep 0.2
-done
-kill -9 -- -"$pid" 2>/dev/null
-wait $pid 2>/dev/null
+kill_group_when "$WORK/camp/runs/glue48/seed1/checkpoint.h5" 120 "$WORK/run1.log" \
+  bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --config "$WORK/camp.conf"
 check killed_mid_run bash -c "! grep -qs '^train load: 5 cycles done' '$WORK/camp/runs/glue48/seed1/run.log'"
 
 bash "$ROOT/scripts/campaign.sh" "$WORK/camp" >"$WORK/run2.log" 2>&1
