@@ -54,8 +54,9 @@ def face_density(case_dir):
     return bottom, sides
 
 
-def summarise(case_dir):
-    s = cycle_analysis.read_series(case_dir)
+def summarise(case_dir, series=None):
+    """The case's numbers from its series.h5, or from `series` (e.g. cut to fewer cycles)."""
+    s = cycle_analysis.read_series(case_dir) if series is None else series
     rows = cycle_analysis.analyse(s)
     if not rows:
         sys.exit(f"compare_cases.py: {case_dir} holds no complete cycle")

@@ -36,6 +36,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_cases  # noqa: E402
+import cycle_analysis  # noqa: E402
 
 NUMBER = re.compile(r"(?<!\^)(?<!\^-)[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
@@ -50,36 +51,14 @@ def seeds_of(runs_dir):
     return {s: {c: per_case[c][s] for c in compare_cases.CASES} for s in sorted(common, key=lambda x: int(re.sub(r"\D", "", x) or 0))}
 
 
-def truncate(summary, cycles):
-    """Keep the first `cycles` cycles of a compare_cases.summarise() result (series cut at the boundary)."""
-    import cycle_analysis
-
-    s = summary["series"]
-    starts = cycle_analysis.cycle_bounds(s)
-    if cycles is None or len(starts) - 1 <= cycles:
-        return summary
-    end = starts[cycles] + 1
-    return {"cut": {k: v[:end] for k, v in s.items()}}
-
-
 def summarise(case_dir, cycles):
-    x = compare_cases.summarise(case_dir)
-    if cycles is not None and x["cycles"] > cycles:
-        cut = truncate(x, cycles)["cut"]
-        x = summarise_series(case_dir, cut)
-    return x
-
-
-def summarise_series(case_dir, series):
-    """compare_cases.summarise on a cut series (monkey-patched reader)."""
-    import cycle_analysis
-
-    orig = cycle_analysis.read_series
-    cycle_analysis.read_series = lambda _d: series
-    try:
-        return compare_cases.summarise(case_dir)
-    finally:
-        cycle_analysis.read_series = orig
+    """compare_cases.summarise, on the series cut after its first `cycles` cycles (None: all)."""
+    s = cycle_analysis.read_series(case_dir)
+    starts = cycle_analysis.cycle_bounds(s)
+    if cycles is not None and len(starts) - 1 > cycles:
+        end = starts[cycles] + 1
+        s = {k: v[:end] for k, v in s.items()}
+    return compare_cases.summarise(case_dir, s)
 
 
 def snapshot_forces(case_dir, t_first, t_last, sleeper_wall=6):
