@@ -186,7 +186,7 @@ bed_of() { if [ "$seat_cycles" -gt 0 ]; then echo "$dir/seated/seed$1"; else ech
 
 # one case x seed; 0 = finished, 3 = stopped by the wall clock, else failed
 run_unit() {
-  local c=${1%%:*} s=${1#*:} n d file opts_var extra=() restart=() rc
+  local c=${1%%:*} s=${1#*:} n d file file_var opts_var extra=() restart=() rc
   n=$(cycles_of "$s") d=$(run_dir "$c" "$s")
   run_finished "$d" "$n" && return 0
   out_of_time && return 3
