@@ -5,7 +5,7 @@
 #     the final state of the uninterrupted run (text dump byte for byte, full state bitwise).
 #  2. SIGTERM to the ranks of a running job (as a batch system sends it): a checkpoint is written,
 #     the job exits 0, and a restart from that checkpoint again reproduces the uninterrupted run.
-#     SIGTERM to one rank only stops the whole job the same way.
+#     SIGTERM to one rank only stops the whole job the same way, and so do SIGTERMs every 10 ms.
 #  3. Resuming a run that had already reached -time_steps (twice): no step runs and series.csv and
 #     series.h5 stay the uninterrupted run's, row for row.
 #  4. A row at every step for 3000 steps: series.h5 and series.csv hold the same 3001 rows.
@@ -17,7 +17,7 @@ set -u
 
 . "$(dirname "$0")/common.sh"
 # Only what this script writes is removed from an existing work folder.
-(cd "$WORK" && rm -rf ref kill restart term restart_term term1 series1 ./*.log)
+(cd "$WORK" && rm -rf ref kill restart term restart_term term1 term_burst restart_burst series1 ./*.log)
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 TOOL="$HERE/checkpoint_tool.py"
@@ -179,6 +179,35 @@ echo "  one-rank SIGTERM run: rc $rc_one, checkpoint at step ${step_one:-none}"
 check sigterm_one_rank_exits_0 test $rc_one = 0
 check sigterm_one_rank_checkpoint bash -c "[[ -n '$step_one' && '$step_one' -ge 3000 && '$step_one' -lt $N ]]"
 if [[ $rc_one -ne 0 ]]; then log_tail term1.log; fi
+
+# ---- SIGTERM again and again (Slurm may signal more than once): the same clean stop ------------
+# Every 10 ms until the job ends, to the ranks: before the fix a later SIGTERM found SIG_DFL (the
+# handler lost its flags in METIS, or PETSc reset it in PetscFinalize) and the job exited 143,
+# often with no checkpoint.
+mkdir -p term_burst
+CB=term_burst/checkpoint.h5
+setsid "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -output_dir term_burst -checkpoint_file "$CB" \
+  -checkpoint_at_end false -output_progress_every 1000 >term_burst.log 2>&1 &
+MPI_PID=$!
+sent=0
+if wait_for 120 grep -q '^step 3000 ' term_burst.log; then
+  RANKS=$(echo $(pgrep -P $MPI_PID))
+  while kill -TERM $RANKS 2>/dev/null && [[ $sent -lt 3000 ]]; do
+    sent=$((sent + 1))
+    sleep 0.01
+  done
+fi
+wait $MPI_PID
+rc_burst=$?
+step_burst=$(ckpt_step "$CB")
+echo "  SIGTERM burst: $sent signals to ranks, rc $rc_burst, checkpoint at step ${step_burst:-none}"
+check sigterm_burst_exits_0 test $rc_burst = 0
+check sigterm_burst_several_signals test $sent -ge 2
+check sigterm_burst_checkpoint bash -c "[[ -n '$step_burst' && '$step_burst' -ge 3000 && '$step_burst' -lt $N ]]"
+check sigterm_burst_restart run restart_burst.log 1 -checkpoint_restart "$CB" -output_dir restart_burst \
+  -checkpoint_file restart_burst/final.h5 -checkpoint_at_end true -output_final_dump restart_burst/restart.txt
+check sigterm_burst_restart_dump_equals_reference cmp ref/ref.txt restart_burst/restart.txt
+if [[ $rc_burst -ne 0 ]]; then log_tail term_burst.log; fi
 
 # ---- (e) resuming a run that had already reached its end (a chain whose kill came too late) ----
 # Twice from the reference's final checkpoint, in a copy of its folder: no step runs, and the

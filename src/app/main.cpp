@@ -45,7 +45,14 @@ int main(int argc, char** argv) {
     if (!rank || std::string(rank) == "0") std::fprintf(stderr, "ERROR: Option -options_file: %s\n", loop.c_str());
     return 1;
   }
+  // Stop signals wait from here until the run's handler is installed (after the options are read):
+  // a SIGTERM during start-up then stops the run cleanly at its first step instead of killing it,
+  // and MPI's threads, started inside PetscInitialize, inherit the mask and never take one.
+  dem::block_stop_signals();
   PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
+  // PETSc's own signal handler goes: PetscFinalize would reset SIGTERM to SIG_DFL under it, so a
+  // second SIGTERM after a clean stop killed the rank (exit 143); ours is installed in run_main.
+  PetscCall(PetscPopSignalHandler());
   dem::install_error_handler();
   PetscErrorCode ierr = run_main();
   if (ierr) {

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <pthread.h>
 
 namespace dem {
 
@@ -30,9 +31,29 @@ double wall_clock() {
 
 }  // namespace
 
+void block_stop_signals() {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGTERM);
+  sigaddset(&stop, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+}
+
 void install_signal_handlers() {
-  std::signal(SIGTERM, on_terminate_signal);
-  std::signal(SIGINT, on_terminate_signal);
+  // sigaction, not std::signal: the handler must stay installed after its first call (a batch
+  // system may send several SIGTERMs; one that found SIG_DFL would kill a rank mid-checkpoint).
+  struct sigaction action = {};
+  action.sa_handler = on_terminate_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+  // A signal that came since block_stop_signals() is delivered now, to the handler.
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGTERM);
+  sigaddset(&stop, SIGINT);
+  pthread_sigmask(SIG_UNBLOCK, &stop, nullptr);
 }
 bool termination_requested() { return g_terminate.load() != 0; }
 

@@ -3,10 +3,50 @@
 #include <metis.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <csignal>
 #include <numeric>
+#include <pthread.h>
 
 namespace dem::par {
+
+namespace {
+
+// METIS (its GKlib) traps SIGTERM and SIGABRT with signal() while it runs. That did two harms:
+//  - it puts the previous handlers back with signal(), i.e. with System V semantics (reset to
+//    SIG_DFL at their first delivery): after a repartition the run's SIGTERM handler caught one
+//    signal and the next one killed the rank mid-checkpoint;
+//  - a SIGTERM caught inside METIS longjmps out of whatever it was doing (malloc included, which
+//    can deadlock) and fails the partition.
+// So SIGTERM and SIGINT are blocked in this thread while METIS runs and the handlers are restored
+// exactly as they were; a signal that came meanwhile is delivered when the mask is restored. (For
+// a signal sent to the process to wait, no other thread may take it: ballast_dem blocks them
+// before MPI starts its threads, see app/main.cpp.)
+class StopSignalsHeld {
+ public:
+  StopSignalsHeld() {
+    for (std::size_t k = 0; k < kTrapped.size(); ++k) sigaction(kTrapped[k], nullptr, &saved_[k]);
+    sigset_t stop;
+    sigemptyset(&stop);
+    sigaddset(&stop, SIGTERM);
+    sigaddset(&stop, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &stop, &mask_);
+  }
+  ~StopSignalsHeld() {
+    for (std::size_t k = 0; k < kTrapped.size(); ++k) sigaction(kTrapped[k], &saved_[k], nullptr);
+    pthread_sigmask(SIG_SETMASK, &mask_, nullptr);
+  }
+  StopSignalsHeld(const StopSignalsHeld&) = delete;
+  StopSignalsHeld& operator=(const StopSignalsHeld&) = delete;
+
+ private:
+  static constexpr std::array<int, 3> kTrapped = {SIGTERM, SIGABRT, SIGINT};
+  std::array<struct sigaction, 3> saved_{};
+  sigset_t mask_{};
+};
+
+}  // namespace
 
 BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks,
                           const std::array<bool, 3>& periodic) {
@@ -157,6 +197,7 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
   if (adj.empty() || ncoarse < size) {
     for (std::int64_t v = 0; v < ncoarse; ++v) part[v] = (idx_t)(v % size);
   } else {
+    StopSignalsHeld held;
     status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
                                  nullptr, nullptr, options, &objval, part.data());
   }

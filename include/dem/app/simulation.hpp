@@ -292,8 +292,12 @@ class Simulation {
   SleeperReport* sleeper_report_ = nullptr;  ///< the sleeper-report module, with the box test's sleeper
 };
 
-/// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.
+/// Block SIGTERM and SIGINT in the calling thread: called first in main, so every thread MPI starts
+/// inherits the mask and a signal to the process waits for the main thread's handler.
+void block_stop_signals();
+/// Install the SIGTERM/SIGINT handler and unblock both in the calling thread.
 void install_signal_handlers();
+/// Set by SIGTERM (and SIGINT): the run writes a checkpoint and exits cleanly at the next step.
 bool termination_requested();
 
 }  // namespace dem
