@@ -3,9 +3,10 @@
   checkpoint_tool.py step FILE          print the 'step' attribute (fails if FILE is not readable HDF5)
   checkpoint_tool.py compare A B [--ignore ATTR,...] [--dropped DATASET,...]
                                         bitwise comparison of two checkpoints' states: bodies sorted by
-                                        gid, contacts and bonds sorted by their keys, the walls, the
-                                        step/time/dt scalars; the energy accumulators (rank-local sums,
-                                        so rounding may differ with the rank count) to a relative 1e-9.
+                                        gid, contacts and bonds sorted by their keys, the walls, every
+                                        root attribute but the provenance; of /rank_dependent, the
+                                        energy accumulators (rank-local sums, so rounding may differ
+                                        with the rank count) to a relative 1e-9, the rest printed.
                                         Differences in the --ignore'd attributes are printed but do not
                                         fail; a --dropped body dataset may be absent from one file (a
                                         field a newer format no longer stores). Exit 0 if equal.
@@ -15,10 +16,24 @@ import sys
 import h5py
 import numpy as np
 
-EXACT_ATTRS = ["format_version", "step", "time", "dt", "dt_next", "n_global", "rebuilds", "grid_lo", "grid_hi", "grid_n"]
-CLOSE_ATTRS = ["energy_accumulators", "energy_baseline", "energy_work_scale"]
-# Compared bit for bit where both files have them (older checkpoints lack them).
-OPTIONAL_EXACT_ATTRS = ["dt_estimate"]
+# Root attributes are compared bit for bit, all of them but the provenance and the format version.
+# These may be absent from older checkpoints (then only a file that has them is not compared).
+OPTIONAL_ATTRS = ["train_origin", "cycles_started", "settlement_reference", "dt_estimate", "settlement_peak_cycle",
+                  "settlement_cycle_peak", "settlement_previous_cycle_peak"]
+# Group /rank_dependent (format 5; at the root in format 4): the energy accumulators are rank-local
+# floating-point sums, compared to a relative 1e-9; the rest is bookkeeping, printed when it differs.
+RANK_DEPENDENT_CLOSE = ["energy_accumulators", "energy_work_scale"]
+RANK_DEPENDENT_INFO = ["rebuilds", "rebuilds_since_check", "ranks"]
+
+
+def state_attrs(f):
+    moved = set(RANK_DEPENDENT_CLOSE + RANK_DEPENDENT_INFO)
+    return {k: f.attrs[k] for k in f.attrs if not k.startswith("provenance_") and k != "format_version" and k not in moved}
+
+
+def rank_dependent_attrs(f):
+    where = f["rank_dependent"].attrs if "rank_dependent" in f else f.attrs
+    return {k: where[k] for k in RANK_DEPENDENT_CLOSE + RANK_DEPENDENT_INFO if k in where}
 
 
 def step(path):
@@ -57,17 +72,24 @@ def compare(pa, pb, ignore=(), dropped=()):
     bad = []
     ignored = []
     with h5py.File(pa, "r") as fa, h5py.File(pb, "r") as fb:
-        for k in EXACT_ATTRS:
-            if not same_bits(np.asarray(fa.attrs[k]), np.asarray(fb.attrs[k])):
-                (ignored if k in ignore else bad).append("attribute %s: %s vs %s" % (k, fa.attrs[k], fb.attrs[k]))
-        for k in OPTIONAL_EXACT_ATTRS:
-            if k in fa.attrs and k in fb.attrs and not same_bits(np.asarray(fa.attrs[k]), np.asarray(fb.attrs[k])):
-                (ignored if k in ignore else bad).append("attribute %s: %s vs %s" % (k, fa.attrs[k], fb.attrs[k]))
-        for k in CLOSE_ATTRS:
-            a, b = np.asarray(fa.attrs[k], float), np.asarray(fb.attrs[k], float)
+        if fa.attrs["format_version"] != fb.attrs["format_version"]:
+            print("format versions %s and %s" % (fa.attrs["format_version"], fb.attrs["format_version"]))
+        sa, sb = state_attrs(fa), state_attrs(fb)
+        for k in sorted(set(sa) | set(sb)):
+            if k not in sa or k not in sb:
+                if k not in OPTIONAL_ATTRS:
+                    (ignored if k in ignore else bad).append("attribute %s: in one file only" % k)
+            elif not same_bits(np.asarray(sa[k]), np.asarray(sb[k])):
+                (ignored if k in ignore else bad).append("attribute %s: %s vs %s" % (k, sa[k], sb[k]))
+        ra, rb = rank_dependent_attrs(fa), rank_dependent_attrs(fb)
+        for k in RANK_DEPENDENT_CLOSE:
+            a, b = np.asarray(ra[k], float), np.asarray(rb[k], float)
             scale = max(np.max(np.abs(a)), np.max(np.abs(b)), 1e-300)
             if a.shape != b.shape or np.max(np.abs(a - b)) > 1e-9 * scale:
                 bad.append("attribute %s: %s vs %s" % (k, a, b))
+        for k in RANK_DEPENDENT_INFO:
+            if k in ra and k in rb and ra[k] != rb[k]:
+                print("rank-dependent %s: %s vs %s (not compared)" % (k, ra[k], rb[k]))
         for group in ("bodies", "contacts", "bonds", "walls"):
             if group == "bodies":
                 da, db = bodies(fa), bodies(fb)

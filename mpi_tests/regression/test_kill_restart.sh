@@ -9,6 +9,8 @@
 #  3. Resuming a run that had already reached -time_steps (twice): no step runs and series.csv and
 #     series.h5 stay the uninterrupted run's, row for row.
 #  4. A row at every step for 3000 steps: series.h5 and series.csv hold the same 3001 rows.
+#  Also: the same run on 4 ranks has the same state bits as on 2 (the rank count's bookkeeping is
+#  apart, in /rank_dependent), and a format-4 checkpoint is still read.
 #  Signals go to the ranks, not to mpirun: Open MPI's mpirun forwards a SIGTERM but SIGKILLs the
 #  ranks odls_base_sigkill_timeout (1 s) later, usually before the checkpoint is committed.
 #
@@ -17,7 +19,7 @@ set -u
 
 . "$(dirname "$0")/common.sh"
 # Only what this script writes is removed from an existing work folder.
-(cd "$WORK" && rm -rf ref kill restart term restart_term term1 term_burst restart_burst series1 ./*.log)
+(cd "$WORK" && rm -rf ref ref4 kill restart term restart_term restart_v4 term1 term_burst restart_burst series1 ./*.log)
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
 TOOL="$HERE/checkpoint_tool.py"
@@ -85,6 +87,13 @@ check reference_run run ref.log 2 -output_dir ref -output_final_dump ref/ref.txt
 echo "  reference: $((SECONDS - t0)) s"
 if [[ ! -s ref/ref.txt ]]; then echo "  no reference dump, giving up"; FAIL=$((FAIL + 1)); finish; fi
 check reference_dump_at_step_$N test "$(dump_step ref/ref.txt)" = "$N"
+
+# ---- (a') the same run on 4 ranks: every state field and root attribute the same bits --------
+check reference_run_np4 run ref4.log 4 -output_dir ref4 -checkpoint_at_end true -checkpoint_file ref4/final.h5
+check np4_state_bitwise_equal_np2 "$PY" "$TOOL" compare ref/final.h5 ref4/final.h5
+check np4_rank_count_recorded_apart "$PY" -c "import h5py, sys
+f = h5py.File(sys.argv[1], 'r')
+sys.exit(0 if f['rank_dependent'].attrs['ranks'] == 4 and 'rebuilds' not in f.attrs else 1)" ref4/final.h5
 
 # ---- (b) SIGKILL while the second checkpoint is being committed -------------------------------
 mkdir -p kill
@@ -160,6 +169,19 @@ check restart_after_sigterm run restart_term.log 1 -checkpoint_restart "$CT" -ou
   -checkpoint_file restart_term/final.h5 -checkpoint_at_end true -output_final_dump restart_term/restart.txt
 check sigterm_restart_dump_equals_reference cmp ref/ref.txt restart_term/restart.txt
 check sigterm_restart_state_bitwise_equal "$PY" "$TOOL" compare ref/final.h5 restart_term/final.h5 $IGNORE
+
+# ---- a checkpoint of format 4 (the rank-dependent attributes at the root) is still read --------
+check format4_copy "$PY" -c "import h5py, shutil, sys
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], 'r+') as f:
+    for k, v in f['rank_dependent'].attrs.items():
+        if k != 'ranks':
+            f.attrs[k] = v
+    del f['rank_dependent']
+    f.attrs['format_version'] = 4" "$CT" term/format4.h5
+check restart_from_format4 run restart_v4.log 1 -checkpoint_restart term/format4.h5 -output_dir restart_v4 \
+  -checkpoint_file restart_v4/final.h5 -checkpoint_at_end true -output_final_dump restart_v4/restart.txt
+check format4_restart_dump_equals_reference cmp ref/ref.txt restart_v4/restart.txt
 
 # ---- SIGTERM to one rank only: the stop decision is collective ---------------------------------
 mkdir -p term1

@@ -233,6 +233,9 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.checkpoint);
   PetscCall(series_->flush());  // series.h5 holds every row up to the checkpoint's step
+  // Resting walls' force and torque are reduced only for output: make them current, so a
+  // checkpoint's walls are the same on any rank count (exact sums) rather than stale.
+  PetscCall(reduce_wall_forces());
   io::CheckpointScalars sc;
   sc.step = step_;
   sc.time = time_;

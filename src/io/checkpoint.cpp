@@ -102,12 +102,22 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCall(write_provenance(file));
   {
     PetscErrorCode err = PETSC_SUCCESS;
-    CheckpointScalars::for_each_attribute(sc, [&](const char* name, const auto& v, bool) {
+    hid_t where = file;
+    const auto write = [&](const char* name, const auto& v, bool) {
       using T = std::decay_t<decltype(v)>;
       if (err) return;
-      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_write(file, name, v);
-      else err = h5_attr_write_array(file, name, v.data(), (int)v.size());
-    });
+      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_write(where, name, v);
+      else err = h5_attr_write_array(where, name, v.data(), (int)v.size());
+    };
+    CheckpointScalars::for_each_attribute(sc, write);
+    PetscCall(err);
+    PetscCall(h5_group(file, "rank_dependent"));
+    where = H5Gopen2(file, "rank_dependent", H5P_DEFAULT);
+    CheckpointScalars::for_each_rank_dependent(sc, write);
+    int size;
+    PetscCallMPI(MPI_Comm_size(comm, &size));
+    if (!err) err = h5_attr_write(where, "ranks", (std::int64_t)size);
+    H5Gclose(where);
     PetscCall(err);
   }
 
@@ -250,24 +260,33 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
              path.c_str());
   std::int64_t version = 0;
   PetscCall(h5_attr_read(file, "format_version", version));
-  PetscCheck(version == kCheckpointVersion, comm, PETSC_ERR_FILE_UNEXPECTED,
-             "Option -checkpoint_restart: '%s' has format version %lld, this build reads %lld", path.c_str(),
-             (long long)version, (long long)kCheckpointVersion);
+  PetscCheck(version >= kOldestCheckpointVersion && version <= kCheckpointVersion, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Option -checkpoint_restart: '%s' has format version %lld, this build reads %lld to %lld", path.c_str(),
+             (long long)version, (long long)kOldestCheckpointVersion, (long long)kCheckpointVersion);
   {
     // Attributes that older checkpoints lack keep the defaults of CheckpointScalars.
     sc = CheckpointScalars{};
     PetscErrorCode err = PETSC_SUCCESS;
     const char* missing = nullptr;  // a required attribute the file lacks
-    CheckpointScalars::for_each_attribute(sc, [&](const char* name, auto& v, bool optional) {
+    hid_t where = file;
+    const auto read = [&](const char* name, auto& v, bool optional) {
       using T = std::decay_t<decltype(v)>;
-      if (err || missing || (optional && H5Aexists(file, name) <= 0)) return;
-      if (H5Aexists(file, name) <= 0) {
+      if (err || missing || (optional && H5Aexists(where, name) <= 0)) return;
+      if (H5Aexists(where, name) <= 0) {
         missing = name;
         return;
       }
-      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_read(file, name, v);
-      else err = h5_attr_read_array(file, name, v.data(), (int)v.size());
-    });
+      if constexpr (std::is_arithmetic_v<T>) err = h5_attr_read(where, name, v);
+      else err = h5_attr_read_array(where, name, v.data(), (int)v.size());
+    };
+    CheckpointScalars::for_each_attribute(sc, read);
+    const bool grouped = version >= 5;
+    PetscCheck(!grouped || H5Lexists(file, "rank_dependent", H5P_DEFAULT) > 0, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "Option -checkpoint_restart: '%s' lacks the group 'rank_dependent' of its format version %lld (a damaged file?)",
+               path.c_str(), (long long)version);
+    if (grouped) where = H5Gopen2(file, "rank_dependent", H5P_DEFAULT);
+    CheckpointScalars::for_each_rank_dependent(sc, read);
+    if (grouped) H5Gclose(where);
     PetscCall(err);
     PetscCheck(!missing, comm, PETSC_ERR_FILE_UNEXPECTED,
                "Option -checkpoint_restart: '%s' lacks the attribute '%s' of its format version %lld (a damaged file?)",

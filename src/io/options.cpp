@@ -492,7 +492,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(string_option(in, {"-checkpoint_file", "", "checkpoint path, empty = `<output_dir>/checkpoint.h5`; every checkpoint replaces it; "
                                "the folder is not created", "its folder exists and is writable (checked at start-up)"}, o.checkpoint.file));
   PetscCall(string_option(in, {"-checkpoint_restart", "", "restart from this checkpoint",
-                               "file exists, is HDF5, `format_version` " + std::to_string(kCheckpointVersion) +
+                               "file exists, is HDF5, `format_version` " + std::to_string(kOldestCheckpointVersion) + " to " + std::to_string(kCheckpointVersion) +
                                    ", body count = header, wall count = walls defined by the options *(setup)*"}, o.checkpoint.restart));
   PetscCall(real_option(in, {"-checkpoint_walltime", "s", "checkpoint and stop once the time loop has run this long (rank 0's clock, checked "
                              "every 100 steps); 0 = off", ""}, o.checkpoint.walltime));

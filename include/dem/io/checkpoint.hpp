@@ -24,7 +24,10 @@
 
 namespace dem::io {
 
-constexpr std::int64_t kCheckpointVersion = 4;  ///< 2: contact keys carry parts, kind, sub; 3: bonds, halo width; 4: clumps
+/// 2: contact keys carry parts, kind, sub; 3: bonds, halo width; 4: clumps; 5: the rank-dependent
+/// bookkeeping in group /rank_dependent (version 4 is still read: those values at the root).
+constexpr std::int64_t kCheckpointVersion = 5;
+constexpr std::int64_t kOldestCheckpointVersion = 4;
 
 struct CheckpointScalars {
   std::int64_t step = 0;
@@ -69,11 +72,7 @@ struct CheckpointScalars {
     visit("dt_next", s.dt_next, false);
     visit("pending_half_dt", s.pending_half_dt, false);
     visit("n_global", s.n_global, false);
-    visit("rebuilds", s.rebuilds, false);
-    visit("rebuilds_since_check", s.rebuilds_since_check, false);
-    visit("energy_accumulators", s.energy_acc, false);
     visit("energy_baseline", s.baseline, false);
-    visit("energy_work_scale", s.work_scale, false);
     visit("grid_lo", s.grid_lo, false);
     visit("grid_hi", s.grid_hi, false);
     visit("grid_n", s.grid_n, false);
@@ -88,6 +87,18 @@ struct CheckpointScalars {
     visit("settlement_peak_cycle", s.settlement_peak_cycle, true);
     visit("settlement_cycle_peak", s.settlement_cycle_peak, true);
     visit("settlement_previous_cycle_peak", s.settlement_previous_cycle_peak, true);
+  }
+
+  /// The attributes whose values depend on the rank count (group /rank_dependent; at the root in
+  /// version 4): rebuild counts (a repartition forces one) and the energy accumulators, which are
+  /// rank-local sums in floating point (their rounding follows the partition). They steer nothing
+  /// in the trajectory; everything outside this group is the same bits on any rank count.
+  template <class Self, class Visit>
+  static void for_each_rank_dependent(Self& s, Visit&& visit) {
+    visit("rebuilds", s.rebuilds, false);
+    visit("rebuilds_since_check", s.rebuilds_since_check, false);
+    visit("energy_accumulators", s.energy_acc, false);
+    visit("energy_work_scale", s.work_scale, false);
   }
 };
 
