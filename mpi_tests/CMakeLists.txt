@@ -90,6 +90,14 @@ dem_add_regression(bed_preparation test_bed_preparation.sh 1200)
 dem_add_regression(postproc test_postproc.sh 600)
 dem_add_regression(track_scene test_track_scene.sh 300)
 dem_add_regression(scaling test_scaling.sh 600)
+# 200 random mutations of valid inputs (options, particle, stone files and checkpoints): every one
+# ends with exit 0, or 1 and a message, and leaves an earlier run's output folder intact (issue 21).
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out/fuzz)
+add_test(NAME regression.fuzz
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/fuzz_inputs.py $<TARGET_FILE:ballast_dem>
+                 ${CMAKE_BINARY_DIR}/test_out/fuzz --cases 200)
+set_tests_properties(regression.fuzz PROPERTIES ENVIRONMENT "${DEM_TEST_ENV};MPIEXEC=${MPIEXEC_EXECUTABLE}" TIMEOUT 600
+                     PROCESSORS 2 LABELS regression WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # --- post-processing on synthetic data (python, no engine run) ---
 # The settlement-law fitter recovers known laws within its own bands (issue 19); the reproduction

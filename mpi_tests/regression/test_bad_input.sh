@@ -28,7 +28,8 @@ new_case_dir() {
   mkdir -p "$CASE_DIR"
 }
 
-# run_case <name> <np> <expect: fail|ok> <ERE pattern or ''> <files-setup-function> -- <ballast_dem args...>
+# run_case <name> <np> <expect: fail|fail1|ok> <ERE pattern or ''> <files-setup-function> -- <ballast_dem args...>
+# (fail: any non-zero exit code; fail1: exactly 1, the clean error exit)
 # The setup function runs in the case folder to write its input files.
 run_case() {
   local name=$1 np=$2 expect=$3 pattern=$4 setup=$5
@@ -50,6 +51,8 @@ run_case() {
   if [[ "$expect" == fail ]]; then
     if [[ $rc -eq 0 ]]; then why="exit code 0, expected non-zero"; fi
     if [[ $rc -eq 124 ]]; then why="timed out (hang?)"; fi
+  elif [[ "$expect" == fail1 ]]; then  # the clean error exit, not an abort or a signal
+    if [[ $rc -ne 1 ]]; then why="exit code $rc, expected 1"; fi
   else
     if [[ $rc -ne 0 ]]; then why="exit code $rc, expected 0"; fi
   fi
@@ -327,9 +330,36 @@ for np in 1 2; do
     -input_file valid.txt -time_gravity nan,0,0
   run_case nan_in_checkpoint 1 fail "Option -checkpoint_restart: '.*nan\.h5' holds a non-finite velocity of body 3" setup_nan_checkpoint -- \
     -checkpoint_restart nan.h5 -time_steps 60
-  run_case unstable_nan 1 fail 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
+  run_case unstable_nan "$np" fail1 'body [12] (has a non-finite state|left the domain) at step 1\b' setup_overlap -- \
     -input_file overlap.txt -time_dt 1e200 -time_force_dt
 done
+
+# Found by the fuzz harness (regression.fuzz, issue 21): each used to end with another exit code
+# (62: PETSc stopped inside PetscInitialize; 67 or 134: an MPI abort or an uncaught exception).
+setup_options_syntax() {
+  printf -- '-time_steps 5\n1e-5 -time_dt\n' >swapped.opts
+  printf -- '-input_lattice 2, 2, 2\n' >spaced.opts
+  printf -- '-time_steps 5\000 10\n' >nul.opts
+}
+setup_damaged_checkpoints() {
+  setup_checkpoint
+  "$PY" -c "import h5py, shutil
+shutil.copy('ck.h5', 'grid.h5'); shutil.copy('ck.h5', 'short.h5')
+with h5py.File('grid.h5', 'r+') as f: f.attrs['grid_n'] = [-1.0, 4.0, 4.0]
+with h5py.File('short.h5', 'r+') as f:
+    v = f['bodies/velocity'][...]; del f['bodies/velocity']; f.create_dataset('bodies/velocity', data=v[:-2])"
+}
+run_case options_line_starts_with_a_value 1 fail1 "'swapped\.opts' line 2: a line must start with an option name \(-name\), found '1e-5'" \
+  setup_options_syntax -- -options_file swapped.opts
+run_case options_list_with_spaces 1 fail1 "'spaced\.opts' line 1: '2,' after the value of -input_lattice" \
+  setup_options_syntax -- -options_file spaced.opts
+run_case options_nul_byte 1 fail1 "'nul\.opts' line 1: a control byte 0x00" setup_options_syntax -- -options_file nul.opts
+run_case options_file_missing 1 fail1 "Option -options_file: cannot open 'nowhere\.opts': no such file" setup_none -- \
+  -options_file nowhere.opts
+run_case checkpoint_grid_negative 1 fail1 "Option -checkpoint_restart: 'grid\.h5': grid_n holds -1\.0+, not a block count" \
+  setup_damaged_checkpoints -- -checkpoint_restart grid.h5 -time_steps 60
+run_case checkpoint_dataset_short 2 fail1 "Option -checkpoint_restart: 'short\.h5': dataset bodies/velocity is 6 x 3, expected 8 x 3" \
+  setup_damaged_checkpoints -- -checkpoint_restart short.h5 -time_steps 60
 
 # An existing output folder (issue 21): a run refused during its set-up (here: glue far too thick
 # for the thin-layer forms, found when the bonds form at set-up) leaves the earlier run's series as

@@ -8,6 +8,7 @@
 #include "dem/util/error.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace dem {
 
@@ -92,14 +93,21 @@ double Simulation::kick_drift(double kick_dt) {
           w.squaredNorm() < 1e300))
       bad = (long long)i;
   }
+  // A fault is reported collectively after the step's rebuild decision (step()), where every rank
+  // learns of it: the run then stops with exit code 1 and a message, not an MPI abort.
+  drift_fault_.clear();
   if (bad >= 0) {
     const Vec3 x = xs[bad];
     const bool finite = std::isfinite(x.squaredNorm()) && std::isfinite(ws[bad].squaredNorm());
+    drift_fault_.gid = (long long)bodies_.gid[bad];
     if (!finite)
-      DEM_ABORT("body %lld has a non-finite state at step %lld (x = %g %g %g): the run is unstable (time step %g s)",
-                (long long)bodies_.gid[bad], step_ + 1, x.x(), x.y(), x.z(), dt);
-    DEM_ABORT("body %lld left the domain at step %lld: x = (%g %g %g), domain [%g %g %g] - [%g %g %g]",
-              (long long)bodies_.gid[bad], step_ + 1, x.x(), x.y(), x.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+      std::snprintf(drift_fault_.message, sizeof drift_fault_.message,
+                    "body %lld has a non-finite state at step %lld (x = %g %g %g): the run is unstable (time step %g s)",
+                    drift_fault_.gid, step_ + 1, x.x(), x.y(), x.z(), dt);
+    else
+      std::snprintf(drift_fault_.message, sizeof drift_fault_.message,
+                    "body %lld left the domain at step %lld: x = (%g %g %g), domain [%g %g %g] - [%g %g %g]", drift_fault_.gid,
+                    step_ + 1, x.x(), x.y(), x.z(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
   }
   kick_walls(half_dt);
   for (std::size_t k = 0; k < walls_.size(); ++k) {

@@ -38,8 +38,9 @@ static PetscErrorCode run_main() {
 }
 
 int main(int argc, char** argv) {
-  // Before PETSc reads the options files: one that includes itself would overflow its stack.
-  const std::string loop = dem::io::options_file_cycle(argc, argv);
+  // Before PETSc reads the options files: one that includes itself would overflow its stack, one
+  // that is missing or malformed would stop PetscInitialize with exit code 62.
+  const std::string loop = dem::io::options_file_problem(argc, argv);
   if (!loop.empty()) {
     const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");  // every rank finds it; one reports it
     if (!rank || std::string(rank) == "0") std::fprintf(stderr, "ERROR: Option -options_file: %s\n", loop.c_str());

@@ -333,6 +333,54 @@ PetscErrorCode Simulation::check_glue_options(const std::string& stored) const {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+
+bool finite_value(double x) { return std::isfinite(x); }
+bool finite_value(const Vec3& x) { return x.allFinite(); }
+bool finite_value(const Quat& q) { return q.coeffs().allFinite(); }
+template <class T>
+bool finite_value(const T&) { return true; }  // integers
+
+}  // namespace
+
+PetscErrorCode Simulation::check_restart_bodies() {
+  PetscFunctionBeginUser;
+  // The first damaged body over the ranks (smallest id wins): every restart field finite, radius,
+  // mass and inertia positive, orientations unit quaternions.
+  long long bad = -1;
+  char what[64] = "";
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
+    const char* field = nullptr;
+    const char* why = "non-finite";
+    const auto flag = [&](bool wrong, const char* name, const char* reason) {
+      if (field || !wrong) return;
+      field = name;
+      why = reason;
+    };
+    bodies_.for_each_field([&](const char* name, auto& vec, unsigned roles) {
+      flag((roles & kRestart) && !finite_value(vec[i]), name, "non-finite");
+    });
+    flag(!(bodies_.radius[i] > 0.0), "radius", "non-positive");
+    flag(!(bodies_.mass[i] > 0.0), "mass", "non-positive");
+    flag(!(bodies_.inertia[i].minCoeff() > 0.0), "inertia", "non-positive");
+    flag(std::abs(bodies_.q[i].norm() - 1.0) > 1e-6, "orientation", "non-unit");
+    flag(bodies_.clump_fields && std::abs(bodies_.q_ref[i].norm() - 1.0) > 1e-6, "orientation_reference", "non-unit");
+    if (field && (bad < 0 || (long long)bodies_.gid[i] < bad)) {
+      bad = (long long)bodies_.gid[i];
+      std::snprintf(what, sizeof what, "%s %s", why, field);
+    }
+  }
+  struct {
+    long long id;
+    int rank;
+  } mine{bad < 0 ? LLONG_MAX : bad, rank_}, first{};
+  PetscCallMPI(MPI_Allreduce(&mine, &first, 1, MPI_LONG_INT, MPI_MINLOC, comm_));
+  PetscCallMPI(MPI_Bcast(what, sizeof what, MPI_CHAR, first.rank, comm_));
+  DEM_CHECK_COLLECTIVE(first.id == LLONG_MAX, comm_, "Option -checkpoint_restart: '%s' holds a %s of body %lld (a damaged file?)",
+                       opt_.checkpoint.restart.c_str(), what, first.id);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::setup_restart() {
   PetscFunctionBeginUser;
   io::CheckpointScalars sc;
@@ -342,29 +390,7 @@ PetscErrorCode Simulation::setup_restart() {
   const std::vector<Wall> initial_walls = walls_;  // as the options build them: the train load's walls and delays
   PetscCall(io::read_checkpoint_file(comm_, opt_.checkpoint.restart, sc, bodies_, recs, blo, bhi, bond_rows, walls_, shapes_));
   // A damaged state is named here, with the body and the field, not blamed on the time step at step 1.
-  {
-    long long bad = -1;
-    const char* field = "";
-    for (std::size_t i = 0; i < bodies_.n_owned && bad < 0; ++i) {
-      const std::pair<const char*, const Vec3*> fields[] = {{"position", &bodies_.x[i]}, {"velocity", &bodies_.v[i]}, {"spin", &bodies_.w[i]}};
-      for (const auto& [name, value] : fields)
-        if (!value->allFinite()) {
-          bad = (long long)bodies_.gid[i];
-          field = name;
-          break;
-        }
-    }
-    struct {
-      long long id;
-      int rank;
-    } mine{bad, rank_}, first{};
-    PetscCallMPI(MPI_Allreduce(&mine, &first, 1, MPI_LONG_INT, MPI_MAXLOC, comm_));
-    char name[16] = "";
-    if (rank_ == first.rank) std::snprintf(name, sizeof name, "%s", field);
-    PetscCallMPI(MPI_Bcast(name, sizeof name, MPI_CHAR, first.rank, comm_));
-    DEM_CHECK_COLLECTIVE(first.id < 0, comm_, "Option -checkpoint_restart: '%s' holds a non-finite %s of body %lld (a damaged file?)",
-                         opt_.checkpoint.restart.c_str(), name, first.id);
-  }
+  PetscCall(check_restart_bodies());
   // A bonded bed keeps its bonds (its glue is in the checkpoint), so the glue options it was bonded
   // with cannot change: a restart naming other values would run on with the old bonds.
   if (sc.bonds_created != 0) PetscCall(check_glue_options(sc.provenance_options));

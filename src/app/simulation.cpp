@@ -168,12 +168,22 @@ PetscErrorCode Simulation::create_bonds() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::stop_at_drift_fault(long long gid) {
+  PetscFunctionBeginUser;
+  // The rank that found body gid says why; all ranks raise the same error, so the job ends with a
+  // message and exit code 1.
+  int mine = drift_fault_.gid == gid ? rank_ : -1, root = mine;
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(&mine, &root, 1, MPI_INT, MPI_MAX, comm_));
+  if (size_ > 1) PetscCallMPI(MPI_Bcast(drift_fault_.message, sizeof drift_fault_.message, MPI_CHAR, root, comm_));
+  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "%s", drift_fault_.message);
+}
+
 PetscErrorCode Simulation::step() {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
   dt_ = dt_next_;
   wall_dx_.assign(walls_.size(), Vec3::Zero());
-  double local[2] = {0.0, termination_requested() ? 1.0 : 0.0};
+  double local[3] = {0.0, termination_requested() ? 1.0 : 0.0, -1.0};
   {
     ScopedEvent e(ev.integrate);
     local[0] = clumps() ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
@@ -185,8 +195,10 @@ PetscErrorCode Simulation::step() {
     const double d = w.moved_since_reference();
     local[0] = std::max(local[0], d * d);
   }
-  double global[2] = {local[0], local[1]};
-  if (size_ > 1) PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  local[2] = (double)drift_fault_.gid;  // ids are below 2^53: exact as a double
+  double global[3] = {local[0], local[1], local[2]};
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_MAX, comm_));
+  if (global[2] >= 0.0) PetscCall(stop_at_drift_fault((long long)global[2]));
   stop_requested_ = global[1] > 0.0;
   const double half_skin = 0.5 * opt_.neighbor.skin;
   if (global[0] > half_skin * half_skin) {

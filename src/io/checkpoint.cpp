@@ -1,9 +1,12 @@
 #include "dem/io/checkpoint.hpp"
+
+#include <cmath>
 #include "dem/io/provenance.hpp"
 
 #include "dem/io/hdf5_util.hpp"
 #include "dem/util/error.hpp"
 
+#include <cmath>
 #include <limits>
 #include <type_traits>
 #include <unistd.h>
@@ -83,6 +86,71 @@ nbr::ContactKey row_to_key(std::int64_t lo, std::int64_t hi, const std::int32_t*
   key.kind = (nbr::ContactKind)parts[2];
   key.sub = (std::uint16_t)parts[3];
   return key;
+}
+
+/// Shape of dataset `group/name` in `file`: rows and columns (1 for a vector); false if absent.
+bool dataset_shape(hid_t file, const std::string& group, const char* name, std::size_t& rows, std::size_t& cols) {
+  const std::string path = group + "/" + name;
+  if (H5Lexists(file, group.c_str(), H5P_DEFAULT) <= 0 || H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) return false;
+  hid_t dset = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+  if (dset < 0) return false;
+  hid_t space = H5Dget_space(dset);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(space, dims, nullptr);
+  H5Sclose(space);
+  H5Dclose(dset);
+  rows = rank >= 1 && rank <= 2 ? (std::size_t)dims[0] : 0;
+  cols = rank == 2 ? (std::size_t)dims[1] : 1;
+  return rank >= 1 && rank <= 2;
+}
+
+/// Every dataset of a group with the row count of its first one (or `rows`, if given) and its
+/// columns: a damaged checkpoint is named here rather than failing inside an HDF5 read.
+PetscErrorCode expect_datasets(MPI_Comm comm, hid_t file, const std::string& path, const std::string& group,
+                               const std::vector<std::pair<const char*, std::size_t>>& columns, std::size_t& rows,
+                               bool rows_given) {
+  PetscFunctionBeginUser;
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    std::size_t r = 0, c = 0;
+    const bool found = dataset_shape(file, group, columns[k].first, r, c);
+    PetscCheck(found, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "Option -checkpoint_restart: '%s' lacks the dataset %s/%s (a damaged file?)", path.c_str(), group.c_str(),
+               columns[k].first);
+    if (k == 0 && !rows_given) rows = r;
+    PetscCheck(r == rows && c == columns[k].second, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "Option -checkpoint_restart: '%s': dataset %s/%s is %zu x %zu, expected %zu x %zu (a damaged file?)", path.c_str(),
+               group.c_str(), columns[k].first, r, c, rows, columns[k].second);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The header's values within their ranges, or the first attribute that is not.
+std::string scalar_problem(const CheckpointScalars& sc) {
+  const auto finite3 = [](const std::array<double, 3>& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); };
+  if (sc.step < 0) return "step " + std::to_string(sc.step) + " is negative";
+  if (!std::isfinite(sc.time)) return "time is not finite";
+  if (!(sc.dt > 0.0) || !std::isfinite(sc.dt)) return "dt is not a positive number";
+  if (!(sc.dt_next > 0.0) || !std::isfinite(sc.dt_next)) return "dt_next is not a positive number";
+  if (!(sc.pending_half_dt >= 0.0) || !std::isfinite(sc.pending_half_dt)) return "pending_half_dt is not a number >= 0";
+  if (!(sc.dt_estimate >= 0.0) || !std::isfinite(sc.dt_estimate)) return "dt_estimate is not a number >= 0";
+  if (sc.n_global < 0) return "n_global is negative";
+  if (!finite3(sc.grid_lo) || !finite3(sc.grid_hi)) return "grid_lo or grid_hi is not finite";
+  double blocks = 1.0;
+  for (int d = 0; d < 3; ++d) {
+    if (!(sc.grid_lo[d] < sc.grid_hi[d])) return "grid_lo is not below grid_hi";
+    if (!(sc.grid_n[d] >= 1.0 && sc.grid_n[d] <= 1e7) || sc.grid_n[d] != std::floor(sc.grid_n[d]))
+      return "grid_n holds " + std::to_string(sc.grid_n[d]) + ", not a block count";
+    blocks *= sc.grid_n[d];
+  }
+  if (blocks > 1e12) return "grid_n has more than 1e12 blocks";
+  if (!(sc.halo_width > 0.0) || !std::isfinite(sc.halo_width)) return "halo_width is not a positive number";
+  if (!(sc.critical_size >= 0.0) || !std::isfinite(sc.critical_size)) return "critical_size is not a number >= 0";
+  for (double e : sc.energy_acc)
+    if (!std::isfinite(e)) return "energy_accumulators holds a non-finite value";
+  if (!finite3(sc.baseline) || !std::isfinite(sc.work_scale)) return "energy_baseline or energy_work_scale is not finite";
+  if (!std::isfinite(sc.train_origin)) return "train_origin is not finite";
+  return "";
 }
 
 }  // namespace
@@ -293,6 +361,35 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
                path.c_str(), missing, (long long)version);
     bool found = false;
     PetscCall(h5_attr_read_string(file, "provenance_options", sc.provenance_options, found));
+    const std::string problem = scalar_problem(sc);
+    PetscCheck(problem.empty(), comm, PETSC_ERR_FILE_UNEXPECTED, "Option -checkpoint_restart: '%s': %s (a damaged file?)",
+               path.c_str(), problem.c_str());
+  }
+  {
+    // Every dataset there with its rows and columns (the body fields: kRestart roles; the clump
+    // fields only if the checkpoint has templates, as below).
+    std::size_t n = (std::size_t)sc.n_global, templates = 0, pebbles = 0, unused = 0;
+    PetscCall(expect_datasets(comm, file, path, "shapes", {{"properties", 7}}, templates, false));
+    PetscCall(expect_datasets(comm, file, path, "shapes", {{"pebbles", 4}}, pebbles, false));
+    std::vector<std::pair<const char*, std::size_t>> fields;
+    BodyStore probe;
+    probe.clump_fields = templates > 0;
+    probe.for_each_field([&](const char* name, auto& vec, unsigned roles) {
+      using T = typename std::decay_t<decltype(vec)>::value_type;
+      if (!(roles & kRestart)) return;
+      if constexpr (std::is_same_v<T, GlobalId>) fields.push_back({name, 1});
+      else fields.push_back({name, (std::size_t)columns_of<T>()});
+    });
+    PetscCall(expect_datasets(comm, file, path, "bodies", fields, n, true));
+    PetscCall(expect_datasets(comm, file, path, "contacts",
+                              {{"lo", 1}, {"hi", 1}, {"parts_kind_sub", 4}, {"block_lo", 1}, {"block_hi", 1}, {"history", kHistCols}},
+                              unused, false));
+    PetscCall(expect_datasets(comm, file, path, "bonds",
+                              {{"lo", 1}, {"hi", 1}, {"parts_kind_sub", 4}, {"block_lo", 1}, {"block_hi", 1}, {"state", kBondCols}},
+                              unused, false));
+    std::size_t walls_rows = 0, walls_cols = 0;  // (0, 3) when the scene has no walls
+    if (dataset_shape(file, "walls", "state", walls_rows, walls_cols) && walls_rows > 0)
+      PetscCall(expect_datasets(comm, file, path, "walls", {{"state", 3 * 6 + 4 * 2}}, unused, false));
   }
 
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);

@@ -107,34 +107,45 @@ template <class T>
 PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::size_t first, std::size_t count, int cols,
                             std::vector<T>& out) {
   PetscFunctionBeginUser;
-  PetscCheck(H5Lexists(loc, name, H5P_DEFAULT) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
-             "Checkpoint has no dataset '%s'", name);
-  hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
-  hid_t fspace = H5Dget_space(dset);
-  const int rank_dims = H5Sget_simple_extent_ndims(fspace);
-  hsize_t start[2] = {(hsize_t)first, 0}, cnt[2] = {(hsize_t)count, (hsize_t)cols};
-  hid_t mspace = H5Screate_simple(rank_dims, cnt, nullptr);
+  // Every failure is collective: a damaged dataset (a header HDF5 cannot convert, a short extent)
+  // stops every rank with one message instead of one rank's error aborting the job.
+  int ok = H5Lexists(loc, name, H5P_DEFAULT) > 0;
   out.resize(count * cols);
-  if (count > 0) DEM_H5(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, cnt, nullptr), name);
-  else {
-    H5Sselect_none(fspace);
-    H5Sselect_none(mspace);
-  }
-  hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
-  H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
-  T dummy{};
-  std::size_t total_rows = 0;
-  {
+  if (ok) {
+    hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
+    hid_t fspace = dset >= 0 ? H5Dget_space(dset) : -1;
+    ok = dset >= 0 && fspace >= 0;
+    const int rank_dims = ok ? H5Sget_simple_extent_ndims(fspace) : 0;
     hsize_t dims[2] = {0, 0};
-    H5Sget_simple_extent_dims(fspace, dims, nullptr);
-    total_rows = (std::size_t)dims[0];
+    if (ok) ok = rank_dims >= 1 && rank_dims <= 2 && H5Sget_simple_extent_dims(fspace, dims, nullptr) >= 0;
+    if (ok) ok = first + count <= dims[0] && (rank_dims == 1 ? cols == 1 : dims[1] == (hsize_t)cols);
+    if (ok) {
+      hsize_t start[2] = {(hsize_t)first, 0}, cnt[2] = {(hsize_t)count, (hsize_t)cols};
+      hid_t mspace = H5Screate_simple(rank_dims, cnt, nullptr);
+      if (count > 0) ok = H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, cnt, nullptr) >= 0;
+      else {
+        H5Sselect_none(fspace);
+        H5Sselect_none(mspace);
+      }
+      hid_t xfer = H5Pcreate(H5P_DATASET_XFER);
+      H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
+      T dummy{};
+      if (ok && dims[0] > 0) ok = H5Dread(dset, h5_type<T>(), mspace, fspace, xfer, count > 0 ? out.data() : &dummy) >= 0;
+      H5Pclose(xfer);
+      H5Sclose(mspace);
+    }
+    if (fspace >= 0) H5Sclose(fspace);
+    if (dset >= 0) H5Dclose(dset);
   }
-  if (total_rows > 0) DEM_H5(H5Dread(dset, h5_type<T>(), mspace, fspace, xfer, count > 0 ? out.data() : &dummy), name);
-  H5Pclose(xfer);
-  H5Sclose(mspace);
-  H5Sclose(fspace);
-  H5Dclose(dset);
-  (void)comm;
+  int all = ok;
+  PetscCallMPI(MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, comm));
+  if (!all) {
+    char file[1024] = "?", group[512] = "";
+    H5Fget_name(loc, file, sizeof file);
+    H5Iget_name(loc, group, sizeof group);
+    SETERRQ(comm, PETSC_ERR_FILE_READ, "'%s': cannot read dataset %s/%s (missing, of another shape or type, or damaged)", file,
+            std::strcmp(group, "/") == 0 ? "" : group, name);
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -55,6 +55,20 @@ SeriesWriter::SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::stri
   MPI_Bcast(&last_step_, 1, MPI_LONG_LONG, 0, comm_);
 }
 
+namespace {
+
+/// The first "DIR/series.WHAT-K" (K = 1, 2, ...) with no .csv yet.
+std::string free_stem(const std::string& dir, const char* what) {
+  for (int k = 1;; ++k) {
+    const std::string stem = dir + "/series." + what + "-" + std::to_string(k);
+    std::FILE* g = std::fopen((stem + ".csv").c_str(), "r");
+    if (!g) return stem;
+    std::fclose(g);
+  }
+}
+
+}  // namespace
+
 PetscErrorCode SeriesWriter::open() {
   PetscFunctionBeginUser;
   opened_ = true;
@@ -66,15 +80,11 @@ PetscErrorCode SeriesWriter::open() {
   // Another run's series stays: moved aside under the first free name, never truncated.
   if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
     std::fclose(f);
-    for (int k = 1;; ++k) {
-      const std::string stem = dir_ + "/series.previous-" + std::to_string(k);
-      if (std::FILE* g = std::fopen((stem + ".csv").c_str(), "r")) { std::fclose(g); continue; }
-      PetscCheck(std::rename(csv.c_str(), (stem + ".csv").c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-                 "Option -output_dir %s: cannot move the earlier run's series.csv aside to %s.csv", dir_.c_str(), stem.c_str());
-      std::rename(h5.c_str(), (stem + ".h5").c_str());  // absent h5: nothing to move
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "series: %s held another run's series: moved to %s.csv|h5\n", dir_.c_str(), stem.c_str()));
-      break;
-    }
+    const std::string stem = free_stem(dir_, "previous");
+    PetscCheck(std::rename(csv.c_str(), (stem + ".csv").c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "Option -output_dir %s: cannot move the earlier run's series.csv aside to %s.csv", dir_.c_str(), stem.c_str());
+    std::rename(h5.c_str(), (stem + ".h5").c_str());  // absent h5: nothing to move
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "series: %s held another run's series: moved to %s.csv|h5\n", dir_.c_str(), stem.c_str()));
   }
   keep_rows();
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -93,17 +103,40 @@ void SeriesWriter::keep_rows() {
   std::fprintf(out, "\n");
   if (resume) {
     if (std::FILE* f = std::fopen(csv.c_str(), "r")) {
+      // Rows after the checkpoint's step (a restart from an earlier checkpoint: they are run
+      // again) or of another layout are not lost: they go to series.dropped-K.csv, as they were.
+      std::FILE* dropped = nullptr;
+      std::string dropped_name;
+      long long n_dropped = 0;
       std::vector<char> line(1 << 16);
       std::vector<double> row;
       bool header = true;
+      std::string header_line;
       while (std::fgets(line.data(), (int)line.size(), f)) {
-        if (header) { header = false; continue; }
+        if (header) {
+          header = false;
+          header_line = line.data();
+          continue;
+        }
         if (parse_row(line.data(), columns_.size(), row) && row[0] <= (double)resume_step) {
           print_row(out, row);
           ++n_rows_;
+          continue;
         }
+        if (!dropped) {
+          dropped_name = free_stem(dir_, "dropped") + ".csv";
+          dropped = std::fopen(dropped_name.c_str(), "w");
+          if (dropped) std::fputs(header_line.c_str(), dropped);
+        }
+        if (dropped) std::fputs(line.data(), dropped);
+        ++n_dropped;
       }
       std::fclose(f);
+      if (dropped) {
+        std::fclose(dropped);
+        std::printf("series: %lld rows of %s/series.csv after step %lld (the checkpoint's) moved to %s\n", n_dropped,
+                    dir_.c_str(), resume_step, dropped_name.c_str());
+      }
     }
   }
   std::fclose(out);

@@ -182,6 +182,7 @@ class Simulation {
   void build_modules(bool bonded_bed, const std::vector<Wall>& initial_walls);
   PetscErrorCode setup_fresh();
   PetscErrorCode setup_restart();
+  PetscErrorCode check_restart_bodies();  ///< a checkpoint's bodies are sane, or the first bad one is named
   /// A restart of a bonded bed: the glue options named now must be those the bonds were made with
   /// (`stored`: the checkpoint's provenance_options).
   PetscErrorCode check_glue_options(const std::string& stored) const;
@@ -225,6 +226,7 @@ class Simulation {
   template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   template <bool kClumps> double kick_drift(double kick_dt);
+  PetscErrorCode stop_at_drift_fault(long long gid);  ///< collective: the error naming the body and the step
   PetscErrorCode estimate_time_step(double& dt_f1);
   PetscErrorCode stored_energy(EnergyStored& s);
   /// Axis-aligned bounding boxes of the box walls (the sleeper), the sleeper's place in the bed.
@@ -278,6 +280,12 @@ class Simulation {
   std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums
   bool wall_forces_current_ = false;
   bool stop_requested_ = false;
+  /// A body the last drift found non-finite or outside the domain (gid < 0: none), and the message.
+  struct DriftFault {
+    long long gid = -1;
+    char message[320] = "";
+    void clear() { gid = -1; message[0] = '\0'; }
+  } drift_fault_;
   long long first_step_ = 0;
   EnergyReport last_report_;
   long long last_row_step_ = -1;                    ///< step of the last series row
