@@ -31,6 +31,11 @@
 #                                       (e.g. glue-density variants)
 #   cycles=100                          train cycles of the first seed's runs
 #   seed_cycles=10                      train cycles of the other seeds' runs
+#                                       per case: case_cycles_<name>=N (every seed it runs on) and
+#                                       case_seeds_<name>="1" (default: every seed), e.g. a
+#                                       1,000-cycle conventional run on the first seed only:
+#                                       cases="... conventional_long" case_file_conventional_long=conventional
+#                                       case_cycles_conventional_long=1000 case_seeds_conventional_long=1
 #   seat_cycles=10                      seating cycles (0: the cases start from the prepared bed)
 #   np=2                                MPI ranks per engine run
 #   bed_options="--sleeper"             scripts/prepare_bed.sh options (--seed and --np are added)
@@ -95,7 +100,8 @@ walltime_opts() { local left; left=$(time_left); [ "$walltime" -gt 0 ] && echo "
 if [ -n "$export" ]; then
   mkdir -p "$export"
   cp "$dir/campaign.conf" "$export/"
-  grep -v '^step \|^repartition at' "$dir/campaign.log" >"$export/campaign.log" 2>/dev/null || true
+  # without progress-table rows and headers, and old-style progress lines
+  grep -Ev '^ *[0-9]+ +[-+0-9.]|^ *step +time_s|^step |^repartition at' "$dir/campaign.log" >"$export/campaign.log" 2>/dev/null || true
   for f in "$dir"/seated/seed*/seat.txt "$dir"/beds/seed*/bed.txt; do
     [ -f "$f" ] || continue
     rel=${f#"$dir"/}
@@ -115,13 +121,27 @@ if [ -n "$export" ]; then
   echo "campaign.sh: exported $dir to $export ($(du -sh "$export" | cut -f1))"
   exit 0
 fi
-cycles_of() { [ "$1" = "${seed_list[0]}" ] && echo "$cycles" || echo "$seed_cycles"; }
+# cycles_of CASE SEED: case_cycles_<case> if set, else cycles (first seed) or seed_cycles
+cycles_of() {
+  local v=case_cycles_$1
+  if [ -n "${!v:-}" ]; then echo "${!v}"; elif [ "$2" = "${seed_list[0]}" ]; then echo "$cycles"; else echo "$seed_cycles"; fi
+}
+# runs_on CASE SEED: is SEED among case_seeds_<case> (default: every seed)?
+runs_on() { local v=case_seeds_$1; [ -z "${!v:-}" ] || [[ " ${!v} " == *" $2 "* ]]; }
+for c in "${case_list[@]}"; do
+  v=case_cycles_$c
+  [ -z "${!v:-}" ] || [[ ${!v} =~ ^[1-9][0-9]*$ ]] || { echo "campaign.sh: $v=${!v}: not a positive cycle count" >&2; exit 2; }
+  v=case_seeds_$c
+  for s in ${!v:-}; do
+    [[ " $seeds " == *" $s "* ]] || { echo "campaign.sh: $v names seed $s, which is not in seeds=\"$seeds\"" >&2; exit 2; }
+  done
+done
 # units: case x seed, first seed first (its long runs), then the report
 units=()
-for s in "${seed_list[@]}"; do for c in "${case_list[@]}"; do units+=("$c:$s"); done; done
+for s in "${seed_list[@]}"; do for c in "${case_list[@]}"; do runs_on "$c" "$s" && units+=("$c:$s"); done; done
 n_units=${#units[@]}
 if [ "$plan" = 1 ]; then
-  for k in "${!units[@]}"; do echo "$k ${units[$k]%%:*} seed ${units[$k]#*:} ($(cycles_of "${units[$k]#*:}") cycles)"; done
+  for k in "${!units[@]}"; do echo "$k ${units[$k]%%:*} seed ${units[$k]#*:} ($(cycles_of "${units[$k]%%:*}" "${units[$k]#*:}") cycles)"; done
   echo "$n_units report"
   exit 0
 fi
@@ -143,7 +163,7 @@ run_finished() { grep -qs "^train load: $2 cycles done" "$1/run.log"; }
 progress() {
   local done_cycles=0 all_cycles=0 line="" k c s n d got
   for k in "${!units[@]}"; do
-    c=${units[$k]%%:*} s=${units[$k]#*:} n=$(cycles_of "$s") d=$(run_dir "$c" "$s")
+    c=${units[$k]%%:*} s=${units[$k]#*:} n=$(cycles_of "$c" "$s") d=$(run_dir "$c" "$s")
     if run_finished "$d" "$n"; then got=$n; else got=$(cycles_done "$d"); [ "$got" -gt "$n" ] && got=$n; fi
     done_cycles=$((done_cycles + got)) all_cycles=$((all_cycles + n))
     line+=" $c/seed$s $got/$n;"
@@ -187,7 +207,7 @@ bed_of() { if [ "$seat_cycles" -gt 0 ]; then echo "$dir/seated/seed$1"; else ech
 # one case x seed; 0 = finished, 3 = stopped by the wall clock, else failed
 run_unit() {
   local c=${1%%:*} s=${1#*:} n d file file_var opts_var extra=() restart=() rc
-  n=$(cycles_of "$s") d=$(run_dir "$c" "$s")
+  n=$(cycles_of "$c" "$s") d=$(run_dir "$c" "$s")
   run_finished "$d" "$n" && return 0
   out_of_time && return 3
   prepare_seed "$s" || return $?
@@ -220,7 +240,7 @@ make_report() {
   local r=$dir/report first=${seed_list[0]} args=() c s have=()
   mkdir -p "$r"
   for c in "${case_list[@]}"; do
-    run_finished "$(run_dir "$c" "$first")" "$(cycles_of "$first")" && args+=("$c=$(run_dir "$c" "$first")")
+    run_finished "$(run_dir "$c" "$first")" "$(cycles_of "$c" "$first")" && args+=("$c=$(run_dir "$c" "$first")")
   done
   if [ ${#args[@]} -gt 0 ]; then
     "$PYTHON" "$ROOT/postproc/compare_cases.py" "${args[@]}" --out "$r/compare_seed$first" >"$r/compare.log" 2>&1 ||
@@ -231,7 +251,7 @@ make_report() {
   for c in "${case_list[@]}"; do
     have=()
     for s in "${seed_list[@]}"; do
-      run_finished "$(run_dir "$c" "$s")" "$(cycles_of "$s")" && have+=("$(run_dir "$c" "$s")")
+      run_finished "$(run_dir "$c" "$s")" "$(cycles_of "$c" "$s")" && have+=("$(run_dir "$c" "$s")")
     done
     [ ${#have[@]} -gt 0 ] || continue
     # every seed over the cycles they share, and the first seed alone over all of its cycles

@@ -1,9 +1,13 @@
 #!/bin/bash
-# The three-case campaign as a job array: array index i runs the i-th options file (0-based) of the
-# list given as arguments, or of the default list inputs/box_*.opts (sorted; the glued-box cases of
-# the box-test issue, not in the repository yet). The script takes any list of any length; give
-# --array=0-(n-1) for n files.
-#   sbatch --ntasks=2 --time=04:00:00 slurm/campaign.sbatch                  # inputs/box_*.opts, array 0-2
+# Campaigns as a job array.
+# Without arguments: the paper's box test, i.e. the default campaign of scripts/campaign.sh (bed
+# seeds 1-3, seated; conventional, glue 33 and glue 48; 100 cycles on seed 1, 10 on the others) in
+# ./campaign (BALLAST_CAMPAIGN_DIR to choose), one unit per array task (0-8), then the report:
+#   jid=$(sbatch --parsable --ntasks=2 --time=12:00:00 slurm/campaign.sbatch)
+#   sbatch --dependency=afterany:$jid --ntasks=1 slurm/campaign.sbatch --campaign campaign --report
+# Submitting it again continues every unfinished unit.
+# With options files: array index i runs the i-th file (0-based) of the list; any list of any
+# length, give --array=0-(n-1) for n files.
 #   sbatch --array=0-2 --ntasks=2 slurm/campaign.sbatch [--out DIR] a.opts b.opts c.opts [-- extra options]
 # Without Slurm (or in a job that is not an array) the cases run one after the other:
 #   bash slurm/campaign.sbatch [--out DIR] a.opts b.opts c.opts [-- extra options]
@@ -22,9 +26,14 @@
 # of one seed take turns on them) and stops before the time limit with a checkpoint; submitting the
 # same array again continues every unfinished unit and skips the finished ones. Without Slurm,
 # `bash slurm/campaign.sbatch --campaign DIR` runs the whole campaign in this shell.
+# Site placeholders: delete one "#" and fill in (or give them to sbatch); the time limit
+# should leave room for BALLAST_MARGIN (docs/slurm.md). Module loads: slurm/site.sh.example.
+##SBATCH --account=<project>
+##SBATCH --partition=<partition>
+##SBATCH --time=04:00:00
 #SBATCH --job-name=ballast-campaign
 #SBATCH --output=ballastdem-campaign-%A_%a.out
-#SBATCH --array=0-2
+#SBATCH --array=0-8
 #SBATCH --signal=B:TERM@120
 set -uo pipefail
 # Find slurm/lib.sh (sbatch runs a copy of this script from slurmd's spool folder).
@@ -37,6 +46,11 @@ fi
 # shellcheck source=lib.sh
 . "$_d/lib.sh" || { echo "ERROR: slurm/lib.sh not found; set BALLAST_ROOT to the repository" >&2; exit 2; }
 
+# No arguments: the default box-test campaign (its folder is created with the default configuration).
+if [[ $# -eq 0 ]]; then
+  set -- --campaign "${BALLAST_CAMPAIGN_DIR:-${SLURM_SUBMIT_DIR:-.}/campaign}"
+  log "no arguments: the default box-test campaign in $2 (scripts/campaign.sh $2 --plan lists its units)"
+fi
 if [[ ${1:-} == --campaign ]]; then
   cdir=${2:?--campaign needs the campaign folder}
   shift 2
@@ -62,12 +76,7 @@ while [[ $# -gt 0 ]]; do
     *) cases+=("$1"); shift ;;
   esac
 done
-if [[ ${#cases[@]} -eq 0 ]]; then
-  shopt -s nullglob
-  cases=("$BALLAST_ROOT"/inputs/box_*.opts)
-  shopt -u nullglob
-  [[ ${#cases[@]} -gt 0 ]] || die "no options files given and no default $BALLAST_ROOT/inputs/box_*.opts"
-fi
+[[ ${#cases[@]} -gt 0 ]] || die "no options files given (--out and -- need a list of options files; without any argument the default box-test campaign runs)"
 
 # run_one <index>: one case; returns ballast_dem's exit code.
 run_one() {

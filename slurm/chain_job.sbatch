@@ -15,6 +15,11 @@
 #      log): exit 0, the next link continues from the checkpoint.
 #      Ran to -time_steps (summary line "done:" and no early stop): write <run_dir>/chain.complete
 #      (last series step, job id, date) and exit 0; later links find it and do nothing.
+# Site placeholders: delete one "#" and fill in (or give them to sbatch); the time limit
+# should leave room for BALLAST_MARGIN (docs/slurm.md). Module loads: slurm/site.sh.example.
+##SBATCH --account=<project>
+##SBATCH --partition=<partition>
+##SBATCH --time=04:00:00
 #SBATCH --job-name=ballast-chain
 #SBATCH --output=ballastdem-chain-%j.out
 #SBATCH --signal=B:TERM@120

@@ -11,6 +11,8 @@
 #
 # Environment (all optional):
 #   BALLAST_ROOT          repository root (default: the folder above this file)
+#   BALLAST_SITE          site set-up sourced first, e.g. module loads (default: slurm/site.sh if it
+#                         exists; see slurm/site.sh.example)
 #   BALLAST_DEM           executable (default: $BALLAST_ROOT/build/ballast_dem)
 #   BALLAST_NP            ranks (default: SLURM_NTASKS inside a job, else nproc)
 #   BALLAST_LAUNCHER      mpirun (default) or srun (inside a job only)
@@ -23,6 +25,12 @@
 #   BALLAST_WALLTIME      value of -checkpoint_walltime, overrides everything above (0 = off)
 
 BALLAST_ROOT=${BALLAST_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}
+# The site's set-up (module loads, a Spack environment, launcher choice): slurm/site.sh.example.
+BALLAST_SITE=${BALLAST_SITE:-$BALLAST_ROOT/slurm/site.sh}
+if [[ -f $BALLAST_SITE ]]; then
+  # shellcheck disable=SC1090
+  . "$BALLAST_SITE" || { echo "ERROR: BALLAST_SITE $BALLAST_SITE failed" >&2; exit 2; }
+fi
 BALLAST_DEM=${BALLAST_DEM:-$BALLAST_ROOT/build/ballast_dem}
 export BALLAST_ROOT BALLAST_DEM
 # Open MPI refuses to run as root unless told (containers, CI).

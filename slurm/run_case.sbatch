@@ -14,6 +14,11 @@
 # `scancel --signal=TERM --batch`) is passed on to the ranks: checkpoint and clean stop.
 # Environment: BALLAST_DEM (executable, default build/ballast_dem), BALLAST_NP, BALLAST_MARGIN,
 # BALLAST_TIME_LIMIT, BALLAST_WALLTIME, BALLAST_LAUNCHER=mpirun|srun (slurm/lib.sh, docs/slurm.md).
+# Site placeholders: delete one "#" and fill in (or give them to sbatch); the time limit
+# should leave room for BALLAST_MARGIN (docs/slurm.md). Module loads: slurm/site.sh.example.
+##SBATCH --account=<project>
+##SBATCH --partition=<partition>
+##SBATCH --time=04:00:00
 #SBATCH --job-name=ballastdem
 #SBATCH --output=ballastdem-%j.out
 #SBATCH --signal=B:TERM@120

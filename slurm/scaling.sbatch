@@ -16,6 +16,11 @@
 # to <out_dir>/results.csv (seconds = time loop, from the "done:" line). --report writes
 # <out_dir>/scaling.md: strong efficiency T(P0)·P0/(T(P)·P), weak efficiency T(P0)/T(P), with
 # P0 the smallest rank count of each mode.
+# Site placeholders: delete one "#" and fill in (or give them to sbatch); the time limit
+# should leave room for BALLAST_MARGIN (docs/slurm.md). Module loads: slurm/site.sh.example.
+##SBATCH --account=<project>
+##SBATCH --partition=<partition>
+##SBATCH --time=04:00:00
 #SBATCH --job-name=ballast-scaling
 #SBATCH --output=ballastdem-scaling-%j.out
 set -uo pipefail

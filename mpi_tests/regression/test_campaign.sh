@@ -52,6 +52,18 @@ CONF
 
 bash "$ROOT/scripts/campaign.sh" "$WORK/camp" --config "$WORK/camp.conf" --plan >"$WORK/plan.log" 2>&1
 check plan_lists_units_and_report test "$(wc -l <"$WORK/plan.log")" = 7
+# Per-case cycles and seeds (a long run of one case on the first seed only), and a seed list that
+# names a seed the campaign does not have, in plans of their own.
+{ cat "$WORK/camp.conf"; printf '%s\n' 'cases="$cases conventional_long"' 'case_file_conventional_long=conventional' \
+    'case_cycles_conventional_long=40' 'case_seeds_conventional_long=1'; } >"$WORK/long.conf"
+rm -rf "$WORK/long" "$WORK/badseed"
+bash "$ROOT/scripts/campaign.sh" "$WORK/long" --config "$WORK/long.conf" --plan >"$WORK/long_plan.log" 2>&1
+check plan_per_case_cycles_and_seeds bash -c "grep -q '^3 conventional_long seed 1 (40 cycles)$' '$WORK/long_plan.log' &&
+  ! grep -q 'conventional_long seed 2' '$WORK/long_plan.log' && test \$(wc -l <'$WORK/long_plan.log') = 8"
+{ cat "$WORK/camp.conf"; echo 'case_seeds_glue48="1 7"'; } >"$WORK/badseed.conf"
+bash "$ROOT/scripts/campaign.sh" "$WORK/badseed" --config "$WORK/badseed.conf" --plan >"$WORK/badseed.log" 2>&1
+rc_badseed=$?
+check plan_refuses_unknown_seed bash -c "[ $rc_badseed = 2 ] && grep -q 'case_seeds_glue48 names seed 7' '$WORK/badseed.log'"
 
 # first attempt: killed once glue48 seed 1 has a checkpoint
 kill_group_when "$WORK/camp/runs/glue48/seed1/checkpoint.h5" 120 "$WORK/run1.log" \
