@@ -130,6 +130,8 @@ add_library(dem STATIC
   src/app/forces.cpp
   src/app/energy_budget.cpp
   src/app/output_driver.cpp
+  src/app/progress.cpp
+  src/app/progress_table.cpp
   src/app/energy.cpp
   src/app/modules/local_damping.cpp
   src/app/modules/glue_bonds.cpp

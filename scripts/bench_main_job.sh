@@ -20,7 +20,7 @@ CASES=${CASES:-"conventional glue33 glue48"}
 PY=${PY:-/usr/bin/python3}
 if [ ! -f "$bed/bed.h5" ]; then
   echo "bench_main_job.sh: preparing the full box in $bed"
-  bash scripts/prepare_bed.sh "$bed" --sleeper | grep -v "^step " || exit 1
+  bash scripts/prepare_bed.sh "$bed" --sleeper || exit 1
 fi
 grep -E "^bed at rest|^sleeper bottom|^wall time|^settled" "$bed/bed.txt" || true
 rm -f "$out/load_cycle.csv"

@@ -11,9 +11,9 @@ cd "$(dirname "$0")/.."
 out=${1:-out}
 rm -rf "$out/demo_bed" "$out/demo"
 bash scripts/prepare_bed.sh "$out/demo_bed" --box 0.3,0.175,0.25 --sleeper --sleeper-size 0.15,0.1 --depth-under 0.15 \
-  --sleeper-mass 5.75 --seat-force 56.4 | grep -v "^step "
-bash scripts/run_case.sh glue48 "$out/demo_bed" "$out/demo" --cycles 2 --scale 0.25 -- -train_ramp 0.02 -train_hold 0.03 |
-  grep -v "^step "
+  --sleeper-mass 5.75 --seat-force 56.4
+# Its progress table every 5 s (step, time, dt, wall time, steps/s, ETA, cycle, settlement, ...).
+bash scripts/run_case.sh glue48 "$out/demo_bed" "$out/demo" --cycles 2 --scale 0.25 -- -train_ramp 0.02 -train_hold 0.03
 /usr/bin/python3 postproc/cycle_analysis.py "$out/demo" --label "demo: reduced box, glue 48 kg/m3"
 /usr/bin/python3 postproc/plot_energy.py "$out/demo/series.h5" "$out/demo/analysis/energy_budget.png"
 echo "demo output: $out/demo_bed (prepared bed: bed.h5, bed.txt), $out/demo (series.h5, snapshots, checkpoint.h5),"

@@ -4,15 +4,19 @@
 usage: load_cycle_rate.py LOG FIRST_STEP CASE RANKS MODE CYCLES TABLE_CSV
        load_cycle_rate.py --markdown TABLE_CSV       (the table as Markdown)
 
-A progress line "step N ... R steps/s" gives the time since the run started as (N - FIRST_STEP)/R.
-The cycle part runs from the first progress line at or after "train cycles start at step S" to the
-last progress line; its steps per second, the steps per cycle (whole cycles: from the "cycles
+A progress row (postproc/progress_log.py) gives the step and the wall time since the run started.
+The cycle part runs from the first progress row at or after "train cycles start at step S" to the
+last progress row; its steps per second, the steps per cycle (whole cycles: from the "cycles
 done" step; partial: taken from a whole-cycle row of the same case in TABLE_CSV) and the projected
 100 cycles are appended to TABLE_CSV and printed.
 """
 import csv
+import os
 import re
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "postproc"))
+from progress_log import read_progress  # noqa: E402
 
 
 def markdown(table):
@@ -30,7 +34,6 @@ def main(argv):
     log, first, case, ranks, mode, cycles, table = argv[1:]
     first, cycles = int(first), int(cycles)
     start = done = None
-    progress = []
     for line in open(log):
         m = re.match(r"train cycles start at step (\d+)", line)
         if m:
@@ -38,10 +41,7 @@ def main(argv):
         m = re.match(r"train load: \d+ cycles done at step (\d+)", line)
         if m:
             done = int(m.group(1))
-        m = re.match(r"step (\d+) .* ([0-9.]+) steps/s", line)
-        if m:
-            n, rate = int(m.group(1)), float(m.group(2))
-            progress.append((n, (n - first) / rate))
+    progress = [(int(r["step"]), r["wall_s"]) for r in read_progress(log) if isinstance(r.get("wall_s"), float)]
     if start is None:
         sys.exit(f"{log}: the cycles never started")
     inside = [p for p in progress if p[0] >= start]

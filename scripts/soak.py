@@ -20,8 +20,7 @@ import subprocess
 import sys
 import time
 
-PROGRESS = re.compile(r"^step (\d+) ")
-
+PROGRESS = re.compile(r"^\s*(\d+)\s+[-+0-9.]")  # a progress-table row starts with its step
 
 def rss_kb(pid):
     try:
@@ -58,6 +57,32 @@ def last_step(log):
     return step
 
 
+def progress_times(log):
+    """(step, wall seconds since the run started) of every progress row of the log: the table's
+    wall_s column, or, in logs of older builds, (step - first step) / the since-start rate of
+    "step N ... R steps/s" lines (first step = last step - the steps of the "done:" line)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "postproc"))
+    from progress_log import read_progress
+    rows = [(int(r["step"]), r["wall_s"]) for r in read_progress(log) if isinstance(r.get("wall_s"), float)]
+    if rows:
+        return rows
+    old, done, last = [], None, None
+    for line in open(log, errors="replace"):
+        m = re.match(r"step (\d+) .* ([0-9.]+) steps/s", line)
+        if m:
+            old.append((int(m.group(1)), float(m.group(2))))
+        m = re.match(r"done: (\d+) steps", line)
+        if m:
+            done = int(m.group(1))
+        m = re.search(r"at step (\d+): writing checkpoint", line)
+        if m:
+            last = int(m.group(1))
+    if not old or done is None:
+        return []
+    first = (last if last is not None else old[-1][0]) - done
+    return [(n, (n - first) / r) for n, r in old if r > 0]
+
+
 def fit_slope(xs, ys):
     """Least-squares slope and mean of ys over xs."""
     n = len(xs)
@@ -87,19 +112,26 @@ def report(out, warmup_min):
     th = [t[i] / 3600.0 for i in keep]
     lines += ["| quantity | mean | growth per hour | relative growth per hour | target |", "|---|---:|---:|---:|---|"]
     ok = True
+    half = len(keep) // 2
     for k in ranks:
         v = [float(rows[i][k]) for i in keep if rows[i][k] != ""]
         slope, mean = fit_slope(th[: len(v)], v)
+        late, _ = fit_slope(th[half: len(v)], v[half:])
         rel = 100.0 * slope / mean
         ok &= rel < 1.0
-        lines.append("| RSS %s | %.1f MB | %+.2f MB | %+.3f %% | < 1 %% |" % (k.replace("rss_kb_", ""), mean / 1024, slope / 1024, rel))
-    # Rate between consecutive samples; drift = median of the last third against the first third.
-    rates = []
-    for a, b in zip(keep, keep[1:]):
-        dt = t[b] - t[a]
-        ds = int(rows[b]["step"]) - int(rows[a]["step"])
-        if dt > 0:
-            rates.append((t[b] / 3600.0, ds / dt))
+        lines.append("| RSS %s (fit over the second half: %+.3f %%/h; first -> last %.1f -> %.1f MB) | %.1f MB | %+.2f MB | %+.3f %% | < 1 %% |" %
+                     (k.replace("rss_kb_", ""), 100.0 * late / mean, v[0] / 1024, v[-1] / 1024, mean / 1024, slope / 1024, rel))
+    # Rates between the run's own progress rows (their wall times are exact, the samples' are not);
+    # drift = median of the last third against the first third.
+    times = progress_times(os.path.join(out, "run.log"))
+    t_first = times[0][1] if times else 0.0
+    times = [(n, w) for n, w in times if w - t_first >= 60.0 * warmup_min]
+    rates = [(w1 / 3600.0, (n1 - n0) / (w1 - w0)) for (n0, w0), (n1, w1) in zip(times, times[1:]) if w1 > w0]
+    if len(rates) < 3:
+        lines.append("Too few progress rows after the warm-up for a rate drift.")
+        open(os.path.join(out, "soak.md"), "w").write("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return
     third = max(1, len(rates) // 3)
     first, last = median([r for _, r in rates[:third]]), median([r for _, r in rates[-third:]])
     drift = 100.0 * (last - first) / first

@@ -42,3 +42,6 @@ kill_group_when() {
   kill -9 -- -"$pid" 2>/dev/null
   wait "$pid" 2>/dev/null
 }
+
+# progress_reached LOG N: the run's progress table (docs/output.md) has a row at step N or later.
+progress_reached() { awk -v n="$2" '$1 ~ /^[0-9]+$/ && NF > 3 && $1 + 0 >= n { found = 1 } END { exit !found }' "$1" 2>/dev/null; }

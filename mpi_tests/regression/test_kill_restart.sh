@@ -147,10 +147,10 @@ check restart_state_bitwise_equal "$PY" "$TOOL" compare ref/final.h5 restart/fin
 mkdir -p term
 CT=term/checkpoint.h5
 setsid "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -output_dir term -checkpoint_file "$CT" \
-  -checkpoint_at_end false -output_progress_every 1000 >term.log 2>&1 &
+  -checkpoint_at_end false -output_progress_every 1000 -output_progress_seconds 0 >term.log 2>&1 &
 MPI_PID=$!
 # Signal the ranks (as a batch system does) once the run is under way: progress line of step 3000.
-if wait_for 120 grep -q '^step 3000 ' term.log; then
+if wait_for 120 progress_reached term.log 3000; then
   RANKS=$(echo $(pgrep -P $MPI_PID))
   echo "  SIGTERM to ranks $RANKS"
   kill -TERM $RANKS
@@ -187,9 +187,9 @@ check format4_restart_dump_equals_reference cmp ref/ref.txt restart_v4/restart.t
 mkdir -p term1
 C1=term1/checkpoint.h5
 setsid "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -output_dir term1 -checkpoint_file "$C1" \
-  -checkpoint_at_end false -output_progress_every 1000 >term1.log 2>&1 &
+  -checkpoint_at_end false -output_progress_every 1000 -output_progress_seconds 0 >term1.log 2>&1 &
 MPI_PID=$!
-if wait_for 120 grep -q '^step 3000 ' term1.log; then
+if wait_for 120 progress_reached term1.log 3000; then
   ONE=$(pgrep -P $MPI_PID | tail -n 1)
   echo "  SIGTERM to rank pid $ONE only"
   kill -TERM $ONE
@@ -209,10 +209,10 @@ if [[ $rc_one -ne 0 ]]; then log_tail term1.log; fi
 mkdir -p term_burst
 CB=term_burst/checkpoint.h5
 setsid "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -output_dir term_burst -checkpoint_file "$CB" \
-  -checkpoint_at_end false -output_progress_every 1000 >term_burst.log 2>&1 &
+  -checkpoint_at_end false -output_progress_every 1000 -output_progress_seconds 0 >term_burst.log 2>&1 &
 MPI_PID=$!
 sent=0
-if wait_for 120 grep -q '^step 3000 ' term_burst.log; then
+if wait_for 120 progress_reached term_burst.log 3000; then
   RANKS=$(echo $(pgrep -P $MPI_PID))
   while kill -TERM $RANKS 2>/dev/null && [[ $sent -lt 3000 ]]; do
     sent=$((sent + 1))

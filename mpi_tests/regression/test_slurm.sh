@@ -483,7 +483,7 @@ check run_case_output test "$(last_step run_case/series.csv)" = 1000
 tid=$(sbatch --parsable --ntasks=2 --time=$LIMIT $SIG --output="$WORK/sigterm-%j.out" "$SL/run_case.sbatch" scene.opts \
   -output_dir "$WORK/sigterm" -output_progress_every 1000 -time_steps 100000000)
 tid=${tid%%;*}
-wait_for 90 grep -qs '^step 1000 ' "$WORK/sigterm-$tid.out"
+wait_for 90 progress_reached "$WORK/sigterm-$tid.out" 1000
 timeout 10 scancel --batch --signal=TERM "$tid"
 wait_jobs 90 "$tid"
 check sigterm_job_completed all_completed "$tid"

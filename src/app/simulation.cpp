@@ -25,11 +25,11 @@ namespace {
 std::atomic<int> g_terminate{0};
 extern "C" void on_terminate_signal(int) { g_terminate.store(1); }
 
+}  // namespace
+
 double wall_clock() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-
-}  // namespace
 
 void block_stop_signals() {
   sigset_t stop;
@@ -94,6 +94,8 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
+  choose_progress_columns();
+  PetscCall(print_banner());
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -226,22 +228,6 @@ PetscErrorCode Simulation::step() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::progress_line(double elapsed) {
-  PetscFunctionBeginUser;
-  EnergyReport r;
-  PetscCall(energy_report(r));
-  const double done = (double)(step_ - first_step_);
-  const double rate = elapsed > 0 ? done / elapsed : 0.0;
-  // Steps left: to -time_steps, or to the end of the last train cycle when that ends the run
-  // (estimated with the current time step).
-  double left = (double)(opt_.time.steps - step_);
-  if (load_case_ && opt_.train.stop_at_end && dt_ > 0.0) left = std::min(left, std::max(0.0, (load_case_->end_time() - time_) / dt_));
-  const double eta = rate > 0 ? left / rate : 0.0;
-  PetscCall(PetscPrintf(comm_, "step %lld  t = %.6e s  dt = %.3e s  %.1f steps/s  ETA %.0f s  E_kin %.4e J  residual %.2e\n",
-                        step_, time_, dt_, rate, eta, r.stored.kinetic, r.relative_residual));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 PetscErrorCode Simulation::run() {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
@@ -249,6 +235,9 @@ PetscErrorCode Simulation::run() {
   const double t0 = wall_clock();
   first_step_ = step_;
   const auto& o = opt_.output;
+  const bool progress = o.progress_seconds > 0 || o.progress_every > 0;
+  progress_.start = progress_.wall = t0;
+  if (progress) PetscCall(progress_row());  // the header and the start
   bool stopped_early = false;
   // -time_stop_at_rest: armed once the bed has moved (E_kin >= r E_pot at a check), so that a bed
   // that starts at rest is not declared settled before it has fallen.
@@ -274,13 +263,19 @@ PetscErrorCode Simulation::run() {
     if (step_ % o.series_every == 0 || cycle_row) PetscCall(write_series_row());
     if (o.snapshots && o.snapshot_every > 0 && step_ % o.snapshot_every == 0) PetscCall(write_snapshot());
     if (opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0) PetscCall(write_checkpoint(opt_.checkpoint.file));
-    if (o.progress_every > 0 && step_ % o.progress_every == 0) PetscCall(progress_line(wall_clock() - t0));
-    // Wall-clock limit: rank 0's clock decides and the decision is broadcast, so all ranks agree.
-    int over = 0;
-    if (opt_.checkpoint.walltime > 0 && step_ % 100 == 0) {
-      over = rank_ == 0 && wall_clock() - t0 > opt_.checkpoint.walltime;
-      PetscCallMPI(MPI_Bcast(&over, 1, MPI_INT, 0, comm_));
+    // Wall-clock decisions, the walltime stop and a progress row every -output_progress_seconds:
+    // rank 0's clock decides every 100 steps and broadcasts, so all ranks agree.
+    int clock[2] = {0, 0};
+    if ((opt_.checkpoint.walltime > 0 || o.progress_seconds > 0) && step_ % 100 == 0) {
+      if (rank_ == 0) {
+        const double now = wall_clock();
+        clock[0] = opt_.checkpoint.walltime > 0 && now - t0 > opt_.checkpoint.walltime;
+        clock[1] = o.progress_seconds > 0 && now - progress_.wall >= o.progress_seconds;
+      }
+      PetscCallMPI(MPI_Bcast(clock, 2, MPI_INT, 0, comm_));
     }
+    const int over = clock[0];
+    if (clock[1] || (o.progress_every > 0 && step_ % o.progress_every == 0)) PetscCall(progress_row());
     if (cycle_row && opt_.train.stop_at_end && cycle == (double)last_cycle) {
       PetscCall(PetscPrintf(comm_, "train load: %lld cycles done at step %lld (t = %.9g s)\n", last_cycle, step_, time_));
       break;  // a normal end, as below

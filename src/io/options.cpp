@@ -1,4 +1,5 @@
 #include "dem/io/options.hpp"
+#include "dem/io/progress_columns.hpp"
 
 #include "dem/io/checkpoint.hpp"
 #include "dem/io/option_values.hpp"
@@ -460,7 +461,13 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(bool_option(in, {"-output_contacts", "", "write the `/contacts` group in snapshots", ""}, o.output.contacts));
   PetscCall(string_option(in, {"-output_final_dump", "", "LAMMPS-style text dump of the final state (`id radius x y z vx vy vz`); the path is "
                                "used as given (not under `-output_dir`)", "its folder exists and is writable (checked at start-up)"}, o.output.final_dump));
-  PetscCall(int_option(in, {"-output_progress_every", "steps", "steps between progress lines on stdout; ≤ 0 = off", ""}, o.output.progress_every));
+  PetscCall(int_option(in, {"-output_progress_every", "steps", "steps between progress rows on stdout (besides `-output_progress_seconds`); "
+                            "≤ 0 = off", ""}, o.output.progress_every));
+  PetscCall(real_option(in, {"-output_progress_seconds", "s", "a progress row on stdout when this much wall time has passed since the last "
+                             "(rank 0's clock, checked every 100 steps); 0 = off", "≥ 0"}, o.output.progress_seconds));
+  PetscCall(bits_option(in, {"-output_progress_columns", "", "columns of the progress table (those the scene lacks are left out: no train "
+                             "load, no `cycle`; no sleeper, no `settlement`; no glue, no `bonds`)", ""},
+                        std::vector<const char*>(kProgressColumnNames.begin(), kProgressColumnNames.end()), o.output.progress_columns));
   PetscCall(int_option(in, {"-output_contacts_every", "steps", "the `/contacts` and `/bonds` groups only in snapshots whose step is a multiple "
                             "of this; 0 = in every snapshot (volume limit at track scale, `docs/output.md`, \"Volume\")", "≥ 0"},
                        o.output.contacts_every));
@@ -485,6 +492,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.output.series_every >= 1, comm, "Option -output_series_every must be >= 1, got %d", (int)o.output.series_every);
   DEM_CHECK_COLLECTIVE(o.output.contacts_every >= 0, comm, "Option -output_contacts_every must be >= 0, got %d", (int)o.output.contacts_every);
+  DEM_CHECK_COLLECTIVE(o.output.progress_seconds >= 0, comm, "Option -output_progress_seconds must be >= 0, got %g", o.output.progress_seconds);
 
   PetscOptionsBegin(comm, nullptr, "Checkpoint and restart", nullptr);
   const Reader in{PetscOptionsObject, comm, table};

@@ -16,6 +16,7 @@
 #include "dem/app/bonding.hpp"
 #include "dem/app/energy.hpp"
 #include "dem/app/module.hpp"
+#include "dem/app/progress_table.hpp"
 #include "dem/app/sleeper_faces.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/core/body_store.hpp"
@@ -238,7 +239,10 @@ class Simulation {
   int sleeper_wall() const;
   std::vector<SeriesGroup> make_series_groups();
   PetscErrorCode write_series_row();
-  PetscErrorCode progress_line(double elapsed);
+  /// Standard output (app/progress.cpp): the start-up banner and the progress table's rows.
+  void choose_progress_columns();
+  PetscErrorCode print_banner();
+  PetscErrorCode progress_row();
   std::int64_t block_of(std::size_t i) const { return grid_.block_of(bodies_.x_ref[i]); }
   /// Periodic axes: owned bodies beyond the period come back into it (x and x_ref), at rebuilds.
   void wrap_periodic();
@@ -280,6 +284,12 @@ class Simulation {
   std::vector<FixedVec3> wall_force_fixed_, wall_torque_fixed_;  ///< this rank's wall sums
   bool wall_forces_current_ = false;
   bool stop_requested_ = false;
+  /// The progress table and its last row (rank 0's wall clock, the step and time then).
+  struct ProgressState {
+    ProgressTable table;
+    double start = 0.0, wall = 0.0, time = 0.0;  ///< rank 0's clock at the run's start and at the last row
+    long long step = 0, rows = 0;
+  } progress_;
   /// A body the last drift found non-finite or outside the domain (gid < 0: none), and the message.
   struct DriftFault {
     long long gid = -1;
@@ -300,6 +310,8 @@ class Simulation {
   SleeperReport* sleeper_report_ = nullptr;  ///< the sleeper-report module, with the box test's sleeper
 };
 
+/// Seconds on a steady clock (differences only): the run's timings and wall-clock decisions.
+double wall_clock();
 /// Block SIGTERM and SIGINT in the calling thread: called first in main, so every thread MPI starts
 /// inherits the mask and a signal to the process waits for the main thread's handler.
 void block_stop_signals();

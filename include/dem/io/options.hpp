@@ -19,6 +19,7 @@
 #include "dem/util/error.hpp"
 
 #include <cmath>
+#include <array>
 #include <string>
 
 namespace dem::io {
@@ -97,6 +98,8 @@ struct OutputOptions {
   PetscBool snapshots = PETSC_TRUE; ///< -output_snapshots
   std::string final_dump;        ///< -output_final_dump: text dump "id radius x y z vx vy vz"
   PetscInt progress_every = 0;   ///< -output_progress_every [steps], 0 = off
+  double progress_seconds = 5.0; ///< -output_progress_seconds [s]: a row at least this often (wall clock), 0 = off
+  unsigned progress_columns = ~0u;  ///< -output_progress_columns: bits of app/progress_table.hpp's ProgressColumn
   /// Volume limits of the per-contact fields at track scale (docs/output.md, "Volume"):
   PetscInt contacts_every = 0;   ///< -output_contacts_every [steps]: contacts only in snapshots at multiples of this step (0 = in every snapshot)
   bool contacts_region_set = false;
