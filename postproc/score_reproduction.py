@@ -41,12 +41,24 @@ import cycle_analysis  # noqa: E402
 NUMBER = re.compile(r"(?<!\^)(?<!\^-)[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 
+def finished(run_dir):
+    """A run with a series whose engine log (if it has one) says its cycles are done: a run still
+    going, or stopped on its way, is not scored (its few cycles would cut every seed's)."""
+    if not os.path.isfile(os.path.join(run_dir, "series.h5")):
+        return False
+    log = os.path.join(run_dir, "run.log")
+    if not os.path.isfile(log):
+        return True  # a folder of series only (copied, or made by a test)
+    with open(log, errors="replace") as f:
+        return any(re.match(r"train load: \d+ cycles done", line) for line in f)
+
+
 def seeds_of(runs_dir):
-    """{seed name: {case: dir}} for the seeds every paper case has."""
+    """{seed name: {case: dir}} for the seeds every paper case has a finished run of."""
     per_case = {}
     for case in compare_cases.CASES:
         d = os.path.join(runs_dir, case)
-        per_case[case] = {os.path.basename(p): p for p in sorted(glob.glob(os.path.join(d, "seed*"))) if os.path.isfile(os.path.join(p, "series.h5"))}
+        per_case[case] = {os.path.basename(p): p for p in sorted(glob.glob(os.path.join(d, "seed*"))) if finished(p)}
     common = set.intersection(*(set(v) for v in per_case.values())) if per_case else set()
     return {s: {c: per_case[c][s] for c in compare_cases.CASES} for s in sorted(common, key=lambda x: int(re.sub(r"\D", "", x) or 0))}
 

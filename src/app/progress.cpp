@@ -56,17 +56,23 @@ PetscErrorCode Simulation::print_banner() {
   }
   PetscCall(PetscPrintf(comm_, "run: %d rank%s, %d x %d x %d blocks, %lld-%lld bodies per rank\n", size_, size_ > 1 ? "s" : "",
                         grid_.n[0], grid_.n[1], grid_.n[2], least, most));
-  if (auto_dt_)
+  if (auto_dt_ && dt_estimate_ > 0.0)
     PetscCall(PetscPrintf(comm_, "run: dt %.4e s = %g (-time_safety) x the critical estimate %.4e s, estimated again at every rebuild\n",
                           dt_next_, opt_.time.safety, dt_estimate_));
+  else if (auto_dt_)  // a checkpoint of an older build, without its estimate
+    PetscCall(PetscPrintf(comm_, "run: dt %.4e s from the checkpoint; -time_safety %g applies from the next estimate (at a rebuild)\n",
+                          dt_next_, opt_.time.safety));
   else
     PetscCall(PetscPrintf(comm_, "run: dt %.4e s given (-time_dt)\n", dt_next_));
   const auto& o = opt_.output;
   std::string progress = o.progress_seconds > 0 ? "a progress row every " + std::to_string((int)std::lround(o.progress_seconds)) + " s" : "";
   if (o.progress_every > 0)
     progress += (progress.empty() ? "" : " and ") + std::string("every ") + std::to_string((long long)o.progress_every) + " steps";
-  PetscCall(PetscPrintf(comm_, "run: steps %lld to %lld; to %s/: series every %lld steps, %s, %s%s%s\n", step_,
-                        (long long)opt_.time.steps, o.dir.c_str(), (long long)o.series_every,
+  const std::string end = load_case_ && opt_.train.stop_at_end
+                              ? " or the end of train cycle " + std::to_string((long long)opt_.train.load.cycles)
+                              : "";
+  PetscCall(PetscPrintf(comm_, "run: from step %lld to %lld%s; to %s/: series every %lld steps, %s, %s%s%s\n", step_,
+                        (long long)opt_.time.steps, end.c_str(), o.dir.c_str(), (long long)o.series_every,
                         o.snapshots ? every_text(o.snapshot_every, "snapshots").c_str() : "no snapshots",
                         every_text(opt_.checkpoint.every, "checkpoint").c_str(), progress.empty() ? "" : ", ", progress.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -22,7 +22,7 @@ const std::array<ColumnFormat, kColCount>& formats() {
                                                          {"wall_s", 9, "%.1f"},
                                                          {"steps/s", 9, "%.1f"},
                                                          {"ETA", 10, nullptr},
-                                                         {"cycle", 8, "%.3f"},
+                                                         {"cycle", 6, "%.0f"},
                                                          {"settl_mm", 9, "%.4f"},
                                                          {"E_kin_J", 11, "%.4e"},
                                                          {"residual", 9, "%.2e"},

@@ -17,7 +17,7 @@ enum ProgressColumn : unsigned {
   kColWall,        ///< wall time since the run (this job) started [s]
   kColRate,        ///< steps per second since the last row
   kColEta,         ///< wall time left [s], printed h:mm:ss
-  kColCycle,       ///< train cycle (fractional; the load's time / its period)
+  kColCycle,       ///< train cycle (0-based; -1 in the ramp and hold)
   kColSettlement,  ///< sleeper settlement [mm]
   kColKinetic,     ///< kinetic energy [J]
   kColResidual,    ///< relative energy residual
