@@ -66,21 +66,9 @@ PARTICLES = """# id x y z r vx vy vz
 """
 BOX = ["-box_lo", "-0.05,-0.05,0", "-box_hi", "0.05,0.05,0.1", "-time_dt", "1e-5"]
 
-TEMPLATE = """ballastdem-stone-template 1
-name pair
-source hand-written test template
-class cubic
-volume 2.5e-05
-area 0.0045
-sphericity 0.8
-dimensions 0.05 0.03 0.028
-inertia_per_mass 0.00012 0.00025 0.00026
-fill 2 20 0.6 0 1 0 2.5e-05
-spheres 2
--0.01 0 0 0.014
-0.01 0 0 0.014
-end
-"""
+# The hand-written two-pebble template regression.bad_input uses as well.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "pair.tmpl")) as _f:
+    TEMPLATE = _f.read()
 STONES = """ballastdem-stones 1
 template pair.tmpl
 density 2650

@@ -12,6 +12,7 @@ set -u
 
 . "$(dirname "$0")/common.sh"
 PY=${DEM_H5PY_PYTHON:-/usr/bin/python3}
+DATA=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/data  # input files shared with fuzz_inputs.py
 
 PASS=0
 FAIL=0
@@ -154,24 +155,7 @@ setup_torn() {
 }
 
 # Stone files (-input_stones, docs/stones.md) over one hand-written two-pebble template.
-write_stone_template() {
-  cat >pair.tmpl <<'EOF'
-ballastdem-stone-template 1
-name pair
-source hand-written test template
-class cubic
-volume 2.5e-05
-area 0.0045
-sphericity 0.8
-dimensions 0.05 0.03 0.028
-inertia_per_mass 0.00012 0.00025 0.00026
-fill 2 20 0.6 0 1 0 2.5e-05
-spheres 2
--0.01 0 0 0.014
-0.01 0 0 0.014
-end
-EOF
-}
+write_stone_template() { cp "$DATA/pair.tmpl" pair.tmpl; }
 stone_file() {  # stone_file <name> <stone lines...>: header naming pair.tmpl, then the lines
   local name=$1
   shift
