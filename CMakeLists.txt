@@ -108,6 +108,8 @@ add_library(dem STATIC
   src/io/particle_input.cpp
   src/io/hdf5_util.cpp
   src/io/output.cpp
+  src/io/xdmf.cpp
+  src/io/body_group_options.cpp
   src/io/checkpoint.cpp
   src/parallel/decomposition.cpp
   src/parallel/exchange.cpp
@@ -138,6 +140,7 @@ add_library(dem STATIC
   src/app/modules/glue_bond_forces.cpp
   src/app/modules/load_case.cpp
   src/app/modules/sleeper_report.cpp
+  src/app/modules/body_groups.cpp
 )
 dem_target_defaults(dem)
 add_dependencies(dem dem_code_version)

@@ -66,6 +66,22 @@ endforeach()
 dem_add_test(test_options_doc unit/test_options_doc.cpp NP 1 LABELS docs)
 target_compile_definitions(test_options_doc PRIVATE DEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Qhull as the oracle of the hand-written convex hull (Debian libqhull-dev; only this test uses it).
+find_library(QHULL_R_LIBRARY qhull_r)
+find_path(QHULL_R_INCLUDE_DIR libqhull_r/qhull_ra.h)
+if(QHULL_R_LIBRARY AND QHULL_R_INCLUDE_DIR)
+  dem_add_test(test_convex_hull_qhull unit/test_convex_hull_qhull.cpp NP 1 LABELS physics)
+  target_link_libraries(test_convex_hull_qhull PRIVATE ${QHULL_R_LIBRARY})
+  target_include_directories(test_convex_hull_qhull PRIVATE ${QHULL_R_INCLUDE_DIR})
+else()
+  message(WARNING "libqhull_r not found (apt-get install libqhull-dev): test_convex_hull_qhull is not built")
+endif()
+
+# Every script and executable answers --help and does nothing else (issue 20 items 7, 8).
+add_test(NAME tools_help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_tools_help.sh ${PROJECT_SOURCE_DIR}
+                                 ${CMAKE_BINARY_DIR})
+set_tests_properties(tools_help PROPERTIES LABELS docs TIMEOUT 300 ENVIRONMENT "${DEM_TEST_ENV};PYTHONDONTWRITEBYTECODE=1")
+
 # The house rules on the source tree: layers only look down, file sizes (docs/ARCHITECTURE.md).
 add_test(NAME layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_layers.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers PROPERTIES LABELS docs)
@@ -91,6 +107,10 @@ dem_add_regression(bed_preparation test_bed_preparation.sh 1200)
 dem_add_regression(postproc test_postproc.sh 600)
 dem_add_regression(track_scene test_track_scene.sh 300)
 dem_add_regression(scaling test_scaling.sh 600)
+dem_add_regression(body_groups test_body_groups.sh 300)
+# ParaView's XDMF reader on a glued stone bed's snapshots (skipped, exit 77, without pvpython).
+dem_add_regression(paraview test_paraview.sh 600)
+set_tests_properties(regression.paraview PROPERTIES SKIP_RETURN_CODE 77)
 # 200 random mutations of valid inputs (options, particle, stone files and checkpoints): every one
 # ends with exit 0, or 1 and a message, and leaves an earlier run's output folder intact (issue 21).
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_out/fuzz)

@@ -40,6 +40,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cycle_analysis  # noqa: E402
+import plot_style  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -328,23 +329,24 @@ def plot(table, out):
               ("err_shares_points", "energy share error [points]"))
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.5))
     traded = ("time step", "pebbles per stone", "BS-N sub-bonds", "bond model", "combined")
+    ax_labels = {}
     for ax, (key, title) in zip(axes, panels):
         # Every traded setting against the reference of its axis (the default run as the middle of
         # its two axes); the Pareto front over them.
         rows = [r for r in table if r["axis"] in traded and not math.isnan(r[key])]
         pts = [(r["cost_vs_base"], r[key]) for r in rows]
+        labels = []  # (x, y, text, colour), placed once the axes are final
         for r, (c, e) in zip(rows, pts):
-            label = r["variant"] if r["variant"] != "base" else f"base vs {r['reference']}"
             ax.plot(c, e, "o", color="C3" if r["variant"] == "base" else "C0")
-            ax.annotate(label, (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            labels.append((c, e, r["variant"] if r["variant"] != "base" else f"base vs {r['reference']}", "black"))
+        ax_labels[key] = labels
         front = pareto(pts)
         ax.plot([pts[i][0] for i in front], [pts[i][1] for i in front], "-", color="C1", lw=1, label="Pareto front")
         # Bookkeeping that leaves the trajectory bitwise unchanged costs only time.
         for r in table:
             if r["axis"] in ("energy tracking", "per-contact output") and not math.isnan(r[key]):
                 ax.plot(r["cost_vs_base"], r[key], "s", color="0.6")
-                ax.annotate(r["variant"], (r["cost_vs_base"], r[key]), fontsize=6, color="0.4", xytext=(3, -9),
-                            textcoords="offset points")
+                labels.append((r["cost_vs_base"], r[key], r["variant"], "0.4"))
         # The floors no setting can beat: a perturbation of the trajectory (the skin changes only
         # when the time step is re-estimated) and another equally valid bed.
         for axis, style, label in (("neighbour skin", "--", "trajectory noise (skin runs, max)"),
@@ -355,13 +357,19 @@ def plot(table, out):
                            label=label)
         ax.set_xscale("log")
         ax.set_yscale("symlog", linthresh=0.1)
-        ax.set_ylim(bottom=0)
+        ax.set_ylim(bottom=0, top=3 * max([1.0] + [e for _, e, _, _ in labels]))  # room above the top point's label
+        ax.margins(x=0.12)
         ax.set_xlabel("wall time relative to base")
         ax.set_ylabel(title)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        # The legend under the panel, where it hides no point.
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     fig.suptitle("accuracy against speed (each variant against the reference of its axis)")
     fig.tight_layout()
+    for ax, (key, _) in zip(axes, panels):
+        rows = ax_labels[key]
+        plot_style.place_labels(ax, [l[0] for l in rows], [l[1] for l in rows], [l[2] for l in rows],
+                                fontsize=[7 if l[3] == "black" else 6 for l in rows], color=[l[3] for l in rows])
     fig.savefig(os.path.join(out, "pareto.png"), dpi=110)
 
 

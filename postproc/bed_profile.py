@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Porosity profile and picture of a prepared bed (docs/stones.md), from a ballast_dem checkpoint.
 
   postproc/bed_profile.py BED.h5 [--box X,Y,Z] [--inset M] [--spacing M] [--png FILE] [--slices N]

@@ -14,6 +14,9 @@ import sys
 
 
 def main(argv):
+    if len(argv) > 1 and argv[1] in ("-h", "--help"):
+        print(__doc__)
+        return 0
     if len(argv) < 2:
         sys.stderr.write(__doc__)
         return 2

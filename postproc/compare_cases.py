@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cycle_analysis  # noqa: E402
+import plot_style  # noqa: E402
 
 CASES = ("conventional", "glue33", "glue48")
 PAPER_FORCE_CYCLES = (1, 5, 10, 25, 50, 100)
@@ -283,15 +284,20 @@ def plot(c, out):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True)
+    columns = ("strain", "slip", "bond_strain", "dashpot", "kinetic")
+    curves = {col: [] for col in columns}
     for name in c:
         s = c[name]["series"]
         k0 = cycle_analysis.cycle_bounds(s)[0]
         t = s["time"][k0:] - s["time"][k0]
-        for ax, col in zip(axes, ("strain", "slip", "bond_strain", "dashpot", "kinetic")):
+        for ax, col in zip(axes, columns):
             ax.plot(t, s[col][k0:], lw=0.8, label=name)
-    for ax, title in zip(axes, ("elastic strain (Fig 13)", "friction (Fig 14)", "viscous strain (Fig 15)", "damping (Fig 16)",
-                                "kinetic (Fig 33)")):
-        ax.set_title(title, fontsize=9)
+            curves[col].append(s[col][k0:])
+    for ax, col, title in zip(axes, columns, ("elastic strain (Fig 13)", "friction (Fig 14)", "viscous strain (Fig 15)",
+                                              "damping (Fig 16)", "kinetic (Fig 33)")):
+        # The conventional case's friction is ~10x the glued cases': a log axis keeps them visible.
+        logged = plot_style.log_if_spread(ax, curves[col])
+        ax.set_title(title + (" (log scale)" if logged else ""), fontsize=9)
         ax.set_ylabel("[J]")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -308,6 +314,8 @@ def plot(c, out):
         a2.plot(cyc, [r["contacts_ballast_ballast_mean"] for r in rows], "o-", ms=3, label=name)
         a3.plot(cyc, [r["max_force_sleeper_ballast"] for r in rows], "o-", ms=3, label=f"{name} sleeper-ballast")
         a3.plot(cyc, [r["max_force_ballast_ballast"] for r in rows], "s--", ms=3, label=f"{name} ballast-ballast")
+    forces = [[r[k] for r in c[name]["rows"]] for name in c for k in ("max_force_sleeper_ballast", "max_force_ballast_ballast")]
+    plot_style.log_if_spread(a3, forces)  # a first-cycle collapse (~50 kN) against 2-8 kN peaks
     a1.set_ylabel("sleeper-ballast contacts (Fig 20)")
     a2.set_ylabel("ballast-ballast contacts (Fig 21)")
     a3.set_ylabel("max contact force [N] (Fig 22)")
@@ -323,6 +331,7 @@ def plot(c, out):
     for name in c:
         rows = c[name]["rows"]
         ax.plot([r["cycle"] for r in rows], [1e3 * r["settlement"] for r in rows], "o-", ms=3, label=name)
+    plot_style.log_if_spread(ax, [[1e3 * r["settlement"] for r in c[name]["rows"]] for name in c])
     ax.set_xlabel("cycle")
     ax.set_ylabel("settlement [mm] (Fig 31)")
     ax.grid(alpha=0.3)

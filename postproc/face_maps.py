@@ -29,13 +29,14 @@ def snapshots(case_dir):
 
 
 def face_points(f):
-    """Sleeper-frame points per face group: (touching contacts, bond groups)."""
+    """Sleeper-frame points per face group: (touching contacts, bond groups, the touching contacts'
+    normal forces [N])."""
     sf = f["sleeper_faces"]
     half = sf.attrs["half_extents"]
     walls = f["walls/position"][...]
     sleeper = len(walls) - 1  # the sleeper is the last wall (src/app/walls.cpp)
     centre = walls[sleeper]
-    out = {g: ([], []) for g in FACES}
+    out = {g: ([], [], []) for g in FACES}
 
     def face_of(local):
         # The face whose plane the point is nearest to among left (-x), right (+x), bottom (-z).
@@ -45,9 +46,12 @@ def face_points(f):
     if "contacts" in f:
         hi = f["contacts/hi"][...]
         pts = f["contacts/point"][...]
-        for p in pts[hi == -(sleeper + 1)]:
+        fn = f["contacts/normal_force"][...] if "normal_force" in f["contacts"] else np.full(len(hi), np.nan)
+        on = hi == -(sleeper + 1)
+        for p, force in zip(pts[on], fn[on]):
             local = p - centre
             out[face_of(local)][0].append(local)
+            out[face_of(local)][2].append(force)
     if "bonds" in f:
         hi, sub, face = f["bonds/hi"][...], f["bonds/sub"][...], f["bonds/face"][...]
         pts = f["bonds/point"][...]
@@ -84,15 +88,25 @@ def main(argv):
         ue, ve = sf["u_edges"][...], sf["v_edges"][...]
         t_last = f.attrs["time"]
     # Figs 23-25: contact points in each face's (u, v) = (y, z) on the sides, (y, x) on the bottom.
-    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    # Touching contacts coloured by their normal force (one log colour scale for the three faces,
+    # with its bar), bonds as black crosses.
+    from matplotlib.colors import LogNorm
+    all_f = [x for g in FACES for x in pts[g][2] if np.isfinite(x) and x > 0]
+    norm = LogNorm(vmin=max(min(all_f), max(all_f) * 1e-4), vmax=max(all_f)) if len(all_f) > 1 and max(all_f) > min(all_f) else None
+    mappable = None
     for ax, g in zip(axes, FACES):
-        touching, bonded = pts[g]
+        touching, bonded, forces = pts[g]
         area = 4 * half[1] * (half[0] if g == "bottom" else half[2])
         v_axis = 0 if g == "bottom" else 2
-        for group, style, name in ((touching, "o", "touching"), (bonded, "x", "bonded (BS-N group once)")):
-            if group:
-                arr = np.array(group)
-                ax.plot(arr[:, 1], arr[:, v_axis], style, ms=5, label=f"{name}: {len(group)}")
+        if touching:
+            arr = np.array(touching)
+            fv = np.clip(np.array(forces, dtype=float), norm.vmin if norm else 0, None)
+            mappable = ax.scatter(arr[:, 1], arr[:, v_axis], c=fv if norm else None, norm=norm, cmap="inferno_r", s=22,
+                                  edgecolors="0.3", linewidths=0.3, label=f"touching: {len(touching)}")
+        if bonded:
+            arr = np.array(bonded)
+            ax.plot(arr[:, 1], arr[:, v_axis], "x", color="black", ms=5, label=f"bonded (BS-N group once): {len(bonded)}")
         n_a29 = len(touching) + len(bonded)  # approximate: a bonded pair that touches appears twice here
         ax.set_xlim(-half[1], half[1])
         ax.set_ylim(-(half[0] if g == "bottom" else half[2]), half[0] if g == "bottom" else half[2])
@@ -104,6 +118,8 @@ def main(argv):
         print(f"{g}: {len(touching)} touching contacts, {len(bonded)} bond groups, {n_a29 / area:.1f} points per m^2")
     fig.suptitle(f"{label}: contact points on the sleeper at t = {t_last:.4f} s (Figs 23-26)", fontsize=10)
     fig.tight_layout()
+    if mappable is not None and norm is not None:
+        fig.colorbar(mappable, ax=list(axes), label="normal force of a touching contact [N]", shrink=0.85)
     fig.savefig(os.path.join(out, "contact_points.png"), dpi=110)
     plt.close(fig)
 

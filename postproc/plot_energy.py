@@ -17,6 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main(argv):
+    if len(argv) > 1 and argv[1] in ("-h", "--help"):
+        print(__doc__)
+        return 0
     if len(argv) != 3:
         sys.stderr.write(__doc__)
         return 2

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Pictures of stone templates (docs/stones.md): for every <name>.tmpl in a folder written by
 ballast_templates, the true surface (<name>.stl, translucent) and the spheres that stand for it in
 the simulation, side by side, in one PNG.
@@ -45,6 +45,9 @@ def read_stl_binary(path):
 
 
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help"):
+        print(__doc__)
+        return 0
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     folder = sys.argv[1]
@@ -82,4 +85,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

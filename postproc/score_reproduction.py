@@ -38,7 +38,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_cases  # noqa: E402
 import cycle_analysis  # noqa: E402
 
-NUMBER = re.compile(r"(?<!\^)(?<!\^-)[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
+NUMBER = re.compile(r"(?<![A-Za-z_\d.])(?<!\^)(?<!\^-)[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 
 def finished(run_dir):

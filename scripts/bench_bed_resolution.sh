@@ -7,6 +7,7 @@
 #
 #   scripts/bench_bed_resolution.sh            results in $OUT/resolution.md and .csv
 # Environment: BUILD=build NP=2 NS="1 5 10 20" OUT=/tmp/bench_bed_resolution
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}

@@ -8,6 +8,7 @@
 #
 #   BASE_BIN=/path/to/old/ballast_dem scripts/bench_bonds.sh [REPS]   (default 3; A is skipped without BASE_BIN)
 # Environment: BUILD=build  OUT=docs/bench/<date>-bonds  S1_STEPS=10000  S2_STEPS=2000
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPS=${1:-3}

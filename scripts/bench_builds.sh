@@ -11,6 +11,7 @@
 #              S1_STEPS=2000 S2_STEPS=1000 GLUED_STEPS=500 BOX_STEPS=20000
 # Writes OUT/runs.csv (scene,binary,np,rep,steps,loop_s,ms_per_step,maxrss_kb) and OUT/summary.md
 # (medians and the median of the paired new/base ratios).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=$(readlink -f "${1:?usage: bench_builds.sh BASE_BUILD NEW_BUILD [REPS]}")/ballast_dem

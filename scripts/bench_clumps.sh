@@ -7,6 +7,7 @@
 #
 #   scripts/bench_clumps.sh [REPS]      (default 2)
 # Environment: BUILD=build NP=2 STEPS=20000 NS="1 5 10 20" BOX=0.3,0.175,0.25 HEIGHT=0.15 OUT=/tmp/bench_clumps
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPS=${1:-2}

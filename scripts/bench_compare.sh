@@ -7,6 +7,7 @@
 #   scripts/bench_compare.sh [REPS]          (default 2)
 # Environment: CODES="ballastdem ballastdem_notrack liggghts lammps" NPS="1 2" SCENES="S1 S2"
 #              OUT=docs/bench/<date>   (results folder)   BUILD=build
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)

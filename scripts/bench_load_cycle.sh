@@ -12,6 +12,7 @@
 # rate since the run started, so elapsed = steps done / rate): from the first line at or after the
 # cycles' start to the last line (scripts/load_cycle_rate.py). Results: OUT/load_cycle.md
 # and .csv (case, ranks, steps per cycle, wall per cycle, steps/s, projected 100 cycles).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bed=${1:?usage: scripts/bench_load_cycle.sh BED_DIR [OUT]}

@@ -11,6 +11,7 @@
 # steps per cycle and the projected wall time of 100 cycles; then the 2-rank speed-up per case.
 # Environment: BUILD (default build), MPIRUN, NP, CASES. About 2 x 3 whole cycles: on this 2-core
 # machine an hour or more (docs/benchmarks.md).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bed=${1:-out/full_bed}

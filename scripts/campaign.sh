@@ -46,6 +46,7 @@
 #                                       (docs/accuracy-vs-speed.md: f = 0.4 inside the noise floor)
 #   law_targets="1e3,1e4,1e5,1e6"       cycle counts the settlement laws extrapolate to
 # Environment: BUILD, MPIRUN (as scripts/run_case.sh), PYTHON (default /usr/bin/python3).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)

@@ -9,6 +9,7 @@
 # Scenes: S1 and S2 (../shared/bench), S2 glued at 48 kg/m^3, a restart chain of glued S2
 # (checkpoint at half way, restart to the end), a 4-sleeper track section (ballast_track), and the
 # demo box with BED. Prints one SAME/DIFF line per compared file; exits 1 on any DIFF.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)

@@ -6,6 +6,7 @@
 # ballast under it, prepared as the full box is (settle, shake, rest); then the 48 kg/m^3 case of
 # inputs/box/ with the train load scaled to the sleeper's bottom area (x 0.25: the same pressure),
 # a shorter ramp and hold (20 + 30 ms), and 2 cycles; then the per-cycle analysis and its figures.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}

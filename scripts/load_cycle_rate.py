@@ -29,6 +29,12 @@ def markdown(table):
 
 
 def main(argv):
+    if len(argv) > 1 and argv[1] in ("-h", "--help"):
+        print(__doc__)
+        return 0
+    if len(argv) != 8 and not (len(argv) == 3 and argv[1] == "--markdown"):
+        sys.stderr.write(__doc__)
+        return 2
     if len(argv) == 3 and argv[1] == "--markdown":
         return markdown(argv[2])
     log, first, case, ranks, mode, cycles, table = argv[1:]

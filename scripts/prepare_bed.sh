@@ -41,6 +41,7 @@
 # Resumable: run the same command again after a crash, a kill or a wall-clock stop and the settling
 # continues from the last bed.h5 (bit for bit the bed an uninterrupted run gives); a folder with
 # bed.txt is a finished bed and is kept as it is.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/prepare_bed.sh OUT_DIR [options]}
@@ -164,6 +165,8 @@ settle=(-contact_friction "$friction" -contact_damping_ratio 0.3 -time_local_dam
 grep -q "^bed at rest" "$out/settle.log" || { echo "prepare_bed.sh: the bed did not come to rest within $max_steps steps" >&2; exit 1; }
 # The options a load case restarting from this bed needs (the box and stiffnesses the bed was made
 # with, the sleeper's shape; the state itself comes from the checkpoint): scripts/run_case.sh reads it.
+# Its -checkpoint_restart line is for direct use; run_case.sh and seat_bed.sh take OUT_DIR/bed.h5
+# wherever the folder has moved.
 {
   echo "# Written by scripts/prepare_bed.sh: options for a load case restarting from this bed."
   echo "-checkpoint_restart $(cd "$out" && pwd)/bed.h5"

@@ -3,15 +3,17 @@
 #   scripts/quickstart.sh demo   install what is missing, build (Release), run the demo on 2 ranks
 #                                (scripts/demo_box.sh: a reduced glued box under the train load)
 #   scripts/quickstart.sh test   install what is missing, build (Release), run the whole ctest suite
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode="${1:-demo}"
 
 # Debian 12 packages; installed only when missing (root: apt-get directly, otherwise sudo).
 pkgs=(build-essential cmake pkg-config openmpi-bin libopenmpi-dev petsc-dev libhdf5-openmpi-dev
-      libmetis-dev libeigen3-dev libgtest-dev python3 python3-numpy python3-h5py python3-matplotlib python3-scipy)
-# The test suite also starts a one-node Slurm cluster (mpi_tests/regression/test_slurm.sh).
-if [ "$mode" = test ]; then pkgs+=(slurmctld slurmd slurm-client munge); fi
+      libmetis-dev libeigen3-dev libgtest-dev libqhull-dev python3 python3-numpy python3-h5py python3-matplotlib python3-scipy)
+# The test suite also starts a one-node Slurm cluster (mpi_tests/regression/test_slurm.sh) and reads
+# the snapshots with ParaView's XDMF reader under a virtual display (test_paraview.sh).
+if [ "$mode" = test ]; then pkgs+=(slurmctld slurmd slurm-client munge paraview python3-paraview xvfb xauth); fi
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -10,9 +10,11 @@
 #     --scale S     train load x S (axle load and f_const), for a sleeper of S times the paper's
 #                   bottom area: the same pressure      (default 1)
 # Writes OUT_DIR/series.csv|h5, snapshots, checkpoint.h5, run.log (the engine's log; a restart
-# appends to it) and case.txt (what ran, wall time of the last slice). Restart a case that stopped: run the same command with
+# appends to it), wall_times.txt (one line per run of the case) and case.txt (what ran, the wall time
+# of the last run and the sum over all runs). Restart a case that stopped: run the same command with
 # -- -checkpoint_restart OUT_DIR/checkpoint.h5 (it keeps its train origin and cycle count).
 # Environment: BUILD (default build), MPIRUN (default mpirun).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case_name=${1:?usage: scripts/run_case.sh CASE BED_DIR OUT_DIR [options]}
@@ -38,7 +40,11 @@ BUILD=${BUILD:-build}
 MPIRUN=${MPIRUN:-mpirun}
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1} OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
 export OMPI_MCA_rmaps_base_oversubscribe=${OMPI_MCA_rmaps_base_oversubscribe:-1}
-opts=(-options_file "$bed/bed.opts" -options_file inputs/box/load_case.opts -options_file "$case_file")
+# The bed's state is BED_DIR/bed.h5 whatever bed.opts says (its -checkpoint_restart names the folder
+# the bed was prepared in): a bed folder can be moved or shared. A resume's -checkpoint_restart
+# (after --) comes later and wins.
+opts=(-options_file "$bed/bed.opts" -checkpoint_restart "$(cd "$bed" && pwd)/bed.h5"
+      -options_file inputs/box/load_case.opts -options_file "$case_file")
 [ -f "$bed/seat.opts" ] && opts+=(-options_file "$bed/seat.opts")
 [ -n "$cycles" ] && opts+=(-train_cycles "$cycles")
 if [ "$scale" != 1 ]; then
@@ -59,5 +65,8 @@ t0=$SECONDS
   echo "options: ${opts[*]} ${extra[*]}"
   grep "^train cycles start\|^train load:" "$out/run.log" || true
   grep "^done:" -A1 "$out/run.log" || true
-  echo "wall time $((SECONDS - t0)) s"
+  # A resumed case (-- -checkpoint_restart ...) adds its own time: run.log and wall_times.txt are
+  # appended, so the case's wall time is the sum over its runs.
+  echo $((SECONDS - t0)) >>"$out/wall_times.txt"
+  echo "wall time $((SECONDS - t0)) s; the case's $(grep -c . "$out/wall_times.txt") run(s) took $(awk '{ s += $1 } END { print s }' "$out/wall_times.txt") s"
 } | tee "$out/case.txt"

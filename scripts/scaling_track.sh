@@ -19,6 +19,7 @@
 #   BUILD=build NPS="1 2" CHECK_NP=4 REPS=3 STRONG=4 WEAK_PER_RANK=2 STEPS=2000 PREP_STEPS=20000 PREP_REST=1e-3
 #   PREP_NP=2 PREP_GRAVITY=-98.1 SEAT=4000 GLUE=48 S1_STEPS=40000 MPIRUN=mpirun
 #   TRACK_ARGS="" (more ballast_track arguments, e.g. "--sleeper-size 0.2,0.4,0.06 --radius 12mm,15mm")
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:?usage: scripts/scaling_track.sh OUT}

@@ -16,6 +16,7 @@
 # starts its cycles). seat.txt summarises the seating (settlement per seating cycle).
 # Resumable: run again after a stop and the seating continues from its checkpoint; a finished
 # seating is kept. Environment: BUILD, MPIRUN (as scripts/run_case.sh), PYTHON (default /usr/bin/python3).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."
 usage="usage: scripts/seat_bed.sh BED_DIR SEATED_DIR [--cycles N] [--np P] [-- options]"

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Soak benchmark (issue 21): run ballast_dem for a long wall time at production output cadence and
 watch it: resident memory of every rank, steps per second and bytes written, sampled every few
 seconds; at the end a SIGTERM stops the run cleanly (checkpoint) and the report gives the growth

@@ -26,6 +26,7 @@
 # Prints the job ids (also written to <run_dir>/chain.jobs, one a line).
 # Example: 10 days of settlement in 12-hour jobs on 64 ranks:
 #   slurm/chain_submit.sh -n 20 -t 12:00:00 --ntasks 64 --run-dir out/settle inputs/demo.opts -time_steps 50000000
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 . "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/lib.sh"
 

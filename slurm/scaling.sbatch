@@ -23,6 +23,7 @@
 ##SBATCH --time=04:00:00
 #SBATCH --job-name=ballast-scaling
 #SBATCH --output=ballastdem-scaling-%j.out
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 # Find slurm/lib.sh (sbatch runs a copy of this script from slurmd's spool folder).
 _d=${BALLAST_ROOT:+$BALLAST_ROOT/slurm}

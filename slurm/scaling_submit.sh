@@ -18,6 +18,7 @@
 #                         for more ranks than cores)
 # The options file, if any, changes the physics of the built-in lattice scene (see scaling.sbatch).
 # Prints the job ids; the report job's id is the last.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 . "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/lib.sh"
 

@@ -83,6 +83,12 @@ with tempfile.TemporaryDirectory() as d:
     # glue33's cumulative friction relative to conventional: seed 1 30 %, seed 2 25 % -> 27.5 ± 3.5
     rf = rows.get(("cumulative friction energy, % of conventional (Fig 14)", "glue33"))
     check("mean_and_sd_over_seeds", rf is not None and rf[2].startswith("27.5 ± 3.5"), str(rf))
+    # A case's name is not a number: "glue33" stays "glue33" (the row of forces without cycle 1
+    # read "glue33 ± 0 1835 ± ..." before, issue 20).
+    sys.path.insert(0, os.path.dirname(SCORE))
+    import score_reproduction
+    found = score_reproduction.NUMBER.findall("conventional 2369 / 1920 N; glue33 1835 / 1.2e+03 N; x^-1 -4.5")
+    check("case_names_not_averaged", found == ["2369", "1920", "1835", "1.2e+03", "-4.5"], str(found))
     by_construction = md.split("Rows that hold by construction")[1] if "Rows that hold by construction" in md else ""
     counted = md.split("Rows that hold by construction")[0]
     check("damping_ordering_listed_apart", "damping: 48 > 33 > conventional" in by_construction and

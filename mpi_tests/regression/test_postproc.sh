@@ -96,6 +96,16 @@ for p in files:
 print(len(files), "files", ok)
 sys.exit(0 if ok else 1)
 PY
+# A prepared bed can be moved or shared: run_case.sh reads BED_DIR/bed.h5 whatever bed.opts says
+# (before, bed.opts's absolute path sent a moved bed's cases to the old folder, issue 20).
+rm -rf "$WORK/moved_bed" "$WORK/moved_case"
+cp -r "$WORK/bed" "$WORK/moved_bed"
+sed -i 's#^-checkpoint_restart .*#-checkpoint_restart /nonexistent/bed.h5#' "$WORK/moved_bed/bed.opts"
+bash "$ROOT/scripts/run_case.sh" conventional "$WORK/moved_bed" "$WORK/moved_case" --np 2 --cycles 2 -- "${short[@]}" \
+  >"$WORK/moved.log" 2>&1
+check moved_bed_runs test $? = 0
+check moved_bed_gives_the_same_series cmp -s "$WORK/conventional/series.csv" "$WORK/moved_case/series.csv"
+check case_wall_time_summed grep -q "the case's 1 run(s) took" "$WORK/moved_case/case.txt"
 bash "$ROOT/scripts/run_case.sh" conventional "$WORK/bed" "$WORK/glue48_as_conventional" --np 1 -- "${short[@]}" \
   -checkpoint_restart "$WORK/glue48/checkpoint.h5" >"$WORK/contradiction1.log" 2>&1
 check restart_with_bond_model_none_refused grep -q "Option -bond_model none: the checkpoint .* holds a bonded bed" "$WORK/contradiction1.log"

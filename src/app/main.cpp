@@ -4,6 +4,7 @@
  *   ballast_dem -options_markdown docs/options.md    regenerate the option tables and stop
  */
 #include "dem/app/simulation.hpp"
+#include "dem/io/hdf5_util.hpp"
 #include "dem/io/options.hpp"
 #include "dem/io/options_files.hpp"
 #include "dem/io/provenance.hpp"
@@ -29,6 +30,12 @@ static PetscErrorCode run_main() {
     PetscCall(dem::io::write_options_markdown(PETSC_COMM_WORLD, table, markdown_file));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  // -help printed every option as it was read (and checked the values given with it): nothing runs,
+  // no folder is made.
+  PetscBool help_asked = PETSC_FALSE;
+  PetscCall(PetscOptionsHasHelp(nullptr, &help_asked));
+  if (help_asked) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(dem::io::h5_bound_free_lists());
   PetscCall(dem::io::collect_provenance(PETSC_COMM_WORLD));  // recorded in every HDF5 file the run writes
   dem::install_signal_handlers();
   dem::Simulation sim;

@@ -103,6 +103,23 @@ PetscErrorCode Simulation::write_snapshot() {
       s.orientation[4 * i + 3] = q.z();
       s.shape[i] = bodies_.shape[i];
     }
+    // Each stone's pebbles, where the contacts act: its look in ParaView.
+    const PebbleStore& P = pebbles_;
+    const std::size_t np = P.rows.n_owned;
+    s.pebble_body.resize(np);
+    s.pebble_radius.resize(np);
+    s.pebble_position.resize(3 * np);
+    s.pebble_velocity.resize(3 * np);
+    for (std::size_t r = 0; r < np; ++r) {
+      const int b = P.body[r];
+      const Vec3 v = full_velocity(b) + full_spin(b).cross(P.rows.x[r] - bodies_.x[b]);
+      s.pebble_body[r] = bodies_.gid[b];
+      s.pebble_radius[r] = P.rows.radius[r];
+      for (int d = 0; d < 3; ++d) {
+        s.pebble_position[3 * r + d] = P.rows.x[r][d];
+        s.pebble_velocity[3 * r + d] = v[d];
+      }
+    }
   }
   // Volume limits at track scale (docs/output.md): contacts only every -output_contacts_every
   // steps, only inside -output_contacts_region, only the field groups of -output_contact_fields.
@@ -117,7 +134,7 @@ PetscErrorCode Simulation::write_snapshot() {
   if (s.with_contacts) {
     const auto& law = opt_.contact;
     auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
-                   double overlap) {
+                   double overlap, const Vec3& end_lo, const Vec3& end_hi) {
       if (!in_region(point)) return;
       // Keys hold pebble ids: written as body id + pebble index.
       s.contact_lo.push_back(body_of_pebble(lo, stride));
@@ -126,6 +143,8 @@ PetscErrorCode Simulation::write_snapshot() {
         s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
         s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
       }
+      for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_lo[d]);
+      for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_hi[d]);
       for (int d = 0; d < 3; ++d) {
         s.contact_point.push_back(point[d]);
         s.contact_normal.push_back(normal[d]);
@@ -141,13 +160,13 @@ PetscErrorCode Simulation::write_snapshot() {
       const double dist = d.norm();
       const double overlap = S.radius[a] + S.radius[b] - dist;
       const Vec3 nrm = d / dist;
-      add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap);
+      add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap, S.x[a], S.x[a] + d);
     });
     wall_pairs_.for_each_active([&](std::size_t k, int i) {
       const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
       const double overlap = S.radius[i] - f.distance;
       add(S.gid[i], nbr::wall_key(wall_pairs_.wall[k]), S.x[i] + (S.radius[i] - 0.5 * overlap) * f.normal,
-          f.normal, wall_pairs_.hist[k], overlap);
+          f.normal, wall_pairs_.hist[k], overlap, S.x[i], f.point);
     });
   }
   // The modules' per-record fields (the bonds').
@@ -162,12 +181,25 @@ PetscErrorCode Simulation::write_snapshot() {
       s.wall_force.push_back(w.force[d]);
     }
   }
+  append_wall_surfaces(s);
   std::string path;
-  PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path));
-  snapshots_written_.emplace_back(step_, time_);
-  snapshot_counts_.push_back(n_global_);
-  PetscCall(io::write_xdmf(comm_, opt_.output.dir, snapshots_written_, snapshot_counts_));
+  io::SnapshotEntry entry;
+  PetscCall(io::write_snapshot_file(comm_, opt_.output.dir, s, path, entry));
+  PetscCall(snapshot_index_->add(entry));
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void Simulation::append_wall_surfaces(io::SnapshotData& s) const {
+  phys::SurfaceMesh mesh;
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    const Wall& w = walls_[k];
+    const std::size_t before = mesh.triangles.size();
+    if (w.shape == phys::WallShape::Plane) phys::append_plane_surface(w.x, w.normal, grid_.lo, grid_.hi, mesh);
+    else phys::append_box_surface(w.x, w.q, w.half, mesh);
+    s.wall_mesh_wall.insert(s.wall_mesh_wall.end(), mesh.triangles.size() - before, (std::int32_t)k);
+  }
+  for (const Vec3& p : mesh.points) s.wall_mesh_points.insert(s.wall_mesh_points.end(), {p[0], p[1], p[2]});
+  for (const auto& t : mesh.triangles) s.wall_mesh_triangles.insert(s.wall_mesh_triangles.end(), t.begin(), t.end());
 }
 
 PetscErrorCode Simulation::write_text_dump(const std::string& path) {

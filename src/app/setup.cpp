@@ -152,6 +152,7 @@ PetscErrorCode Simulation::setup_fresh() {
   }
   std::vector<io::BodySeed>().swap(seeds);
   PetscCall(check_bodies_in_box());
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->bodies_placed());
   if (!generated) {
     std::vector<nbr::HistoryRecord> none;
     std::vector<nbr::BondRecord> no_bonds;
@@ -465,6 +466,7 @@ PetscErrorCode Simulation::setup_restart() {
   PetscCall(rebuild_from(std::move(mine), std::move(my_bonds)));
   rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
   rebuilds_since_check_ = sc.rebuilds_since_check;
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->bodies_placed());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

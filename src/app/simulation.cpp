@@ -1,5 +1,6 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/modules/body_groups.hpp"
 #include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/load_case.hpp"
 #include "dem/app/modules/local_damping.hpp"
@@ -91,6 +92,7 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   std::vector<std::string> cols;
   for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
+  snapshot_index_ = std::make_unique<io::SnapshotIndex>(comm_, opt_.output.dir, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());
   if (opt_.checkpoint.restart.empty()) PetscCall(write_series_row());
@@ -126,6 +128,10 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
     sleeper_bins_ = &report->bins();
     modules_.push_back(std::move(report));
   }
+  // Loads before the local damping, which reads each body's total force (the load's included);
+  // the damping leaves the fixed and moved bodies alone, so a moved body's constraint cancels all
+  // of its force but none of the damping's.
+  if (opt_.groups.any()) modules_.push_back(std::make_unique<BodyGroups>(scene_, opt_.groups));
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
 }
 

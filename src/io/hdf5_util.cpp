@@ -5,6 +5,7 @@
 #include "dem/util/error.hpp"
 
 #include <cerrno>
+#include <malloc.h>
 #include <cstdio>
 #include <cstring>
 #include <sys/stat.h>
@@ -45,7 +46,27 @@ PetscErrorCode h5_open_read(MPI_Comm comm, const std::string& path, hid_t& file)
 PetscErrorCode h5_close(hid_t file) {
   PetscFunctionBeginUser;
   DEM_H5(H5Fclose(file), "H5Fclose");
+  h5_release_free_lists();
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_bound_free_lists() {
+  PetscFunctionBeginUser;
+  // Global and per-list limits (bytes) of the regular, array, block and factory free lists. The
+  // defaults (1/1, 4/1, 16/1 MB and 16/1 MB) let a long run keep up to ~40 MB of freed HDF5 blocks;
+  // 256 kB each is ample for reuse within one file write, and h5_release_free_lists empties them.
+  constexpr int kGlobal = 256 * 1024, kList = 64 * 1024;
+  DEM_H5(H5set_free_list_limits(kGlobal, kList, kGlobal, kList, kGlobal, kList), "H5set_free_list_limits");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void h5_release_free_lists() {
+  (void)H5garbage_collect();
+#ifdef __GLIBC__
+  // And the heap's free pages back to the system, so the resident size follows what is in use
+  // rather than the high-water mark of the last file write.
+  (void)malloc_trim(0);
+#endif
 }
 
 PetscErrorCode h5_group(hid_t loc, const char* name) {

@@ -220,12 +220,50 @@ PetscErrorCode SeriesWriter::rewrite_h5() {
              (unsigned long long)done, (unsigned long long)n);
   for (hid_t d : sets) H5Dclose(d);
   DEM_H5(H5Fclose(file), "close series");
+  h5_release_free_lists();
   PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
   rows_in_h5_ = n_rows_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path) {
+namespace {
+
+/// Global row counts of this snapshot's bodies, pebbles, contacts and bonds, and this rank's first
+/// contact and bond row (the line cells' connectivity is global).
+struct SnapshotRows {
+  long long total[4] = {0, 0, 0, 0};
+  long long first_body = 0, first_pebble = 0, first_contact = 0, first_bond = 0;
+};
+
+SnapshotRows count_rows(MPI_Comm comm, const SnapshotData& s) {
+  const long long local[4] = {(long long)s.id.size(), (long long)s.pebble_radius.size(), (long long)s.contact_lo.size(),
+                              (long long)s.bond_lo.size()};
+  SnapshotRows r;
+  long long before[4] = {0, 0, 0, 0};
+  MPI_Exscan(local, before, 4, MPI_LONG_LONG, MPI_SUM, comm);
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) before[0] = before[1] = before[2] = before[3] = 0;  // MPI_Exscan leaves rank 0's buffer undefined
+  MPI_Allreduce(local, r.total, 4, MPI_LONG_LONG, MPI_SUM, comm);
+  r.first_body = before[0];
+  r.first_pebble = before[1];
+  r.first_contact = before[2];
+  r.first_bond = before[3];
+  return r;
+}
+
+/// Cells of `n` rows starting at global row `first`, `nodes` points each: row k joins points
+/// nodes k .. nodes k + nodes - 1 (vertex cells: 1; line cells of `ends`: 2).
+std::vector<std::int64_t> cells(std::size_t n, long long first, int nodes) {
+  std::vector<std::int64_t> c(nodes * n);
+  for (std::size_t k = 0; k < nodes * n; ++k) c[k] = nodes * first + (std::int64_t)k;
+  return c;
+}
+
+}  // namespace
+
+PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path,
+                                   SnapshotEntry& entry) {
   PetscFunctionBeginUser;
   char name[64];
   std::snprintf(name, sizeof name, "snap_%09lld.h5", s.step);
@@ -236,9 +274,14 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
   PetscCall(h5_attr_write(file, "step", (std::int64_t)s.step));
   PetscCall(h5_attr_write(file, "time", s.time));
   PetscCall(write_provenance(file));
+  const SnapshotRows rows = count_rows(comm, s);
   PetscCall(h5_group(file, "bodies"));
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
   const std::size_t nb = s.id.size();
+  {
+    const std::vector<std::int64_t> vertex = cells(nb, rows.first_body, 1);  // ParaView's vertex cells
+    PetscCall(h5_write_rows(comm, g, "vertex", vertex.data(), nb, 1));
+  }
   PetscCall(h5_write_rows(comm, g, "id", s.id.data(), nb, 1));
   PetscCall(h5_write_rows(comm, g, "position", s.position.data(), nb, 3));
   PetscCall(h5_write_rows(comm, g, "velocity", s.velocity.data(), nb, 3));
@@ -250,6 +293,18 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     PetscCall(h5_write_rows(comm, g, "shape", s.shape.data(), nb, 1));
   }
   H5Gclose(g);
+  if (s.with_clumps) {
+    PetscCall(h5_group(file, "pebbles"));
+    g = H5Gopen2(file, "pebbles", H5P_DEFAULT);
+    const std::size_t np = s.pebble_radius.size();
+    PetscCall(h5_write_rows(comm, g, "body", s.pebble_body.data(), np, 1));
+    PetscCall(h5_write_rows(comm, g, "position", s.pebble_position.data(), np, 3));
+    PetscCall(h5_write_rows(comm, g, "velocity", s.pebble_velocity.data(), np, 3));
+    PetscCall(h5_write_rows(comm, g, "radius", s.pebble_radius.data(), np, 1));
+    const std::vector<std::int64_t> vertex = cells(np, rows.first_pebble, 1);
+    PetscCall(h5_write_rows(comm, g, "vertex", vertex.data(), np, 1));
+    H5Gclose(g);
+  }
   if (s.with_contacts) {
     PetscCall(h5_group(file, "contacts"));
     g = H5Gopen2(file, "contacts", H5P_DEFAULT);
@@ -261,6 +316,10 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
       PetscCall(h5_write_rows(comm, g, "pebble_hi", s.contact_pebble_hi.data(), nc, 1));
     }
     PetscCall(h5_write_rows(comm, g, "point", s.contact_point.data(), nc, 3));
+    // Line cells for ParaView: centre to centre (io/xdmf.hpp).
+    PetscCall(h5_write_rows(comm, g, "ends", s.contact_ends.data(), 2 * nc, 3));
+    const std::vector<std::int64_t> line = cells(nc, rows.first_contact, 2);
+    PetscCall(h5_write_rows(comm, g, "line", line.data(), nc, 2));
     // Field groups (-output_contact_fields): keys and point always, the rest on request.
     if (s.fields & kFieldsGeometry) PetscCall(h5_write_rows(comm, g, "normal", s.contact_normal.data(), nc, 3));
     if (s.fields & kFieldsForce) {
@@ -285,6 +344,9 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
       PetscCall(h5_write_rows(comm, g, "pebble_hi", s.bond_pebble_hi.data(), nbd, 1));
     }
     PetscCall(h5_write_rows(comm, g, "point", s.bond_point.data(), nbd, 3));
+    PetscCall(h5_write_rows(comm, g, "ends", s.bond_ends.data(), 2 * nbd, 3));
+    const std::vector<std::int64_t> line = cells(nbd, rows.first_bond, 2);
+    PetscCall(h5_write_rows(comm, g, "line", line.data(), nbd, 2));
     if (s.fields & kFieldsGeometry) {
       PetscCall(h5_write_rows(comm, g, "type", s.bond_type.data(), nbd, 1));
       PetscCall(h5_write_rows(comm, g, "sub", s.bond_sub.data(), nbd, 1));
@@ -318,45 +380,32 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     std::string names;
     for (std::size_t k = 0; k < s.wall_names.size(); ++k) names += (k ? "," : "") + s.wall_names[k];
     PetscCall(h5_attr_write_string(g, "names", names));
+    // The surfaces (rank 0's rows; identical on every rank): each triangle carries its wall's force.
+    const std::size_t npt = rank == 0 ? s.wall_mesh_points.size() / 3 : 0;
+    const std::size_t ntri = rank == 0 ? s.wall_mesh_wall.size() : 0;
+    std::vector<double> tri_force(3 * ntri);
+    for (std::size_t t = 0; t < ntri; ++t)
+      for (int d = 0; d < 3; ++d) tri_force[3 * t + d] = s.wall_force[3 * s.wall_mesh_wall[t] + d];
+    PetscCall(h5_write_rows(comm, g, "mesh_points", s.wall_mesh_points.data(), npt, 3));
+    PetscCall(h5_write_rows(comm, g, "mesh_triangles", s.wall_mesh_triangles.data(), ntri, 3));
+    PetscCall(h5_write_rows(comm, g, "mesh_wall", s.wall_mesh_wall.data(), ntri, 1));
+    PetscCall(h5_write_rows(comm, g, "mesh_force", tri_force.data(), ntri, 3));
     H5Gclose(g);
   }
   for (const auto& write_group : s.module_groups) PetscCall(write_group(comm, file));
   PetscCall(h5_close(file));
   PetscCall(commit_file(comm, tmp, path));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode write_xdmf(MPI_Comm comm, const std::string& dir, const std::vector<std::pair<long long, double>>& snaps,
-                          const std::vector<long long>& counts) {
-  PetscFunctionBeginUser;
-  int rank;
-  MPI_Comm_rank(comm, &rank);
-  if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
-  const std::string path = dir + "/snapshots.xmf", tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write '%s'", tmp.c_str());
-  std::fprintf(f, "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n");
-  std::fprintf(f, "  <Grid Name=\"bodies\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
-  for (std::size_t k = 0; k < snaps.size(); ++k) {
-    char file[64];
-    std::snprintf(file, sizeof file, "snap_%09lld.h5", snaps[k].first);
-    const long long n = counts[k];
-    std::fprintf(f, "   <Grid Name=\"step %lld\" GridType=\"Uniform\">\n    <Time Value=\"%.10g\"/>\n", snaps[k].first, snaps[k].second);
-    std::fprintf(f, "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\"/>\n", n);
-    std::fprintf(f, "    <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"%lld 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/bodies/position</DataItem></Geometry>\n", n, file);
-    const char* attrs[][3] = {{"velocity", "Vector", "3"}, {"spin", "Vector", "3"}, {"radius", "Scalar", "1"}};
-    for (auto& a : attrs) {
-      const bool vec = a[2][0] == '3';
-      std::fprintf(f, "    <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\"><DataItem Dimensions=\"%lld%s\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/bodies/%s</DataItem></Attribute>\n",
-                   a[0], a[1], n, vec ? " 3" : "", file, a[0]);
-    }
-    std::fprintf(f, "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"%lld\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">%s:/bodies/id</DataItem></Attribute>\n", n, file);
-    std::fprintf(f, "    <Attribute Name=\"rank\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"%lld\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">%s:/bodies/rank</DataItem></Attribute>\n", n, file);
-    std::fprintf(f, "   </Grid>\n");
-  }
-  std::fprintf(f, "  </Grid>\n </Domain>\n</Xdmf>\n");
-  std::fclose(f);
-  PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
+  entry = SnapshotEntry{};
+  entry.step = s.step;
+  entry.time = s.time;
+  entry.bodies = rows.total[0];
+  entry.pebbles = rows.total[1];
+  entry.contacts = s.with_contacts ? rows.total[2] : 0;
+  entry.bonds = s.with_bonds ? rows.total[3] : 0;
+  entry.wall_points = (long long)s.wall_mesh_points.size() / 3;
+  entry.wall_triangles = (long long)s.wall_mesh_wall.size();
+  entry.fields = s.fields;
+  entry.clumps = s.with_clumps;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -124,6 +124,9 @@ class Module {
   // Set-up.
   /// Halo room beyond 2 r_max the module needs at a fresh start, from the bodies about to be placed [m].
   virtual PetscErrorCode halo_room(const std::vector<io::BodySeed>&, double& room) { room = 0.0; return PETSC_SUCCESS; }
+  /// The bodies are on their ranks, before the set-up's force evaluation (collective): a fresh run's
+  /// after they are read, a restart's after its rebuild.
+  virtual PetscErrorCode bodies_placed() { return PETSC_SUCCESS; }
   /// A restart: the module's scalars from the checkpoint (its records come through list_bond_records).
   virtual PetscErrorCode read_checkpoint(const io::CheckpointScalars&) { return PETSC_SUCCESS; }
   /// Set-up is done (series open, before the first row).

@@ -41,7 +41,7 @@
 
 namespace dem {
 
-namespace io { class SeriesWriter; }
+namespace io { class SeriesWriter; class SnapshotIndex; struct SnapshotData; }
 class GlueBonds;
 class LoadCase;
 class SleeperReport;
@@ -90,6 +90,8 @@ class Simulation {
   /// Write the final text dump "id radius x y z vx vy vz" (rank 0 gathers in id order). Collective.
   PetscErrorCode write_text_dump(const std::string& path);
   /// Write a snapshot file (bodies and per-contact fields). Collective.
+  /// The walls as triangles (planes clipped to the domain) into a snapshot (ParaView's walls grid).
+  void append_wall_surfaces(io::SnapshotData& s) const;
   PetscErrorCode write_snapshot();
   /// Glue the bed now (GlueBonds::create_bonds; -bond_create never leaves it to a driver). Once
   /// per run; refused in a scene without glue. Collective.
@@ -275,8 +277,7 @@ class Simulation {
   std::array<double, EnergyAccumulators::kCount> acc_mask_{};
   std::unique_ptr<io::SeriesWriter> series_;
   std::vector<SeriesGroup> series_groups_;           ///< the columns of series_, in order
-  std::vector<std::pair<long long, double>> snapshots_written_;
-  std::vector<long long> snapshot_counts_;
+  std::unique_ptr<io::SnapshotIndex> snapshot_index_;  ///< snapshots.xmf and snapshots.index
   double dt_next_ = 0.0;                            ///< time step from the next step on
   double pending_half_dt_ = 0.0;                    ///< velocities lack this much of a kick by the last forces
   long long moved_total_local_ = 0;

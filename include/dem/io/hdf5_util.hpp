@@ -24,7 +24,16 @@ template <> inline hid_t h5_type<std::int32_t>() { return H5T_NATIVE_INT32; }
 PetscErrorCode h5_create(MPI_Comm comm, const std::string& path, hid_t& file);
 /// Open `path` read-only for collective reading. Collective.
 PetscErrorCode h5_open_read(MPI_Comm comm, const std::string& path, hid_t& file);
+/// Close `file` and hand HDF5's free lists back to the heap (h5_release_free_lists).
 PetscErrorCode h5_close(hid_t file);
+/// Bound HDF5's internal free lists for the whole run. Call once, after MPI is up.
+PetscErrorCode h5_bound_free_lists();
+/// Free the memory HDF5 keeps on its free lists (H5garbage_collect). Called after every file this
+/// code closes: the lists keep one block per distinct size, and the series rewrite and the
+/// snapshots ask for a new size each time (the sieve buffer follows the growing row count), so
+/// without it rank 0's memory stepped up by 100-250 kB per rewrite up to the lists' 16 MB cap
+/// (issue 21's soak).
+void h5_release_free_lists();
 /// Create group `name` (collective).
 PetscErrorCode h5_group(hid_t loc, const char* name);
 

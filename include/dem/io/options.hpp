@@ -21,6 +21,7 @@
 #include <cmath>
 #include <array>
 #include <string>
+#include <vector>
 
 namespace dem::io {
 
@@ -208,6 +209,30 @@ struct TrackOptions {
   bool enabled() const { return sleepers > 0; }
 };
 
+/// A group of bodies (app/modules/body_groups.hpp): those whose global id is in `ids` ("1,4,10-20")
+/// or whose centre lies in the region when the run, or a restart, starts.
+struct BodySelection {
+  std::vector<std::array<long long, 2>> ids;  ///< inclusive id ranges
+  bool region_set = false;
+  Vec3 region_lo = Vec3::Zero(), region_hi = Vec3::Zero();
+  bool empty() const { return ids.empty() && !region_set; }
+};
+
+/// Bodies held fixed, moved at a prescribed velocity, or loaded (LAMMPS fix setforce / move /
+/// addforce; PFC ball fix): -fix_*, -move_*, -load_*.
+struct BodyGroupOptions {
+  BodySelection fix, move, load;
+  Vec3 move_velocity = Vec3::Zero();  ///< -move_velocity [m/s]
+  Vec3 move_spin = Vec3::Zero();      ///< -move_spin [rad/s] (spheres)
+  Vec3 load_force = Vec3::Zero();     ///< -load_force [N] per body
+  Vec3 load_torque = Vec3::Zero();    ///< -load_torque [N m] per body
+  /// -load_table: rows "t fx fy fz [tx ty tz]" (s, N, N m), linear in between, the end rows' values
+  /// outside; replaces -load_force and -load_torque.
+  std::vector<std::array<double, 7>> load_table;
+  std::string load_table_file;
+  bool any() const { return !fix.empty() || !move.empty() || !load.empty(); }
+};
+
 struct RunOptions {
   InputOptions input;
   BoxOptions box;
@@ -223,6 +248,7 @@ struct RunOptions {
   GlueOptions glue;
   TrainOptions train;
   TrackOptions track;
+  BodyGroupOptions groups;
   /// Bonds will be created in this run (a model is chosen and there is glue).
   bool bonds_requested() const {
     return bond.model != dem::phys::BondModel::None && (glue.amount > 0.0 || glue.critical_size > 0.0);

@@ -6,10 +6,11 @@
  *   renamed at every row, series.csv is appended and flushed, so both stay readable if the run is
  *   killed.
  * - snap_<step>.h5: collective parallel HDF5 snapshot of bodies and per-contact fields.
- * - snapshots.xmf: XDMF index of the snapshots for ParaView (rewritten atomically).
+ * - snapshots.xmf: XDMF index of the snapshots for ParaView (io/xdmf.hpp).
  */
 #include "dem/core/types.hpp"
 #include "dem/io/options.hpp"
+#include "dem/io/xdmf.hpp"
 
 #include <hdf5.h>
 #include <petscsys.h>
@@ -74,30 +75,38 @@ struct SnapshotData {
   bool with_clumps = false;  // the scene has clumps (same on every rank): orientation, shape, pebble ids
   std::vector<double> orientation;          // 4 per body (w x y z), clumps only
   std::vector<std::int64_t> shape;          // template id, -1 = sphere; clumps only
+  // The pebbles of this rank's stones (clumps only): what a stone looks like in ParaView.
+  std::vector<std::int64_t> pebble_body;    // body id of each pebble
+  std::vector<double> pebble_position, pebble_velocity;  // 3 per pebble (velocity of its centre)
+  std::vector<double> pebble_radius;
   bool with_contacts = true;
   unsigned fields = ~0u;     // field groups written (ContactFieldGroup, options.hpp); keys and point always
   std::vector<std::int64_t> contact_lo, contact_hi;  // body ids; hi < 0: wall -(hi+1)
   std::vector<std::int32_t> contact_pebble_lo, contact_pebble_hi;  // pebble index in each body (clumps only)
   std::vector<double> contact_point, contact_normal, contact_fs;  // 3 per contact
   std::vector<double> contact_fn, contact_strain, contact_slip, contact_dashpot;
+  std::vector<double> contact_ends;  // 6 per contact: the two centres (a wall contact: centre, point)
   bool with_bonds = false;  // the run has bonds (same on every rank)
   std::vector<std::int64_t> bond_lo, bond_hi;        // body ids; hi < 0: wall -(hi+1)
   std::vector<std::int32_t> bond_pebble_lo, bond_pebble_hi;  // pebble index in each body (clumps only)
   std::vector<std::int32_t> bond_type, bond_sub, bond_face;  // type: 0 BB-C, 1 BB-N, 2 BS-C, 3 BS-N
   std::vector<double> bond_point, bond_normal, bond_fs, bond_mb;  // 3 per bond
   std::vector<double> bond_area, bond_radius, bond_kn, bond_ks, bond_fn, bond_mt, bond_strain, bond_dashpot;
+  std::vector<double> bond_ends;     // 6 per bond, as contact_ends
   std::vector<std::string> wall_names;
   std::vector<double> wall_position, wall_force;  // 3 per wall (identical on every rank)
+  // The walls' surfaces as triangles (planes clipped to the domain), identical on every rank.
+  std::vector<double> wall_mesh_points;              // 3 per point
+  std::vector<std::int64_t> wall_mesh_triangles;     // 3 point indices per triangle
+  std::vector<std::int32_t> wall_mesh_wall;          // wall index of each triangle
   /// Further groups, each written into the open file by the module that owns its data (e.g.
   /// /sleeper_faces of a run with a sleeper); collective, so every rank lists the same groups.
   std::vector<std::function<PetscErrorCode(MPI_Comm comm, hid_t file)>> module_groups;
 };
 
-/// Write dir/snap_<step>.h5 (temporary name, then rename). Collective.
-PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path);
-
-/// Rewrite dir/snapshots.xmf listing (step, time, file, global body count) entries. Rank 0.
-PetscErrorCode write_xdmf(MPI_Comm comm, const std::string& dir,
-                          const std::vector<std::pair<long long, double>>& snaps, const std::vector<long long>& counts);
+/// Write dir/snap_<step>.h5 (temporary name, then rename) and say what it holds in `entry`
+/// (global counts, the same on every rank). Collective.
+PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const SnapshotData& s, std::string& path,
+                                   SnapshotEntry& entry);
 
 }  // namespace dem::io

@@ -10,7 +10,9 @@
  */
 #include "dem/core/types.hpp"
 
+#include <array>
 #include <cstdint>
+#include <vector>
 
 namespace dem::phys {
 
@@ -35,5 +37,16 @@ ClosestFeature closest_on_plane(const Vec3& origin, const Vec3& inward, const Ve
 
 /// Oriented box with centre `c`, rotation `q` (body to world) and half extents `h`.
 ClosestFeature closest_on_box(const Vec3& c, const Quat& q, const Vec3& h, const Vec3& x);
+
+/// A wall's surface as triangles, for pictures (the snapshots' /walls/mesh_*), not for physics.
+struct SurfaceMesh {
+  std::vector<Vec3> points;
+  std::vector<std::array<std::int64_t, 3>> triangles;  ///< indices into `points`
+};
+/// Append the part of the plane (through `origin`, normal `inward`) inside the box [lo, hi]: the
+/// convex polygon where it cuts the box, fan-triangulated. Nothing when it misses the box.
+void append_plane_surface(const Vec3& origin, const Vec3& inward, const Vec3& lo, const Vec3& hi, SurfaceMesh& m);
+/// Append the 12 triangles (6 faces) of the oriented box: centre `c`, rotation `q`, half extents `h`.
+void append_box_surface(const Vec3& c, const Quat& q, const Vec3& h, SurfaceMesh& m);
 
 }  // namespace dem::phys

@@ -353,8 +353,10 @@ PetscErrorCode GlueBonds::add_snapshot_fields(SnapshotContext& c) {
   const bool clumps = scene_.clumps();
   const std::size_t nr = S.n_owned;
   // Each bond once (pairs by the owner of the lower-id end); point = the bond's own point x_k.
-  auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b) {
+  auto add_bond = [&](GlobalId lo, GlobalId hi, int face, int sub, const Vec3& point, const phys::BondState& b,
+                      const Vec3& end_lo, const Vec3& end_hi) {
     if (!c.in_region(point)) return;
+    s.bond_ends.insert(s.bond_ends.end(), {end_lo[0], end_lo[1], end_lo[2], end_hi[0], end_hi[1], end_hi[2]});
     // Keys hold pebble ids: written as body id + pebble index, like the contacts.
     s.bond_lo.push_back(body_of_pebble(lo, stride));
     s.bond_hi.push_back(body_of_pebble(hi, stride));
@@ -388,7 +390,7 @@ PetscErrorCode GlueBonds::add_snapshot_fields(SnapshotContext& c) {
     const double dist = d.norm();
     const Vec3 nrm = d / dist;
     const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * (dist - S.radius[a] - S.radius[b])) * nrm;
-    add_bond(S.gid[a], S.gid[b], 0, bonds_.pairs.sub[k], xc, st);
+    add_bond(S.gid[a], S.gid[b], 0, bonds_.pairs.sub[k], xc, st, S.x[a], S.x[a] + d);
   }
   for (std::size_t k = 0; k < bonds_.walls.size(); ++k) {
     const int i = bonds_.walls.a[k];
@@ -398,7 +400,7 @@ PetscErrorCode GlueBonds::add_snapshot_fields(SnapshotContext& c) {
     Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
     off -= off.dot(f.normal) * f.normal;
     const Vec3 xk = S.x[i] + (S.radius[i] + 0.5 * (f.distance - S.radius[i])) * f.normal + off;
-    add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st);
+    add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st, S.x[i], xk);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -26,6 +26,10 @@ void LocalDamping::add_body_forces(ForceContext& c) {
   const double alpha = alpha_, dt = scene_.dt;
   double work = 0.0;
   for (std::size_t i = 0; i < B.n_owned; ++i) {
+    if (B.inv_mass[i] == 0.0) {  // fixed or moved (-fix_*, -move_*): no force moves it
+      B.force_damp[i] = Vec3::Zero();
+      continue;
+    }
     Vec3 fd, td;
     for (int d = 0; d < 3; ++d) {
       const double sv = B.v[i][d] > 0 ? 1.0 : (B.v[i][d] < 0 ? -1.0 : 0.0);
