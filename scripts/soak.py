@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Soak benchmark (issue 21): run ballast_dem for a long wall time at production output cadence and
-watch it: resident memory of every rank, steps per second and bytes written, sampled every few
-seconds; at the end a SIGTERM stops the run cleanly (checkpoint) and the report gives the growth
+watch it: resident memory and CPU time of every rank, steps per second and bytes written, sampled
+every few seconds; at the end a SIGTERM stops the run cleanly (checkpoint) and the report gives the growth
 per hour of each against the targets (RSS < 1 % per hour, rate drift < 5 %).
 
   scripts/soak.py OUT --minutes 30 [--np 2] [--every 10] [--warmup 5] [--build build] -- OPTIONS...
@@ -31,6 +31,16 @@ def rss_kb(pid):
     except OSError:
         pass
     return None
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of a process [s] (/proc/<pid>/stat fields 14 and 15)."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
 
 
 def folder_bytes(folder):
@@ -135,9 +145,33 @@ def report(out, warmup_min):
     third = max(1, len(rates) // 3)
     first, last = median([r for _, r in rates[:third]]), median([r for _, r in rates[-third:]])
     drift = 100.0 * (last - first) / first
-    ok &= abs(drift) < 5.0
-    lines.append("| steps/s (median, first third -> last third) | %.1f -> %.1f | | %+.2f %% over %.2f h | drift < 5 %% |" %
-                 (first, last, drift, th[-1] - th[0]))
+    # Steps per CPU second of a rank: the code's own throughput. On a shared machine the wall-clock
+    # rate follows the machine's load (other jobs, builds); when the samples have the ranks' CPU
+    # times, the drift target applies to this one.
+    cpu_cols = sorted(k for k in rows[0] if k.startswith("cpu_s_rank"))
+    cpu_rates = []
+    windows = keep[::6]  # about a minute each: a sample's step is that of the last progress row
+    for i, j in zip(windows, windows[1:]):
+        try:
+            cpu = sum(float(rows[j][k]) - float(rows[i][k]) for k in cpu_cols) / len(cpu_cols)
+            steps = int(rows[j]["step"]) - int(rows[i]["step"])
+        except (ValueError, ZeroDivisionError):
+            continue
+        if cpu > 0 and steps > 0:
+            cpu_rates.append(steps / cpu)
+    if len(cpu_rates) >= 6:
+        third_c = len(cpu_rates) // 3
+        cf, cl = median(cpu_rates[:third_c]), median(cpu_rates[-third_c:])
+        cpu_drift = 100.0 * (cl - cf) / cf
+        ok &= abs(cpu_drift) < 5.0
+        lines.append("| steps/s (median, first third -> last third; wall clock: follows the machine's load) | %.1f -> %.1f | | %+.2f %% over %.2f h | |" %
+                     (first, last, drift, th[-1] - th[0]))
+        lines.append("| steps per CPU second of a rank (median, first third -> last third) | %.1f -> %.1f | | %+.2f %% | drift < 5 %% |" %
+                     (cf, cl, cpu_drift))
+    else:
+        ok &= abs(drift) < 5.0
+        lines.append("| steps/s (median, first third -> last third) | %.1f -> %.1f | | %+.2f %% over %.2f h | drift < 5 %% |" %
+                     (first, last, drift, th[-1] - th[0]))
     ob = [float(rows[i]["output_bytes"]) for i in keep]
     slope, mean = fit_slope(th, ob)
     lines.append("| bytes written (folder size) | %.1f MB | %+.1f MB | | grows with the output cadence |" % (mean / 1e6, slope / 1e6))
@@ -182,10 +216,12 @@ def main():
                 if not ranks:
                     continue
                 w = csv.writer(f)
-                w.writerow(["t_s", "step"] + ["rss_kb_rank%d" % k for k in range(len(ranks))] + ["output_bytes"])
+                w.writerow(["t_s", "step"] + ["rss_kb_rank%d" % k for k in range(len(ranks))] + ["output_bytes"] +
+                           ["cpu_s_rank%d" % k for k in range(len(ranks))])
             now = time.time() - t0
             step = last_step(log)
-            w.writerow(["%.1f" % now, "" if step is None else step] + [rss_kb(p) or "" for p in ranks] + [folder_bytes(run)])
+            w.writerow(["%.1f" % now, "" if step is None else step] + [rss_kb(p) or "" for p in ranks] + [folder_bytes(run)] +
+                       ["" if cpu_seconds(p) is None else "%.2f" % cpu_seconds(p) for p in ranks])
             f.flush()
             if now > 60.0 * a.minutes:
                 for p in ranks:  # the ranks, not mpirun: a clean stop with a checkpoint
