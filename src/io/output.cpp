@@ -219,8 +219,7 @@ PetscErrorCode SeriesWriter::rewrite_h5() {
   PetscCheck(done == n, PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "'%s' holds %llu rows, %llu expected", csv.c_str(),
              (unsigned long long)done, (unsigned long long)n);
   for (hid_t d : sets) H5Dclose(d);
-  DEM_H5(H5Fclose(file), "close series");
-  h5_release_free_lists();
+  PetscCall(h5_close(file));
   PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
   rows_in_h5_ = n_rows_;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -90,9 +90,9 @@ class Simulation {
   /// Write the final text dump "id radius x y z vx vy vz" (rank 0 gathers in id order). Collective.
   PetscErrorCode write_text_dump(const std::string& path);
   /// Write a snapshot file (bodies and per-contact fields). Collective.
+  PetscErrorCode write_snapshot();
   /// The walls as triangles (planes clipped to the domain) into a snapshot (ParaView's walls grid).
   void append_wall_surfaces(io::SnapshotData& s) const;
-  PetscErrorCode write_snapshot();
   /// Glue the bed now (GlueBonds::create_bonds; -bond_create never leaves it to a driver). Once
   /// per run; refused in a scene without glue. Collective.
   PetscErrorCode create_bonds();

@@ -66,32 +66,29 @@ PetscErrorCode BodyGroups::bodies_placed() {
   PetscCall(ids_in_region(scene_.comm, B, opt_.fix, fix_region_));
   PetscCall(ids_in_region(scene_.comm, B, opt_.move, move_region_));
   PetscCall(ids_in_region(scene_.comm, B, opt_.load, load_region_));
-  // A fixed body takes precedence over a moved one. Infinite mass and inertia: the kicks add
-  // nothing, so the velocity stays what it is set to here (exactly: v + 0·F).
-  const bool clumps = scene_.clumps();
-  long long counts[2] = {0, 0};
-  for (std::size_t i = 0; i < B.n_owned; ++i) {
-    const bool fixed = member(opt_.fix, fix_region_, B.gid[i]);
-    if (!fixed && !member(opt_.move, move_region_, B.gid[i])) continue;
-    ++counts[fixed ? 0 : 1];
-    B.inv_mass[i] = 0.0;
-    B.inv_inertia[i] = 0.0;
-    B.v[i] = fixed ? Vec3::Zero() : opt_.move_velocity;
-    // A stone's rotation comes from its angular momentum, which stays 0: a moved stone translates.
-    B.w[i] = fixed || (clumps && B.shape[i] >= 0) ? Vec3::Zero() : opt_.move_spin;
-    if (clumps) B.angmom[i] = Vec3::Zero();
-  }
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, counts, 2, MPI_LONG_LONG, MPI_SUM, scene_.comm));
-  long long loaded = 0;
-  for (std::size_t i = 0; i < B.n_owned; ++i) loaded += member(opt_.load, load_region_, B.gid[i]) ? 1 : 0;
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &loaded, 1, MPI_LONG_LONG, MPI_SUM, scene_.comm));
-  PetscCall(PetscPrintf(scene_.comm, "run: bodies fixed %lld, moved %lld, loaded %lld (-fix_*, -move_*, -load_*)\n", counts[0], counts[1],
-                        loaded));
-  // The last evaluation's forces, which the first step's work needs: a restart has them in the
-  // checkpoint (the bodies' total force); a fresh run's set-up evaluation sets them again.
+  // The owned members (a fixed body takes precedence over a moved one), and the last evaluation's
+  // forces, which the first step's work needs: a restart has them in the checkpoint (the bodies'
+  // total force); a fresh run's set-up evaluation sets them again.
   members_rebuild_ = -2;
   refresh_members();
   for (std::size_t k = 0; k < moved_.size(); ++k) moved_force_[k] = B.force[moved_[k]];
+  // Infinite mass and inertia: the kicks add nothing, so the velocity stays what it is set to here
+  // (exactly: v + 0·F). A stone's rotation comes from its angular momentum, which stays 0: a moved
+  // stone translates.
+  const bool clumps = scene_.clumps();
+  auto constrain = [&](int i, const Vec3& v, const Vec3& w) {
+    B.inv_mass[i] = 0.0;
+    B.inv_inertia[i] = 0.0;
+    B.v[i] = v;
+    B.w[i] = clumps && B.shape[i] >= 0 ? Vec3::Zero() : w;
+    if (clumps) B.angmom[i] = Vec3::Zero();
+  };
+  for (int i : fixed_) constrain(i, Vec3::Zero(), Vec3::Zero());
+  for (int i : moved_) constrain(i, opt_.move_velocity, opt_.move_spin);
+  long long counts[3] = {(long long)fixed_.size(), (long long)moved_.size(), (long long)loaded_.size()};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_LONG_LONG, MPI_SUM, scene_.comm));
+  PetscCall(PetscPrintf(scene_.comm, "run: bodies fixed %lld, moved %lld, loaded %lld (-fix_*, -move_*, -load_*)\n", counts[0], counts[1],
+                        counts[2]));
   load_at(scene_.time, load_force_, load_torque_);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
