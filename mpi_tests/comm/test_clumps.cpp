@@ -157,7 +157,10 @@ TEST(Clumps, DroppedBedIsBitwiseIdenticalOnAnyRankCount) {
   if (sub != MPI_COMM_NULL) {
     int n;
     MPI_Comm_size(sub, &n);
-    run_and_save(sub, bed_opts(dir, steps, grid_for(n)), dir + "/g" + std::to_string(color) + ".bin");
+    // Each group its own output folder: the groups run at the same time (a shared folder raced on
+    // series.csv, and the losing group's rank 0 stopped alone: the hang of 2026-12-23).
+    const std::string g = dir + "/g" + std::to_string(color);
+    run_and_save(sub, bed_opts(dir, steps, grid_for(n)) + " -output_dir " + g, g + ".bin");
     MPI_Comm_free(&sub);
   }
   MPI_Barrier(PETSC_COMM_WORLD);

@@ -16,7 +16,8 @@ import sys
 import h5py
 import numpy as np
 
-# Root attributes are compared bit for bit, all of them but the provenance and the format version.
+# Root attributes are compared bit for bit, all of them but the provenance, the format version and
+# the file's description (what a file says about itself is not state).
 # These may be absent from older checkpoints (then only a file that has them is not compared).
 OPTIONAL_ATTRS = ["train_origin", "cycles_started", "settlement_reference", "dt_estimate", "settlement_peak_cycle",
                   "settlement_cycle_peak", "settlement_previous_cycle_peak"]
@@ -28,7 +29,7 @@ RANK_DEPENDENT_INFO = ["rebuilds", "rebuilds_since_check", "ranks"]
 
 def state_attrs(f):
     moved = set(RANK_DEPENDENT_CLOSE + RANK_DEPENDENT_INFO)
-    return {k: f.attrs[k] for k in f.attrs if not k.startswith("provenance_") and k != "format_version" and k not in moved}
+    return {k: f.attrs[k] for k in f.attrs if not k.startswith("provenance_") and k not in ("format_version", "description") and k not in moved}
 
 
 def rank_dependent_attrs(f):

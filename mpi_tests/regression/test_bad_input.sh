@@ -349,6 +349,15 @@ run_case checkpoint_dataset_short 2 fail1 "Option -checkpoint_restart: 'short\.h
 # for the thin-layer forms, found when the bonds form at set-up) leaves the earlier run's series as
 # it was; a fresh run in the folder moves the earlier series aside (series.previous-1.csv|h5)
 # instead of truncating it.
+# A file only rank 0 writes cannot be written (here: its temporary name is taken by a folder): every
+# rank stops with the message and exit 1, none is left waiting in a collective (the hang of
+# test_clumps.np4, 2026-12-23, where two runs shared an output folder).
+setup_series_blocked() { setup_valid && mkdir -p out/series.h5.tmp; }
+setup_index_blocked() { setup_valid && mkdir -p out/snapshots.index.tmp; }
+run_case series_h5_unwritable 2 fail1 "rank 0 could not append a series row" setup_series_blocked -- -input_file valid.txt
+run_case snapshot_index_unwritable 2 fail1 "rank 0 could not write snapshots.index" setup_index_blocked -- \
+  -input_file valid.txt -output_snapshots true
+
 verdict() {
   if "${@:2}"; then PASS=$((PASS + 1)); echo "PASS $1"; else FAIL=$((FAIL + 1)); echo "FAIL $1"; fi
 }

@@ -3,7 +3,8 @@
 # bonded sleeper is bonded at step 200 (-bond_create step); the final snapshot's /bonds group must
 # hold every bond once, with the spec §4 geometry (BB-N area pi rho^2(D - g), BS-N groups of 7
 # sub-bonds of radius rho_p(D - g)/3), and its strain energies must add up to the series'
-# bond_strain; the classic model on the same bed bonds the same pairs with r = lambda min(R).
+# bond_strain; the classic model on the same bed bonds the same pairs with r = lambda min(R). Every
+# HDF5 file of the run describes itself (h5_described.py).
 #
 #   bash test_bond_output.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -23,8 +24,11 @@ SCENE=(-input_generate lattice -input_lattice 6,6,3 -input_spacing 0.0201 -input
 # The top layer: z = 0.0101 + 2 * 0.0201 = 0.0503, top at 0.0603; sleeper bottom at 0.0605 over the 4 x 4
 # inner spheres (the outer ones are 4.3 mm from its edges): 252 BB-N bonds, 16 BS-N groups.
 for model in revised classic; do
+  # The revised run also writes its final checkpoint: every kind of file is checked below.
+  more=()
+  [[ $model = revised ]] && more=(-checkpoint_at_end true -checkpoint_file "$WORK/$model/checkpoint.h5")
   timeout 300 "$MPIRUN" -np 2 --oversubscribe "$BIN" "${SCENE[@]}" -bond_model $model -output_dir "$WORK/$model" \
-    >"$WORK/$model.log" 2>&1
+    "${more[@]}" >"$WORK/$model.log" 2>&1
   check "${model}_run_exits_0" test $? = 0
   check "${model}_bonded_at_step_200" grep -q "bonds ($model model) at step 200: BB-C 0, BB-N 252, BS-C 0, BS-N 16" "$WORK/$model.log"
 done
@@ -80,5 +84,10 @@ for model in ("revised", "classic"):
 sys.exit(0 if ok else 1)
 PYEOF
 check python_checks test $? = 0
+
+# Self-describing files (issue 20 item 4): a description on every group, units on every dataset of
+# the series, the snapshots (bonds, sleeper faces) and the checkpoint.
+"$PY" "$(dirname "$0")/h5_described.py" "$WORK"/revised/*.h5
+check every_group_described_every_dataset_with_units test $? = 0
 echo "$PASS passed, $FAIL failed"
 [[ $FAIL -eq 0 ]]

@@ -39,6 +39,9 @@ timeout 300 "$MPIRUN" -np 2 "$BIN" "${SCENE[@]}" -time_steps 12000 -checkpoint_r
 check restart_exits_0 test $? = 0
 check index_keeps_the_first_runs_snapshots grep -q '^2000 ' run/snapshots.index
 check index_has_the_restarts_snapshots grep -q '^12000 ' run/snapshots.index
+# Stones' files describe themselves (issue 20 item 4): pebbles, shapes, bonds, sleeper faces.
+/usr/bin/python3 "$HERE/h5_described.py" run/*.h5
+check every_group_described_every_dataset_with_units test $? = 0
 
 pvpython "$HERE/paraview_check.py" "$WORK/run" 32 2 0.014 32 24 2>pvpython.err | tee paraview.log
 check paraview_reader_checks test "${PIPESTATUS[0]}" = 0

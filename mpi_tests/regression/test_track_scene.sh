@@ -123,6 +123,10 @@ print(("PASS" if ok else "FAIL") + f" stones_start_apart: {n} stones, step 0 con
 sys.exit(0 if ok else 1)
 PYEOF
 check stones_checks test $? = 0
+# The track's files describe themselves (issue 20 item 4): its series columns per sleeper, the
+# snapshots with and without contacts.
+"$PY" "$(dirname "$0")/h5_described.py" "$WORK"/run/*.h5 "$WORK"/stones/run/series.h5
+check every_group_described_every_dataset_with_units test $? = 0
 
 # The section must fill the box along x exactly.
 (cd "$WORK/scene" && timeout 60 "$MPIRUN" -np 1 "$BIN" -options_file track.opts -box_hi 2.1,3,0.5 -time_steps 1 \

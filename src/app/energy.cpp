@@ -26,6 +26,10 @@ std::array<const char*, 13> energy_column_names() {
           "body_work", "boundary_work", "residual", "relative_residual", "work_scale"};
 }
 
+std::array<const char*, 13> energy_column_units() {
+  return {"J", "J", "J", "J", "J", "J", "J", "J", "J", "J", "J", "1", "J"};
+}
+
 std::array<double, 13> energy_columns(const EnergyReport& r) {
   return {r.stored.kinetic, r.stored.strain, r.stored.bond_strain, r.acc.slip, r.acc.dashpot, r.acc.local_damping,
           r.acc.release, r.acc.bond_break, r.acc.body_work, r.acc.boundary_work, r.residual, r.relative_residual,

@@ -18,7 +18,7 @@ namespace dem {
 std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
   std::vector<SeriesGroup> groups;
   // Every run: time, the energy budget, contact and bond counts.
-  SeriesGroup run{{"step", "time", "dt"}, [this](const EnergyReport& r, std::vector<double>& row) -> PetscErrorCode {
+  SeriesGroup run{{"step", "time", "dt"}, {"1", "s", "s"}, [this](const EnergyReport& r, std::vector<double>& row) -> PetscErrorCode {
                     PetscFunctionBeginUser;
                     long long np, nw;
                     double fmax;
@@ -34,13 +34,15 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
                     PetscFunctionReturn(PETSC_SUCCESS);
                   }};
   for (const char* c : energy_column_names()) run.names.push_back(c);
+  for (const char* u : energy_column_units()) run.units.push_back(u);
   for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
     run.names.push_back(c);
+  for (const char* u : {"1", "1", "N", "1", "1", "1", "1"}) run.units.push_back(u);
   groups.push_back(std::move(run));
   // The modules' groups (the sleeper's).
   for (const std::unique_ptr<Module>& m : modules_) m->add_series_groups(groups);
   if (opt_.track.enabled())
-    groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+    groups.push_back({track_series_columns(walls_), track_series_units(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
                         append_track_series(walls_, [this](std::size_t k) { return applied_force(k, time_); }, train_cycle(), row);
                         return PETSC_SUCCESS;
                       }});

@@ -89,9 +89,15 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   else PetscCall(setup_fresh());
   if (load_case_) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin()));
   series_groups_ = make_series_groups();
-  std::vector<std::string> cols;
-  for (const SeriesGroup& g : series_groups_) cols.insert(cols.end(), g.names.begin(), g.names.end());
-  series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, !opt_.checkpoint.restart.empty(), step_);
+  std::vector<std::string> cols, units;
+  for (const SeriesGroup& g : series_groups_) {
+    // Written side by side with the names: a mismatch is a bug here, not input.
+    PetscCheck(g.units.size() == g.names.size(), comm_, PETSC_ERR_PLIB, "series group '%s...': %zu units for %zu columns",
+               g.names.front().c_str(), g.units.size(), g.names.size());
+    cols.insert(cols.end(), g.names.begin(), g.names.end());
+    units.insert(units.end(), g.units.begin(), g.units.end());
+  }
+  series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, units, !opt_.checkpoint.restart.empty(), step_);
   snapshot_index_ = std::make_unique<io::SnapshotIndex>(comm_, opt_.output.dir, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_setup());

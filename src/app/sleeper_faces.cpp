@@ -125,7 +125,8 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  PetscCall(io::h5_group(file, name));
+  PetscCall(io::h5_group(file, name,
+                          "The sleeper's faces: contacts, bonds, forces and slip/dashpot energy by face, and the energies in bins_u x bins_v bins over each binned face"));
   hid_t g = H5Gopen2(file, name, H5P_DEFAULT);
   constexpr hsize_t G = kSleeperFaceGroups, B = kSleeperBinnedFaces;
   const SleeperFaceGrid& grid = t.grid;
@@ -149,6 +150,7 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
     DEM_H5(H5Dwrite(d, type, mspace, fspace, xfer, names), "face_names");
     H5Pclose(xfer);
     H5Dclose(d);
+    PetscCall(io::h5_set_units(g, "face_names", "none"));
     H5Sclose(mspace);
     H5Sclose(fspace);
     H5Tclose(type);
@@ -164,24 +166,24 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
     ue.insert(ue.end(), u.begin(), u.end());
     ve.insert(ve.end(), v.begin(), v.end());
   }
-  PetscCall(io::h5_write_root(comm, g, "u_edges", ue.data(), {B, nu + 1}));
-  PetscCall(io::h5_write_root(comm, g, "v_edges", ve.data(), {B, nv + 1}));
+  PetscCall(io::h5_write_root(comm, g, "u_edges", ue.data(), {B, nu + 1}, "m"));
+  PetscCall(io::h5_write_root(comm, g, "v_edges", ve.data(), {B, nv + 1}, "m"));
   // The bins without the last slot (the unbinned other faces, which is in the *_total datasets).
-  PetscCall(io::h5_write_root(comm, g, "slip_energy", t.slip.data(), {B, nu, nv}));
-  PetscCall(io::h5_write_root(comm, g, "dashpot_energy", t.dashpot.data(), {B, nu, nv}));
-  PetscCall(io::h5_write_root(comm, g, "slip_energy_total", t.slip_total.data(), {G}));
-  PetscCall(io::h5_write_root(comm, g, "dashpot_energy_total", t.dashpot_total.data(), {G}));
+  PetscCall(io::h5_write_root(comm, g, "slip_energy", t.slip.data(), {B, nu, nv}, "J"));
+  PetscCall(io::h5_write_root(comm, g, "dashpot_energy", t.dashpot.data(), {B, nu, nv}, "J"));
+  PetscCall(io::h5_write_root(comm, g, "slip_energy_total", t.slip_total.data(), {G}, "J"));
+  PetscCall(io::h5_write_root(comm, g, "dashpot_energy_total", t.dashpot_total.data(), {G}, "J"));
   std::int64_t counts[3][G];
   for (hsize_t f = 0; f < G; ++f) {
     counts[0][f] = t.census.contacts[f];
     counts[1][f] = t.census.bonds[f];
     counts[2][f] = t.census.contacts_a29[f];
   }
-  PetscCall(io::h5_write_root(comm, g, "contacts", counts[0], {G}));
-  PetscCall(io::h5_write_root(comm, g, "bonds", counts[1], {G}));
-  PetscCall(io::h5_write_root(comm, g, "contacts_a29", counts[2], {G}));
-  PetscCall(io::h5_write_root(comm, g, "normal_force_sum", t.census.force_sum.data(), {G}));
-  PetscCall(io::h5_write_root(comm, g, "normal_force_max", t.census.force_max.data(), {G}));
+  PetscCall(io::h5_write_root(comm, g, "contacts", counts[0], {G}, "1"));
+  PetscCall(io::h5_write_root(comm, g, "bonds", counts[1], {G}, "1"));
+  PetscCall(io::h5_write_root(comm, g, "contacts_a29", counts[2], {G}, "1"));
+  PetscCall(io::h5_write_root(comm, g, "normal_force_sum", t.census.force_sum.data(), {G}, "N"));
+  PetscCall(io::h5_write_root(comm, g, "normal_force_max", t.census.force_max.data(), {G}, "N"));
   H5Gclose(g);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -192,6 +194,13 @@ std::vector<std::string> sleeper_face_column_names() {
     for (const char* what : {"contacts", "bonds", "slip", "dashpot"})
       c.push_back(std::string("sleeper_") + sleeper_face_name(g) + "_" + what);
   return c;
+}
+
+std::vector<std::string> sleeper_face_column_units() {
+  std::vector<std::string> u;
+  for (int g = 0; g < kSleeperFaceGroups; ++g)
+    for (const char* what : {"1", "1", "J", "J"}) u.push_back(what);
+  return u;
 }
 
 std::vector<double> sleeper_face_columns(const SleeperFaceTable& t) {

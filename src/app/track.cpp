@@ -67,6 +67,14 @@ std::vector<std::string> track_series_columns(const std::vector<Wall>& walls) {
   return cols;
 }
 
+std::vector<std::string> track_series_units(const std::vector<Wall>& walls) {
+  std::vector<std::string> units = {"1", "m", "m"};
+  for (const Wall& w : walls)
+    if (is_track_sleeper(w))
+      for (const char* u : {"m", "N", "N"}) units.push_back(u);
+  return units;
+}
+
 void append_track_series(const std::vector<Wall>& walls, const std::function<Vec3(std::size_t)>& applied_force,
                          double train_cycle, std::vector<double>& row) {
   const double nan = std::numeric_limits<double>::quiet_NaN();

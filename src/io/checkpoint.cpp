@@ -165,7 +165,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   const std::string tmp = path + ".tmp";
   hid_t file;
-  PetscCall(h5_create(comm, tmp, file));
+  PetscCall(h5_create(comm, tmp, "ballastdem checkpoint: the whole state of a run at one step (bodies, contact histories, bonds, walls, clump templates); the scalars are attributes", file));
   PetscCall(h5_attr_write(file, "format_version", kCheckpointVersion));
   PetscCall(write_provenance(file));
   {
@@ -179,7 +179,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     };
     CheckpointScalars::for_each_attribute(sc, write);
     PetscCall(err);
-    PetscCall(h5_group(file, "rank_dependent"));
+    PetscCall(h5_group(file, "rank_dependent", "Bookkeeping that depends on the rank count (attributes); the state elsewhere does not"));
     where = H5Gopen2(file, "rank_dependent", H5P_DEFAULT);
     CheckpointScalars::for_each_rank_dependent(sc, write);
     int size;
@@ -189,7 +189,7 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     PetscCall(err);
   }
 
-  PetscCall(h5_group(file, "bodies"));
+  PetscCall(h5_group(file, "bodies", "One row per body: the fields a restart needs (core/body_store.hpp)"));
   hid_t g = H5Gopen2(file, "bodies", H5P_DEFAULT);
   const std::size_t n = bodies.n_owned;
   PetscErrorCode err = PETSC_SUCCESS;
@@ -197,18 +197,19 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     if (!(roles & kRestart) || err) return;
     using T = typename std::decay_t<decltype(vec)>::value_type;
     if constexpr (std::is_same_v<T, GlobalId>) {
-      err = h5_write_rows(comm, g, name, vec.data(), n, 1);
+      err = h5_write_rows(comm, g, name, vec.data(), n, 1, BodyStore::units_of(name));
     } else {
       constexpr int c = columns_of<T>();
       std::vector<double> buf(n * c);
       for (std::size_t i = 0; i < n; ++i) flatten(vec[i], &buf[i * c]);
-      err = h5_write_rows(comm, g, name, buf.data(), n, c);
+      err = h5_write_rows(comm, g, name, buf.data(), n, c, BodyStore::units_of(name));
     }
   });
   PetscCall(err);
   H5Gclose(g);
 
-  PetscCall(h5_group(file, "contacts"));
+  PetscCall(h5_group(file, "contacts",
+                      "One row per contact history: keys (lo, hi, parts_kind_sub), the neighbour blocks, the history (shear force, previous normal, normal force, slip and dashpot energy, dashpot force)"));
   g = H5Gopen2(file, "contacts", H5P_DEFAULT);
   const std::size_t nr = recs.size();
   std::vector<std::int64_t> lo(nr), hi(nr);
@@ -218,15 +219,17 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     key_to_row(recs[k].key, lo[k], hi[k], &parts[4 * k]);
     hist_to_row(recs[k].h, &hist[k * kHistCols]);
   }
-  PetscCall(h5_write_rows(comm, g, "lo", lo.data(), nr, 1));
-  PetscCall(h5_write_rows(comm, g, "hi", hi.data(), nr, 1));
-  PetscCall(h5_write_rows(comm, g, "parts_kind_sub", parts.data(), nr, 4));
-  PetscCall(h5_write_rows(comm, g, "block_lo", block_lo.data(), nr, 1));
-  PetscCall(h5_write_rows(comm, g, "block_hi", block_hi.data(), nr, 1));
-  PetscCall(h5_write_rows(comm, g, "history", hist.data(), nr, kHistCols));
+  PetscCall(h5_write_rows(comm, g, "lo", lo.data(), nr, 1, "none"));
+  PetscCall(h5_write_rows(comm, g, "hi", hi.data(), nr, 1, "none"));
+  PetscCall(h5_write_rows(comm, g, "parts_kind_sub", parts.data(), nr, 4, "none"));
+  PetscCall(h5_write_rows(comm, g, "block_lo", block_lo.data(), nr, 1, "none"));
+  PetscCall(h5_write_rows(comm, g, "block_hi", block_hi.data(), nr, 1, "none"));
+  PetscCall(h5_write_rows(comm, g, "history", hist.data(), nr, kHistCols,
+                          h5_column_units({{"N", 3}, {"1", 3}, {"N", 1}, {"J", 2}, {"N", 3}}).c_str()));
   H5Gclose(g);
 
-  PetscCall(h5_group(file, "bonds"));
+  PetscCall(h5_group(file, "bonds",
+                      "One row per bond: keys, the neighbour blocks, the state (type, flags, area, radius, kn, ks, I, J, gap0, fn, mt, dashpot energy, offset, fs, mb, previous normal, dashpot force)"));
   g = H5Gopen2(file, "bonds", H5P_DEFAULT);
   {
     const std::size_t nbd = bonds.recs.size();
@@ -237,16 +240,19 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
       key_to_row(bonds.recs[k].key, blo[k], bhi[k], &bparts[4 * k]);
       bond_to_row(bonds.recs[k].s, &state[k * kBondCols]);
     }
-    PetscCall(h5_write_rows(comm, g, "lo", blo.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "hi", bhi.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "parts_kind_sub", bparts.data(), nbd, 4));
-    PetscCall(h5_write_rows(comm, g, "block_lo", bonds.block_lo.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "block_hi", bonds.block_hi.data(), nbd, 1));
-    PetscCall(h5_write_rows(comm, g, "state", state.data(), nbd, kBondCols));
+    PetscCall(h5_write_rows(comm, g, "lo", blo.data(), nbd, 1, "none"));
+    PetscCall(h5_write_rows(comm, g, "hi", bhi.data(), nbd, 1, "none"));
+    PetscCall(h5_write_rows(comm, g, "parts_kind_sub", bparts.data(), nbd, 4, "none"));
+    PetscCall(h5_write_rows(comm, g, "block_lo", bonds.block_lo.data(), nbd, 1, "none"));
+    PetscCall(h5_write_rows(comm, g, "block_hi", bonds.block_hi.data(), nbd, 1, "none"));
+    PetscCall(h5_write_rows(comm, g, "state", state.data(), nbd, kBondCols,
+                            h5_column_units({{"none", 2}, {"m^2", 1}, {"m", 1}, {"Pa/m", 2}, {"m^4", 2}, {"m", 1}, {"N", 1},
+                                             {"N m", 1}, {"J", 1}, {"m", 3}, {"N", 3}, {"N m", 3}, {"1", 3}, {"N", 3}})
+                                .c_str()));
   }
   H5Gclose(g);
 
-  PetscCall(h5_group(file, "walls"));
+  PetscCall(h5_group(file, "walls", "One row per wall: state (x, v, w, force, torque, x_ref, q, q_ref) and a track sleeper's settlement reference"));
   g = H5Gopen2(file, "walls", H5P_DEFAULT);
   const std::size_t nw = rank == 0 ? walls.size() : 0;
   constexpr int kWallCols = 3 * 6 + 4 * 2;
@@ -257,15 +263,17 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
     flatten(w.x, r); flatten(w.v, r + 3); flatten(w.w, r + 6); flatten(w.force, r + 9); flatten(w.torque, r + 12);
     flatten(w.x_ref, r + 15); flatten(w.q, r + 18); flatten(w.q_ref, r + 22);
   }
-  PetscCall(h5_write_rows(comm, g, "state", wbuf.data(), nw, kWallCols));
+  PetscCall(h5_write_rows(comm, g, "state", wbuf.data(), nw, kWallCols,
+                          h5_column_units({{"m", 3}, {"m/s", 3}, {"rad/s", 3}, {"N", 3}, {"N m", 3}, {"m", 3}, {"1", 8}}).c_str()));
   // Settlement references of a track's sleepers (their z when the cycles started; NaN before).
   std::vector<double> z0(nw);
   for (std::size_t k = 0; k < nw; ++k) z0[k] = walls[k].settlement_z0;
-  PetscCall(h5_write_rows(comm, g, "settlement_z0", z0.data(), nw, 1));
+  PetscCall(h5_write_rows(comm, g, "settlement_z0", z0.data(), nw, 1, "m"));
   H5Gclose(g);
 
   // Clump templates (rank 0 writes the replicated table): one row per shape, one per pebble.
-  PetscCall(h5_group(file, "shapes"));
+  PetscCall(h5_group(file, "shapes",
+                      "The clump templates at scale 1: properties (pebbles, volume, area, inertia per mass, intermediate dimension), one row per shape; pebbles (centre, radius), one row per pebble"));
   g = H5Gopen2(file, "shapes", H5P_DEFAULT);
   {
     std::vector<double> props, pebbles;
@@ -280,20 +288,21 @@ PetscErrorCode write_checkpoint_file(MPI_Comm comm, const std::string& path, con
           pebbles.insert(pebbles.end(), pr, pr + 4);
         }
       }
-    PetscCall(h5_write_rows(comm, g, "properties", props.data(), props.size() / 7, 7));
-    PetscCall(h5_write_rows(comm, g, "pebbles", pebbles.data(), pebbles.size() / 4, 4));
+    PetscCall(h5_write_rows(comm, g, "properties", props.data(), props.size() / 7, 7,
+                            h5_column_units({{"1", 1}, {"m^3", 1}, {"m^2", 1}, {"m^2", 3}, {"m", 1}}).c_str()));
+    PetscCall(h5_write_rows(comm, g, "pebbles", pebbles.data(), pebbles.size() / 4, 4, "m"));
   }
   H5Gclose(g);
 
   // Sleeper face bins: output-only accumulators, kept so that the maps continue across a restart.
   if (sc.sleeper_bins_u > 0) {
-    PetscCall(h5_group(file, "sleeper_faces"));
+    PetscCall(h5_group(file, "sleeper_faces", "The sleeper face bins' energy accumulators (bins_u x bins_v per binned face), kept across restarts"));
     g = H5Gopen2(file, "sleeper_faces", H5P_DEFAULT);
     PetscCall(h5_attr_write(g, "bins_u", sc.sleeper_bins_u));
     PetscCall(h5_attr_write(g, "bins_v", sc.sleeper_bins_v));
     const std::size_t ns = rank == 0 ? sc.sleeper_slip.size() : 0;
-    PetscCall(h5_write_rows(comm, g, "slip_energy", sc.sleeper_slip.data(), ns, 1));
-    PetscCall(h5_write_rows(comm, g, "dashpot_energy", sc.sleeper_dashpot.data(), ns, 1));
+    PetscCall(h5_write_rows(comm, g, "slip_energy", sc.sleeper_slip.data(), ns, 1, "J"));
+    PetscCall(h5_write_rows(comm, g, "dashpot_energy", sc.sleeper_dashpot.data(), ns, 1, "J"));
     H5Gclose(g);
   }
   PetscCall(h5_close(file));

@@ -13,13 +13,14 @@
 
 namespace dem::io {
 
-PetscErrorCode h5_create(MPI_Comm comm, const std::string& path, hid_t& file) {
+PetscErrorCode h5_create(MPI_Comm comm, const std::string& path, const char* description, hid_t& file) {
   PetscFunctionBeginUser;
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   DEM_H5(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "H5Pset_fapl_mpio");
   file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
   PetscCheck(file >= 0, comm, PETSC_ERR_FILE_OPEN, "Cannot create HDF5 file '%s'", path.c_str());
+  PetscCall(h5_describe(file, description));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -69,16 +70,44 @@ void h5_release_free_lists() {
 #endif
 }
 
-PetscErrorCode h5_group(hid_t loc, const char* name) {
+PetscErrorCode h5_group(hid_t loc, const char* name, const char* description) {
   PetscFunctionBeginUser;
   hid_t g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   PetscCheck(g >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot create HDF5 group '%s'", name);
+  const PetscErrorCode err = h5_describe(g, description);
   H5Gclose(g);
+  PetscCall(err);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode h5_describe(hid_t loc, const char* description) {
+  PetscFunctionBeginUser;
+  PetscCheck(description && *description, PETSC_COMM_SELF, PETSC_ERR_PLIB, "HDF5 object written without a description");
+  PetscCall(h5_attr_write_string(loc, "description", description));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode h5_set_units(hid_t loc, const char* name, const char* units) {
+  PetscFunctionBeginUser;
+  PetscCheck(units && *units, PETSC_COMM_SELF, PETSC_ERR_PLIB, "HDF5 dataset '%s' written without units", name);
+  hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
+  PetscCheck(dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot open dataset '%s' for its units", name);
+  const PetscErrorCode err = h5_attr_write_string(dset, "units", units);
+  H5Dclose(dset);
+  PetscCall(err);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string h5_column_units(std::initializer_list<std::pair<const char*, int>> runs) {
+  std::string u;
+  for (const auto& [units, n] : runs)
+    for (int k = 0; k < n; ++k) u += (u.empty() ? "" : ",") + std::string(units);
+  return u;
+}
+
 template <class T>
-PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T* data, std::size_t rows, int cols) {
+PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T* data, std::size_t rows, int cols,
+                             const char* units) {
   PetscFunctionBeginUser;
   unsigned long long mine = rows, offset = 0, total = 0;
   PetscCallMPI(MPI_Exscan(&mine, &offset, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
@@ -107,6 +136,7 @@ PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T
   H5Sclose(mspace);
   H5Sclose(fspace);
   H5Dclose(dset);
+  PetscCall(h5_set_units(loc, name, units));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -171,7 +201,8 @@ PetscErrorCode h5_read_rows(MPI_Comm comm, hid_t loc, const char* name, std::siz
 }
 
 template <class T>
-PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T* data, const std::vector<hsize_t>& dims) {
+PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T* data, const std::vector<hsize_t>& dims,
+                             const char* units) {
   PetscFunctionBeginUser;
   int rank;
   MPI_Comm_rank(comm, &rank);
@@ -193,14 +224,15 @@ PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T
   H5Sclose(mspace);
   H5Sclose(fspace);
   H5Dclose(dset);
+  PetscCall(h5_set_units(loc, name, units));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template PetscErrorCode h5_write_root<double>(MPI_Comm, hid_t, const char*, const double*, const std::vector<hsize_t>&);
-template PetscErrorCode h5_write_root<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, const std::vector<hsize_t>&);
-template PetscErrorCode h5_write_rows<double>(MPI_Comm, hid_t, const char*, const double*, std::size_t, int);
-template PetscErrorCode h5_write_rows<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, std::size_t, int);
-template PetscErrorCode h5_write_rows<std::int32_t>(MPI_Comm, hid_t, const char*, const std::int32_t*, std::size_t, int);
+template PetscErrorCode h5_write_root<double>(MPI_Comm, hid_t, const char*, const double*, const std::vector<hsize_t>&, const char*);
+template PetscErrorCode h5_write_root<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, const std::vector<hsize_t>&, const char*);
+template PetscErrorCode h5_write_rows<double>(MPI_Comm, hid_t, const char*, const double*, std::size_t, int, const char*);
+template PetscErrorCode h5_write_rows<std::int64_t>(MPI_Comm, hid_t, const char*, const std::int64_t*, std::size_t, int, const char*);
+template PetscErrorCode h5_write_rows<std::int32_t>(MPI_Comm, hid_t, const char*, const std::int32_t*, std::size_t, int, const char*);
 template PetscErrorCode h5_read_rows<double>(MPI_Comm, hid_t, const char*, std::size_t, std::size_t, int, std::vector<double>&);
 template PetscErrorCode h5_read_rows<std::int64_t>(MPI_Comm, hid_t, const char*, std::size_t, std::size_t, int,
                                                    std::vector<std::int64_t>&);
@@ -270,6 +302,37 @@ PetscErrorCode h5_attr_read(hid_t loc, const char* name, std::int64_t& v) { retu
 PetscErrorCode h5_attr_read_array(hid_t loc, const char* name, double* v, int n) {
   (void)n;
   return attr_read(loc, name, v);
+}
+
+namespace {
+/// While rank 0 writes alone: keep the first message of an error instead of letting the run's
+/// handler abort the job over a rank-local error, so that on_root can raise it on every rank.
+PetscErrorCode keep_first_message(MPI_Comm, int, const char*, const char*, PetscErrorCode n, PetscErrorType p,
+                                  const char* mess, void* ctx) {
+  std::string& first = *static_cast<std::string*>(ctx);
+  if (p == PETSC_ERROR_INITIAL && first.empty() && mess) first = mess;
+  return n;
+}
+}  // namespace
+
+PetscErrorCode on_root(MPI_Comm comm, const char* what, const std::function<PetscErrorCode()>& write) {
+  PetscFunctionBeginUser;
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  int err = 0;
+  std::string message;
+  if (rank == 0) {
+    PetscCall(PetscPushErrorHandler(keep_first_message, &message));
+    err = (int)write();
+    PetscCall(PetscPopErrorHandler());
+  }
+  PetscCallMPI(MPI_Bcast(&err, 1, MPI_INT, 0, comm));
+  if (err == 0) PetscFunctionReturn(PETSC_SUCCESS);
+  int n = (int)message.size();
+  PetscCallMPI(MPI_Bcast(&n, 1, MPI_INT, 0, comm));
+  message.resize((std::size_t)n);
+  if (n > 0) PetscCallMPI(MPI_Bcast(message.data(), n, MPI_CHAR, 0, comm));
+  SETERRQ(comm, PETSC_ERR_FILE_WRITE, "rank 0 could not %s: %s", what, message.c_str());
 }
 
 PetscErrorCode commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final_path) {

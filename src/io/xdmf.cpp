@@ -1,5 +1,7 @@
 #include "dem/io/xdmf.hpp"
 
+#include "dem/io/hdf5_util.hpp"
+
 #include "dem/io/options.hpp"
 
 #include <cstdio>
@@ -176,12 +178,15 @@ void SnapshotIndex::load() {
 
 PetscErrorCode SnapshotIndex::add(const SnapshotEntry& e) {
   PetscFunctionBeginUser;
-  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
-  if (!loaded_) load();
-  while (!entries_.empty() && entries_.back().step >= e.step) entries_.pop_back();
-  entries_.push_back(e);
-  PetscCall(write_index());
-  PetscCall(write_xmf());
+  PetscCall(on_root(comm_, "write snapshots.index and snapshots.xmf", [&]() -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    if (!loaded_) load();
+    while (!entries_.empty() && entries_.back().step >= e.step) entries_.pop_back();
+    entries_.push_back(e);
+    PetscCall(write_index());
+    PetscCall(write_xmf());
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

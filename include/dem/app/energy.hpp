@@ -52,6 +52,8 @@ EnergyReport make_energy_report(const EnergyAccumulators& acc_global, const Ener
 
 /// Names of the series columns, in EnergyReport order (for output files).
 std::array<const char*, 13> energy_column_names();
+/// Their units, in the same order.
+std::array<const char*, 13> energy_column_units();
 std::array<double, 13> energy_columns(const EnergyReport& r);
 
 /// Index of the accumulator named `term` (slip, dashpot, ...) or -1.

@@ -42,6 +42,7 @@ struct SnapshotData;
 /// and those of the modules and the track when the scene has them.
 struct SeriesGroup {
   std::vector<std::string> names;
+  std::vector<std::string> units;  ///< one per name (UDUNITS spelling, io/hdf5_util.hpp): series.h5's `units`
   std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
 };
 

@@ -152,6 +152,8 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
 
 /// Series columns: sleeper_<face>_{contacts,bonds,slip,dashpot} for each face group.
 std::vector<std::string> sleeper_face_column_names();
+/// Their units, in the same order.
+std::vector<std::string> sleeper_face_column_units();
 std::vector<double> sleeper_face_columns(const SleeperFaceTable& table);
 
 }  // namespace dem

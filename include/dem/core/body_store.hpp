@@ -94,6 +94,21 @@ struct BodyStore {
     visit("image", image, 0u);
   }
 
+  /// Units of a field as files record them (UDUNITS spelling; "1" dimensionless, "none" an id or
+  /// code); nullptr for a name that is not a field. Kept beside for_each_field: a new field with
+  /// kRestart or kOutput needs its units here (a checkpoint without them is refused as a bug).
+  static const char* units_of(const char* field) {
+    static const struct { const char* name; const char* units; } table[] = {
+        {"gid", "none"}, {"position", "m"}, {"velocity", "m/s"}, {"spin", "rad/s"}, {"orientation", "1"},
+        {"force", "N"}, {"torque", "N m"}, {"damping_force", "N"}, {"verlet_reference", "m"}, {"radius", "m"},
+        {"mass", "kg"}, {"inertia", "kg m^2"}, {"inverse_mass", "1/kg"}, {"inverse_inertia", "1/(kg m^2)"},
+        {"order_key", "none"}, {"shape", "none"}, {"scale", "1"}, {"angular_momentum", "kg m^2/s"},
+        {"orientation_reference", "1"}, {"image", "none"}};
+    for (const auto& f : table)
+      if (std::strcmp(f.name, field) == 0) return f.units;
+    return nullptr;
+  }
+
   void resize(std::size_t n) {
     for_each_field([n](const char*, auto& vec, unsigned) { vec.resize(n); });
   }

@@ -2,9 +2,10 @@
 /*
  * Output files (docs/output.md):
  * - series.h5 / series.csv: one row per output step (energy terms, residual, contact counts, max
- *   contact force). Rank 0 keeps the rows; series.h5 is rewritten under a temporary name and
- *   renamed at every row, series.csv is appended and flushed, so both stay readable if the run is
- *   killed.
+ *   contact force). Rank 0 writes both. series.csv is appended and flushed at every row: the
+ *   durable record. series.h5 grows in place (chunked extendible columns, H5Dset_extent) a chunk of
+ *   rows at a time and at every flush; it is made again from series.csv when a run (or a restart)
+ *   starts, so a crash during an append costs at most the h5 copy until the next run.
  * - snap_<step>.h5: collective parallel HDF5 snapshot of bodies and per-contact fields.
  * - snapshots.xmf: XDMF index of the snapshots for ParaView (io/xdmf.hpp).
  */
@@ -32,15 +33,20 @@ class SeriesWriter {
   /// rebuilt from them. Nothing is written before the first row (or flush): a run refused during
   /// its set-up leaves the folder as it was. A fresh run in a folder that holds another run's
   /// series moves it aside to series.previous-<k>.csv|h5 (the first free k) instead of truncating it.
-  SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, bool resume, long long resume_step);
+  /// `units`: one per column (UDUNITS spelling, as hdf5_util.hpp).
+  SeriesWriter(MPI_Comm comm, std::string dir, std::vector<std::string> columns, std::vector<std::string> units, bool resume,
+               long long resume_step);
   /// Append a row (values identical on every rank; only rank 0 writes). series.csv gets it at once
-  /// (appended and flushed: the durable record); series.h5 is rewritten from series.csv, under a
-  /// temporary name, once the rows since its last rewrite reach max(64, 1/8 of all rows) — O(1)
-  /// amortised per row, memory bounded — and at every flush().
+  /// (appended and flushed: the durable record). series.h5 is made from series.csv at this run's
+  /// first row (under a temporary name, then renamed), then grows in place: the rows are appended
+  /// (H5Dset_extent) whenever they complete a chunk of kChunkRows, and at every flush(). Each row
+  /// is written once: O(1) per row, at most kChunkRows rows held.
   PetscErrorCode append(const std::vector<double>& row);
   /// Bring series.h5 up to series.csv (rank 0; a no-op when it is). Called at checkpoints and at the
   /// end of a run.
   PetscErrorCode flush();
+  // append() and flush() are collective: rank 0 writes, and a failure there stops every rank.
+
   /// Step of the last row (kept from the run a restart continues, or appended); -1 if none. The
   /// same on every rank.
   long long last_step() const { return last_step_; }
@@ -51,16 +57,24 @@ class SeriesWriter {
   PetscErrorCode open();
   /// Rank 0: the rows of the series.csv a restart continues, up to resume_step; rewrite the file.
   void keep_rows();
+  PetscErrorCode append_on_root(const std::vector<double>& row);
+  PetscErrorCode flush_on_root();
   /// Rank 0: series.h5 from series.csv, streamed in blocks of rows.
   PetscErrorCode rewrite_h5();
+  /// Rank 0: the pending rows appended to series.h5 in place (made again from series.csv if it
+  /// does not hold this run's rows).
+  PetscErrorCode append_h5();
+  long long pending_rows() const { return (long long)(pending_.size() / columns_.size()); }
+  static constexpr unsigned long long kChunkRows = 64;  ///< rows per chunk of a series.h5 column
   MPI_Comm comm_;
   int rank_ = 0;
   std::string dir_;
-  std::vector<std::string> columns_;
+  std::vector<std::string> columns_, units_;
+  std::vector<double> pending_;   ///< rows not yet in series.h5, row-major (rank 0)
   bool resume_ = false, opened_ = false;
   long long resume_step_ = -1;
   long long n_rows_ = 0;          ///< rows in series.csv (rank 0)
-  long long rows_in_h5_ = -1;     ///< rows series.h5 holds (rank 0); -1: not written by this run yet
+  long long rows_in_h5_ = -1;     ///< rows series.h5 holds (rank 0); -1: not made by this run yet
   long long last_step_ = -1;
 };
 

@@ -24,7 +24,7 @@ PetscErrorCode SleeperReport::table(SleeperFaceTable& t) const {
 void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
   // The box test's sleeper: contacts and energy by face, its motion (settlement = its z against
   // the start of a load case), the forces on it, and the paper's contact counts (A29).
-  SeriesGroup sleeper{sleeper_face_column_names(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+  SeriesGroup sleeper{sleeper_face_column_names(), sleeper_face_column_units(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
                         PetscFunctionBeginUser;
                         SleeperFaceTable faces;
                         PetscCall(table(faces));
@@ -59,6 +59,7 @@ void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
                         "max_force_ballast_ballast", "max_force_sleeper_ballast", "settlement_cycle_peak",
                         "settlement_previous_cycle_peak"})
     sleeper.names.push_back(c);
+  for (const char* u : {"m", "m/s", "N", "N", "1", "m", "1", "1", "1", "1", "N", "N", "m", "m"}) sleeper.units.push_back(u);
   groups.push_back(std::move(sleeper));
 }
 
