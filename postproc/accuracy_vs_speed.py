@@ -4,6 +4,7 @@
 usage: accuracy_vs_speed.py run OUT [--jobs J] [--np P] [--cycles C] [--case CASE] [--only NAME,...]
                                    [--bed DIR] [--scale S] [--case-options "..."]
        accuracy_vs_speed.py report OUT
+       accuracy_vs_speed.py replot REPORT.md OUT
 
 `run` prepares the reduced box of the README demo (quarter box, 0.15 m of ballast under a sleeper
 of half the paper's width and height) at each resolution the study needs, then runs the load case
@@ -23,6 +24,10 @@ for a choice of model or bookkeeping) in the settlement at the end of the last c
 shares of the last cycle (A15) and the largest sleeper-ballast and ballast-ballast forces over
 the cycles. Whether a variant's trajectory is bitwise that of its reference is checked on the
 sampled settlement and peak forces.
+
+`replot` draws OUT/pareto.png again from the "One bed per setting" table of a report kept in the
+docs (docs/accuracy-vs-speed.md) when the runs themselves are gone: the same figure, with the
+settings' descriptions as labels.
 
 Environment: BUILD (default build), MPIRUN, as for scripts/prepare_bed.sh and scripts/run_case.sh.
 """
@@ -373,6 +378,43 @@ def plot(table, out):
     fig.savefig(os.path.join(out, "pareto.png"), dpi=110)
 
 
+def table_from_report(path):
+    """The rows of the per-setting table of a markdown report (its header starts '| axis | setting')."""
+    rows, header = [], None
+    for line in open(path):
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None:
+            if cells[:2] == ["axis", "setting"]:
+                header = cells
+            continue
+        if not line.startswith("|"):
+            break
+        if set(cells[0]) <= set("-:"):
+            continue
+        r = dict(zip(header, cells))
+
+        def number(text):
+            try:
+                return float(text)
+            except ValueError:
+                return float("nan")
+
+        sb = r["error force S-B / B-B [%]"].split("/")[0]
+        rows.append({"axis": r["axis"], "variant": "base" if r["axis"] == "default" else r["setting"],
+                     "reference": r["reference"], "cost_vs_base": number(r["cost vs base"]),
+                     "err_settlement_pct": number(r["error settlement [%]"]), "err_force_sb_pct": number(sb),
+                     "err_shares_points": number(r["error shares [points]"])})
+    if not rows:
+        sys.exit(f"{path}: no table with a header '| axis | setting | ...'")
+    return rows
+
+
+def cmd_replot(args):
+    os.makedirs(args.out, exist_ok=True)
+    plot(table_from_report(args.report), args.out)
+    print(f"{os.path.join(args.out, 'pareto.png')}: redrawn from {args.report}")
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -389,8 +431,11 @@ def main(argv):
     q = sub.add_parser("report")
     q.add_argument("out")
     q.add_argument("--case", default="glue48")
+    g = sub.add_parser("replot")
+    g.add_argument("report")
+    g.add_argument("out")
     args = p.parse_args(argv)
-    (cmd_run if args.cmd == "run" else cmd_report)(args)
+    {"run": cmd_run, "report": cmd_report, "replot": cmd_replot}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -163,6 +163,8 @@ stone_file() {  # stone_file <name> <stone lines...>: header naming pair.tmpl, t
   { printf '%s\n' 'ballastdem-stones 1' 'template pair.tmpl' 'density 2650' "stones $#"; printf '%s\n' "$@"; } >"$name"
 }
 setup_stones_valid() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 0 0.03 0 0 0.07 0.7071067811865476 0 0.7071067811865476 0'; }
+setup_stones_tagged() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0 4' '2 0 0.03 0 0 0.07 0.7071067811865476 0 0.7071067811865476 0 3'; }
+setup_stones_tag_mixed() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0 4' '2 0 0.03 0 0 0.07 1 0 0 0'; }
 setup_stones_version() { write_stone_template; printf '%s\n' 'ballastdem-stones 2' >stones.txt; }
 setup_stones_template_index() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 3 0.03 0 0 0.07 1 0 0 0'; }
 setup_stones_quaternion() { stone_file stones.txt '1 0 0.03 0 0 0.03 1 0 0 0' '2 0 0.03 0 0 0.07 1 1 0 0'; }
@@ -185,6 +187,10 @@ for np in 1 2; do
 
   # Stone files: a valid two-stone clump scene runs; each defect names the file, the line and the value.
   run_case stones_valid "$np" ok 'done: 50 steps' setup_stones_valid -- -input_stones stones.txt
+  # A tag column (the last): -fix_tags selects by it; every line has one or none.
+  run_case stones_tagged "$np" ok 'run: bodies fixed 1, moved 0, loaded 0' setup_stones_tagged -- -input_stones stones.txt -fix_tags 3
+  run_case stones_tag_mixed "$np" fail "(stones\.txt:6: malformed stone line .*every line alike|mixes stone lines of 1[01] and 1[01] values)" setup_stones_tag_mixed -- \
+    -input_stones stones.txt
   run_case stones_version "$np" fail "stones\.txt:1: expected 'ballastdem-stones 1', found 'ballastdem-stones 2'" \
     setup_stones_version -- -input_stones stones.txt
   run_case stones_template_index "$np" fail 'stones\.txt:6: template 3 is not one of the 1 templates' \

@@ -76,6 +76,41 @@ sys.exit(0 if check.ok else 1)
 PYEOF
 check chain_closed_forms test $? = 0
 
+# 1b. The same groups by tag (the particle file's 6th column: root 7, tip 9, the rest 0): the same
+# bits as by id, on 2 ranks and through a restart on 1; the tags are in the checkpoint and the
+# snapshots.
+awk '{ printf "%s %s\n", $0, NR == 1 ? 7 : NR == 6 ? 9 : 0 }' chain.txt >chain_tagged.txt
+TAGGED=()
+for ((k = 0; k < ${#CHAIN[@]}; ++k)); do
+  case "${CHAIN[k]}" in
+    chain.txt) TAGGED+=(chain_tagged.txt) ;;
+    -fix_ids) TAGGED+=(-fix_tags 7); k=$((k + 1)) ;;
+    -load_ids) TAGGED+=(-load_tags 9); k=$((k + 1)) ;;
+    *) TAGGED+=("${CHAIN[k]}") ;;
+  esac
+done
+timeout 300 "$MPIRUN" -np 2 "$BIN" "${TAGGED[@]}" -time_steps 400000 -output_dir tags2 -output_final_dump tags2/final.txt >tags2.log 2>&1
+check tags_np2_runs test $? = 0
+check tags_report_the_groups grep -q "run: bodies fixed 1, moved 0, loaded 1" tags2.log
+check tags_same_bits_as_ids cmp -s chain1/final.txt tags2/final.txt
+timeout 300 "$MPIRUN" -np 2 "$BIN" "${TAGGED[@]}" -time_steps 200000 -output_dir tagsA -checkpoint_at_end true >tagsA.log 2>&1
+timeout 300 "$MPIRUN" -np 1 "$BIN" "${TAGGED[@]}" -time_steps 400000 -output_dir tagsA -checkpoint_restart tagsA/checkpoint.h5 \
+  -output_final_dump tagsA/final.txt >tagsB.log 2>&1
+check tags_restart_runs test $? = 0
+check tags_restart_same_as_one_run cmp -s chain1/final.txt tagsA/final.txt
+"$PY" - tagsA/checkpoint.h5 "$(ls tags2/snap_*.h5 | tail -1)" <<'PYEOF'
+import sys, h5py, numpy as np
+want = {1: 7, 6: 9, 2: 0, 3: 0, 4: 0, 5: 0}
+ok = True
+for path, ids in ((sys.argv[1], "gid"), (sys.argv[2], "id")):
+    with h5py.File(path, "r") as f:
+        got = dict(zip(f["bodies"][ids][...].ravel().tolist(), f["bodies"]["tag"][...].ravel().tolist()))
+    print(("PASS" if got == want else "FAIL") + f" tags_in_{path.split('/')[-1]}: {got}")
+    ok &= got == want
+sys.exit(0 if ok else 1)
+PYEOF
+check tags_kept_in_files test $? = 0
+
 # 3. A moved sphere pushes a resting one along x (no gravity, no walls).
 printf '%s\n' "1 0.03 0.05 0.05 0.01" "2 0.0505 0.05 0.05 0.01" >push.txt
 PUSH=(-input_file push.txt -box_lo 0,0,0 -box_hi 0.2,0.1,0.1 -box_walls false -time_gravity 0,0,0 -contact_damping_ratio 0.2
@@ -137,6 +172,8 @@ expect_refused() {  # expect_refused <name> <pattern> <options...>
   check "nothing_written_$name" test ! -e "bad_$name/series.csv"
 }
 expect_refused ids_range "Option -fix_ids 3-1: '3-1' is not a body id" -fix_ids 3-1
+expect_refused tags_without_tag_column "Option -fix_tags: the bodies have no tags" -fix_tags 7
+expect_refused tag_negative "Option -load_tags -2: '-2' is not a tag" -load_tags -2 -load_force 1,0,0
 expect_refused ids_text "Option -load_ids 2,x: 'x' is not a body id" -load_ids 2,x -load_force 1,0,0
 expect_refused force_without_group "Option -load_force/-load_torque/-load_table given without -load_ids" -load_force 1,0,0
 expect_refused region_order "Option -move_region: hi must exceed lo" -move_region 0.1,0,0,0.05,1,1 -move_velocity 1,0,0

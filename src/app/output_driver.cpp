@@ -93,6 +93,8 @@ PetscErrorCode Simulation::write_snapshot() {
       s.spin[3 * i + d] = full_spin(i)[d];
     }
   }
+  s.with_tags = bodies_.tag_field;
+  if (s.with_tags) s.tag.assign(bodies_.tag.begin(), bodies_.tag.begin() + (std::ptrdiff_t)n);
   s.with_clumps = clumps();
   if (clumps()) {
     s.orientation.resize(4 * n);

@@ -115,6 +115,12 @@ PetscErrorCode Simulation::setup_fresh() {
     const auto mine = [this](const Vec3& x) { return block_owner_[grid_.block_of(x)] == rank_; };
     PetscCall(io::generate_lattice(comm_, opt_.input, seeds, mine));
   }
+  {
+    // A file with a tag column tags every body (each reader checked that every line is alike).
+    int tagged = std::any_of(seeds.begin(), seeds.end(), [](const io::BodySeed& s) { return s.tag >= 0; }), any = 0;
+    PetscCallMPI(MPI_Allreduce(&tagged, &any, 1, MPI_INT, MPI_MAX, comm_));
+    bodies_.tag_field = any != 0;
+  }
   bodies_.n_owned = seeds.size();
   bodies_.resize(seeds.size());
   for (std::size_t i = 0; i < seeds.size(); ++i) {
@@ -127,6 +133,7 @@ PetscErrorCode Simulation::setup_fresh() {
     bodies_.force[i] = bodies_.torque[i] = bodies_.force_damp[i] = Vec3::Zero();
     bodies_.radius[i] = s.radius;
     bodies_.q[i] = s.q;
+    if (bodies_.tag_field) bodies_.tag[i] = s.tag;
     if (clumps()) {
       bodies_.shape[i] = s.shape;
       bodies_.q_ref[i] = s.q;

@@ -9,9 +9,9 @@ namespace dem::io {
 
 namespace {
 
-/// "1,4,10-20" -> inclusive ranges; every id > 0, lo <= hi.
-PetscErrorCode parse_id_list(MPI_Comm comm, const std::string& option, const std::string& text,
-                             std::vector<std::array<long long, 2>>& out) {
+/// "1,4,10-20" -> inclusive ranges; every value >= `least`, lo <= hi (`what`: "body id" or "tag").
+PetscErrorCode parse_range_list(MPI_Comm comm, const std::string& option, const std::string& text, long long least, const char* what,
+                                std::vector<std::array<long long, 2>>& out) {
   PetscFunctionBeginUser;
   out.clear();
   std::size_t at = 0;
@@ -25,9 +25,9 @@ PetscErrorCode parse_id_list(MPI_Comm comm, const std::string& option, const std
       got = std::sscanf(item.c_str(), "%lld%c", &lo, &tail) == 1 ? 2 : 0;
       hi = lo;
     }
-    PetscCheck(got == 2 && lo > 0 && lo <= hi, comm, PETSC_ERR_USER_INPUT,
-               "Option %s %s: '%s' is not a body id or a range lo-hi of ids (ids are > 0, lo <= hi)", option.c_str(), text.c_str(),
-               item.c_str());
+    PetscCheck(got == 2 && lo >= least && lo <= hi, comm, PETSC_ERR_USER_INPUT,
+               "Option %s %s: '%s' is not a %s or a range lo-hi of them (each >= %lld, lo <= hi)", option.c_str(), text.c_str(),
+               item.c_str(), what, least);
     out.push_back({lo, hi});
     at = comma + 1;
   }
@@ -39,7 +39,12 @@ PetscErrorCode selection_options(const Reader& in, const std::string& group, con
   std::string ids;
   PetscCall(string_option(in, {"-" + group + "_ids", "", "bodies " + meaning + ", by global id: a comma list of ids and ranges lo-hi "
                                "(`1,4,10-20`)", "ids > 0, lo ≤ hi"}, ids));
-  PetscCall(parse_id_list(in.comm, "-" + group + "_ids", ids, sel.ids));
+  PetscCall(parse_range_list(in.comm, "-" + group + "_ids", ids, 1, "body id", sel.ids));
+  std::string tags;
+  PetscCall(string_option(in, {"-" + group + "_tags", "", "and the bodies whose tag (the last column of the particle or stone file, "
+                               "`docs/options.md`, \"Tags\") is in this comma list of tags and ranges lo-hi", "tags ≥ 0, lo ≤ hi; the "
+                               "bodies have tags"}, tags));
+  PetscCall(parse_range_list(in.comm, "-" + group + "_tags", tags, 0, "tag", sel.tags));
   PetscReal r[6] = {0, 0, 0, 0, 0, 0};
   PetscBool set = PETSC_FALSE;
   PetscCall(real_list_option(in, {"-" + group + "_region", "m", "and the bodies whose centre lies in the box xlo,ylo,zlo,xhi,yhi,zhi "
@@ -113,9 +118,9 @@ PetscErrorCode read_body_group_options(MPI_Comm comm, OptionTable& table, BodyGr
                        "Option -load_table %s replaces -load_force and -load_torque: give one or the other", g.load_table_file.c_str());
   const bool loading = g.load_force.squaredNorm() > 0.0 || g.load_torque.squaredNorm() > 0.0 || !g.load_table.empty();
   DEM_CHECK_COLLECTIVE(!loading || !g.load.empty(), comm,
-                       "Option -load_force/-load_torque/-load_table given without -load_ids or -load_region: which bodies?");
+                       "Option -load_force/-load_torque/-load_table given without -load_ids, -load_tags or -load_region: which bodies?");
   const bool moving = g.move_velocity.squaredNorm() > 0.0 || g.move_spin.squaredNorm() > 0.0;
-  DEM_CHECK_COLLECTIVE(!moving || !g.move.empty(), comm, "Option -move_velocity/-move_spin given without -move_ids or -move_region: which bodies?");
+  DEM_CHECK_COLLECTIVE(!moving || !g.move.empty(), comm, "Option -move_velocity/-move_spin given without -move_ids, -move_tags or -move_region: which bodies?");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

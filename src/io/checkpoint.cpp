@@ -383,6 +383,8 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     std::vector<std::pair<const char*, std::size_t>> fields;
     BodyStore probe;
     probe.clump_fields = templates > 0;
+    std::size_t tag_rows = 0, tag_cols = 0;
+    probe.tag_field = dataset_shape(file, "bodies", "tag", tag_rows, tag_cols);  // a run of tagged bodies
     probe.for_each_field([&](const char* name, auto& vec, unsigned roles) {
       using T = typename std::decay_t<decltype(vec)>::value_type;
       if (!(roles & kRestart)) return;
@@ -415,6 +417,7 @@ PetscErrorCode read_checkpoint_file(MPI_Comm comm, const std::string& path, Chec
     PetscCall(h5_rows(sg, "properties", templates));
     H5Gclose(sg);
     bodies.clump_fields = templates > 0;
+    bodies.tag_field = H5Lexists(g, "tag", H5P_DEFAULT) > 0;
   }
   bodies.n_owned = count;
   bodies.resize(count);

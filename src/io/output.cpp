@@ -375,6 +375,7 @@ PetscErrorCode write_snapshot_file(MPI_Comm comm, const std::string& dir, const 
     PetscCall(h5_write_rows(comm, g, "orientation", s.orientation.data(), nb, 4, "1"));
     PetscCall(h5_write_rows(comm, g, "shape", s.shape.data(), nb, 1, "none"));
   }
+  if (s.with_tags) PetscCall(h5_write_rows(comm, g, "tag", s.tag.data(), nb, 1, "none"));
   H5Gclose(g);
   if (s.with_clumps) {
     PetscCall(h5_group(file, "pebbles",

@@ -44,6 +44,13 @@ std::string number_text(double v) {
   return buf;
 }
 
+/// A tag column's value: an integer in [0, 2^52) (exact as a double).
+bool tag_value(double v, std::int64_t& tag) {
+  if (!(v >= 0.0 && v < 4503599627370496.0) || v != std::floor(v)) return false;
+  tag = (std::int64_t)v;
+  return true;
+}
+
 /// Make a rank-local error collective: the error with the smallest line number wins and its
 /// message is raised on every rank.
 PetscErrorCode raise_first_error(MPI_Comm comm, long long line, const std::string& msg) {
@@ -187,17 +194,24 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
       const std::size_t first = text.find_first_not_of(" \t\r");
       if (first == std::string::npos || text[first] == '#') continue;
       ++data;
-      double v[9];
-      const int nv = parse_numbers(text, v, 9);
-      if (nv < 0 || (nv != 4 && nv != 5 && nv != 7 && nv != 8) || (ncols_seen && nv != ncols_seen)) {
+      double v[10];
+      const int nv = parse_numbers(text, v, 10);
+      if (nv < 0 || (nv != 4 && nv != 5 && nv != 6 && nv != 7 && nv != 8 && nv != 9) || (ncols_seen && nv != ncols_seen)) {
         err_line = line;
         err = path + ":" + std::to_string(line) + ": malformed line '" + text.substr(0, 120) +
-              "' (expected 'x y z r', 'id x y z r', 'x y z r vx vy vz' or 'id x y z r vx vy vz', every line alike)";
+              "' (expected 'x y z r', 'id x y z r', 'x y z r vx vy vz' or 'id x y z r vx vy vz', the last two optionally "
+              "followed by a tag, every line alike)";
         break;
       }
       ncols_seen = nv;
       BodySeed b;
-      const bool with_id = nv == 5 || nv == 8;
+      const bool with_tag = nv == 6 || nv == 9;
+      if (with_tag && !tag_value(v[nv - 1], b.tag)) {
+        err_line = line;
+        err = path + ":" + std::to_string(line) + ": tag " + number_text(v[nv - 1]) + " is not an integer in [0, 2^52)";
+        break;
+      }
+      const bool with_id = nv == 5 || nv == 8 || with_tag;
       const int o = with_id ? 1 : 0;
       if (with_id) {
         if (v[0] != std::floor(v[0]) || v[0] < 1 || v[0] > 9.0e15) {
@@ -211,7 +225,7 @@ PetscErrorCode read_particle_file(MPI_Comm comm, const std::string& path, std::v
       }
       b.x = Vec3(v[o], v[o + 1], v[o + 2]);
       b.radius = v[o + 3];
-      b.v = nv >= 7 ? Vec3(v[o + 4], v[o + 5], v[o + 6]) : Vec3::Zero();
+      b.v = nv >= 7 + o ? Vec3(v[o + 4], v[o + 5], v[o + 6]) : Vec3::Zero();
       bool finite = std::isfinite(b.x.x()) && std::isfinite(b.x.y()) && std::isfinite(b.x.z()) && std::isfinite(b.radius) && std::isfinite(b.v.squaredNorm());
       if (!finite || !(b.radius > 0)) {
         err_line = line;
@@ -332,6 +346,7 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
   PetscCallMPI(MPI_Exscan(&nlines, &line0, 1, MPI_LONG_LONG, MPI_SUM, comm));
   if (rank == 0) line0 = 0;
   line0 += meta[2];
+  int columns_seen = 0;  // values per stone line: every line alike
   long long err_line = -1;
   std::string err;
   const long long ntemplates = (long long)header.templates.size();
@@ -345,16 +360,23 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
     p = e + 1;
     const std::size_t first = text.find_first_not_of(" \t\r");
     if (first == std::string::npos || text[first] == '#') continue;
-    double v[13];
-    const int nv = parse_numbers(text, v, 13);
+    double v[14];
+    const int nv = parse_numbers(text, v, 14);
     const std::string at = path + ":" + std::to_string(line) + ": ";
-    if (nv != 10 && nv != 13) {
+    if (nv < 10 || nv > 14 || nv == 12 || (columns_seen && nv != columns_seen)) {
       err_line = line;
       err = at + "malformed stone line '" + text.substr(0, 120) +
-            "' (expected 'id template sieve_size x y z qw qx qy qz', optionally followed by 'vx vy vz')";
+            "' (expected 'id template sieve_size x y z qw qx qy qz', optionally followed by 'vx vy vz', then optionally by a "
+            "tag, every line alike)";
       break;
     }
+    columns_seen = nv;
     BodySeed b;
+    if ((nv == 11 || nv == 14) && !tag_value(v[nv - 1], b.tag)) {
+      err_line = line;
+      err = at + "tag " + number_text(v[nv - 1]) + " is not an integer in [0, 2^52)";
+      break;
+    }
     if (v[0] != std::floor(v[0]) || v[0] < 1 || v[0] >= (double)kMaxClumpBodyId) {
       err_line = line;
       err = at + "id " + number_text(v[0]) + " is not an integer in [1, 2^52)";
@@ -370,7 +392,7 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
     b.sieve_size = v[2];
     b.x = Vec3(v[3], v[4], v[5]);
     b.q = Quat(v[6], v[7], v[8], v[9]);
-    b.v = nv == 13 ? Vec3(v[10], v[11], v[12]) : Vec3::Zero();
+    b.v = nv >= 13 ? Vec3(v[10], v[11], v[12]) : Vec3::Zero();
     b.radius = 0.0;
     const double qn = b.q.norm();
     if (!(b.sieve_size > 0.0) || !std::isfinite(b.sieve_size) || !std::isfinite(b.x.squaredNorm()) || !std::isfinite(b.v.squaredNorm())) {
@@ -387,6 +409,14 @@ PetscErrorCode read_stone_file(MPI_Comm comm, const std::string& path, StoneFile
     out.push_back(b);
   }
   PetscCall(raise_first_error(comm, err_line, err));
+  {
+    // Every line alike across ranks too (each rank checked its own chunk).
+    int lo = 0, hi = 0, cmin = columns_seen == 0 ? 1 << 20 : columns_seen;
+    PetscCallMPI(MPI_Allreduce(&cmin, &lo, 1, MPI_INT, MPI_MIN, comm));
+    PetscCallMPI(MPI_Allreduce(&columns_seen, &hi, 1, MPI_INT, MPI_MAX, comm));
+    DEM_CHECK_COLLECTIVE(lo == hi || hi == 0, comm, "Option -input_stones: '%s' mixes stone lines of %d and %d values", path.c_str(), lo,
+                         hi);
+  }
   long long mine = (long long)out.size(), total = 0;
   PetscCallMPI(MPI_Allreduce(&mine, &total, 1, MPI_LONG_LONG, MPI_SUM, comm));
   DEM_CHECK_COLLECTIVE(total == header.count, comm, "Option -input_stones: '%s' announces %lld stones but has %lld stone lines",

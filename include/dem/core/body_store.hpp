@@ -35,6 +35,9 @@ struct BodyStore {
   /// sphere scene clears this before the first resize: it then stores, ships, checkpoints and
   /// outputs none of them (LAMMPS's per-style field lists).
   bool clump_fields = true;
+  /// The table has the `tag` field: the bodies came from a particle or stone file with a tag
+  /// column (or a checkpoint of such a run). Otherwise nothing stores or ships a tag.
+  bool tag_field = false;
 
   std::vector<GlobalId> gid;
   std::vector<Vec3> x;        ///< centroid [m]
@@ -56,6 +59,7 @@ struct BodyStore {
   std::vector<double> scale;        ///< length scale of the template (clumps; 1 for spheres)
   std::vector<Vec3> angmom;         ///< world angular momentum at the half step (clumps only) [kg m^2/s]
   std::vector<Quat> q_ref;          ///< orientation at the last neighbour build (clumps' pebble references)
+  std::vector<std::int64_t> tag;    ///< the input file's tag (only with tag_field): -fix_tags, -move_tags, -load_tags
   std::vector<std::int8_t> image;   ///< periodic image code of a ghost (core/periodic.hpp); 0 for owned bodies
 
   std::size_t size() const { return gid.size(); }
@@ -89,6 +93,8 @@ struct BodyStore {
       visit("angular_momentum", angmom, kExchange | kRestart);
       visit("orientation_reference", q_ref, kExchange | kGhost | kRestart);
     }
+    // Group membership by tag is decided on the owner: the tag travels with a body, never to ghosts.
+    if (tag_field) visit("tag", tag, kExchange | kRestart | kOutput);
     // Set by the halo for each ghost it receives (a body may arrive as a plain ghost and as an
     // image); never communicated as a field.
     visit("image", image, 0u);
@@ -103,7 +109,7 @@ struct BodyStore {
         {"force", "N"}, {"torque", "N m"}, {"damping_force", "N"}, {"verlet_reference", "m"}, {"radius", "m"},
         {"mass", "kg"}, {"inertia", "kg m^2"}, {"inverse_mass", "1/kg"}, {"inverse_inertia", "1/(kg m^2)"},
         {"order_key", "none"}, {"shape", "none"}, {"scale", "1"}, {"angular_momentum", "kg m^2/s"},
-        {"orientation_reference", "1"}, {"image", "none"}};
+        {"orientation_reference", "1"}, {"tag", "none"}, {"image", "none"}};
     for (const auto& f : table)
       if (std::strcmp(f.name, field) == 0) return f.units;
     return nullptr;

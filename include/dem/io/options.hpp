@@ -212,10 +212,11 @@ struct TrackOptions {
 /// A group of bodies (app/modules/body_groups.hpp): those whose global id is in `ids` ("1,4,10-20")
 /// or whose centre lies in the region when the run, or a restart, starts.
 struct BodySelection {
-  std::vector<std::array<long long, 2>> ids;  ///< inclusive id ranges
+  std::vector<std::array<long long, 2>> ids;   ///< inclusive id ranges
+  std::vector<std::array<long long, 2>> tags;  ///< inclusive ranges of the input file's tags
   bool region_set = false;
   Vec3 region_lo = Vec3::Zero(), region_hi = Vec3::Zero();
-  bool empty() const { return ids.empty() && !region_set; }
+  bool empty() const { return ids.empty() && tags.empty() && !region_set; }
 };
 
 /// Bodies held fixed, moved at a prescribed velocity, or loaded (LAMMPS fix setforce / move /

@@ -86,6 +86,8 @@ struct SnapshotData {
   std::vector<double> position, velocity, spin;  // 3 per body
   std::vector<double> radius;
   std::vector<std::int32_t> rank;
+  bool with_tags = false;                   // the bodies have tags (same on every rank)
+  std::vector<std::int64_t> tag;            // the input file's tag of each body (with_tags only)
   bool with_clumps = false;  // the scene has clumps (same on every rank): orientation, shape, pebble ids
   std::vector<double> orientation;          // 4 per body (w x y z), clumps only
   std::vector<std::int64_t> shape;          // template id, -1 = sphere; clumps only

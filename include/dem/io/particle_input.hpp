@@ -1,7 +1,8 @@
 #pragma once
 /*
  * Initial bodies: read from a text file (one sphere a line, "x y z r" or "id x y z r", '#'
- * comments; the format of ../shared/bench/particles_S1.txt) or generated on a jittered lattice.
+ * comments; the format of ../shared/bench/particles_S1.txt; "id x y z r tag" adds a tag, an integer
+ * >= 0 that -fix_tags, -move_tags, -load_tags select) or generated on a jittered lattice.
  * Both are parallel: each rank reads one byte range of the file (or generates one range of lattice
  * sites) and keeps what it parsed; the caller then migrates bodies to their owners. No rank ever
  * holds the whole set. Ids are the data-line number (1-based) unless the file gives them.
@@ -24,6 +25,7 @@ struct BodySeed {
   std::int64_t shape = -1;        ///< clump template (stone files), -1 = a sphere of `radius`
   double sieve_size = 0.0;        ///< a stone's intermediate dimension [m] (its template's scale)
   Quat q = Quat::Identity();      ///< a stone's orientation, body to world
+  std::int64_t tag = -1;          ///< the file's tag column (>= 0), -1 when the file has none
 };
 
 /// A stone file's header: the templates it names (paths resolved against the file's directory)

@@ -36,9 +36,11 @@ PetscErrorCode ids_in_region(MPI_Comm comm, const BodyStore& B, const io::BodySe
 
 }  // namespace
 
-bool BodyGroups::member(const io::BodySelection& sel, const std::vector<GlobalId>& region, GlobalId id) const {
+bool BodyGroups::member(const io::BodySelection& sel, const std::vector<GlobalId>& region, GlobalId id, std::int64_t tag) const {
   for (const auto& r : sel.ids)
     if (id >= r[0] && id <= r[1]) return true;
+  for (const auto& r : sel.tags)
+    if (tag >= r[0] && tag <= r[1]) return true;
   return std::binary_search(region.begin(), region.end(), id);
 }
 
@@ -53,9 +55,10 @@ void BodyGroups::refresh_members() {
   loaded_.clear();
   for (std::size_t i = 0; i < B.n_owned; ++i) {
     const GlobalId id = B.gid[i];
-    if (member(opt_.fix, fix_region_, id)) fixed_.push_back((int)i);
-    else if (member(opt_.move, move_region_, id)) moved_.push_back((int)i);
-    if (member(opt_.load, load_region_, id)) loaded_.push_back((int)i);
+    const std::int64_t tag = B.tag_field ? B.tag[i] : -1;
+    if (member(opt_.fix, fix_region_, id, tag)) fixed_.push_back((int)i);
+    else if (member(opt_.move, move_region_, id, tag)) moved_.push_back((int)i);
+    if (member(opt_.load, load_region_, id, tag)) loaded_.push_back((int)i);
   }
   moved_force_.assign(moved_.size(), Vec3::Zero());
 }
@@ -63,6 +66,10 @@ void BodyGroups::refresh_members() {
 PetscErrorCode BodyGroups::bodies_placed() {
   PetscFunctionBeginUser;
   BodyStore& B = scene_.bodies;
+  for (const auto& [sel, name] : {std::pair{&opt_.fix, "-fix_tags"}, {&opt_.move, "-move_tags"}, {&opt_.load, "-load_tags"}})
+    DEM_CHECK_COLLECTIVE(sel->tags.empty() || B.tag_field, scene_.comm,
+                         "Option %s: the bodies have no tags (give the particle or stone file a tag column, docs/options.md \"Tags\")",
+                         name);
   PetscCall(ids_in_region(scene_.comm, B, opt_.fix, fix_region_));
   PetscCall(ids_in_region(scene_.comm, B, opt_.move, move_region_));
   PetscCall(ids_in_region(scene_.comm, B, opt_.load, load_region_));

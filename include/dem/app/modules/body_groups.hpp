@@ -10,7 +10,8 @@
  *   its contact forces.
  * Energy: the load's work is body work, the constraint's work on a moved body (the force it takes
  * to keep the velocity, −F·dx) boundary work, each trapezoidal over the step as the local damping's.
- * A group is its id list plus the bodies inside its region when the run, or a restart, starts.
+ * A group is its id list, the bodies with its tags (a body field from the input file's tag column,
+ * kept in checkpoints) and the bodies inside its region when the run, or a restart, starts.
  */
 #include "dem/app/module.hpp"
 
@@ -32,7 +33,7 @@ class BodyGroups final : public Module {
   void load_at(double t, Vec3& force, Vec3& torque) const;
 
  private:
-  bool member(const io::BodySelection& sel, const std::vector<GlobalId>& region, GlobalId id) const;
+  bool member(const io::BodySelection& sel, const std::vector<GlobalId>& region, GlobalId id, std::int64_t tag) const;
   /// Local indices of the owned members, found again after every rebuild (bodies move between ranks).
   void refresh_members();
   Scene& scene_;
