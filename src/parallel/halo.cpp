@@ -3,6 +3,7 @@
 #include "dem/parallel/exchange.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <unordered_map>
 
 namespace dem::par {
@@ -49,8 +50,55 @@ std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& 
   return out;
 }
 
+namespace {
+
+/// A block next to block c seen from it: its owner and image code, and its box in c's (unwrapped)
+/// coordinates; the outer faces of the grid's boundary blocks on a non-periodic axis go to
+/// infinity (a body outside the grid is filed in the nearest block).
+struct NearBlock {
+  Destination to;
+  Vec3 lo, hi;
+};
+
+void near_blocks(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank, std::vector<NearBlock>& out) {
+  out.clear();
+  const auto c = grid.coords(b);
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        std::array<int, 3> o;
+        std::int8_t code;
+        if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
+        const int r = owner[grid.index(o)];
+        if (r == rank && code == 0) continue;
+        NearBlock nb{{r, code}, Vec3::Zero(), Vec3::Zero()};
+        const int off[3] = {dx, dy, dz};
+        for (int d = 0; d < 3; ++d) {
+          const int k = c[d] + off[d];  // unwrapped
+          nb.lo[d] = grid.lo[d] + k * grid.edge[d];
+          nb.hi[d] = grid.lo[d] + (k + 1) * grid.edge[d];
+          if (!grid.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
+          if (!grid.periodic.axis[d] && k == grid.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
+        }
+        out.push_back(nb);
+      }
+}
+
+/// Squared distance from x to the box [lo, hi] (0 inside).
+double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
+  double s = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const double e = x[d] < lo[d] ? lo[d] - x[d] : x[d] > hi[d] ? x[d] - hi[d] : 0.0;
+    s += e * e;
+  }
+  return s;
+}
+
+}  // namespace
+
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
-                          const std::vector<std::int64_t>& block_of_body, BodyStore& bodies, HaloPlan& plan) {
+                          const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
+                          HaloPlan& plan) {
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -65,15 +113,23 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
 
-  std::unordered_map<std::int64_t, std::vector<Destination>> cache;
+  std::unordered_map<std::int64_t, std::vector<NearBlock>> cache;
+  std::vector<Destination> dest;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
     auto it = cache.find(block_of_body[i]);
     if (it == cache.end()) {
-      std::vector<Destination> dest;
-      block_destinations(grid, owner, block_of_body[i], rank, dest);
-      it = cache.emplace(block_of_body[i], std::move(dest)).first;
+      std::vector<NearBlock> near;
+      near_blocks(grid, owner, block_of_body[i], rank, near);
+      it = cache.emplace(block_of_body[i], std::move(near)).first;
     }
-    for (const Destination& d : it->second) {
+    // The destinations of the blocks within reach, each once, in (rank, code) order.
+    dest.clear();
+    const double r2 = reach[i] * reach[i];
+    for (const NearBlock& nb : it->second)
+      if (distance2(bodies.x_ref[i], nb.lo, nb.hi) <= r2) dest.push_back(nb.to);
+    std::sort(dest.begin(), dest.end());
+    dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
+    for (const Destination& d : dest) {
       if (d.rank == rank) {
         plan.self_source.push_back((std::int32_t)i);
         self_image.push_back(d.code);

@@ -2,7 +2,9 @@
 /*
  * Halo plan: which owned bodies each neighbouring rank needs as ghosts. Built at every neighbour
  * rebuild from the block -> rank map: a body in block b is sent to every other rank that owns one of
- * the 26 blocks around b. In the time loop `forward` refreshes the ghosts' forwarded fields; there
+ * the 26 blocks around b and whose block comes within the body's reach (the farthest centre
+ * distance at which a body of that block could interact with it before the next rebuild), so a
+ * rank receives the bodies along its border, not whole blocks. In the time loop `forward` refreshes the ghosts' forwarded fields; there
  * is no reverse (force) pass, because every rank computes the pairs its owned bodies take part in,
  * in a canonical order, so both ranks of a boundary pair get the same bits (docs/ARCHITECTURE.md).
  * On periodic axes a body next to a periodic face is also sent, as an image (its true position and
@@ -47,9 +49,12 @@ void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, st
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
 
 /// Drop old ghosts, send each owned body to the peers that need it and append the received ghosts.
-/// `block_of_body[i]` is the block of owned body i at this rebuild. Collective over the peers.
+/// `block_of_body[i]` is the block of owned body i at this rebuild (of its `x_ref`); `reach[i]` the
+/// distance from its `x_ref` within which another rank's block makes that rank need it (at most
+/// the block edge; larger is safe and costs ghosts). Collective over the peers.
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
-                          const std::vector<std::int64_t>& block_of_body, BodyStore& bodies, HaloPlan& plan);
+                          const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
+                          HaloPlan& plan);
 
 /// Refresh the fields with any of `roles` (kForward, plus kForwardClump in clump scenes) of every
 /// ghost. Collective over the peers.
