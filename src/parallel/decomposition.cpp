@@ -117,16 +117,10 @@ std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner) {
   // blocks per periodic axis two blocks are adjacent through one offset only).
   std::int64_t cut = 0;
   for (std::int64_t b = 0; b < grid.count(); ++b) {
-    const auto c = grid.coords(b);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          std::array<int, 3> o;
-          std::int8_t code;
-          if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
-          const std::int64_t nb = grid.index(o);
-          if (nb > b && owner[nb] != owner[b]) ++cut;
-        }
+    grid.for_each_neighbour(grid.coords(b), [&](const std::array<int, 3>&, const std::array<int, 3>& o, std::int8_t) {
+      const std::int64_t nb = grid.index(o);
+      if (nb > b && owner[nb] != owner[b]) ++cut;
+    });
   }
   return cut;
 }

@@ -13,21 +13,50 @@ namespace {
 constexpr int kTagHalo = 300;
 constexpr int kTagForward = 310;
 
+/// A block next to block c seen from it: its owner and image code, and its box in c's (unwrapped)
+/// coordinates; the outer faces of the grid's boundary blocks on a non-periodic axis go to
+/// infinity (a body outside the grid is filed in the nearest block).
+struct NearBlock {
+  Destination to;
+  Vec3 lo, hi;
+};
+
+void near_blocks(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank, std::vector<NearBlock>& out) {
+  out.clear();
+  const auto c = grid.coords(b);
+  grid.for_each_neighbour(c, [&](const std::array<int, 3>& off, const std::array<int, 3>& o, std::int8_t code) {
+    const int r = owner[grid.index(o)];
+    if (r == rank && code == 0) return;
+    NearBlock nb{{r, code}, Vec3::Zero(), Vec3::Zero()};
+    for (int d = 0; d < 3; ++d) {
+      const int k = c[d] + off[d];  // unwrapped
+      nb.lo[d] = grid.lo[d] + k * grid.edge[d];
+      nb.hi[d] = grid.lo[d] + (k + 1) * grid.edge[d];
+      if (!grid.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
+      if (!grid.periodic.axis[d] && k == grid.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
+    }
+    out.push_back(nb);
+  });
+}
+
+/// Squared distance from x to the box [lo, hi] (0 inside).
+double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
+  double s = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const double e = x[d] < lo[d] ? lo[d] - x[d] : x[d] > hi[d] ? x[d] - hi[d] : 0.0;
+    s += e * e;
+  }
+  return s;
+}
+
 }  // namespace
 
 void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
                         std::vector<Destination>& out) {
+  std::vector<NearBlock> near;
+  near_blocks(grid, owner, b, rank, near);
   out.clear();
-  const auto c = grid.coords(b);
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        std::array<int, 3> o;
-        std::int8_t code;
-        if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
-        const int r = owner[grid.index(o)];
-        if (r != rank || code != 0) out.push_back({r, code});
-      }
+  for (const NearBlock& nb : near) out.push_back(nb.to);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
@@ -49,52 +78,6 @@ std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& 
     if (seen[r]) out.push_back(r);
   return out;
 }
-
-namespace {
-
-/// A block next to block c seen from it: its owner and image code, and its box in c's (unwrapped)
-/// coordinates; the outer faces of the grid's boundary blocks on a non-periodic axis go to
-/// infinity (a body outside the grid is filed in the nearest block).
-struct NearBlock {
-  Destination to;
-  Vec3 lo, hi;
-};
-
-void near_blocks(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank, std::vector<NearBlock>& out) {
-  out.clear();
-  const auto c = grid.coords(b);
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        std::array<int, 3> o;
-        std::int8_t code;
-        if (!grid.neighbour(c, dx, dy, dz, o, code)) continue;
-        const int r = owner[grid.index(o)];
-        if (r == rank && code == 0) continue;
-        NearBlock nb{{r, code}, Vec3::Zero(), Vec3::Zero()};
-        const int off[3] = {dx, dy, dz};
-        for (int d = 0; d < 3; ++d) {
-          const int k = c[d] + off[d];  // unwrapped
-          nb.lo[d] = grid.lo[d] + k * grid.edge[d];
-          nb.hi[d] = grid.lo[d] + (k + 1) * grid.edge[d];
-          if (!grid.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
-          if (!grid.periodic.axis[d] && k == grid.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
-        }
-        out.push_back(nb);
-      }
-}
-
-/// Squared distance from x to the box [lo, hi] (0 inside).
-double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
-  double s = 0.0;
-  for (int d = 0; d < 3; ++d) {
-    const double e = x[d] < lo[d] ? lo[d] - x[d] : x[d] > hi[d] ? x[d] - hi[d] : 0.0;
-    s += e * e;
-  }
-  return s;
-}
-
-}  // namespace
 
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,

@@ -67,6 +67,19 @@ struct BlockGrid {
     code = image_code(s[0], s[1], s[2]);
     return true;
   }
+  /// visit(offset, o, code) for each of the 27 blocks around block coordinates c (c itself
+  /// included, offset {0, 0, 0}) that exists: wrapped on periodic axes, none beyond a
+  /// non-periodic face; o and code as neighbour() gives them.
+  template <class Visit>
+  void for_each_neighbour(const std::array<int, 3>& c, Visit&& visit) const {
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          std::array<int, 3> o;
+          std::int8_t code;
+          if (neighbour(c, dx, dy, dz, o, code)) visit(std::array<int, 3>{dx, dy, dz}, o, code);
+        }
+  }
   bool inside(const Vec3& x) const {
     for (int d = 0; d < 3; ++d)
       if (!(x[d] >= lo[d] && x[d] <= hi[d])) return false;
