@@ -13,32 +13,6 @@ namespace {
 constexpr int kTagHalo = 300;
 constexpr int kTagForward = 310;
 
-/// A block next to block c seen from it: its owner and image code, and its box in c's (unwrapped)
-/// coordinates; the outer faces of the grid's boundary blocks on a non-periodic axis go to
-/// infinity (a body outside the grid is filed in the nearest block).
-struct NearBlock {
-  Destination to;
-  Vec3 lo, hi;
-};
-
-void near_blocks(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank, std::vector<NearBlock>& out) {
-  out.clear();
-  const auto c = grid.coords(b);
-  grid.for_each_neighbour(c, [&](const std::array<int, 3>& off, const std::array<int, 3>& o, std::int8_t code) {
-    const int r = owner[grid.index(o)];
-    if (r == rank && code == 0) return;
-    NearBlock nb{{r, code}, Vec3::Zero(), Vec3::Zero()};
-    for (int d = 0; d < 3; ++d) {
-      const int k = c[d] + off[d];  // unwrapped
-      nb.lo[d] = grid.lo[d] + k * grid.edge[d];
-      nb.hi[d] = grid.lo[d] + (k + 1) * grid.edge[d];
-      if (!grid.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
-      if (!grid.periodic.axis[d] && k == grid.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
-    }
-    out.push_back(nb);
-  });
-}
-
 /// Squared distance from x to the box [lo, hi] (0 inside).
 double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
   double s = 0.0;
@@ -51,12 +25,43 @@ double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
 
 }  // namespace
 
+const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
+  auto it = cache_.find(b);
+  if (it != cache_.end()) return it->second;
+  // Every block around b (b itself too: it may be an image of itself across a periodic face), with
+  // its box in b's unwrapped coordinates.
+  std::vector<NearBlock> out;
+  const auto c = grid_.coords(b);
+  grid_.for_each_neighbour(c, [&](const std::array<int, 3>& off, const std::array<int, 3>& o, std::int8_t code) {
+    NearBlock nb{{owner_[grid_.index(o)], code}, Vec3::Zero(), Vec3::Zero()};
+    for (int d = 0; d < 3; ++d) {
+      const int k = c[d] + off[d];  // unwrapped
+      nb.lo[d] = grid_.lo[d] + k * grid_.edge[d];
+      nb.hi[d] = grid_.lo[d] + (k + 1) * grid_.edge[d];
+      if (!grid_.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
+      if (!grid_.periodic.axis[d] && k == grid_.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
+    }
+    out.push_back(nb);
+  });
+  return cache_.emplace(b, std::move(out)).first->second;
+}
+
+void GhostRule::destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out) {
+  out.clear();
+  const double r2 = reach * reach;
+  for (const NearBlock& nb : near(b))
+    if ((nb.to.rank != rank || nb.to.code != 0) && distance2(x, nb.lo, nb.hi) <= r2) out.push_back(nb.to);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
 void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
                         std::vector<Destination>& out) {
-  std::vector<NearBlock> near;
-  near_blocks(grid, owner, b, rank, near);
   out.clear();
-  for (const NearBlock& nb : near) out.push_back(nb.to);
+  grid.for_each_neighbour(grid.coords(b), [&](const std::array<int, 3>&, const std::array<int, 3>& o, std::int8_t code) {
+    const int r = owner[grid.index(o)];
+    if (r != rank || code != 0) out.push_back({r, code});
+  });
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
@@ -96,22 +101,10 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
 
-  std::unordered_map<std::int64_t, std::vector<NearBlock>> cache;
+  GhostRule rule(grid, owner);
   std::vector<Destination> dest;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
-    auto it = cache.find(block_of_body[i]);
-    if (it == cache.end()) {
-      std::vector<NearBlock> near;
-      near_blocks(grid, owner, block_of_body[i], rank, near);
-      it = cache.emplace(block_of_body[i], std::move(near)).first;
-    }
-    // The destinations of the blocks within reach, each once, in (rank, code) order.
-    dest.clear();
-    const double r2 = reach[i] * reach[i];
-    for (const NearBlock& nb : it->second)
-      if (distance2(bodies.x_ref[i], nb.lo, nb.hi) <= r2) dest.push_back(nb.to);
-    std::sort(dest.begin(), dest.end());
-    dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
+    rule.destinations(block_of_body[i], rank, bodies.x_ref[i], reach[i], dest);
     for (const Destination& d : dest) {
       if (d.rank == rank) {
         plan.self_source.push_back((std::int32_t)i);

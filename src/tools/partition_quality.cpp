@@ -6,9 +6,11 @@
 // count it reports:
 //   imbalance      max / mean bodies per part
 //   edge cut       block-graph edges (26-neighbourhood) between parts
-//   ghost ratio    bodies a part holds as ghosts (bodies of other parts in blocks adjacent to its
-//                  own, images included) / bodies it owns: max and mean over parts; the halo
-//                  traffic per step is proportional to it
+//   ghost ratio    bodies a part holds as ghosts (by the engine's rule, par::GhostRule: a body of
+//                  another part whose reach r + r_max + 2 skin comes to one of this part's blocks
+//                  around its own, images included) / bodies it owns: max and mean over parts;
+//                  the halo traffic per step is proportional to it. "whole blocks" is the rule
+//                  before 2026-12-23: every body of an adjacent block of another part
 //   neighbours     halo peers per part: max and mean
 // usage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S]
 //                          [--max-blocks B] [--out FILE.md]
@@ -121,8 +123,8 @@ int main(int argc, char** argv) {
   std::snprintf(line, sizeof line,
                 "# METIS partition quality of a periodic track, %d sleepers\n\n%zu spheres (radius %.3g-%.3g m, generated in %.1f s); "
                 "block grid %d x %d x %d = %lld blocks of %.4g x %.4g x %.4g m (halo width %.4g m); weights 10 per body.\n\n"
-                "| parts | bodies per part | imbalance | edge cut | ghost ratio max | ghost ratio mean | halo peers max | halo peers mean | METIS [s] |\n"
-                "|---|---|---|---|---|---|---|---|---|\n",
+                "| parts | bodies per part | imbalance | edge cut | ghost ratio max | ghost ratio mean | ghost ratio max, whole blocks | halo peers max | halo peers mean | METIS [s] |\n"
+                "|---|---|---|---|---|---|---|---|---|---|\n",
                 sleepers, spheres.size(), so.r_min, so.r_max, t_gen, grid.n[0], grid.n[1], grid.n[2], (long long)grid.count(),
                 grid.edge[0], grid.edge[1], grid.edge[2], 2 * so.r_max + skin);
   md += line;
@@ -137,34 +139,44 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "ballast_partition: METIS failed (status %d) for %d parts\n", status, P);
       return 1;
     }
-    std::vector<double> own(P, 0.0), ghost(P, 0.0);
+    std::vector<double> own(P, 0.0), ghost(P, 0.0), ghost_blocks(P, 0.0);
     std::vector<std::vector<int>> peers(P);
     std::vector<par::Destination> dest;
-    for (std::int64_t b = 0; b < grid.count(); ++b) {
-      own[owner[b]] += (double)bodies[b];
-      // The bodies of block b are ghosts of every other part owning a block around it (the halo's
-      // own rule; a part's self-images are no traffic and are left out).
-      par::block_destinations(grid, owner, b, owner[b], dest);
+    // Other parts a set of destinations names, each once (a part's self-images are no traffic).
+    auto other_parts = [&](int self) {
       std::vector<int> seen;
       for (const par::Destination& d : dest)
-        if (d.rank != owner[b] && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
-      for (int r : seen) {
-        ghost[r] += (double)bodies[b];
+        if (d.rank != self && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
+      return seen;
+    };
+    for (std::int64_t b = 0; b < grid.count(); ++b) {
+      own[owner[b]] += (double)bodies[b];
+      // Whole blocks (the rule before 2026-12-23) and the halo peers, which still follow blocks.
+      par::block_destinations(grid, owner, b, owner[b], dest);
+      for (int r : other_parts(owner[b])) {
+        ghost_blocks[r] += (double)bodies[b];
         if (std::find(peers[r].begin(), peers[r].end(), owner[b]) == peers[r].end()) peers[r].push_back(owner[b]);
       }
     }
-    double total = 0, omax = 0, gmax = 0, gsum = 0, pmax = 0, psum = 0;
+    par::GhostRule rule(grid, owner);
+    for (const auto& s : spheres) {
+      const std::int64_t b = grid.block_of(s.centre);
+      rule.destinations(b, owner[b], s.centre, s.radius + so.r_max + 2 * skin, dest);
+      for (int r : other_parts(owner[b])) ghost[r] += 1.0;
+    }
+    double total = 0, omax = 0, gmax = 0, gsum = 0, bmax = 0, pmax = 0, psum = 0;
     for (int r = 0; r < P; ++r) {
       total += own[r];
       omax = std::max(omax, own[r]);
       const double g = own[r] > 0 ? ghost[r] / own[r] : 0.0;
       gmax = std::max(gmax, g);
       gsum += g;
+      bmax = std::max(bmax, own[r] > 0 ? ghost_blocks[r] / own[r] : 0.0);
       pmax = std::max(pmax, (double)peers[r].size());
       psum += (double)peers[r].size();
     }
-    std::snprintf(line, sizeof line, "| %d | %.0f | %.3f | %lld | %.3f | %.3f | %.0f | %.1f | %.2f |\n", P, total / P, omax / (total / P),
-                  (long long)par::edge_cut_of(grid, owner), gmax, gsum / P, pmax, psum / P, t_metis);
+    std::snprintf(line, sizeof line, "| %d | %.0f | %.3f | %lld | %.3f | %.3f | %.3f | %.0f | %.1f | %.2f |\n", P, total / P,
+                  omax / (total / P), (long long)par::edge_cut_of(grid, owner), gmax, gsum / P, bmax, pmax, psum / P, t_metis);
     md += line;
     std::fputs(line, stdout);
     std::fflush(stdout);

@@ -17,6 +17,7 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include <unordered_map>
 #include <vector>
 
 namespace dem::par {
@@ -44,6 +45,29 @@ struct Destination {
 /// (`rank`, no image): where the bodies of block b go as ghosts when `rank` owns it.
 void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
                         std::vector<Destination>& out);
+
+/// The halo's rule for one body: the (rank, image code) of every block around the body's block,
+/// other than its own rank's unimaged blocks, that comes within its reach of its Verlet reference
+/// (distance to the block's box in the body's unwrapped coordinates; a border block's outer face is
+/// open). Caches the blocks around each block asked about. build_halo applies it, and so does the
+/// offline partition study (src/tools/partition_quality.cpp).
+class GhostRule {
+ public:
+  GhostRule(const BlockGrid& grid, const std::vector<int>& owner) : grid_(grid), owner_(owner) {}
+  /// Destinations of a body of block `b`, owned by `rank`, at `x` with `reach`: each once, in
+  /// (rank, code) order.
+  void destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out);
+
+ private:
+  struct NearBlock {
+    Destination to;
+    Vec3 lo, hi;
+  };
+  const std::vector<NearBlock>& near(std::int64_t b);
+  const BlockGrid& grid_;
+  const std::vector<int>& owner_;
+  std::unordered_map<std::int64_t, std::vector<NearBlock>> cache_;
+};
 
 /// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
