@@ -21,13 +21,10 @@ EnergyReport make_energy_report(const EnergyAccumulators& acc, const EnergyStore
   return r;
 }
 
-std::array<const char*, 13> energy_column_names() {
-  return {"kinetic", "strain", "bond_strain", "slip", "dashpot", "local_damping", "release", "bond_break",
-          "body_work", "boundary_work", "residual", "relative_residual", "work_scale"};
-}
-
-std::array<const char*, 13> energy_column_units() {
-  return {"J", "J", "J", "J", "J", "J", "J", "J", "J", "J", "J", "1", "J"};
+std::array<SeriesColumn, 13> energy_series_columns() {
+  return {{{"kinetic", "J"}, {"strain", "J"}, {"bond_strain", "J"}, {"slip", "J"}, {"dashpot", "J"}, {"local_damping", "J"},
+           {"release", "J"}, {"bond_break", "J"}, {"body_work", "J"}, {"boundary_work", "J"}, {"residual", "J"},
+           {"relative_residual", "1"}, {"work_scale", "J"}}};
 }
 
 std::array<double, 13> energy_columns(const EnergyReport& r) {

@@ -63,12 +63,8 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   nbr::sort_unique(records);
   std::vector<std::int64_t> blocks(bodies_.n_owned);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) blocks[i] = block_of(i);
-  // A body's reach: another rank's body i can touch it, or bond to it, before the next rebuild only
-  // if their references are within r_i + r_j + room (the skin, the glue's D) + the skin the two
-  // may move meanwhile; r_i is at most r_max. The halo width is 2 r_max + room.
   std::vector<double> reach(bodies_.n_owned);
-  const double beyond_own = halo_width_ - r_max_ + opt_.neighbor.skin;
-  for (std::size_t i = 0; i < bodies_.n_owned; ++i) reach[i] = bodies_.radius[i] + beyond_own;
+  for (std::size_t i = 0; i < bodies_.n_owned; ++i) reach[i] = par::ghost_reach(bodies_.radius[i], halo_width_, r_max_, opt_.neighbor.skin);
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);

@@ -18,7 +18,7 @@ namespace dem {
 std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
   std::vector<SeriesGroup> groups;
   // Every run: time, the energy budget, contact and bond counts.
-  SeriesGroup run{{"step", "time", "dt"}, {"1", "s", "s"}, [this](const EnergyReport& r, std::vector<double>& row) -> PetscErrorCode {
+  SeriesGroup run{{{"step", "1"}, {"time", "s"}, {"dt", "s"}}, [this](const EnergyReport& r, std::vector<double>& row) -> PetscErrorCode {
                     PetscFunctionBeginUser;
                     long long np, nw;
                     double fmax;
@@ -33,16 +33,15 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
                       row.push_back(c);
                     PetscFunctionReturn(PETSC_SUCCESS);
                   }};
-  for (const char* c : energy_column_names()) run.names.push_back(c);
-  for (const char* u : energy_column_units()) run.units.push_back(u);
-  for (const char* c : {"contacts_pair", "contacts_wall", "max_contact_force", "bodies", "rebuilds", "bonds", "bonds_broken"})
-    run.names.push_back(c);
-  for (const char* u : {"1", "1", "N", "1", "1", "1", "1"}) run.units.push_back(u);
+  for (const SeriesColumn& c : energy_series_columns()) run.columns.push_back(c);
+  for (SeriesColumn c : {SeriesColumn{"contacts_pair", "1"}, {"contacts_wall", "1"}, {"max_contact_force", "N"}, {"bodies", "1"},
+                         {"rebuilds", "1"}, {"bonds", "1"}, {"bonds_broken", "1"}})
+    run.columns.push_back(std::move(c));
   groups.push_back(std::move(run));
   // The modules' groups (the sleeper's).
   for (const std::unique_ptr<Module>& m : modules_) m->add_series_groups(groups);
   if (opt_.track.enabled())
-    groups.push_back({track_series_columns(walls_), track_series_units(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+    groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
                         append_track_series(walls_, [this](std::size_t k) { return applied_force(k, time_); }, train_cycle(), row);
                         return PETSC_SUCCESS;
                       }});
@@ -58,8 +57,8 @@ PetscErrorCode Simulation::write_series_row() {
     const std::size_t before = row.size();
     PetscCall(g.values(r, row));
     // Names and values of a group are written side by side: a mismatch is a bug here, not input.
-    PetscCheck(row.size() - before == g.names.size(), comm_, PETSC_ERR_PLIB, "series group '%s...' gave %zu values for %zu columns",
-               g.names.front().c_str(), row.size() - before, g.names.size());
+    PetscCheck(row.size() - before == g.columns.size(), comm_, PETSC_ERR_PLIB, "series group '%s...' gave %zu values for %zu columns",
+               g.columns.front().name.c_str(), row.size() - before, g.columns.size());
   }
   PetscCall(series_->append(row));
   last_row_step_ = step_;

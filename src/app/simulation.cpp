@@ -90,13 +90,11 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   if (load_case_) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin()));
   series_groups_ = make_series_groups();
   std::vector<std::string> cols, units;
-  for (const SeriesGroup& g : series_groups_) {
-    // Written side by side with the names: a mismatch is a bug here, not input.
-    PetscCheck(g.units.size() == g.names.size(), comm_, PETSC_ERR_PLIB, "series group '%s...': %zu units for %zu columns",
-               g.names.front().c_str(), g.units.size(), g.names.size());
-    cols.insert(cols.end(), g.names.begin(), g.names.end());
-    units.insert(units.end(), g.units.begin(), g.units.end());
-  }
+  for (const SeriesGroup& g : series_groups_)
+    for (const SeriesColumn& c : g.columns) {
+      cols.push_back(c.name);
+      units.push_back(c.units);
+    }
   series_ = std::make_unique<io::SeriesWriter>(comm_, opt_.output.dir, cols, units, !opt_.checkpoint.restart.empty(), step_);
   snapshot_index_ = std::make_unique<io::SnapshotIndex>(comm_, opt_.output.dir, !opt_.checkpoint.restart.empty(), step_);
   last_row_step_ = series_->last_step();  // a resumed series already holds its row at the checkpoint's step

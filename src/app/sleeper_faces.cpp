@@ -149,8 +149,8 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
     DEM_H5(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
     DEM_H5(H5Dwrite(d, type, mspace, fspace, xfer, names), "face_names");
     H5Pclose(xfer);
+    PetscCall(io::h5_set_units(d, "face_names", "none"));
     H5Dclose(d);
-    PetscCall(io::h5_set_units(g, "face_names", "none"));
     H5Sclose(mspace);
     H5Sclose(fspace);
     H5Tclose(type);
@@ -188,19 +188,12 @@ PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-std::vector<std::string> sleeper_face_column_names() {
-  std::vector<std::string> c;
+std::vector<SeriesColumn> sleeper_face_series_columns() {
+  std::vector<SeriesColumn> c;
   for (int g = 0; g < kSleeperFaceGroups; ++g)
-    for (const char* what : {"contacts", "bonds", "slip", "dashpot"})
-      c.push_back(std::string("sleeper_") + sleeper_face_name(g) + "_" + what);
+    for (const auto& [what, units] : {std::pair{"contacts", "1"}, {"bonds", "1"}, {"slip", "J"}, {"dashpot", "J"}})
+      c.push_back({std::string("sleeper_") + sleeper_face_name(g) + "_" + what, units});
   return c;
-}
-
-std::vector<std::string> sleeper_face_column_units() {
-  std::vector<std::string> u;
-  for (int g = 0; g < kSleeperFaceGroups; ++g)
-    for (const char* what : {"1", "1", "J", "J"}) u.push_back(what);
-  return u;
 }
 
 std::vector<double> sleeper_face_columns(const SleeperFaceTable& t) {

@@ -59,20 +59,13 @@ std::vector<Wall> make_track_walls(const io::RunOptions& o) {
   return walls;
 }
 
-std::vector<std::string> track_series_columns(const std::vector<Wall>& walls) {
-  std::vector<std::string> cols = {"train_cycle", "track_settlement_mean", "track_settlement_max"};
+std::vector<SeriesColumn> track_series_columns(const std::vector<Wall>& walls) {
+  std::vector<SeriesColumn> cols = {{"train_cycle", "1"}, {"track_settlement_mean", "m"}, {"track_settlement_max", "m"}};
   for (const Wall& w : walls)
     if (is_track_sleeper(w))
-      for (const char* c : {"_z", "_contact_force_z", "_applied_force_z"}) cols.push_back(w.name + c);
+      for (const auto& [what, units] : {std::pair{"_z", "m"}, {"_contact_force_z", "N"}, {"_applied_force_z", "N"}})
+        cols.push_back({w.name + what, units});
   return cols;
-}
-
-std::vector<std::string> track_series_units(const std::vector<Wall>& walls) {
-  std::vector<std::string> units = {"1", "m", "m"};
-  for (const Wall& w : walls)
-    if (is_track_sleeper(w))
-      for (const char* u : {"m", "N", "N"}) units.push_back(u);
-  return units;
 }
 
 void append_track_series(const std::vector<Wall>& walls, const std::function<Vec3(std::size_t)>& applied_force,

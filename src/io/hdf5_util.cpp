@@ -87,14 +87,10 @@ PetscErrorCode h5_describe(hid_t loc, const char* description) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode h5_set_units(hid_t loc, const char* name, const char* units) {
+PetscErrorCode h5_set_units(hid_t dset, const char* name, const char* units) {
   PetscFunctionBeginUser;
   PetscCheck(units && *units, PETSC_COMM_SELF, PETSC_ERR_PLIB, "HDF5 dataset '%s' written without units", name);
-  hid_t dset = H5Dopen2(loc, name, H5P_DEFAULT);
-  PetscCheck(dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot open dataset '%s' for its units", name);
-  const PetscErrorCode err = h5_attr_write_string(dset, "units", units);
-  H5Dclose(dset);
-  PetscCall(err);
+  PetscCall(h5_attr_write_string(dset, "units", units));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -135,8 +131,9 @@ PetscErrorCode h5_write_rows(MPI_Comm comm, hid_t loc, const char* name, const T
   H5Pclose(xfer);
   H5Sclose(mspace);
   H5Sclose(fspace);
+  const PetscErrorCode err = h5_set_units(dset, name, units);
   H5Dclose(dset);
-  PetscCall(h5_set_units(loc, name, units));
+  PetscCall(err);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -223,8 +220,9 @@ PetscErrorCode h5_write_root(MPI_Comm comm, hid_t loc, const char* name, const T
   H5Pclose(xfer);
   H5Sclose(mspace);
   H5Sclose(fspace);
+  const PetscErrorCode err = h5_set_units(dset, name, units);
   H5Dclose(dset);
-  PetscCall(h5_set_units(loc, name, units));
+  PetscCall(err);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -299,8 +299,8 @@ PetscErrorCode SeriesWriter::rewrite_h5() {
   PetscCall(write_block());
   PetscCheck(done == n, PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "'%s' holds %llu rows, %llu expected", csv.c_str(),
              (unsigned long long)done, (unsigned long long)n);
+  for (std::size_t c = 0; c < nc; ++c) PetscCall(h5_set_units(sets[c], columns_[c].c_str(), units_[c].c_str()));
   for (hid_t d : sets) H5Dclose(d);
-  for (std::size_t c = 0; c < nc; ++c) PetscCall(h5_set_units(file, columns_[c].c_str(), units_[c].c_str()));
   PetscCall(h5_close(file));
   PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename '%s'", tmp.c_str());
   rows_in_h5_ = n_rows_;

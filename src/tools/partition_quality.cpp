@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
     par::GhostRule rule(grid, owner);
     for (const auto& s : spheres) {
       const std::int64_t b = grid.block_of(s.centre);
-      rule.destinations(b, owner[b], s.centre, s.radius + so.r_max + 2 * skin, dest);
+      rule.destinations(b, owner[b], s.centre, par::ghost_reach(s.radius, 2 * so.r_max + skin, so.r_max, skin), dest);
       for (int r : other_parts(owner[b])) ghost[r] += 1.0;
     }
     double total = 0, omax = 0, gmax = 0, gsum = 0, bmax = 0, pmax = 0, psum = 0;

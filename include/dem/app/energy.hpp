@@ -6,6 +6,8 @@
  * the integration error and any missing term. Accumulators are rank-local and reduced only at
  * output times; stored terms are evaluated from the state at output times.
  */
+#include "dem/app/series_column.hpp"
+
 #include <mpi.h>
 
 #include <array>
@@ -50,10 +52,8 @@ struct EnergyReport {
 EnergyReport make_energy_report(const EnergyAccumulators& acc_global, const EnergyStored& now,
                                 const EnergyStored& baseline, double work_scale);
 
-/// Names of the series columns, in EnergyReport order (for output files).
-std::array<const char*, 13> energy_column_names();
-/// Their units, in the same order.
-std::array<const char*, 13> energy_column_units();
+/// The series columns of the energy budget (names and units), in EnergyReport order.
+std::array<SeriesColumn, 13> energy_series_columns();
 std::array<double, 13> energy_columns(const EnergyReport& r);
 
 /// Index of the accumulator named `term` (slip, dashpot, ...) or -1.

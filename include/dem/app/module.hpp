@@ -41,8 +41,7 @@ struct SnapshotData;
 /// A group of series columns and what gives their values at a row (collective): the run's own,
 /// and those of the modules and the track when the scene has them.
 struct SeriesGroup {
-  std::vector<std::string> names;
-  std::vector<std::string> units;  ///< one per name (UDUNITS spelling, io/hdf5_util.hpp): series.h5's `units`
+  std::vector<SeriesColumn> columns;
   std::function<PetscErrorCode(const EnergyReport& report, std::vector<double>& row)> values;
 };
 

@@ -25,6 +25,7 @@
  * accumulators are rank-local, booked only for owned contact rows (the rank that books the energy
  * budget), and reduced only at output times: they never feed back into the physics.
  */
+#include "dem/app/series_column.hpp"
 #include "dem/physics/wall.hpp"
 #include "dem/core/body_store.hpp"
 #include "dem/core/types.hpp"
@@ -151,9 +152,7 @@ PetscErrorCode reduce_sleeper_faces(MPI_Comm comm, const SleeperFaceEnergy& ener
 PetscErrorCode write_sleeper_faces_group(MPI_Comm comm, hid_t file, const char* name, const SleeperFaceTable& table);
 
 /// Series columns: sleeper_<face>_{contacts,bonds,slip,dashpot} for each face group.
-std::vector<std::string> sleeper_face_column_names();
-/// Their units, in the same order.
-std::vector<std::string> sleeper_face_column_units();
+std::vector<SeriesColumn> sleeper_face_series_columns();
 std::vector<double> sleeper_face_columns(const SleeperFaceTable& table);
 
 }  // namespace dem

@@ -5,6 +5,7 @@
  * unless disabled, and N sleepers (finite boxes named sleeper_<k>, bondable faces), each loaded by
  * the one travelling train load with its own delay x_k / v.
  */
+#include "dem/app/series_column.hpp"
 #include "dem/app/train_loading.hpp"
 #include "dem/app/walls.hpp"
 #include "dem/io/options.hpp"
@@ -29,9 +30,7 @@ bool is_track_sleeper(const Wall& w);
 
 /// A track's series columns (docs/output.md): train_cycle, track_settlement_mean,
 /// track_settlement_max, then per sleeper sleeper_<k>_z, _contact_force_z, _applied_force_z.
-std::vector<std::string> track_series_columns(const std::vector<Wall>& walls);
-/// Their units, in the same order.
-std::vector<std::string> track_series_units(const std::vector<Wall>& walls);
+std::vector<SeriesColumn> track_series_columns(const std::vector<Wall>& walls);
 /// Their values now (settlement = a sleeper's z when the cycles started - its z now; NaN before,
 /// and then so are the mean and the largest); `applied_force(k)`: wall k's applied force now.
 void append_track_series(const std::vector<Wall>& walls, const std::function<Vec3(std::size_t)>& applied_force,

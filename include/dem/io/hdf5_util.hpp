@@ -41,8 +41,9 @@ void h5_release_free_lists();
 PetscErrorCode h5_group(hid_t loc, const char* name, const char* description);
 /// The `description` attribute of an object (a file's root group, a group).
 PetscErrorCode h5_describe(hid_t loc, const char* description);
-/// The `units` attribute of dataset `name` in `loc`; a missing or empty `units` is a bug here.
-PetscErrorCode h5_set_units(hid_t loc, const char* name, const char* units);
+/// The `units` attribute of the open dataset `dset` (named `name` in messages); a missing or empty
+/// `units` is a bug here.
+PetscErrorCode h5_set_units(hid_t dset, const char* name, const char* units);
 
 /// The units of a dataset whose columns differ: one entry per column, comma-separated, from runs of
 /// (units, columns), e.g. {{"N", 3}, {"1", 3}} -> "N,N,N,1,1,1".

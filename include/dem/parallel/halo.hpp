@@ -69,6 +69,13 @@ class GhostRule {
   std::unordered_map<std::int64_t, std::vector<NearBlock>> cache_;
 };
 
+/// A body's reach for GhostRule: another rank's body i can touch it, or bond to it, before the next
+/// rebuild only if their references are within r_i + r + room (the skin, the glue's D) + the skin
+/// the two may move meanwhile, with r_i <= r_max and the halo width 2 r_max + room.
+inline double ghost_reach(double radius, double halo_width, double r_max, double skin) {
+  return radius + (halo_width - r_max) + skin;
+}
+
 /// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
 

@@ -24,7 +24,7 @@ PetscErrorCode SleeperReport::table(SleeperFaceTable& t) const {
 void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
   // The box test's sleeper: contacts and energy by face, its motion (settlement = its z against
   // the start of a load case), the forces on it, and the paper's contact counts (A29).
-  SeriesGroup sleeper{sleeper_face_column_names(), sleeper_face_column_units(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
+  SeriesGroup sleeper{sleeper_face_series_columns(), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
                         PetscFunctionBeginUser;
                         SleeperFaceTable faces;
                         PetscCall(table(faces));
@@ -54,12 +54,12 @@ void SleeperReport::add_series_groups(std::vector<SeriesGroup>& groups) {
                         row.push_back(previous_cycle_peak_);
                         PetscFunctionReturn(PETSC_SUCCESS);
                       }};
-  for (const char* c : {"sleeper_z", "sleeper_vz", "sleeper_contact_force_z", "sleeper_applied_force_z", "train_cycle", "settlement",
-                        "contacts_ballast_ballast", "stone_pairs_in_contact", "contacts_sleeper_ballast", "contacts_box_wall",
-                        "max_force_ballast_ballast", "max_force_sleeper_ballast", "settlement_cycle_peak",
-                        "settlement_previous_cycle_peak"})
-    sleeper.names.push_back(c);
-  for (const char* u : {"m", "m/s", "N", "N", "1", "m", "1", "1", "1", "1", "N", "N", "m", "m"}) sleeper.units.push_back(u);
+  for (SeriesColumn c : {SeriesColumn{"sleeper_z", "m"}, {"sleeper_vz", "m/s"}, {"sleeper_contact_force_z", "N"},
+                         {"sleeper_applied_force_z", "N"}, {"train_cycle", "1"}, {"settlement", "m"},
+                         {"contacts_ballast_ballast", "1"}, {"stone_pairs_in_contact", "1"}, {"contacts_sleeper_ballast", "1"},
+                         {"contacts_box_wall", "1"}, {"max_force_ballast_ballast", "N"}, {"max_force_sleeper_ballast", "N"},
+                         {"settlement_cycle_peak", "m"}, {"settlement_previous_cycle_peak", "m"}})
+    sleeper.columns.push_back(std::move(c));
   groups.push_back(std::move(sleeper));
 }
 
