@@ -3,7 +3,8 @@
 // pair dashpot, the contact kernel (physics/contact_batch.hpp) against evaluate_touching for the
 // spec's and the benchmark's law. Every output of every lane must be bit for bit the scalar
 // result, whichever lane an entry lands in: that keeps engine results identical to the
-// one-at-a-time loops and rank-count invariant. And a BondList's split of a bond into its hot
+// one-at-a-time loops and rank-count invariant. The same holds for the stones' free rotation
+// (physics/rigid_rotation_lanes.hpp against rotate_free). And a BondList's split of a bond into its hot
 // lane block, flags and record loses nothing.
 #include <gtest/gtest.h>
 
@@ -11,6 +12,8 @@
 #include "dem/physics/bond_batch.hpp"
 #include "dem/physics/bond_law.hpp"
 #include "dem/physics/contact_batch.hpp"
+#include "dem/physics/rigid_rotation.hpp"
+#include "dem/physics/rigid_rotation_lanes.hpp"
 
 #include <cstddef>
 #include <cstring>
@@ -354,4 +357,48 @@ TEST(BondList, KeepsEveryFieldOfEveryBondAcrossItsParts) {
     EXPECT_EQ(tail.k_twist[l], tail.k_twist[0]) << "padding lane " << l;
     EXPECT_EQ(tail.dashpot_energy[l], tail.dashpot_energy[0]) << "padding lane " << l;
   }
+}
+
+// Eight random stones per batch, spins from still to fast enough that the lanes need different
+// numbers of fixed-point passes, inertia ratios up to 10, zero momentum (a fixed stone) included:
+// every lane's orientation and spin must be rotate_free's bits.
+TEST(RotationLanes, MatchRotateFreeBitForBit) {
+  std::mt19937_64 rng(20261223);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), lg(-9.0, 1.0), ratio(1.0, 10.0), step(-7.0, -4.0);
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  long long lanes_checked = 0, passes_differ = 0;
+  for (int batch = 0; batch < 20000; ++batch) {
+    const double dt = std::pow(10.0, step(rng));
+    RotationLanes B{};
+    Quat q[kRotationLanes];
+    Vec3 L[kRotationLanes], I[kRotationLanes];
+    int passes_min = 99, passes_max = 0;
+    for (int l = 0; l < kRotationLanes; ++l) {
+      q[l] = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+      const double i0 = std::pow(10.0, lg(rng)) * 1e-3;
+      I[l] = Vec3(i0, i0 * ratio(rng), i0 * ratio(rng));
+      // |w| up to ~1e4 rad/s at the largest dt: up to dozens of passes; one lane in 16 at rest.
+      const double spin = (rng() % 16 == 0) ? 0.0 : std::pow(10.0, 6.0 * (u(rng) + 1.0) - 8.0) / dt;
+      L[l] = (spin * I[l].x()) * Vec3(u(rng), u(rng), u(rng));
+      for (int d = 0; d < 4; ++d) B.q[d][l] = q[l].coeffs()[d];
+      for (int d = 0; d < 3; ++d) {
+        B.L[d][l] = L[l][d];
+        B.inertia[d][l] = I[l][d];
+      }
+      const int passes = euler_midpoint(rotate_vector(q[l].conjugate(), L[l]), I[l], dt).iterations;
+      passes_min = std::min(passes_min, passes);
+      passes_max = std::max(passes_max, passes);
+    }
+    passes_differ += passes_min != passes_max;
+    rotate_free_lanes(B, dt);
+    for (int l = 0; l < kRotationLanes; ++l) {
+      Quat qs = q[l];
+      const Vec3 w = rotate_free(qs, L[l], I[l], dt);
+      for (int d = 0; d < 4; ++d) ASSERT_TRUE(same(B.q[d][l], qs.coeffs()[d])) << "batch " << batch << " lane " << l << " q[" << d << "]";
+      for (int d = 0; d < 3; ++d) ASSERT_TRUE(same(B.w[d][l], w[d])) << "batch " << batch << " lane " << l << " w[" << d << "]";
+      ++lanes_checked;
+    }
+  }
+  EXPECT_EQ(lanes_checked, 20000LL * kRotationLanes);
+  EXPECT_GT(passes_differ, 1000) << "the batches must mix lanes that converge at different passes";
 }

@@ -5,8 +5,10 @@
 #include "dem/app/simulation.hpp"
 
 #include "dem/physics/rigid_rotation.hpp"
+#include "dem/physics/rigid_rotation_lanes.hpp"
 #include "dem/util/error.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -55,43 +57,69 @@ double Simulation::kick_drift(double kick_dt) {
   // than skin / 2); a whole period is the bound, which still stops NaN and runaway bodies.
   const Vec3 lo = grid_.lo - grid_.periodic.length, hi = grid_.hi + grid_.periodic.length;
   long long bad = -1;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
-    vs[i] = v;
-    const Vec3 dx = dt * v;
-    const Vec3 x = xs[i] + dx;
-    xs[i] = x;
-    Vec3 w;
-    if (kClumps && shape[i] >= 0) {
-      // An asymmetric body: kick the world angular momentum, then the torque-free rotation of the
-      // step (implicit midpoint + Cayley, physics/rigid_rotation.hpp) gives the spin it used.
-      const Vec3 L = ii[i] == 0.0 ? Vec3::Zero() : Vec3(am[i] + half_dt * ts[i]);
-      am[i] = L;
-      w = phys::rotate_free(qs[i], L, inertia[i], dt);
-      ws[i] = w;
-    } else {
-      w = ws[i] + (half_dt * ii[i]) * ts[i];
-      ws[i] = w;
-      if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
-        // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation
-        // feeds back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
-        // trigonometry is spent on it.
-        Quat& q = qs[i];
-        const double h = 0.5 * dt;
-        const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
-        q.coeffs() += dq.coeffs();
-        q.normalize();
+  // Bodies a block of kRotationLanes at a time: translation, the kick of the angular momentum and a
+  // sphere's rotation one body at a time; the block's stones rotate together in SIMD lanes
+  // (physics/rigid_rotation_lanes.hpp, each lane bit for bit rotate_free); then the checks.
+  constexpr int kLanes = phys::kRotationLanes;
+  phys::RotationLanes rot{};
+  std::size_t lane_body[kLanes];
+  for (std::size_t i0 = 0; i0 < n; i0 += kLanes) {
+    const std::size_t i1 = std::min(n, i0 + kLanes);
+    int stones = 0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
+      vs[i] = v;
+      const Vec3 dx = dt * v;
+      const Vec3 x = xs[i] + dx;
+      xs[i] = x;
+      if (kClumps && shape[i] >= 0) {
+        // An asymmetric body: kick the world angular momentum; the torque-free rotation of the
+        // step (implicit midpoint + Cayley) then gives the spin it used.
+        const Vec3 L = ii[i] == 0.0 ? Vec3::Zero() : Vec3(am[i] + half_dt * ts[i]);
+        am[i] = L;
+        const int l = stones++;
+        lane_body[l] = i;
+        for (int d = 0; d < 4; ++d) rot.q[d][l] = qs[i].coeffs()[d];
+        for (int d = 0; d < 3; ++d) {
+          rot.L[d][l] = L[d];
+          rot.inertia[d][l] = inertia[i][d];
+        }
+      } else {
+        const Vec3 w = ws[i] + (half_dt * ii[i]) * ts[i];
+        ws[i] = w;
+        if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
+          // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation
+          // feeds back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
+          // trigonometry is spent on it.
+          Quat& q = qs[i];
+          const double h = 0.5 * dt;
+          const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
+          q.coeffs() += dq.coeffs();
+          q.normalize();
+        }
+      }
+      if (track) body_work += ms[i] * g_work.dot(dx);
+      const double d2 = (x - xr[i]).squaredNorm();
+      disp2 = d2 > disp2 ? d2 : disp2;
+      fs[i] = ms[i] * g_next;
+      ts[i] = Vec3::Zero();
+    }
+    if (kClumps && stones > 0) {
+      phys::lanes::pad_from_first(rot, stones);
+      phys::rotate_free_lanes(rot, dt);
+      for (int l = 0; l < stones; ++l) {
+        const std::size_t i = lane_body[l];
+        for (int d = 0; d < 4; ++d) qs[i].coeffs()[d] = rot.q[d][l];
+        ws[i] = Vec3(rot.w[0][l], rot.w[1][l], rot.w[2][l]);
       }
     }
-    if (track) body_work += ms[i] * g_work.dot(dx);
-    const double d2 = (x - xr[i]).squaredNorm();
-    disp2 = d2 > disp2 ? d2 : disp2;
-    fs[i] = ms[i] * g_next;
-    ts[i] = Vec3::Zero();
     // NaN fails every comparison, so this one test catches non-finite states and lost bodies.
-    if (!(x.x() >= lo.x() && x.x() <= hi.x() && x.y() >= lo.y() && x.y() <= hi.y() && x.z() >= lo.z() && x.z() <= hi.z() &&
-          w.squaredNorm() < 1e300))
-      bad = (long long)i;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const Vec3& x = xs[i];
+      if (!(x.x() >= lo.x() && x.x() <= hi.x() && x.y() >= lo.y() && x.y() <= hi.y() && x.z() >= lo.z() && x.z() <= hi.z() &&
+            ws[i].squaredNorm() < 1e300))
+        bad = (long long)i;
+    }
   }
   // A fault is reported collectively after the step's rebuild decision (step()), where every rank
   // learns of it: the run then stops with exit code 1 and a message, not an MPI abort.
