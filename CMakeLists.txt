@@ -167,7 +167,7 @@ dem_target_defaults(ballast_track)
 target_link_libraries(ballast_track PRIVATE dem_shapes)
 
 # METIS partition quality of a large generated track at 2-1024 parts, offline (docs/scaling.md).
-add_executable(ballast_partition src/tools/partition_quality.cpp)
+add_executable(ballast_partition src/tools/partition_quality.cpp src/tools/partition_scene.cpp)
 dem_target_defaults(ballast_partition)
 target_link_libraries(ballast_partition PRIVATE dem)
 

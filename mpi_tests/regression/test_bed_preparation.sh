@@ -5,7 +5,8 @@
 # potential energy. Checks: it comes to rest; the interior porosity (docs/stones.md) lies in the
 # issue's 0.38-0.45; the same seed on 1 rank gives the same stone file and a bitwise identical
 # prepared bed; another seed gives another stone file; a preparation killed midway and run again
-# ends with the same bed bit for bit; a load case starts from the prepared bed.
+# ends with the same bed bit for bit; a load case starts from the prepared bed; the offline
+# partition study of the bed gives the decomposition the engine runs with.
 #
 #   bash test_bed_preparation.sh <path/to/ballast_dem> [work_dir]
 set -u
@@ -67,6 +68,25 @@ a = h5py.File(sys.argv[1], "r").attrs
 rows = list(csv.DictReader(open(sys.argv[2])))
 print(f"bed: dt_next {a['dt_next']:.6e} s, f = 1 estimate {a['dt_estimate']:.6e} s; case: dt {float(rows[0]['dt']):.6e} s")
 ok = a["dt_next"] == 0.4 * a["dt_estimate"] and float(rows[0]["dt"]) == 0.2 * a["dt_estimate"]
+sys.exit(0 if ok else 1)
+PY
+# The offline partition study (ballast_partition --checkpoint, docs/scaling.md) reads the bed as a
+# restart does and partitions it with the engine's code and cost model: its 2-part row must be the
+# decomposition the 2-rank load case above reports (owned bodies per rank and ghosts per owned body,
+# the load case's closing line, after its 2000 steps at rest: a body or two may have moved), every
+# stone is owned once, and 1 part has no halo.
+"$BUILD/ballast_partition" --checkpoint "$WORK/np2/bed.h5" --parts 2,4 --out "$WORK/partition.md" >"$WORK/partition.log" 2>&1
+check partition_study_ran test $? = 0
+check partition_study_matches_the_engine "$PY" - "$WORK/partition.md" "$WORK/case.log" <<'PY'
+import re, sys
+rows = {int(c[0]): c for c in (l.strip("|\n").split("|") for l in open(sys.argv[1]) if re.match(r"\| \d", l))}
+stones = int(re.search(r"^(\d+) stones", open(sys.argv[1]).read(), re.M).group(1))
+m = re.search(r"decomposition: 2 ranks, (\d+)-(\d+) owned bodies per rank, ([0-9.]+) ghosts", open(sys.argv[2]).read())
+owned_max, ghosts_max = float(rows[2][1]), float(rows[2][6].split("/")[0])
+print(f"study: {stones} stones; 2 parts: {owned_max:.0f} owned max, {ghosts_max:.3f} ghosts per owned max; engine: {m.group(2)} owned max, {m.group(3)}")
+ok = sorted(rows) == [1, 2, 4] and float(rows[1][1]) == stones and float(rows[1][6].split("/")[0]) == 0 and float(rows[1][10]) == 0
+ok = ok and abs(owned_max - float(m.group(2))) <= 2 and abs(ghosts_max - float(m.group(3))) <= 0.02
+ok = ok and 1.0 < float(rows[2][12].rstrip("x ")) < 2.0 and float(rows[4][1]) < owned_max
 sys.exit(0 if ok else 1)
 PY
 echo "$PASS passed, $FAIL failed"

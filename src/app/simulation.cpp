@@ -222,12 +222,8 @@ PetscErrorCode Simulation::step() {
     }
   } else {
     ScopedEvent e(ev.halo);
-    if (clumps()) {
-      PetscCall(par::forward_halo(comm_, halo_, bodies_, kForward | kForwardClump));
-      pebbles_.update(bodies_, bodies_.n_owned, bodies_.size());
-    } else {
-      PetscCall(par::forward_halo(comm_, halo_, bodies_));
-    }
+    PetscCall(par::forward_halo(comm_, halo_, bodies_, forward_roles()));
+    if (clumps()) pebbles_.update(bodies_, bodies_.n_owned, bodies_.size());
   }
   PetscCall(compute_forces(true, false));
   // The second half kick is left pending: velocities stay at the half step between steps and
@@ -334,7 +330,7 @@ PetscErrorCode Simulation::run() {
   // The decomposition at the end: owned bodies per rank (min, max), ghosts per owned body and halo
   // bytes sent per step (max over ranks): what a second rank pays for (docs/scaling.md).
   double dec[4] = {-(double)bodies_.n_owned, (double)bodies_.n_owned,
-                   bodies_.n_owned > 0 ? (double)bodies_.n_ghost() / (double)bodies_.n_owned : 0.0, (double)halo_.bytes_forward};
+                   bodies_.n_owned > 0 ? (double)bodies_.n_ghost() / (double)bodies_.n_owned : 0.0, (double)(halo_.rows_forward * bodies_.packed_size(forward_roles()))};
   double dec_max[4];
   PetscCallMPI(MPI_Allreduce(dec, dec_max, 4, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCall(PetscPrintf(comm_,

@@ -151,8 +151,8 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
     bodies.unpack(plan.self_begin + j, kGhost, one.data());
     bodies.image[plan.self_begin + j] = self_image[j];
   }
-  plan.bytes_forward = 0;
-  for (std::size_t k = 0; k < np; ++k) plan.bytes_forward += plan.send[k].size() * bodies.packed_size(kForward);
+  plan.rows_forward = 0;
+  for (std::size_t k = 0; k < np; ++k) plan.rows_forward += plan.send[k].size();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -14,10 +14,15 @@
 //   neighbours     halo peers per part: max and mean
 // usage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S]
 //                          [--max-blocks B] [--out FILE.md]
-// No MPI: one process, any part count.
+//        ballast_partition --checkpoint FILE.h5 [--parts ...] [--skin S] [--costs STONE,GHOST,CONTACT,BOND,WALL_BOND]
+//                          [--latency US] [--bandwidth GBS] [--forward-bytes B] [--out FILE.md]
+// The second form studies a checkpointed scene of stones (the glued box after its bonding) and
+// projects strong scaling from per-item costs (partition_scene.cpp). No MPI: one process, any part
+// count.
 #include "dem/parallel/decomposition.hpp"
 #include "dem/parallel/halo.hpp"
 #include "dem/shapes/track_profile.hpp"
+#include "partition_scene.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -30,6 +35,11 @@
 using namespace dem;
 
 namespace {
+
+constexpr const char* kUsage =
+    "usage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S] [--max-blocks B] [--out FILE.md]\n"
+    "       ballast_partition --checkpoint FILE.h5 [--parts P1,P2,...] [--skin S] [--costs STONE,GHOST,CONTACT,BOND,WALL_BOND]\n"
+    "                         [--latency US] [--bandwidth GBS] [--forward-bytes B] [--out FILE.md]\n";
 
 [[noreturn]] void bad(const char* name, const std::string& v, const char* expected) {
   std::fprintf(stderr, "ballast_partition: %s: bad value '%s' (%s)\n", name, v.c_str(), expected);
@@ -65,12 +75,14 @@ int main(int argc, char** argv) {
   std::vector<double> parts = {2, 4, 8, 16, 32, 64, 128, 256, 512, 1024};
   double skin = 0.5e-3;
   std::int64_t max_blocks = 1 << 21;
-  std::string out;
+  std::string out, checkpoint;
+  // Per-item step costs on 1 rank of the full glued box (docs/scaling.md, "The stone box").
+  tools::StepCostModel cost{61, 44, 50, 29.5, 100, 2.0, 5.0, 104};
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--help" || a == "-h") {
-      std::printf("ballast_partition: METIS partitions of a track section, their edge cut and halo (docs/scaling.md)\nusage: ballast_partition "
-                  "[--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S] [--max-blocks B] [--out FILE.md]\n");
+      std::printf("ballast_partition: METIS partitions of a track section or a checkpointed scene, their balance and halo "
+                  "(docs/scaling.md)\n%s", kUsage);
       return 0;
     }
     auto value = [&]() -> std::string {
@@ -94,11 +106,31 @@ int main(int argc, char** argv) {
       max_blocks = (std::int64_t)numbers("--max-blocks", value()).at(0);
     } else if (a == "--out") {
       out = value();
+    } else if (a == "--checkpoint") {
+      checkpoint = value();
+    } else if (a == "--costs") {
+      const auto c = numbers("--costs", value());
+      if (c.size() != 5) bad("--costs", argv[k], "STONE,GHOST,CONTACT,BOND,WALL_BOND in ns");
+      cost.stone = c[0];
+      cost.ghost = c[1];
+      cost.contact = c[2];
+      cost.bond = c[3];
+      cost.wall_bond = c[4];
+    } else if (a == "--latency") {
+      cost.latency_us = numbers("--latency", value()).at(0);
+    } else if (a == "--bandwidth") {
+      cost.bandwidth_gbs = numbers("--bandwidth", value()).at(0);
+    } else if (a == "--forward-bytes") {
+      cost.forward_bytes = numbers("--forward-bytes", value()).at(0);
     } else {
-      std::fprintf(stderr, "ballast_partition: unknown argument '%s'\nusage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] "
-                           "[--parts P1,P2,...] [--skin S] [--max-blocks B] [--out FILE.md]\n", a.c_str());
+      std::fprintf(stderr, "ballast_partition: unknown argument '%s'\n%s", a.c_str(), kUsage);
       return 2;
     }
+  }
+  if (!checkpoint.empty()) {
+    if (std::find(parts.begin(), parts.end(), 1.0) == parts.end()) parts.insert(parts.begin(), 1.0);
+    std::sort(parts.begin(), parts.end());
+    return tools::study_checkpoint(checkpoint, parts, skin, cost, out);
   }
   // The default section of ballast_track, periodic along the track.
   shapes::TrackProfile p;

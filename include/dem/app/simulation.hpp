@@ -105,6 +105,8 @@ class Simulation {
   const ShapeTable& shapes() const { return shapes_; }
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
   GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
+  /// The body fields the halo forward refreshes every step: a stone's orientation too.
+  unsigned forward_roles() const { return clumps() ? kForward | kForwardClump : kForward; }
   const std::vector<Wall>& walls() const { return walls_; }
   /// Wall k's applied force at time t: its own and the train load's.
   Vec3 applied_force(std::size_t wall, double t) const;

@@ -30,7 +30,7 @@ struct HaloPlan {
   /// Periodic self-images: owned body self_source[j] is also ghost self_begin + j of this rank.
   std::vector<std::int32_t> self_source;
   std::size_t self_begin = 0;
-  std::size_t bytes_forward = 0;                   ///< bytes sent per forward (diagnostic)
+  std::size_t rows_forward = 0;                    ///< body rows sent per forward (diagnostic)
 };
 
 /// A destination of a body's ghost copy: a rank and the image code it sees the body under.

@@ -1,0 +1,28 @@
+#pragma once
+// ballast_partition --checkpoint: the engine's partition of a scene read from a checkpoint (the
+// glued stone box after its bonding), per part count, and a strong-scaling projection from
+// measured per-item costs (docs/scaling.md, "The stone box at 2-256 ranks").
+#include <string>
+#include <vector>
+
+namespace dem::tools {
+
+/// Per-item costs of one step on one rank [ns] (docs/scaling.md states where each was measured)
+/// and the communication model: a message costs `latency_us` plus its bytes at `bandwidth_gbs`.
+struct StepCostModel {
+  double stone = 0.0;         ///< one owned stone: kick, drift, free rotation, its pebble rows
+  double ghost = 0.0;         ///< one ghost stone: its pebble rows rebuilt after the forward
+  double contact = 0.0;       ///< one active pebble contact (pair or wall) evaluated on a rank
+  double bond = 0.0;          ///< one ballast-ballast pebble bond evaluated on a rank
+  double wall_bond = 0.0;     ///< one ballast-sleeper (sub-)bond
+  double latency_us = 0.0;    ///< per message
+  double bandwidth_gbs = 0.0; ///< per rank, GB/s
+  double forward_bytes = 0.0; ///< bytes per ghost and step (the kForward + kForwardClump fields)
+};
+
+/// Writes the table to stdout and, if `out` is not empty, to `out` (via a temporary name).
+/// Returns the process exit code.
+int study_checkpoint(const std::string& path, const std::vector<double>& parts, double skin, const StepCostModel& cost,
+                     const std::string& out);
+
+}  // namespace dem::tools
