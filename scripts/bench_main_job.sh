@@ -9,7 +9,8 @@
 #    SHORT_RAMP=1), timed inside the cycle from the engine's progress lines.
 # Prints (and writes OUT/load_cycle.md, .csv) per case and rank count: steps/s inside the cycle,
 # steps per cycle and the projected wall time of 100 cycles; then the 2-rank speed-up per case.
-# Environment: BUILD (default build), MPIRUN, NP, CASES. About 2 x 3 whole cycles: on this 2-core
+# Environment: BUILD (default build), MPIRUN, NP, CASES, EXTRA_OPTIONS (engine options of every run, e.g.
+# "-time_safety 0.4"). About 2 x 3 whole cycles: on this 2-core
 # machine an hour or more (docs/benchmarks.md).
 case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail

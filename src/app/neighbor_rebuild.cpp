@@ -118,14 +118,6 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-Simulation::WorkWeights Simulation::work_weights() const {
-  // Measured per item with -log_view (docs/benchmarks.md, "Load balance"). Sphere scenes (S2): a
-  // body 10, a contact 1, a bond 2 (a bond costs about 2.3 contacts). Stone scenes (the glued box
-  // on 1 rank): a stone of 10 pebbles 127 ns (its rotation and pebble rows), a pebble contact 36 ns
-  // (its share of the pair and wall loops), a bond 33 ns: in units of 4 ns.
-  return clumps() ? WorkWeights{32, 9, 8} : WorkWeights{10, 1, 2};
-}
-
 PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
                                              std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now) {
   PetscFunctionBeginUser;
@@ -137,7 +129,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
   // Block weights from the cost model: its bodies, and the contacts and bonds of its lo ends.
-  const WorkWeights work = work_weights();
+  const par::WorkWeights work = work_weights();
   std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
   std::unordered_map<GlobalId, std::int64_t> block_by_gid;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
@@ -152,7 +144,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   }
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += work.bond;
+    if (it != block_by_gid.end()) w[it->second] += r.key.hi < 0 ? work.wall_bond : work.bond;  // hi < 0: a wall
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
   const double before = par::partition_imbalance(size_, wsum, block_owner_);

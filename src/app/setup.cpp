@@ -258,13 +258,15 @@ PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double&
 }
 
 PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions, const std::vector<std::int64_t>& contact_blocks,
-                                                  const std::vector<std::int64_t>& bond_blocks) {
+                                                  const io::BondRows* bonds) {
   PetscFunctionBeginUser;
-  const WorkWeights work = work_weights();
+  const par::WorkWeights work = work_weights();
   std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
   for (const Vec3& x : positions) weights[grid_.block_of(x)] += work.body;
   for (std::int64_t b : contact_blocks) weights[b] += work.contact;
-  for (std::int64_t b : bond_blocks) weights[b] += work.bond;
+  if (bonds)
+    for (std::size_t k = 0; k < bonds->recs.size(); ++k)
+      weights[bonds->block_lo[k]] += bonds->recs[k].key.hi < 0 ? work.wall_bond : work.bond;  // hi < 0: a wall
   PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
   par::PartitionStats stats;
   PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
@@ -450,8 +452,7 @@ PetscErrorCode Simulation::setup_restart() {
   // Partition by the reference positions (ownership as at the last rebuild) and send every body home.
   // A load case from a prepared bed rarely rebuilds, so this first partition is the one it runs
   // with: weigh the contacts and bonds it starts with, not the bodies alone.
-  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned), blo,
-                                   bond_rows.block_lo));
+  PetscCall(partition_by_positions(std::vector<Vec3>(bodies_.x_ref.begin(), bodies_.x_ref.begin() + bodies_.n_owned), blo, &bond_rows));
   {
     std::vector<nbr::HistoryRecord> none;
     std::vector<nbr::BondRecord> no_bonds;

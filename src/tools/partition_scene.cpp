@@ -4,8 +4,8 @@
 // The scene is read as a restart reads it: the block grid of the checkpoint (grid_lo, grid_hi,
 // grid_n), the bodies at their Verlet references, the contact histories and bonds with their lo
 // ends' blocks. The partition is the engine's first one at a restart (setup.cpp): METIS
-// (par::metis_partition) on block weights from the stone cost model of
-// Simulation::work_weights(), 32 per stone, 9 per contact, 8 per bond at its lo end's block. Per part:
+// (par::metis_partition) on block weights from the stone cost model (par::work_weights: a stone,
+// and each contact and bond at its lo end's block). Per part:
 //   stones, pebbles        owned
 //   contacts               active pebble contacts a part evaluates: a pair across the cut on
 //                          both sides (each rank computes the forces on what it owns)
@@ -175,10 +175,11 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
     return 1;
   }
   const par::BlockGrid& grid = sc.grid;
+  const par::WorkWeights work = par::work_weights(true);
   std::vector<std::int64_t> weights(grid.count(), 0);
-  for (std::int64_t b : sc.block) weights[b] += 32;
-  for (const Scene::Link& c : sc.contacts) weights[c.block_lo] += 9;
-  for (const Scene::Link& c : sc.bonds) weights[c.block_lo] += 8;
+  for (std::int64_t b : sc.block) weights[b] += work.body;
+  for (const Scene::Link& c : sc.contacts) weights[c.block_lo] += work.contact;
+  for (const Scene::Link& c : sc.bonds) weights[c.block_lo] += c.hi < 0 ? work.wall_bond : work.bond;
   long long pebbles = std::accumulate(sc.pebbles.begin(), sc.pebbles.end(), 0LL), wall_contacts = 0, wall_bonds = 0;
   for (const Scene::Link& c : sc.contacts) wall_contacts += c.hi < 0;
   for (const Scene::Link& c : sc.bonds) wall_bonds += c.hi < 0;
@@ -188,8 +189,8 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
   std::snprintf(line, sizeof line,
                 "# The engine's partition of %s at 1-%d parts\n\n"
                 "%zu stones (%lld pebbles), %zu active contacts (%lld with a wall), %zu bonds (%lld ballast-sleeper); block grid "
-                "%d x %d x %d of %.4g x %.4g x %.4g m (halo width %.4g m); METIS weights 32 per stone, 9 per contact, 8 per bond "
-                "(Simulation::work_weights).\n\n"
+                "%d x %d x %d of %.4g x %.4g x %.4g m (halo width %.4g m); METIS weights per stone, contact, bond and ballast-sleeper "
+                "bond %lld / %lld / %lld / %lld (par::work_weights).\n\n"
                 "Projection: per step, compute = stones x %.0f + ghost stones x %.0f + contacts x %.0f + bonds x %.1f + ballast-sleeper "
                 "bonds x %.0f ns; communication = (peers + log2 parts) x %.1f us + halo bytes / %.1f GB/s (%.0f B per ghost); the slowest "
                 "part sets the step.\n\n"
@@ -197,7 +198,8 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
                 "ghosts per owned stone max / mean | halo kB per step max | peers max / mean | compute max [us/step] | comm max [us/step] | "
                 "step [us] | speed-up | efficiency |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
                 path.c_str(), (int)parts.back(), sc.x.size(), pebbles, sc.contacts.size(), wall_contacts, sc.bonds.size(), wall_bonds,
-                grid.n[0], grid.n[1], grid.n[2], grid.edge[0], grid.edge[1], grid.edge[2], sc.halo_width, cost.stone, cost.ghost,
+                grid.n[0], grid.n[1], grid.n[2], grid.edge[0], grid.edge[1], grid.edge[2], sc.halo_width, (long long)work.body,
+                (long long)work.contact, (long long)work.bond, (long long)work.wall_bond, cost.stone, cost.ghost,
                 cost.contact, cost.bond, cost.wall_bond, cost.latency_us, cost.bandwidth_gbs, cost.forward_bytes);
   md += line;
   std::fputs(line, stdout);

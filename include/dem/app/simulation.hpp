@@ -39,6 +39,10 @@
 #include <memory>
 #include <vector>
 
+namespace dem::io {
+struct BondRows;  // io/checkpoint.hpp
+}  // namespace dem::io
+
 namespace dem {
 
 namespace io { class SeriesWriter; class SnapshotIndex; struct SnapshotData; }
@@ -196,16 +200,12 @@ class Simulation {
   /// With the six box walls: every body's centre inside the box, and no radius beyond the box's
   /// extent (collective error naming the lowest such id).
   PetscErrorCode check_bodies_in_box();
-  /// The partitioner's cost model: what one body, one active contact (a history record, pair or
-  /// wall) and one bond cost per step, relative to each other (docs/benchmarks.md, "Load balance").
-  struct WorkWeights {
-    std::int64_t body, contact, bond;
-  };
-  WorkWeights work_weights() const;
+  par::WorkWeights work_weights() const { return par::work_weights(clumps()); }
   /// Block -> rank map from METIS on the bodies' positions and, at a restart, the blocks of the
-  /// contacts and bonds read with them (the lo end's block). Collective.
+  /// contacts and bonds read with them (the lo end's block; a bond to a wall weighs as one).
+  /// Collective.
   PetscErrorCode partition_by_positions(const std::vector<Vec3>& positions, const std::vector<std::int64_t>& contact_blocks = {},
-                                        const std::vector<std::int64_t>& bond_blocks = {});
+                                        const io::BondRows* bonds = nullptr);
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
   /// Rebuild from the given records without new references (a restart, after a repartition).

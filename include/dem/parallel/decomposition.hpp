@@ -95,6 +95,20 @@ struct PartitionStats {
   std::int64_t bodies_moved = 0;
 };
 
+/// The partitioner's cost model: what one body, one active contact (a history record, pair or
+/// wall), one bond between bodies and one body-wall bond cost per step, relative to each other;
+/// a block weighs the sum over its bodies and the records of its lo ends (docs/benchmarks.md,
+/// "Load balance"; docs/scaling.md, "The stone box").
+struct WorkWeights {
+  std::int64_t body, contact, bond, wall_bond;
+};
+/// Measured per item with -log_view. Sphere scenes (S2): a body 10, a contact 1, a bond 2 (a bond
+/// costs about 2.3 contacts). Stone scenes (the glued full box on 1 rank), in units of 4 ns: a stone
+/// of 10 pebbles 127 ns (its rotation and pebble rows), a pebble contact 36 ns (its share of the
+/// pair and wall loops), a ballast bond 33 ns, a ballast-sleeper (sub-)bond about 100 ns (3.1-3.4x
+/// a ballast bond: the 2-rank bond time ratio with all of them on one rank).
+inline WorkWeights work_weights(bool stones) { return stones ? WorkWeights{15, 12, 7, 25} : WorkWeights{10, 1, 2, 2}; }
+
 /// Compute a block -> rank map. `weights` (one per block, identical on every rank) drive METIS.
 /// `grid_parts` is used by PartitionMethod::Grid (px*py*pz must equal the rank count).
 /// Collective: rank 0 runs METIS with a fixed seed and broadcasts the map.

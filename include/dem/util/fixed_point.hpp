@@ -17,7 +17,13 @@ __extension__ typedef __int128 Fixed128;
 
 constexpr double kFixedScale = 1099511627776.0;  // 2^40
 
-inline Fixed128 to_fixed(double x) { return (Fixed128)(x * kFixedScale); }
+/// (Fixed128)y, truncated toward zero. Within +-2^63 the 64-bit conversion (one instruction) gives
+/// the same integer as the 128-bit one (a libgcc call, ~1 % of a glued box step through the sleeper's
+/// sums); beyond it, and for NaN, the 128-bit conversion as before.
+inline Fixed128 truncate_to_fixed(double y) {
+  return (y > -0x1p63 && y < 0x1p63) ? (Fixed128)(long long)y : (Fixed128)y;
+}
+inline Fixed128 to_fixed(double x) { return truncate_to_fixed(x * kFixedScale); }
 inline double from_fixed(Fixed128 v) { return (double)v / kFixedScale; }
 
 struct FixedVec3 {
@@ -36,7 +42,7 @@ int allreduce_fixed(MPI_Comm comm, Fixed128* values, int n);
 /// Fixed point with a resolution chosen for the quantity: 2^-60 m^2 for surface areas keeps 1e-16
 /// relative on a 1 mm grain and still holds 1e20 m^2 in total.
 constexpr double kAreaFixedScale = 1152921504606846976.0;  // 2^60
-inline Fixed128 to_fixed(double x, double scale) { return (Fixed128)(x * scale); }
+inline Fixed128 to_fixed(double x, double scale) { return truncate_to_fixed(x * scale); }
 /// 2^-60 J (or m^3, or m) for reported totals whose bits must not depend on the rank count (the
 /// energies that decide -time_stop_at_rest, the bed's volumes): 1e-18 J per term, 1e20 J in total.
 constexpr double kReportFixedScale = kAreaFixedScale;
