@@ -3,6 +3,7 @@
 #include "dem/parallel/exchange.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <unordered_map>
 
@@ -156,11 +157,43 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+
+// Rows `rows` of a column, one after the other, into out (a fixed size per call site, so that
+// the copy is a few moves, not a memcpy call per row).
+template <std::size_t Size>
+char* gather_rows(const char* column, const std::vector<std::int32_t>& rows, char* out) {
+  for (std::int32_t i : rows) {
+    std::memcpy(out, column + (std::size_t)i * Size, Size);
+    out += Size;
+  }
+  return out;
+}
+char* gather_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& rows, char* out) {
+  switch (c.size) {
+    case 8: return gather_rows<8>(c.data, rows, out);
+    case 24: return gather_rows<24>(c.data, rows, out);
+    case 32: return gather_rows<32>(c.data, rows, out);
+    default:
+      for (std::int32_t i : rows) {
+        std::memcpy(out, c.data + (std::size_t)i * c.size, c.size);
+        out += c.size;
+      }
+      return out;
+  }
+}
+
+}  // namespace
+
 PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies, unsigned roles) {
   PetscFunctionBeginUser;
   const std::size_t np = plan.peers.size();
   if (np == 0 && plan.self_source.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   // Fixed-size messages: counts are known from the plan, so one round of Isend/Irecv suffices.
+  // A message is field-major (each forwarded field's rows of all its bodies, in the plan's order):
+  // the sender gathers rows column by column, the receiver's ghosts of one peer are consecutive
+  // slots, so each field lands with one copy. The values are copied, never computed: the same bits.
+  const std::vector<BodyStore::Column> cols = bodies.columns(roles);
   const std::size_t per = bodies.packed_size(roles);
   static thread_local std::vector<std::vector<char>> sendbuf, recvbuf;
   sendbuf.resize(np);
@@ -175,25 +208,26 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
     }
   }
   for (std::size_t k = 0; k < np; ++k) {
-    sendbuf[k].clear();
-    sendbuf[k].reserve(plan.send[k].size() * per);
-    for (std::int32_t i : plan.send[k]) bodies.pack((std::size_t)i, roles, sendbuf[k]);
+    sendbuf[k].resize(plan.send[k].size() * per);
+    char* out = sendbuf[k].data();
+    for (const BodyStore::Column& c : cols) out = gather_rows(c, plan.send[k], out);
     if (!sendbuf[k].empty()) {
       req.emplace_back();
       PetscCallMPI(MPI_Isend(sendbuf[k].data(), (int)sendbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
     }
   }
   // Self-images meanwhile: a local copy of the same fields.
-  static thread_local std::vector<char> one;
-  for (std::size_t j = 0; j < plan.self_source.size(); ++j) {
-    one.clear();
-    bodies.pack((std::size_t)plan.self_source[j], roles, one);
-    bodies.unpack(plan.self_begin + j, roles, one.data());
-  }
+  for (const BodyStore::Column& c : cols)
+    for (std::size_t j = 0; j < plan.self_source.size(); ++j)
+      std::memcpy(c.data + (plan.self_begin + j) * c.size, c.data + (std::size_t)plan.self_source[j] * c.size, c.size);
   if (!req.empty()) PetscCallMPI(MPI_Waitall((int)req.size(), req.data(), MPI_STATUSES_IGNORE));
   for (std::size_t k = 0; k < np; ++k) {
-    const char* p = recvbuf[k].data();
-    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) p = bodies.unpack(plan.recv_begin[k] + j, roles, p);
+    const char* in = recvbuf[k].data();
+    const std::size_t n = plan.recv_count[k];
+    for (const BodyStore::Column& c : cols) {
+      if (n > 0) std::memcpy(c.data + plan.recv_begin[k] * c.size, in, n * c.size);
+      in += n * c.size;
+    }
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

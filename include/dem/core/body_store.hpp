@@ -124,6 +124,20 @@ struct BodyStore {
   /// Drop all ghosts (keeps owned bodies).
   void clear_ghosts() { resize(n_owned); }
 
+  /// The raw rows of one field: row i is bytes [i * size, (i + 1) * size) from data.
+  struct Column {
+    char* data;
+    std::size_t size;
+  };
+  /// The fields with any of `roles`, in for_each_field order (valid until the next resize).
+  std::vector<Column> columns(unsigned roles) {
+    std::vector<Column> out;
+    for_each_field([&](const char*, auto& vec, unsigned r) {
+      if (r & roles) out.push_back({reinterpret_cast<char*>(vec.data()), sizeof(typename std::decay_t<decltype(vec)>::value_type)});
+    });
+    return out;
+  }
+
   /// Bytes one body occupies in a message carrying fields with any of `roles`.
   std::size_t packed_size(unsigned roles) {
     std::size_t s = 0;
