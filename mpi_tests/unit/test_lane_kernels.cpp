@@ -4,7 +4,8 @@
 // spec's and the benchmark's law. Every output of every lane must be bit for bit the scalar
 // result, whichever lane an entry lands in: that keeps engine results identical to the
 // one-at-a-time loops and rank-count invariant. The same holds for the stones' free rotation
-// (physics/rigid_rotation_lanes.hpp against rotate_free). And a BondList's split of a bond into its hot
+// (physics/rigid_rotation_lanes.hpp against rotate_free), and for the fixed-point conversion's
+// 64-bit fast path against the 128-bit conversion (util/fixed_point.hpp). And a BondList's split of a bond into its hot
 // lane block, flags and record loses nothing.
 #include <gtest/gtest.h>
 
@@ -14,6 +15,7 @@
 #include "dem/physics/contact_batch.hpp"
 #include "dem/physics/rigid_rotation.hpp"
 #include "dem/physics/rigid_rotation_lanes.hpp"
+#include "dem/util/fixed_point.hpp"
 
 #include <cstddef>
 #include <cstring>
@@ -401,4 +403,20 @@ TEST(RotationLanes, MatchRotateFreeBitForBit) {
   }
   EXPECT_EQ(lanes_checked, 20000LL * kRotationLanes);
   EXPECT_GT(passes_differ, 1000) << "the batches must mix lanes that converge at different passes";
+}
+
+// Forces, torques, energies and areas of every magnitude, both signs, and the edges of the fast
+// path (+-2^63 and the doubles next to them): the same integer as the 128-bit conversion.
+TEST(FixedPoint, FastTruncationIsThe128BitConversion) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mant(-1.0, 1.0), expo(-30.0, 30.0);
+  std::vector<double> ys = {0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 0x1p62, -0x1p62, std::nextafter(0x1p63, 0.0),
+                            std::nextafter(-0x1p63, 0.0), 0x1p63, -0x1p63, 0x1p64, -0x1p100, 0x1p126};
+  for (int k = 0; k < 1000000; ++k) ys.push_back(mant(rng) * std::pow(10.0, expo(rng)) * kFixedScale);
+  long long wide = 0;
+  for (double y : ys) {
+    ASSERT_TRUE(truncate_to_fixed(y) == (Fixed128)y) << "y = " << y;
+    wide += !(y > -0x1p63 && y < 0x1p63);
+  }
+  EXPECT_GT(wide, 1000) << "the 128-bit branch must be exercised too";
 }
