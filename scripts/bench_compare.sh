@@ -31,7 +31,7 @@ CSV=$OUT/runs.csv
 echo "scene,code,np,rep,N,steps,wall_s,loop_s,maxrss_kb,load1_before,load1_after,nproc,date,user_s,sys_s,other_cpu_s,steal_s" > "$CSV"
 {
   echo "# commit $(git rev-parse --short HEAD) $(git log -1 --format=%cs)"
-  dpkg-query -W -f='${Package} ${Version}\n' liggghts lammps openmpi-bin 2>/dev/null
+  dpkg-query -W -f='${Package} ${Version}\n' liggghts lammps openmpi-bin 2>/dev/null || true  # a peer not installed: listed as missing
   echo "# host: $(nproc) cores, $(awk '/MemTotal/{printf "%.1f GiB", $2/1048576}' /proc/meminfo), $(. /etc/os-release; echo "$PRETTY_NAME")"
   echo "# cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
 } > "$OUT/versions.txt"

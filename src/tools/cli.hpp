@@ -1,6 +1,7 @@
 #pragma once
 // Command-line helpers of the serial tools (ballast_bed, ballast_track): lengths in metres or with
-// the suffix mm, and the one error format "<tool>: <option>: bad value '<v>' (<expected>)", exit 2.
+// the suffix mm, the one error format "<tool>: <option>: bad value '<v>' (<expected>)", exit 2, and
+// a report written under a temporary name so that a crash never leaves half of it.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -8,6 +9,15 @@
 #include <vector>
 
 namespace dem::cli {
+
+/// Writes text to path via path.tmp and a rename; false (with errno set) if any step fails.
+inline bool write_text_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return false;
+  const bool written = std::fputs(text.c_str(), f) >= 0;
+  return std::fclose(f) == 0 && written && std::rename(tmp.c_str(), path.c_str()) == 0;
+}
 
 [[noreturn]] inline void bad_value(const char* tool, const char* name, const std::string& v, const char* expected) {
   std::fprintf(stderr, "%s: %s: bad value '%s' (%s)\n", tool, name, v.c_str(), expected);

@@ -22,6 +22,7 @@
 #include "dem/parallel/decomposition.hpp"
 #include "dem/parallel/halo.hpp"
 #include "dem/shapes/track_profile.hpp"
+#include "cli.hpp"
 #include "partition_scene.hpp"
 
 #include <algorithm>
@@ -213,13 +214,9 @@ int main(int argc, char** argv) {
     std::fputs(line, stdout);
     std::fflush(stdout);
   }
-  if (!out.empty()) {
-    const std::string tmp = out + ".tmp";
-    FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f || std::fputs(md.c_str(), f) < 0 || std::fclose(f) != 0 || std::rename(tmp.c_str(), out.c_str()) != 0) {
-      std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
-      return 1;
-    }
+  if (!out.empty() && !cli::write_text_file(out, md)) {
+    std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
+    return 1;
   }
   return 0;
 }

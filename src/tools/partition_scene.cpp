@@ -18,6 +18,7 @@
 // and the projection (its model is StepCostModel): compute per part = the sum of its items x
 // their measured costs, communication = peers x latency + bytes / bandwidth; the step is the
 // slowest part's (every step ends in a collective).
+#include "cli.hpp"
 #include "partition_scene.hpp"
 
 #include "dem/core/clump_shapes.hpp"
@@ -283,13 +284,9 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
     std::fputs(line, stdout);
     std::fflush(stdout);
   }
-  if (!out.empty()) {
-    const std::string tmp = out + ".tmp";
-    FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f || std::fputs(md.c_str(), f) < 0 || std::fclose(f) != 0 || std::rename(tmp.c_str(), out.c_str()) != 0) {
-      std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
-      return 1;
-    }
+  if (!out.empty() && !cli::write_text_file(out, md)) {
+    std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
+    return 1;
   }
   return 0;
 }

@@ -13,6 +13,7 @@ const LogEvents& log_events() {
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMRepartition", ev.classid, &ev.repartition));
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMContact", ev.classid, &ev.contacts));
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMBond", ev.classid, &ev.bonds));
+    PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMBondWall", ev.classid, &ev.bond_walls));
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMWall", ev.classid, &ev.walls));
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMIntegrate", ev.classid, &ev.integrate));
     PetscCallAbort(PETSC_COMM_WORLD, PetscLogEventRegister("DEMEnergy", ev.classid, &ev.energy));

@@ -4,9 +4,11 @@
 
 namespace dem {
 
+/// bond_walls (DEMBondWall) is the part of DEMBond spent on bonds to walls (the sleeper's sub-bonds),
+/// nested inside it.
 struct LogEvents {
   PetscClassId classid = 0;
-  PetscLogEvent neighbor_build = 0, halo = 0, migrate = 0, repartition = 0, contacts = 0, bonds = 0, walls = 0,
+  PetscLogEvent neighbor_build = 0, halo = 0, migrate = 0, repartition = 0, contacts = 0, bonds = 0, bond_walls = 0, walls = 0,
                 integrate = 0, energy = 0, output = 0, checkpoint = 0;
   PetscLogStage stage_setup = 0, stage_loop = 0;
 };

@@ -6,9 +6,11 @@
 
 #include "dem/core/prefetch.hpp"
 #include "dem/physics/bond_batch.hpp"
+#include "dem/util/log_events.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace dem {
 
@@ -203,6 +205,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   }
 
   nbr::BondList& bw = bonds_.walls;
+  std::optional<ScopedEvent> wall_event;  // DEMBondWall, only where there are wall bonds
+  if (bw.size() > 0) wall_event.emplace(log_events().bond_walls);
   // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
