@@ -19,6 +19,26 @@ inline bool write_text_file(const std::string& path, const std::string& text) {
   return std::fclose(f) == 0 && written && std::rename(tmp.c_str(), path.c_str()) == 0;
 }
 
+/// A tool's Markdown report: each line printed as it comes and kept, then written to a file.
+class Report {
+ public:
+  void add(const char* line) {
+    text_ += line;
+    std::fputs(line, stdout);
+    std::fflush(stdout);
+  }
+  /// Writes the report to `path` (nothing if empty); the exit code (1 with a message naming the
+  /// file if it cannot be written).
+  int finish(const char* tool, const std::string& path) const {
+    if (path.empty() || write_text_file(path, text_)) return 0;
+    std::fprintf(stderr, "%s: cannot write '%s'\n", tool, path.c_str());
+    return 1;
+  }
+
+ private:
+  std::string text_;
+};
+
 [[noreturn]] inline void bad_value(const char* tool, const char* name, const std::string& v, const char* expected) {
   std::fprintf(stderr, "%s: %s: bad value '%s' (%s)\n", tool, name, v.c_str(), expected);
   std::exit(2);

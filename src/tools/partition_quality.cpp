@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
   for (const auto& s : spheres) ++bodies[grid.block_of(s.centre)];
   for (std::int64_t b = 0; b < grid.count(); ++b) weights[b] = 10 * bodies[b];
 
-  std::string md;
+  cli::Report report;
   char line[512];
   std::snprintf(line, sizeof line,
                 "# METIS partition quality of a periodic track, %d sleepers\n\n%zu spheres (radius %.3g-%.3g m, generated in %.1f s); "
@@ -160,8 +160,7 @@ int main(int argc, char** argv) {
                 "|---|---|---|---|---|---|---|---|---|---|\n",
                 sleepers, spheres.size(), so.r_min, so.r_max, t_gen, grid.n[0], grid.n[1], grid.n[2], (long long)grid.count(),
                 grid.edge[0], grid.edge[1], grid.edge[2], 2 * so.r_max + skin);
-  md += line;
-  std::fputs(line, stdout);
+  report.add(line);
   for (double pd : parts) {
     const int P = (int)pd;
     std::vector<int> owner;
@@ -210,13 +209,7 @@ int main(int argc, char** argv) {
     }
     std::snprintf(line, sizeof line, "| %d | %.0f | %.3f | %lld | %.3f | %.3f | %.3f | %.0f | %.1f | %.2f |\n", P, total / P,
                   omax / (total / P), (long long)par::edge_cut_of(grid, owner), gmax, gsum / P, bmax, pmax, psum / P, t_metis);
-    md += line;
-    std::fputs(line, stdout);
-    std::fflush(stdout);
+    report.add(line);
   }
-  if (!out.empty() && !cli::write_text_file(out, md)) {
-    std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
-    return 1;
-  }
-  return 0;
+  return report.finish("ballast_partition", out);
 }

@@ -185,7 +185,7 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
   for (const Scene::Link& c : sc.contacts) wall_contacts += c.hi < 0;
   for (const Scene::Link& c : sc.bonds) wall_bonds += c.hi < 0;
 
-  std::string md;
+  cli::Report report;
   char line[1024];
   std::snprintf(line, sizeof line,
                 "# The engine's partition of %s at 1-%d parts\n\n"
@@ -202,8 +202,7 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
                 grid.n[0], grid.n[1], grid.n[2], grid.edge[0], grid.edge[1], grid.edge[2], sc.halo_width, (long long)work.body,
                 (long long)work.contact, (long long)work.bond, (long long)work.wall_bond, cost.stone, cost.ghost,
                 cost.contact, cost.bond, cost.wall_bond, cost.latency_us, cost.bandwidth_gbs, cost.forward_bytes);
-  md += line;
-  std::fputs(line, stdout);
+  report.add(line);
   double step_one = 0.0;
   for (double pd : parts) {
     const int P = (int)pd;
@@ -280,15 +279,9 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
                   smax, smax / mean_stones, cmax, csum / P, bmax, bsum / P, wmax, gmax, gsum / P, kbmax, pmax, psum / P, compute_max / 1e3,
                   comm_max / 1e3, step / 1e3, step_one > 0 ? (std::to_string(speedup).substr(0, 5) + "x").c_str() : "-",
                   step_one > 0 ? (std::to_string(speedup / P).substr(0, 4)).c_str() : "-");
-    md += line;
-    std::fputs(line, stdout);
-    std::fflush(stdout);
+    report.add(line);
   }
-  if (!out.empty() && !cli::write_text_file(out, md)) {
-    std::fprintf(stderr, "ballast_partition: cannot write '%s'\n", out.c_str());
-    return 1;
-  }
-  return 0;
+  return report.finish("ballast_partition", out);
 }
 
 }  // namespace dem::tools
