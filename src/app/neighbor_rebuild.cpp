@@ -144,7 +144,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   }
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += r.key.hi < 0 ? work.wall_bond : work.bond;  // hi < 0: a wall
+    if (it != block_by_gid.end()) w[it->second] += work.bond_weight(r.key.hi < 0);
   }
   PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
   const double before = par::partition_imbalance(size_, wsum, block_owner_);

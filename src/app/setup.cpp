@@ -266,7 +266,7 @@ PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& posit
   for (std::int64_t b : contact_blocks) weights[b] += work.contact;
   if (bonds)
     for (std::size_t k = 0; k < bonds->recs.size(); ++k)
-      weights[bonds->block_lo[k]] += bonds->recs[k].key.hi < 0 ? work.wall_bond : work.bond;  // hi < 0: a wall
+      weights[bonds->block_lo[k]] += work.bond_weight(bonds->recs[k].key.hi < 0);
   PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
   par::PartitionStats stats;
   PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));

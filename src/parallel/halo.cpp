@@ -159,27 +159,23 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
 
 namespace {
 
-// Rows `rows` of a column, one after the other, into out (a fixed size per call site, so that
-// the copy is a few moves, not a memcpy call per row).
+// Rows `rows` of a column, one after the other, into out. The common row sizes are compile-time
+// constants (Size), so that a copy is a few moves, not a memcpy call per row; Size 0: c.size.
 template <std::size_t Size>
-char* gather_rows(const char* column, const std::vector<std::int32_t>& rows, char* out) {
+char* gather_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& rows, char* out) {
+  const std::size_t size = Size ? Size : c.size;
   for (std::int32_t i : rows) {
-    std::memcpy(out, column + (std::size_t)i * Size, Size);
-    out += Size;
+    std::memcpy(out, c.data + (std::size_t)i * size, size);
+    out += size;
   }
   return out;
 }
 char* gather_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& rows, char* out) {
   switch (c.size) {
-    case 8: return gather_rows<8>(c.data, rows, out);
-    case 24: return gather_rows<24>(c.data, rows, out);
-    case 32: return gather_rows<32>(c.data, rows, out);
-    default:
-      for (std::int32_t i : rows) {
-        std::memcpy(out, c.data + (std::size_t)i * c.size, c.size);
-        out += c.size;
-      }
-      return out;
+    case 8: return gather_rows<8>(c, rows, out);
+    case 24: return gather_rows<24>(c, rows, out);
+    case 32: return gather_rows<32>(c, rows, out);
+    default: return gather_rows<0>(c, rows, out);
   }
 }
 
@@ -194,7 +190,8 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   // the sender gathers rows column by column, the receiver's ghosts of one peer are consecutive
   // slots, so each field lands with one copy. The values are copied, never computed: the same bits.
   const std::vector<BodyStore::Column> cols = bodies.columns(roles);
-  const std::size_t per = bodies.packed_size(roles);
+  std::size_t per = 0;  // bytes per body
+  for (const BodyStore::Column& c : cols) per += c.size;
   static thread_local std::vector<std::vector<char>> sendbuf, recvbuf;
   sendbuf.resize(np);
   recvbuf.resize(np);

@@ -174,18 +174,11 @@ int main(int argc, char** argv) {
     std::vector<double> own(P, 0.0), ghost(P, 0.0), ghost_blocks(P, 0.0);
     std::vector<std::vector<int>> peers(P);
     std::vector<par::Destination> dest;
-    // Other parts a set of destinations names, each once (a part's self-images are no traffic).
-    auto other_parts = [&](int self) {
-      std::vector<int> seen;
-      for (const par::Destination& d : dest)
-        if (d.rank != self && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
-      return seen;
-    };
     for (std::int64_t b = 0; b < grid.count(); ++b) {
       own[owner[b]] += (double)bodies[b];
       // Whole blocks (the rule before 2026-12-23) and the halo peers, which still follow blocks.
       par::block_destinations(grid, owner, b, owner[b], dest);
-      for (int r : other_parts(owner[b])) {
+      for (int r : tools::other_parts(dest, owner[b])) {
         ghost_blocks[r] += (double)bodies[b];
         if (std::find(peers[r].begin(), peers[r].end(), owner[b]) == peers[r].end()) peers[r].push_back(owner[b]);
       }
@@ -194,7 +187,7 @@ int main(int argc, char** argv) {
     for (const auto& s : spheres) {
       const std::int64_t b = grid.block_of(s.centre);
       rule.destinations(b, owner[b], s.centre, par::ghost_reach(s.radius, 2 * so.r_max + skin, so.r_max, skin), dest);
-      for (int r : other_parts(owner[b])) ghost[r] += 1.0;
+      for (int r : tools::other_parts(dest, owner[b])) ghost[r] += 1.0;
     }
     double total = 0, omax = 0, gmax = 0, gsum = 0, bmax = 0, pmax = 0, psum = 0;
     for (int r = 0; r < P; ++r) {

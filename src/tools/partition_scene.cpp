@@ -166,6 +166,13 @@ struct PartTotals {
 
 }  // namespace
 
+std::vector<int> other_parts(const std::vector<par::Destination>& dest, int self) {
+  std::vector<int> seen;
+  for (const par::Destination& d : dest)
+    if (d.rank != self && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
+  return seen;
+}
+
 int study_checkpoint(const std::string& path, const std::vector<double>& parts, double skin, const StepCostModel& cost,
                      const std::string& out) {
   Scene sc;
@@ -180,7 +187,7 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
   std::vector<std::int64_t> weights(grid.count(), 0);
   for (std::int64_t b : sc.block) weights[b] += work.body;
   for (const Scene::Link& c : sc.contacts) weights[c.block_lo] += work.contact;
-  for (const Scene::Link& c : sc.bonds) weights[c.block_lo] += c.hi < 0 ? work.wall_bond : work.bond;
+  for (const Scene::Link& c : sc.bonds) weights[c.block_lo] += work.bond_weight(c.hi < 0);
   long long pebbles = std::accumulate(sc.pebbles.begin(), sc.pebbles.end(), 0LL), wall_contacts = 0, wall_bonds = 0;
   for (const Scene::Link& c : sc.contacts) wall_contacts += c.hi < 0;
   for (const Scene::Link& c : sc.bonds) wall_bonds += c.hi < 0;
@@ -238,10 +245,7 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
     for (std::size_t i = 0; i < sc.x.size(); ++i) {
       const int self = own(i);
       rule.destinations(sc.block[i], self, sc.x[i], par::ghost_reach(sc.radius[i], sc.halo_width, sc.r_max, skin), dest);
-      std::vector<int> seen;
-      for (const par::Destination& d : dest)
-        if (d.rank != self && std::find(seen.begin(), seen.end(), d.rank) == seen.end()) seen.push_back(d.rank);
-      for (int r : seen) {
+      for (int r : other_parts(dest, self)) {
         t[r].ghosts += 1;
         t[self].bytes += cost.forward_bytes;
         if (std::find(peers[self].begin(), peers[self].end(), r) == peers[self].end()) peers[self].push_back(r);

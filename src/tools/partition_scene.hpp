@@ -2,6 +2,8 @@
 // ballast_partition --checkpoint: the engine's partition of a scene read from a checkpoint (the
 // glued stone box after its bonding), per part count, and a strong-scaling projection from
 // measured per-item costs (docs/scaling.md, "The stone box at 2-256 ranks").
+#include "dem/parallel/halo.hpp"
+
 #include <string>
 #include <vector>
 
@@ -19,6 +21,10 @@ struct StepCostModel {
   double bandwidth_gbs = 0.0; ///< per rank, GB/s
   double forward_bytes = 0.0; ///< bytes per ghost and step (the kForward + kForwardClump fields)
 };
+
+/// The parts other than `self` that a body's ghost destinations name, each once (a part's
+/// self-images are no traffic). Both studies count ghosts and peers with it.
+std::vector<int> other_parts(const std::vector<par::Destination>& dest, int self);
 
 /// Writes the table to stdout and, if `out` is not empty, to `out` (via a temporary name).
 /// Returns the process exit code.

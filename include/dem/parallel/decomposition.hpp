@@ -101,6 +101,8 @@ struct PartitionStats {
 /// "Load balance"; docs/scaling.md, "The stone box").
 struct WorkWeights {
   std::int64_t body, contact, bond, wall_bond;
+  /// A bond's weight; `to_wall`: its hi end is a wall (a negative key, nbr::wall_key).
+  std::int64_t bond_weight(bool to_wall) const { return to_wall ? wall_bond : bond; }
 };
 /// Measured per item with -log_view. Sphere scenes (S2): a body 10, a contact 1, a bond 2 (a bond
 /// costs about 2.3 contacts). Stone scenes (the glued full box on 1 rank), in units of 4 ns: a stone
