@@ -136,6 +136,8 @@ add_library(dem STATIC
   src/app/progress_table.cpp
   src/app/energy.cpp
   src/app/modules/local_damping.cpp
+  src/app/modules/pair_contacts.cpp
+  src/app/modules/wall_contacts.cpp
   src/app/modules/glue_bonds.cpp
   src/app/modules/glue_bond_forces.cpp
   src/app/modules/load_case.cpp

@@ -27,25 +27,16 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
       loc[0] += fx(0.5 * bodies_.mass[i] * full_velocity(i).squaredNorm() + 0.5 * bodies_.inertia[i].x() * full_spin(i).squaredNorm());
     }
   }
-  const BodyStore& S = rows();
   if (rank_ == 0)
     for (std::size_t k = 0; k < walls_.size(); ++k)
       if (const Wall& w = walls_[k]; w.dynamic()) {
         const Vec3 v = wall_full_velocity(k), om = wall_full_spin(k);
         loc[0] += fx(0.5 * w.mass * v.squaredNorm() + 0.5 * om.dot(w.inertia.cwiseProduct(om)));
       }
-  const auto& law = opt_.contact;
-  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
-    const double overlap = S.radius[a] + S.radius[b] - (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
-    loc[1] += fx(phys::strain_energy(law, pairs_.hist[k], overlap));
-  });
-  wall_pairs_.for_each_active([&](std::size_t k, int i) {
-    const double overlap = S.radius[i] - walls_[wall_pairs_.wall[k]].closest(S.x[i]).distance;
-    loc[1] += fx(phys::strain_energy(law, wall_pairs_.hist[k], overlap));
-  });
-  // The modules' stored energies (the bonds' strain).
+  // The modules' stored energies: the contacts' strain, the bonds'.
   StoredEnergySums sums;
   for (const std::unique_ptr<Module>& m : modules_) m->add_stored_energy(sums);
+  loc[1] += sums.contact_strain;
   loc[2] += sums.bond_strain;
   double glob[3];
   PetscCallMPI(allreduce_exact(comm_, loc, 3, kReportFixedScale, glob));
@@ -78,20 +69,10 @@ PetscErrorCode Simulation::energy_report(EnergyReport& r) {
 
 PetscErrorCode Simulation::count_contacts(long long& npair, long long& nwall, double& max_force) {
   PetscFunctionBeginUser;
-  long long loc[2] = {0, 0};
-  double fmax = 0.0;
-  // |F|^2 of a contact from its normal force and shear spring.
-  const auto force2 = [](const phys::ContactHistory& h) {
-    return h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
-  };
-  pairs_.for_each_owned_active(rows().n_owned, [&](std::size_t k, int, int) {
-    ++loc[0];
-    fmax = std::max(fmax, force2(pairs_.hist[k]));
-  });
-  wall_pairs_.for_each_active([&](std::size_t k, int) {
-    ++loc[1];
-    fmax = std::max(fmax, force2(wall_pairs_.hist[k]));
-  });
+  ContactCount count;
+  for (const std::unique_ptr<Module>& m : modules_) m->count_contacts(count);
+  long long loc[2] = {count.pairs, count.walls};
+  const double fmax = count.max_force2;
   long long glob[2];
   PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_LONG_LONG, MPI_SUM, comm_));
   double gmax;
@@ -116,8 +97,7 @@ PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
 }
 
 double Simulation::bytes_per_body() {
-  double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0) + (double)pairs_.bytes() +
-                   (double)wall_pairs_.hist.capacity() * sizeof(phys::ContactHistory) + wall_pairs_.body.capacity() * 8.0;
+  double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0);
   for (const std::unique_ptr<Module>& m : modules_) b += m->bytes();
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }

@@ -16,7 +16,11 @@ namespace dem {
 
 void Simulation::collect_travelling_records(std::vector<nbr::HistoryRecord>& records,
                                             std::vector<nbr::BondRecord>& bond_records) const {
-  nbr::collect_records(contact_rows(), pairs_, wall_pairs_, records);
+  records.clear();
+  std::size_t travelling = 0;
+  for (const std::unique_ptr<Module>& m : modules_) travelling += m->travelling_contacts();
+  records.reserve(travelling);
+  for (const std::unique_ptr<Module>& m : modules_) m->collect_contact_records(records);
   for (const std::unique_ptr<Module>& m : modules_) m->collect_bond_records(bond_records);
 }
 
@@ -74,8 +78,7 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
     BodyStore& pr = pebbles_.rows;
     for (std::size_t k = 0; k < pr.size(); ++k) pr.order_key[k] = nbr::morton_key(pr.x_ref[k], grid_.lo, key_cell);
   }
-  nbr::build_pairs(rows(), halo_width_, opt_.neighbor.skin, records, pairs_, nullptr, pebble_stride(), &grid_.periodic);
-  nbr::build_wall_pairs(rows(), walls_, opt_.neighbor.skin, records, wall_pairs_);
+  for (const std::unique_ptr<Module>& m : modules_) m->list_contacts(records);
   for (const std::unique_ptr<Module>& m : modules_) m->list_bond_records(bond_records);
   ++rebuilds_;
   PetscFunctionReturn(PETSC_SUCCESS);

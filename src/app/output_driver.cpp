@@ -131,48 +131,7 @@ PetscErrorCode Simulation::write_snapshot() {
   s.fields = oo.contact_fields;
   const Eigen::AlignedBox3d region(oo.contacts_region_lo, oo.contacts_region_hi);
   auto in_region = [&](const Vec3& p) { return !oo.contacts_region_set || region.contains(p); };
-  const BodyStore& S = rows();
-  const GlobalId stride = pebble_stride();
-  const std::size_t nr = S.n_owned;
-  if (s.with_contacts) {
-    const auto& law = opt_.contact;
-    auto add = [&](GlobalId lo, GlobalId hi, const Vec3& point, const Vec3& normal, const phys::ContactHistory& h,
-                   double overlap, const Vec3& end_lo, const Vec3& end_hi) {
-      if (!in_region(point)) return;
-      // Keys hold pebble ids: written as body id + pebble index.
-      s.contact_lo.push_back(body_of_pebble(lo, stride));
-      s.contact_hi.push_back(body_of_pebble(hi, stride));
-      if (clumps()) {
-        s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
-        s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
-      }
-      for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_lo[d]);
-      for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_hi[d]);
-      for (int d = 0; d < 3; ++d) {
-        s.contact_point.push_back(point[d]);
-        s.contact_normal.push_back(normal[d]);
-        s.contact_fs.push_back(h.shear[d]);
-      }
-      s.contact_fn.push_back(h.fn);
-      s.contact_strain.push_back(phys::strain_energy(law, h, overlap));
-      s.contact_slip.push_back(h.slip_energy);
-      s.contact_dashpot.push_back(h.dashpot_energy);
-    };
-    pairs_.for_each_owned_active(nr, [&](std::size_t k, int a, int b) {
-      const Vec3 d = pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a];
-      const double dist = d.norm();
-      const double overlap = S.radius[a] + S.radius[b] - dist;
-      const Vec3 nrm = d / dist;
-      add(S.gid[a], S.gid[b], S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm, nrm, pairs_.hist[k], overlap, S.x[a], S.x[a] + d);
-    });
-    wall_pairs_.for_each_active([&](std::size_t k, int i) {
-      const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
-      const double overlap = S.radius[i] - f.distance;
-      add(S.gid[i], nbr::wall_key(wall_pairs_.wall[k]), S.x[i] + (S.radius[i] - 0.5 * overlap) * f.normal,
-          f.normal, wall_pairs_.hist[k], overlap, S.x[i], f.point);
-    });
-  }
-  // The modules' per-record fields (the bonds').
+  // The modules' per-record fields: the contacts', the bonds', the sleeper's faces.
   const std::function<bool(const Vec3&)> region_test = in_region;
   SnapshotContext sc{s, s.with_contacts, region_test};
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->add_snapshot_fields(sc));
@@ -291,20 +250,11 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
     sc.grid_hi[d] = grid_.hi[d];
     sc.grid_n[d] = grid_.n[d];
   }
-  const BodyStore& S = rows();
   // Each contact once: by the rank owning its lower end (wall contacts by the body's owner).
   std::vector<nbr::HistoryRecord> recs;
   std::vector<std::int64_t> blo, bhi;
-  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
-    recs.push_back({nbr::sphere_key(S.gid[a], S.gid[b]), pairs_.hist[k]});
-    blo.push_back(block_of(body_of_row(a)));
-    bhi.push_back(block_of(body_of_row(b)));
-  });
-  wall_pairs_.for_each_active([&](std::size_t k, int i) {
-    recs.push_back({nbr::wall_contact_key(S.gid[i], wall_pairs_.wall[k]), wall_pairs_.hist[k]});
-    blo.push_back(block_of(body_of_row(i)));
-    bhi.push_back(block_of(body_of_row(i)));
-  });
+  CheckpointContacts contacts{recs, blo, bhi};
+  for (const std::unique_ptr<Module>& m : modules_) m->add_checkpoint_contacts(contacts);
   // The modules' scalars and records (the bonds').
   io::BondRows bond_rows;
   for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->write_checkpoint(sc, bond_rows));

@@ -171,7 +171,7 @@ PetscErrorCode Simulation::setup_fresh() {
   if (size_ > 1) {
     std::vector<nbr::HistoryRecord> records;
     std::vector<nbr::BondRecord> no_bonds;
-    nbr::collect_contact_keys(rows(), pairs_, records, &grid_.periodic);
+    nbr::collect_contact_keys(rows(), pairs(), records, &grid_.periodic);
     const long long before = repartitions_;
     PetscCall(maybe_repartition(records, no_bonds, false, true));
     if (repartitions_ > before) PetscCall(rebuild_from({}, {}));
@@ -200,19 +200,7 @@ PetscErrorCode Simulation::setup_fresh() {
   PetscCall(compute_forces(true, true));
   acc_ = before;
   for (const std::unique_ptr<Module>& m : modules_) m->restart_budget();
-  auto restart_history = [](phys::ContactHistory& h) {
-    const std::uint32_t active = h.active;
-    const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
-    const double fd[3] = {h.damp_force[0], h.damp_force[1], h.damp_force[2]};
-    h = phys::ContactHistory{};
-    h.active = active;
-    for (int d = 0; d < 3; ++d) {
-      h.normal_old[d] = n[d];
-      h.damp_force[d] = fd[d];
-    }
-  };
-  for (auto& h : pairs_.hist) restart_history(h);
-  for (auto& h : wall_pairs_.hist) restart_history(h);
+  for (const std::unique_ptr<Module>& m : modules_) m->after_setup_evaluation();
   PetscCall(stored_energy(baseline_));
   work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -287,9 +275,10 @@ PetscErrorCode Simulation::check_start_overlaps() {
     int rank;
   } mine{-1.0, rank_}, worst{};
   GlobalId ids[2] = {-1, -1};
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    const int a = pairs_.a[k], b = pairs_.b[k];
-    const double dist = (pairs_.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
+  const nbr::PairList& P = pairs();
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    const int a = P.a[k], b = P.b[k];
+    const double dist = (P.end_b(k, S.x[b], &grid_.periodic) - S.x[a]).norm();
     const double ratio = (S.radius[a] + S.radius[b] - dist) / std::min(S.radius[a], S.radius[b]);
     if (ratio > mine.ratio) {
       mine.ratio = ratio;
@@ -469,8 +458,6 @@ PetscErrorCode Simulation::setup_restart() {
   // Rebuild exactly as after the last neighbour build: ownership and lists from the stored
   // Verlet reference positions; the records seed the history.
   halo_.peers.clear();
-  pairs_ = nbr::PairList{};
-  wall_pairs_ = nbr::WallPairList{};
   PetscCall(rebuild_from(std::move(mine), std::move(my_bonds)));
   rebuilds_ = sc.rebuilds;  // the restart's own rebuild reproduces the last one; it is not a new one
   rebuilds_since_check_ = sc.rebuilds_since_check;

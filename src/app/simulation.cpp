@@ -4,7 +4,9 @@
 #include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/load_case.hpp"
 #include "dem/app/modules/local_damping.hpp"
+#include "dem/app/modules/pair_contacts.hpp"
 #include "dem/app/modules/sleeper_report.hpp"
+#include "dem/app/modules/wall_contacts.hpp"
 #include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
@@ -110,10 +112,22 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
   // The fixed order of every phase's hooks. A feature the scene does not use is not built. The
   // glue comes before the load case: a step's bonding (-bond_create step) precedes the protocol.
   modules_.clear();
+  pair_contacts_ = nullptr;
+  wall_contacts_ = nullptr;
   glue_bonds_ = nullptr;
   load_case_ = nullptr;
   sleeper_report_ = nullptr;
   sleeper_bins_ = nullptr;
+  // Contacts first: their forces precede the bonds' (pairs) or follow them (walls, a separate
+  // phase), their stiffness precedes the bonds'.
+  auto pairs = std::make_unique<PairContacts>(scene_);
+  pair_contacts_ = pairs.get();
+  modules_.push_back(std::move(pairs));
+  if (!initial_walls.empty()) {
+    auto walls = std::make_unique<WallContacts>(scene_);
+    wall_contacts_ = walls.get();
+    modules_.push_back(std::move(walls));
+  }
   if (opt_.bonds_requested() || bonded_bed) {
     auto glue = std::make_unique<GlueBonds>(scene_);
     glue_bonds_ = glue.get();
@@ -141,6 +155,14 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
 
 Vec3 Simulation::applied_force(std::size_t wall, double t) const {
   return load_case_ ? load_case_->loading().applied_force(walls_, wall, t) : walls_[wall].applied_force(t);
+}
+const nbr::PairList& Simulation::pairs() const {
+  static const nbr::PairList none;
+  return pair_contacts_ ? pair_contacts_->list() : none;
+}
+const nbr::WallPairList& Simulation::wall_pairs() const {
+  static const nbr::WallPairList none;
+  return wall_contacts_ ? wall_contacts_->list() : none;
 }
 double Simulation::train_origin() const { return load_case_ ? load_case_->origin() : kNaN; }
 double Simulation::train_cycle() const { return load_case_ ? load_case_->cycle(time_) : kNaN; }

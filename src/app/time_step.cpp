@@ -13,41 +13,13 @@ namespace dem {
 PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
   PetscFunctionBeginUser;
   const auto& law = opt_.contact;
-  const BodyStore& S = rows();
-  const Vec3* cen = centroids();
-  // Stiffness per contact row; pebbles' sums go to their bodies below (a clump is rigid: only its
-  // mass and inertia count, spec T12).
-  std::vector<phys::BodyStiffness> s(S.size());
-  const Periodicity* per = &grid_.periodic;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    const int a = pairs_.a[k], b = pairs_.b[k];
-    const double reach = S.radius[a] + S.radius[b];
-    const Vec3 xb = pairs_.end_b(k, S.x[b], per);
-    const double dist = (xb - S.x[a]).norm();
-    if (dist >= reach) continue;
-    const double delta = reach - dist;
-    const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (xb - S.x[a]);
-    for (int e : {a, b}) {
-      const Vec3 ce = e == b ? pairs_.end_b(k, cen[e], per) : cen[e];
-      const double arm = clumps() ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
-      s[e].k_tran += law.kn;
-      s[e].k_rot += law.ks * arm * arm;
-    }
-  }
+  // Stiffness per contact row, in module order (pair contacts, wall contacts, bonds); pebbles'
+  // sums go to their bodies below (a clump is rigid: only its mass and inertia count, spec T12).
+  std::vector<phys::BodyStiffness> s(rows().size());
   std::vector<long long> wall_contacts(walls_.size(), 0);
-  for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
-    const int i = wall_pairs_.body[k];
-    const phys::ClosestFeature f = walls_[wall_pairs_.wall[k]].closest(S.x[i]);
-    if (f.distance >= S.radius[i]) continue;
-    const double arm = clumps() ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - cen[i]).norm()
-                               : S.radius[i] - 0.5 * (S.radius[i] - f.distance);
-    s[i].k_tran += law.kn;
-    s[i].k_rot += law.ks * arm * arm;
-    ++wall_contacts[wall_pairs_.wall[k]];
-  }
-  // The modules' stiffness (bonds), after the contacts'; per wall what its contacts do not count.
+  // Per wall what its contacts do not count (bonds to it).
   std::vector<double> wall_k(walls_.size(), 0.0);
-  StiffnessContext sc{s, wall_k};
+  StiffnessContext sc{s, wall_contacts, wall_k};
   for (const std::unique_ptr<Module>& m : modules_) m->add_stiffness(sc);
   if (clumps()) {
     std::vector<phys::BodyStiffness> sb(bodies_.n_owned);

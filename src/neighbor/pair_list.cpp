@@ -7,13 +7,26 @@
 
 namespace dem::nbr {
 
-void collect_records(const BodyStore& bodies, const PairList& pairs, const WallPairList& wall_pairs,
-                     std::vector<HistoryRecord>& out) {
-  out.clear();
+std::size_t active_count(const PairList& pairs) {
+  std::size_t n = 0;
+  for (const phys::ContactHistory& h : pairs.hist) n += h.active != 0;
+  return n;
+}
+
+std::size_t active_count(const WallPairList& wall_pairs) {
+  std::size_t n = 0;
+  for (const phys::ContactHistory& h : wall_pairs.hist) n += h.active != 0;
+  return n;
+}
+
+void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out) {
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     if (!pairs.hist[k].active) continue;
     out.push_back({sphere_key(bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]]), pairs.hist[k]});
   }
+}
+
+void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out) {
   for (std::size_t k = 0; k < wall_pairs.size(); ++k) {
     if (!wall_pairs.hist[k].active) continue;
     out.push_back({wall_contact_key(bodies.gid[wall_pairs.body[k]], wall_pairs.wall[k]), wall_pairs.hist[k]});
@@ -106,6 +119,7 @@ constexpr int kMaxOctaves = 64;
 void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const std::vector<HistoryRecord>& recs,
                  PairList& out, PairSearchStats* stats, GlobalId pebble_stride, const Periodicity* periodic) {
   const std::size_t n = bodies.size();
+  const std::size_t previous_pairs = out.a.size();
   out.a.clear();
   out.b.clear();
   out.hist.clear();
@@ -184,7 +198,9 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
 
   // --- search
   std::vector<Candidate> cand;
-  cand.reserve(n_owned * 8);
+  // Room for the last list's pairs and some more (a dense bed has ~3.4 per body; S2's peak held
+  // 21 MB of room for 8 per body): the vector grows if a list ever grows by more.
+  cand.reserve(previous_pairs > 0 ? previous_pairs + previous_pairs / 8 : 4 * n_owned);
   std::size_t tests = 0;
   auto add = [&](std::size_t i, std::int32_t j) {
     const GlobalId gi = bodies.gid[i], gj = bodies.gid[j];

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
-#include <unordered_map>
 
 namespace dem::par {
 
@@ -27,11 +26,11 @@ double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
 }  // namespace
 
 const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
-  auto it = cache_.find(b);
-  if (it != cache_.end()) return it->second;
+  if (b == near_block_) return near_;
   // Every block around b (b itself too: it may be an image of itself across a periodic face), with
   // its box in b's unwrapped coordinates.
-  std::vector<NearBlock> out;
+  std::vector<NearBlock>& out = near_;
+  out.clear();
   const auto c = grid_.coords(b);
   grid_.for_each_neighbour(c, [&](const std::array<int, 3>& off, const std::array<int, 3>& o, std::int8_t code) {
     NearBlock nb{{owner_[grid_.index(o)], code}, Vec3::Zero(), Vec3::Zero()};
@@ -44,7 +43,8 @@ const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
     }
     out.push_back(nb);
   });
-  return cache_.emplace(b, std::move(out)).first->second;
+  near_block_ = b;
+  return out;
 }
 
 void GhostRule::destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out) {

@@ -17,6 +17,7 @@
 #include "dem/io/options.hpp"
 #include "dem/io/particle_input.hpp"
 #include "dem/neighbor/bond_list.hpp"
+#include "dem/neighbor/pair_list.hpp"
 #include "dem/parallel/decomposition.hpp"
 #include "dem/physics/timestep.hpp"
 #include "dem/physics/wall.hpp"
@@ -99,12 +100,28 @@ struct ForceContext {
 /// The automatic time step's sums (spec T12).
 struct StiffnessContext {
   std::vector<phys::BodyStiffness>& rows;  ///< per contact row
+  std::vector<long long>& wall_contacts;   ///< per wall: its touching contacts on this rank
   std::vector<double>& wall;               ///< per wall: stiffness beyond its contacts' (summed over ranks)
 };
 
 /// The stored energies, exact sums of this rank (kReportFixedScale fixed point).
 struct StoredEnergySums {
+  Fixed128 contact_strain = 0;
   Fixed128 bond_strain = 0;
+};
+
+/// Touching contacts this rank is authoritative for, and the largest |F|^2 among them.
+struct ContactCount {
+  long long pairs = 0, walls = 0;
+  double max_force2 = 0.0;
+};
+
+/// A checkpoint's contact records: each touching contact once (by the owner of its lower end, a
+/// wall contact by its body's), with the blocks of its two ends' bodies (restart routing).
+struct CheckpointContacts {
+  std::vector<nbr::HistoryRecord>& records;
+  std::vector<std::int64_t>& block_lo;
+  std::vector<std::int64_t>& block_hi;
 };
 
 /// A snapshot being filled: a module adds its per-record fields (and groups) to `data`.
@@ -132,14 +149,25 @@ class Module {
   /// Set-up is done (series open, before the first row).
   virtual PetscErrorCode after_setup() { return PETSC_SUCCESS; }
 
+  /// The set-up's force evaluation is done: what it must not have advanced goes back (contacts:
+  /// their shear springs and energies; activity, normal and dashpot force stay).
+  virtual void after_setup_evaluation() {}
+
   // The step, in phase order.
   virtual void after_drift(const DriftContext&) {}
-  /// Records that travel with their bodies through a rebuild: collected from the module's lists
-  /// before migration, listed again after the halo is built (bonds).
+  /// Contact records (histories) that travel with their bodies through a rebuild: counted and
+  /// collected from the module's lists before migration; the lists are built again after the
+  /// halo, from the records sorted by key.
+  virtual std::size_t travelling_contacts() const { return 0; }
+  virtual void collect_contact_records(std::vector<nbr::HistoryRecord>&) const {}
+  virtual void list_contacts(const std::vector<nbr::HistoryRecord>&) {}
+  /// Bond records, the same way (they travel with both ends).
   virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}
   virtual void list_bond_records(std::vector<nbr::BondRecord>&) {}
-  /// Forces on contact rows, after the pair contacts and before the wall contacts.
+  /// Forces between contact rows, in module order: the pair contacts, then the bonds.
   virtual void add_row_forces(ForceContext&) {}
+  /// Forces of the boundaries on contact rows (wall contacts), after every row force.
+  virtual void add_boundary_forces(ForceContext&) {}
   /// Forces on bodies, after the contact rows are summed onto their bodies.
   virtual void add_body_forces(ForceContext&) {}
   /// The step is done (step and time advanced).
@@ -151,11 +179,13 @@ class Module {
   // Time step, energy, output.
   virtual void add_stiffness(StiffnessContext&) const {}
   virtual void add_stored_energy(StoredEnergySums&) const {}
+  virtual void count_contacts(ContactCount&) const {}
   /// Series columns, after the run's own and before the track's.
   virtual void add_series_groups(std::vector<SeriesGroup>&) {}
   virtual PetscErrorCode add_snapshot_fields(SnapshotContext&) { return PETSC_SUCCESS; }
   /// Fill the module's checkpoint scalars and records (collective).
   virtual PetscErrorCode write_checkpoint(io::CheckpointScalars&, io::BondRows&) { return PETSC_SUCCESS; }
+  virtual void add_checkpoint_contacts(CheckpointContacts&) const {}
   /// Bytes this rank's module state holds.
   virtual double bytes() const { return 0.0; }
 };

@@ -6,8 +6,8 @@
  *   1. kick (half) + drift of owned bodies and dynamic walls; the modules' after_drift
  *   2. collective rebuild decision: migrate (+ repartition), halo build, pair lists, the modules'
  *      bond lists; else halo forward
- *   3. forces: gravity, pairs in canonical order, the modules' row forces (bonds), walls, the
- *      modules' body forces (local damping); exact wall-force reduction
+ *   3. forces: gravity, the modules' row forces (pair contacts in canonical order, bonds), their
+ *      boundary forces (wall contacts), their body forces (local damping); exact wall-force reduction
  *   4. the second half kick is left pending (merged into the next step's first: leapfrog form);
  *      the modules' end_of_step (bonding at a step, the load-case protocol)
  *   5. series / snapshots / checkpoint / progress
@@ -48,6 +48,8 @@ namespace dem {
 namespace io { class SeriesWriter; class SnapshotIndex; struct SnapshotData; }
 class GlueBonds;
 class LoadCase;
+class PairContacts;
+class WallContacts;
 class SleeperReport;
 
 /// The bed as bed preparation sees it (Simulation::bed_report).
@@ -127,8 +129,9 @@ class Simulation {
     const int s = sleeper_wall();
     return s >= 0 ? walls_[(std::size_t)s].settlement_z0 : std::numeric_limits<double>::quiet_NaN();
   }
-  const nbr::PairList& pairs() const { return pairs_; }
-  const nbr::WallPairList& wall_pairs() const { return wall_pairs_; }
+  /// The contact lists (the PairContacts and WallContacts modules'; empty without walls).
+  const nbr::PairList& pairs() const;
+  const nbr::WallPairList& wall_pairs() const;
   /// The glue bonds' lists (empty in a scene without glue).
   const nbr::BondLists& bonds() const;
   bool bonds_created() const;
@@ -227,8 +230,6 @@ class Simulation {
   const Vec3* centroids() const { return clumps() ? pebbles_.centroid.data() : bodies_.x.data(); }
   /// Local body of contact row k.
   std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles_.body[k] : k; }
-  template <bool kTrack, class Variant> void pair_forces(double* acc);
-  template <bool kTrack> void wall_forces(double* acc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt);
   void kick_walls(double half_dt);
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode stop_at_drift_fault(long long gid);  ///< collective: the error naming the body and the step
@@ -264,8 +265,6 @@ class Simulation {
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
   par::HaloPlan halo_;
-  nbr::PairList pairs_;
-  nbr::WallPairList wall_pairs_;
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;
@@ -308,6 +307,8 @@ class Simulation {
   /// The modules the scene uses, built once at set-up in the order of build_modules(); every phase
   /// calls its hook of each in this order.
   std::vector<std::unique_ptr<Module>> modules_;
+  PairContacts* pair_contacts_ = nullptr;  ///< the pair-contact module (every scene)
+  WallContacts* wall_contacts_ = nullptr;  ///< the wall-contact module, if the scene has walls
   GlueBonds* glue_bonds_ = nullptr;  ///< the glue-bond module among modules_, if the scene has glue
   LoadCase* load_case_ = nullptr;    ///< the load-case module among modules_, with -train_enable
   SleeperReport* sleeper_report_ = nullptr;  ///< the sleeper-report module, with the box test's sleeper

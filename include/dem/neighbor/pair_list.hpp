@@ -105,9 +105,13 @@ struct WallPairList {
   }
 };
 
-/// Records of every active contact in the lists (valid before bodies are moved).
-void collect_records(const BodyStore& bodies, const PairList& pairs, const WallPairList& wall_pairs,
-                     std::vector<HistoryRecord>& out);
+/// Active contacts of a list, and their records appended to `out` (valid before bodies are moved).
+/// The caller reserves the sum of the counts first: a growing vector would hold up to twice the
+/// records at a rebuild's memory peak (S2: 17 MB of records in a 34 MB buffer).
+std::size_t active_count(const PairList& pairs);
+std::size_t active_count(const WallPairList& wall_pairs);
+void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
+void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out);
 
 /// Keys of every geometrically touching pair (at x_ref), with empty history: for load weights
 /// before any contact has been evaluated.

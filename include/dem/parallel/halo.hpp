@@ -17,7 +17,6 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
-#include <unordered_map>
 #include <vector>
 
 namespace dem::par {
@@ -49,8 +48,9 @@ void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, st
 /// The halo's rule for one body: the (rank, image code) of every block around the body's block,
 /// other than its own rank's unimaged blocks, that comes within its reach of its Verlet reference
 /// (distance to the block's box in the body's unwrapped coordinates; a border block's outer face is
-/// open). Caches the blocks around each block asked about. build_halo applies it, and so does the
-/// offline partition study (src/tools/partition_quality.cpp).
+/// open). Keeps the blocks around the last block asked about (bodies come in block order, mostly):
+/// a map over every block held 42 MB at S2's rebuild peak for nothing a sphere-only rank needs.
+/// build_halo applies it, and so does the offline partition study (src/tools/partition_quality.cpp).
 class GhostRule {
  public:
   GhostRule(const BlockGrid& grid, const std::vector<int>& owner) : grid_(grid), owner_(owner) {}
@@ -66,7 +66,8 @@ class GhostRule {
   const std::vector<NearBlock>& near(std::int64_t b);
   const BlockGrid& grid_;
   const std::vector<int>& owner_;
-  std::unordered_map<std::int64_t, std::vector<NearBlock>> cache_;
+  std::int64_t near_block_ = -1;  ///< the block near_ lists (-1: none yet)
+  std::vector<NearBlock> near_;
 };
 
 /// A body's reach for GhostRule: another rank's body i can touch it, or bond to it, before the next

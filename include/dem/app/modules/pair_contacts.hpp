@@ -1,0 +1,47 @@
+#pragma once
+/*
+ * Module PairContacts: the contacts between spheres (pebbles of stones, in a clump scene) under the
+ * linear spring-dashpot-Coulomb law of -contact_* (spec §3): their Verlet list and histories,
+ * their forces (in SIMD lanes for the two compiled law variants), their stiffness for the time
+ * step, their strain energy, their snapshot rows and checkpoint records. Every scene has it, first
+ * in the module order: its forces come before the bonds', its stiffness before the walls'.
+ */
+#include "dem/app/module.hpp"
+
+namespace dem {
+
+class PairContacts final : public Module {
+ public:
+  explicit PairContacts(Scene& scene) : scene_(scene) {}
+  const nbr::PairList& list() const { return pairs_; }
+
+  void after_setup_evaluation() override;
+  std::size_t travelling_contacts() const override;
+  void collect_contact_records(std::vector<nbr::HistoryRecord>& out) const override;
+  void list_contacts(const std::vector<nbr::HistoryRecord>& records) override;
+  void add_row_forces(ForceContext& c) override;
+  void add_stiffness(StiffnessContext& c) const override;
+  void add_stored_energy(StoredEnergySums& sums) const override;
+  void count_contacts(ContactCount& c) const override;
+  PetscErrorCode add_snapshot_fields(SnapshotContext& c) override;
+  void add_checkpoint_contacts(CheckpointContacts& c) const override;
+  double bytes() const override { return (double)pairs_.bytes(); }
+
+ private:
+  template <bool kTrack, class Variant> void pair_forces(double* inc);
+  Scene& scene_;
+  nbr::PairList pairs_;
+};
+
+/// Shared by the pair and wall contacts: |F|^2 of a contact from its normal force and shear
+/// spring, the set-up evaluation's reset of one history, and one contact's snapshot row (keys hold
+/// pebble ids: written as body id + pebble index).
+inline double contact_force2(const phys::ContactHistory& h) {
+  return h.fn * h.fn + h.shear[0] * h.shear[0] + h.shear[1] * h.shear[1] + h.shear[2] * h.shear[2];
+}
+void restart_contact_history(phys::ContactHistory& h);
+void append_contact_row(const Scene& scene, io::SnapshotData& s, GlobalId lo, GlobalId hi, const Vec3& point,
+                        const Vec3& normal, const phys::ContactHistory& h, double overlap, const Vec3& end_lo,
+                        const Vec3& end_hi);
+
+}  // namespace dem

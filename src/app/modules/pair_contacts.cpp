@@ -1,0 +1,298 @@
+/*
+ * Pair contacts: the Verlet list through rebuilds, the force loop (SIMD lanes for the compiled law
+ * variants, the scalar kernel otherwise), stiffness, strain energy, snapshot rows and checkpoint
+ * records of the sphere-sphere (pebble-pebble) contacts.
+ */
+#include "dem/app/modules/pair_contacts.hpp"
+
+#include "dem/app/simulation.hpp"
+#include "dem/core/prefetch.hpp"
+#include "dem/io/output.hpp"
+#include "dem/physics/contact_batch.hpp"
+#include "dem/util/log_events.hpp"
+
+#include <cmath>
+#include <type_traits>
+
+namespace dem {
+
+namespace {
+/// Whether a law variant's lever arms reach from the body centroids (the lanes then gather them).
+template <class Variant>
+constexpr bool lever_arms_from_centroids() {
+  if constexpr (std::is_same_v<Variant, phys::RuntimeVariant>) return true;
+  else return Variant::arm(phys::ContactLaw{}) == phys::TorqueArm::ContactPoint;
+}
+
+}  // namespace
+
+template <bool kTrack, class Variant>
+void PairContacts::pair_forces(double* inc) {
+  BodyStore& S = scene_.rows();
+  const Vec3* c = scene_.centroids();
+  // A local copy: the compiler may keep the law's constants in registers across the stores below.
+  const phys::ContactLaw law = scene_.opt.contact;
+  const std::size_t np = pairs_.size();
+  const std::size_t no = S.n_owned;
+  const double dt = scene_.dt;
+  const std::int32_t* pa = pairs_.a.data();
+  const std::int32_t* pb = pairs_.b.data();
+  phys::ContactHistory* hist = pairs_.hist.data();
+  const double* meff = pairs_.meff.data();
+  const std::int8_t* img = pairs_.image.data();
+  const Vec3* x = S.x.data();
+  const Vec3* v = S.v.data();
+  const Vec3* w = S.w.data();
+  const double* r = S.radius.data();
+  const double* m = S.mass.data();
+  Vec3* f = S.force.data();
+  Vec3* t = S.torque.data();
+  double slip = 0.0, dash = 0.0, rel = 0.0;
+  // The compile-time laws evaluate touching pairs kContactLanes at a time (physics/contact_batch.hpp):
+  // gathered into lanes in pair order, scattered in pair order. Any other law combination runs the
+  // scalar kernel one pair at a time.
+  constexpr bool kInLanes = !std::is_same_v<Variant, phys::RuntimeVariant>;
+  constexpr bool kCentroidArms = lever_arms_from_centroids<Variant>();
+  const double inv_ks = 1.0 / law.ks;
+  const bool centroids_are_centres = !scene_.clumps();  // a sphere body's centroid is its centre: not gathered
+  phys::ContactLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
+  std::size_t lane_pair[phys::kContactLanes];
+  int lanes = 0;
+  auto gather = [&](int l, int a, int b, const Vec3& d, double dist2, const Vec3& cb, const phys::ContactHistory& h)
+      __attribute__((always_inline)) {
+    for (int k = 0; k < 3; ++k) {
+      L.d[k][l] = d[k];
+      L.xa[k][l] = x[a][k];
+      if (kCentroidArms) {
+        if (!centroids_are_centres) L.ca[k][l] = c[a][k];
+        L.cb[k][l] = cb[k];
+      }
+      L.va[k][l] = v[a][k];
+      L.vb[k][l] = v[b][k];
+      L.wa[k][l] = w[a][k];
+      L.wb[k][l] = w[b][k];
+      L.shear[k][l] = h.shear[k];
+      L.n_old[k][l] = h.normal_old[k];
+      if (kTrack) L.damp[k][l] = h.damp_force[k];
+    }
+    L.dist2[l] = dist2;
+    L.ra[l] = r[a];
+    L.rb[l] = r[b];
+    L.active[l] = h.active ? 1.0 : 0.0;
+  };
+  auto flush = [&]() __attribute__((always_inline)) {
+    phys::lanes::pad_from_first(L, lanes);
+    phys::step_contact_lanes<kTrack, Variant>(L, law, dt, inv_ks, centroids_are_centres);
+    for (int l = 0; l < lanes; ++l) {
+      const std::size_t k = lane_pair[l];
+      const int a = pa[k], b = pb[k];
+      phys::ContactHistory& h = hist[k];
+      const Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
+      f[b] += F;
+      f[a] -= F;
+      t[a] += Vec3(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
+      t[b] += Vec3(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
+      for (int d = 0; d < 3; ++d) {
+        h.shear[d] = L.shear[d][l];
+        h.normal_old[d] = L.n_old[d][l];
+      }
+      h.fn = L.fn[l];
+      h.active = 1;
+      if (kTrack) {
+        for (int d = 0; d < 3; ++d) h.damp_force[d] = L.damp[d][l];
+        h.slip_energy += L.d_slip[l];
+        h.dashpot_energy += L.d_dashpot[l];
+        if ((std::size_t)a < no) {
+          slip += L.d_slip[l];
+          dash += L.d_dashpot[l];
+        }
+      }
+    }
+    lanes = 0;
+  };
+  constexpr std::size_t kPrefetchHistory = 16, kPrefetchBodies = 8;  // pairs ahead
+  for (std::size_t k = 0; k < np; ++k) {
+    // The histories stream from memory and end b's rows are scattered: ask for them ahead.
+    if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
+    if (k + kPrefetchBodies < np) prefetch_body_rows(x, v, w, f, t, (std::size_t)pb[k + kPrefetchBodies]);
+    const int a = pa[k], b = pb[k];
+    // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
+    Vec3 xb = x[b], cb = c[b];
+    apply_image(scene_.grid.periodic, img[k], xb, cb);
+    const Vec3 d = xb - x[a];
+    const double reach = r[a] + r[b];
+    const double dist2 = d.squaredNorm();
+    phys::ContactHistory& h = hist[k];
+    if (dist2 >= reach * reach) {
+      if (h.active) {
+        const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
+        const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
+        double tail = 0.0;
+        const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
+        if (kTrack && (std::size_t)a < no) {
+          rel += e;
+          dash += tail;
+        }
+      }
+      continue;
+    }
+    if constexpr (kInLanes) {
+      lane_pair[lanes] = k;
+      L.meff[lanes] = meff[k];
+      gather(lanes++, a, b, d, dist2, cb, h);
+      if (lanes == phys::kContactLanes) flush();
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
+    const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
+    const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
+    f[b] += res.force_on_b;
+    f[a] -= res.force_on_b;
+    t[a] += res.torque_on_a;
+    t[b] += res.torque_on_b;
+    if (kTrack && (std::size_t)a < no) {
+      slip += res.d_slip;
+      dash += res.d_dashpot;
+    }
+  }
+  if (kInLanes && lanes > 0) flush();
+  inc[0] += slip;
+  inc[1] += dash;
+  inc[2] += rel;
+}
+
+void PairContacts::add_row_forces(ForceContext& c) {
+  ScopedEvent e(log_events().contacts);
+  // One dispatch per step: the spec's law and the benchmark law run branch-free kernels.
+  const phys::ContactLaw& law = scene_.opt.contact;
+  const bool track = c.track;
+  if (phys::SpecVariant::matches(law)) {
+    if (track) pair_forces<true, phys::SpecVariant>(c.increments);
+    else pair_forces<false, phys::SpecVariant>(c.increments);
+  } else if (phys::BenchVariant::matches(law)) {
+    if (track) pair_forces<true, phys::BenchVariant>(c.increments);
+    else pair_forces<false, phys::BenchVariant>(c.increments);
+  } else {
+    if (track) pair_forces<true, phys::RuntimeVariant>(c.increments);
+    else pair_forces<false, phys::RuntimeVariant>(c.increments);
+  }
+}
+
+std::size_t PairContacts::travelling_contacts() const { return nbr::active_count(pairs_); }
+
+void PairContacts::collect_contact_records(std::vector<nbr::HistoryRecord>& out) const {
+  nbr::append_records(scene_.rows(), pairs_, out);
+}
+
+void PairContacts::list_contacts(const std::vector<nbr::HistoryRecord>& records) {
+  nbr::build_pairs(scene_.rows(), scene_.engine.halo_width(), scene_.opt.neighbor.skin, records, pairs_, nullptr,
+                   scene_.pebble_stride(), &scene_.grid.periodic);
+}
+
+void PairContacts::after_setup_evaluation() {
+  for (phys::ContactHistory& h : pairs_.hist) restart_contact_history(h);
+}
+
+void PairContacts::add_stiffness(StiffnessContext& c) const {
+  // Spec T12: k_n into the translational sum of both ends, k_s |arm|^2 into the rotational one.
+  const phys::ContactLaw& law = scene_.opt.contact;
+  const BodyStore& S = scene_.rows();
+  const Vec3* cen = scene_.centroids();
+  const Periodicity* per = &scene_.grid.periodic;
+  const bool clumps = scene_.clumps();
+  std::vector<phys::BodyStiffness>& s = c.rows;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    const double reach = S.radius[a] + S.radius[b];
+    const Vec3 xb = pairs_.end_b(k, S.x[b], per);
+    const double dist = (xb - S.x[a]).norm();
+    if (dist >= reach) continue;
+    const double delta = reach - dist;
+    const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (xb - S.x[a]);
+    for (int e : {a, b}) {
+      const Vec3 ce = e == b ? pairs_.end_b(k, cen[e], per) : cen[e];
+      const double arm = clumps ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
+      s[e].k_tran += law.kn;
+      s[e].k_rot += law.ks * arm * arm;
+    }
+  }
+}
+
+void PairContacts::add_stored_energy(StoredEnergySums& sums) const {
+  const BodyStore& S = scene_.rows();
+  const phys::ContactLaw& law = scene_.opt.contact;
+  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
+    const double overlap = S.radius[a] + S.radius[b] - (pairs_.end_b(k, S.x[b], &scene_.grid.periodic) - S.x[a]).norm();
+    sums.contact_strain += to_fixed(phys::strain_energy(law, pairs_.hist[k], overlap), kReportFixedScale);
+  });
+}
+
+void PairContacts::count_contacts(ContactCount& c) const {
+  pairs_.for_each_owned_active(scene_.rows().n_owned, [&](std::size_t k, int, int) {
+    ++c.pairs;
+    c.max_force2 = std::max(c.max_force2, contact_force2(pairs_.hist[k]));
+  });
+}
+
+PetscErrorCode PairContacts::add_snapshot_fields(SnapshotContext& c) {
+  PetscFunctionBeginUser;
+  if (!c.with_contacts) PetscFunctionReturn(PETSC_SUCCESS);
+  const BodyStore& S = scene_.rows();
+  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
+    const Vec3 d = pairs_.end_b(k, S.x[b], &scene_.grid.periodic) - S.x[a];
+    const double dist = d.norm();
+    const double overlap = S.radius[a] + S.radius[b] - dist;
+    const Vec3 nrm = d / dist;
+    const Vec3 point = S.x[a] + (S.radius[a] - 0.5 * overlap) * nrm;
+    if (c.in_region(point))
+      append_contact_row(scene_, c.data, S.gid[a], S.gid[b], point, nrm, pairs_.hist[k], overlap, S.x[a], S.x[a] + d);
+  });
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void PairContacts::add_checkpoint_contacts(CheckpointContacts& c) const {
+  const BodyStore& S = scene_.rows();
+  pairs_.for_each_owned_active(S.n_owned, [&](std::size_t k, int a, int b) {
+    c.records.push_back({nbr::sphere_key(S.gid[a], S.gid[b]), pairs_.hist[k]});
+    c.block_lo.push_back(scene_.block_of_row((std::size_t)a));
+    c.block_hi.push_back(scene_.block_of_row((std::size_t)b));
+  });
+}
+
+void restart_contact_history(phys::ContactHistory& h) {
+  const std::uint32_t active = h.active;
+  const double n[3] = {h.normal_old[0], h.normal_old[1], h.normal_old[2]};
+  const double fd[3] = {h.damp_force[0], h.damp_force[1], h.damp_force[2]};
+  h = phys::ContactHistory{};
+  h.active = active;
+  for (int d = 0; d < 3; ++d) {
+    h.normal_old[d] = n[d];
+    h.damp_force[d] = fd[d];
+  }
+}
+
+void append_contact_row(const Scene& scene, io::SnapshotData& s, GlobalId lo, GlobalId hi, const Vec3& point,
+                        const Vec3& normal, const phys::ContactHistory& h, double overlap, const Vec3& end_lo,
+                        const Vec3& end_hi) {
+  const GlobalId stride = scene.pebble_stride();
+  s.contact_lo.push_back(body_of_pebble(lo, stride));
+  s.contact_hi.push_back(body_of_pebble(hi, stride));
+  if (scene.clumps()) {
+    s.contact_pebble_lo.push_back((std::int32_t)(lo % stride));
+    s.contact_pebble_hi.push_back(hi >= 0 ? (std::int32_t)(hi % stride) : 0);
+  }
+  for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_lo[d]);
+  for (int d = 0; d < 3; ++d) s.contact_ends.push_back(end_hi[d]);
+  for (int d = 0; d < 3; ++d) {
+    s.contact_point.push_back(point[d]);
+    s.contact_normal.push_back(normal[d]);
+    s.contact_fs.push_back(h.shear[d]);
+  }
+  s.contact_fn.push_back(h.fn);
+  s.contact_strain.push_back(phys::strain_energy(scene.opt.contact, h, overlap));
+  s.contact_slip.push_back(h.slip_energy);
+  s.contact_dashpot.push_back(h.dashpot_energy);
+}
+
+}  // namespace dem
