@@ -110,6 +110,11 @@ add_library(dem STATIC
   src/io/output.cpp
   src/io/xdmf.cpp
   src/io/body_group_options.cpp
+  src/io/contact_options.cpp
+  src/io/sleeper_options.cpp
+  src/io/train_options.cpp
+  src/io/track_options.cpp
+  src/io/glue_options.cpp
   src/io/checkpoint.cpp
   src/parallel/decomposition.cpp
   src/parallel/exchange.cpp
