@@ -283,6 +283,56 @@ TEST(Clumps, CollidingFreeClumpsConserveLinearAndAngularMomentum) {
   EXPECT_LT((j1 - j0).norm(), 1e-12 * m * 0.1) << "angular momentum drift " << (j1 - j0).transpose() << " of " << j0.transpose();
 }
 
+TEST(Clumps, PebblesPerStoneContactIsTheStiffnessDividedByIt) {
+  // -contact_pebbles_per_stone_contact M divides k_n and k_s of every contact: the colliding stones
+  // of the momentum test with M = 2 follow the same bits as with k_n / 2 and k_s / 2 (the automatic
+  // time step included), and not those of the undivided law.
+  const int P = world_size();
+  const std::string dir = test::tmp_dir("clumps_pebble_share_np" + std::to_string(P));
+  mkdir(dir.c_str(), 0755);
+  write_templates(dir);
+  std::vector<StoneLine> stones;
+  Stream r{9};
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        StoneLine s;
+        s.tmpl = (i + j + k) % 3;
+        s.sieve = 0.03;
+        s.x = Vec3(0.12 + 0.045 * i, 0.12 + 0.045 * j, 0.12 + 0.045 * k);
+        s.v = (Vec3(0.1425, 0.1425, 0.1425) - s.x) * 8.0;
+        s.q = random_orientation(r);
+        stones.push_back(s);
+      }
+  write_stone_file(dir + "/bed.txt", stones);
+  auto run = [&](const std::string& law) {
+    auto sim = test::make_sim(PETSC_COMM_WORLD,
+                              "-input_stones " + dir + "/bed.txt -box_walls false -box_lo 0,0,0 -box_hi 0.33,0.33,0.33 -time_gravity 0,0,0 " +
+                                  law + " -contact_damping_ratio 0.1 -contact_friction 0.5 -domain_partition grid -domain_grid " + grid_for(P) +
+                                  " -output_snapshots false -checkpoint_at_end false -output_series_every 1000000 -output_dir " + dir);
+    EXPECT_TRUE(sim);
+    long long contacts = 0;
+    for (int s = 0; s < 1500 && sim; ++s) {
+      EXPECT_EQ(sim->step(), 0);
+      long long np, nw;
+      double fmax;
+      if (sim->count_contacts(np, nw, fmax) == 0) contacts += np;
+    }
+    std::vector<double> pose = sim ? test::gather_pose(*sim) : std::vector<double>{};
+    if (sim) pose.push_back(sim->dt());
+    return std::make_pair(pose, contacts);
+  };
+  const auto shared = run("-contact_kn 2e6 -contact_ks 1.4e6 -contact_pebbles_per_stone_contact 2");
+  const auto divided = run("-contact_kn 1e6 -contact_ks 0.7e6");
+  const auto whole = run("-contact_kn 2e6 -contact_ks 1.4e6");
+  if (world_rank() != 0) return;
+  EXPECT_GT(shared.second, 20) << "the stones must collide (contacts summed over the steps)";
+  ASSERT_EQ(shared.first.size(), divided.first.size());
+  for (std::size_t k = 0; k < shared.first.size(); ++k) ASSERT_EQ(shared.first[k], divided.first[k]) << "value " << k;
+  EXPECT_NE(shared.first, whole.first) << "the option must change the contacts";
+  EXPECT_NE(shared.first.back(), whole.first.back()) << "and the automatic time step (sqrt 2 larger)";
+}
+
 namespace {
 
 std::string glued_opts(const std::string& dir, const std::string& grid) {

@@ -272,6 +272,10 @@ for np in 1 2; do
 
   run_case negative_friction 1 fail 'Option -contact_friction must be >= 0, got -0\.1' setup_valid -- \
     -input_file valid.txt -contact_friction -0.1
+  run_case pebble_share_below_1 1 fail 'Option -contact_pebbles_per_stone_contact must be >= 1, got 0\.5' setup_valid -- \
+    -input_file valid.txt -contact_pebbles_per_stone_contact 0.5
+  run_case pebble_share_with_spheres 1 fail 'Option -contact_pebbles_per_stone_contact 2\.?: a sphere scene has one contact per body pair' \
+    setup_valid -- -input_file valid.txt -contact_pebbles_per_stone_contact 2
   run_case damping_ratio_above_1 1 fail 'contact_damping_ratio.*must be in \[0, 1\], got 1\.5' setup_valid -- \
     -input_file valid.txt -contact_damping_ratio 1.5
   run_case missing_file 1 fail "Option -input_file: cannot open 'no_such_file\.txt'" setup_none -- \

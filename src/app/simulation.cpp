@@ -89,6 +89,9 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscCall(io::check_file_folder(comm_, "-checkpoint_file", opt_.checkpoint.file));
   if (!opt_.checkpoint.restart.empty()) PetscCall(setup_restart());
   else PetscCall(setup_fresh());
+  DEM_CHECK_COLLECTIVE(opt_.pebbles_per_stone_contact == 1.0 || clumps(), comm_,
+                       "Option -contact_pebbles_per_stone_contact %g: a sphere scene has one contact per body pair; it needs stones "
+                       "(-input_stones, or a checkpoint of stones)", opt_.pebbles_per_stone_contact);
   if (load_case_) PetscCall(PetscInfo(nullptr, "train load: its t = 0 at simulation time %.9g s\n", train_origin()));
   series_groups_ = make_series_groups();
   std::vector<std::string> cols, units;

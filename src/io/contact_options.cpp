@@ -4,7 +4,7 @@
 
 namespace dem::io {
 
-PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c) {
+PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c, double& pebbles_per_stone_contact) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Linear contact law", nullptr);
   const Reader in{PetscOptionsObject, comm, table};
@@ -27,7 +27,20 @@ PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::Con
   PetscCall(enum_option(in, {"-contact_torque_arm", "", "lever arm of force and relative velocity", ""}, {"contact_point", "radius"}, c.arm));
   PetscCall(enum_option(in, {"-contact_shear_rotation", "", "how the stored shear force follows the turning contact plane", ""},
                         {"rotate", "project"}, c.rotation));
+  PetscCall(real_option(in, {"-contact_pebbles_per_stone_contact", "", "stones: the mean number M of pebble contacts that make one contact "
+                             "of two stones (or of a stone and a wall). k_n and k_s are divided by M, so that a stone contact is as stiff "
+                             "as `-contact_kn` says whatever the stones' resolution (the resolution series of docs/accuracy-vs-speed.md; M "
+                             "is the bed's `contacts per stone pair`, 1.74 / 2.31 / 2.86 at 5 / 10 / 20 pebbles there). 1: k_n and k_s "
+                             "per pebble contact, the paper's reading", "≥ 1; 1 in a sphere scene *(setup)*"}, pebbles_per_stone_contact));
   PetscOptionsEnd();
+  DEM_CHECK_COLLECTIVE(pebbles_per_stone_contact >= 1.0, comm, "Option -contact_pebbles_per_stone_contact must be >= 1, got %g",
+                       pebbles_per_stone_contact);
+  // The division is the whole option: every contact, bond dashpot and time-step estimate then sees
+  // the per-pebble stiffness (the same bits as giving -contact_kn / M and -contact_ks / M).
+  if (pebbles_per_stone_contact != 1.0) {
+    c.kn /= pebbles_per_stone_contact;
+    c.ks /= pebbles_per_stone_contact;
+  }
   DEM_CHECK_COLLECTIVE(c.kn > 0, comm, "Option -contact_kn must be > 0, got %g", c.kn);
   DEM_CHECK_COLLECTIVE(c.ks > 0, comm, "Option -contact_ks must be > 0, got %g", c.ks);
   DEM_CHECK_COLLECTIVE(c.friction >= 0, comm, "Option -contact_friction must be >= 0, got %g", c.friction);

@@ -243,8 +243,9 @@ PetscErrorCode check_sleeper_body(MPI_Comm comm, const SleeperBody& s);
 // checkpoints) and calls these in the order -help and docs/options.md list them. A reader fills its
 // module's struct and checks its values; one given the whole RunOptions also checks what its
 // options need of the sections read before it.
-/// -contact_*: the law of the PairContacts and WallContacts modules (contact_options.cpp).
-PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c);
+/// -contact_*: the law of the PairContacts and WallContacts modules (contact_options.cpp); k_n and
+/// k_s come back divided by -contact_pebbles_per_stone_contact.
+PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c, double& pebbles_per_stone_contact);
 /// -sleeper_*: the box test's sleeper (app/walls.cpp) and the SleeperReport module's bins (sleeper_options.cpp).
 PetscErrorCode read_sleeper_options(MPI_Comm comm, OptionTable& table, SleeperOptions& s);
 /// -train_*: the LoadCase module (train_options.cpp).

@@ -119,7 +119,7 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
                        "Option -domain_grid needs positive entries, got %d,%d,%d", o.domain.grid[0], o.domain.grid[1], o.domain.grid[2]);
   DEM_CHECK_COLLECTIVE(o.domain.check_every >= 1, comm, "Option -domain_check_every must be >= 1, got %d", (int)o.domain.check_every);
 
-  PetscCall(read_contact_options(comm, table, o.contact));
+  PetscCall(read_contact_options(comm, table, o.contact, o.pebbles_per_stone_contact));
 
   PetscOptionsBegin(comm, nullptr, "Time integration", nullptr);
   const Reader in{PetscOptionsObject, comm, table};

@@ -238,7 +238,8 @@ struct RunOptions {
   InputOptions input;
   BoxOptions box;
   DomainOptions domain;
-  dem::phys::ContactLaw contact;
+  dem::phys::ContactLaw contact;  ///< k_n, k_s per pebble contact (already divided by the next)
+  double pebbles_per_stone_contact = 1.0;  ///< -contact_pebbles_per_stone_contact M
   TimeOptions time;
   NeighborOptions neighbor;
   EnergyOptions energy;
