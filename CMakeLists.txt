@@ -140,6 +140,7 @@ add_library(dem STATIC
   src/app/progress.cpp
   src/app/progress_table.cpp
   src/app/energy.cpp
+  src/app/modules/bed_rest.cpp
   src/app/modules/local_damping.cpp
   src/app/modules/pair_contacts.cpp
   src/app/modules/wall_contacts.cpp

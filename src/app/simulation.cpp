@@ -1,5 +1,6 @@
 #include "dem/app/simulation.hpp"
 
+#include "dem/app/modules/bed_rest.hpp"
 #include "dem/app/modules/body_groups.hpp"
 #include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/load_case.hpp"
@@ -154,6 +155,8 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
   // of its force but none of the damping's.
   if (opt_.groups.any()) modules_.push_back(std::make_unique<BodyGroups>(scene_, opt_.groups));
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
+  // Last: its rest test sees the step's state after every other module's end_of_step.
+  if (opt_.time.stop_at_rest > 0.0) modules_.push_back(std::make_unique<BedRest>(scene_));
 }
 
 Vec3 Simulation::applied_force(std::size_t wall, double t) const {
@@ -270,10 +273,6 @@ PetscErrorCode Simulation::run() {
   progress_.start = progress_.wall = t0;
   if (progress) PetscCall(progress_row());  // the header and the start
   bool stopped_early = false;
-  // -time_stop_at_rest: armed once the bed has moved (E_kin >= r E_pot at a check), so that a bed
-  // that starts at rest is not declared settled before it has fallen.
-  const double rest_ratio = opt_.time.stop_at_rest;
-  bool rest_armed = false, at_rest = false;
   // A series row at the first step of every train cycle (and the first after the last), so that
   // per-cycle analyses take their increments at the cycle boundaries, not at the series cadence.
   // Without the train load the cycle is NaN and no row is added.
@@ -284,13 +283,6 @@ PetscErrorCode Simulation::run() {
     const long long last_cycle = opt_.train.load.cycles;
     const bool cycle_row = cycle != cycle_before && cycle >= 0.0 && (last_cycle == 0 || cycle <= (double)last_cycle);
     cycle_before = cycle;
-    if (rest_ratio > 0.0 && step_ % opt_.time.rest_check_every == 0) {
-      BedReport bed;
-      PetscCall(bed_report(bed));
-      const bool below = bed.potential > 0.0 && bed.kinetic < rest_ratio * bed.potential && !opt_.time.shaking(time_);
-      if (!below) rest_armed = true;
-      else if (rest_armed) at_rest = true;
-    }
     if (step_ % o.series_every == 0 || cycle_row) PetscCall(write_series_row());
     if (o.snapshots && o.snapshot_every > 0 && step_ % o.snapshot_every == 0) PetscCall(write_snapshot());
     if (opt_.checkpoint.every > 0 && step_ % opt_.checkpoint.every == 0) PetscCall(write_checkpoint(opt_.checkpoint.file));
@@ -311,7 +303,9 @@ PetscErrorCode Simulation::run() {
       PetscCall(PetscPrintf(comm_, "train load: %lld cycles done at step %lld (t = %.9g s)\n", last_cycle, step_, time_));
       break;  // a normal end, as below
     }
-    if (at_rest) break;  // a normal end: final series row, snapshot and checkpoint as after the last step
+    // A module may end the run normally (the bed at rest): final series row, snapshot and
+    // checkpoint as after the last step.
+    if (std::any_of(modules_.begin(), modules_.end(), [](const std::unique_ptr<Module>& m) { return m->stop_run(); })) break;
     if (stop_requested_ || over) {
       PetscCall(PetscPrintf(comm_, "%s at step %lld: writing checkpoint %s and stopping\n",
                             over ? "wall-clock limit reached" : "termination signal", step_, opt_.checkpoint.file.c_str()));
@@ -322,20 +316,8 @@ PetscErrorCode Simulation::run() {
   PetscCall(PetscLogStagePop());
   if (last_row_step_ != step_) PetscCall(write_series_row());
   PetscCall(series_->flush());  // series.h5 complete at a normal end (it may lag series.csv in between)
-  if (rest_ratio > 0.0) {
-    BedReport bed;
-    PetscCall(bed_report(bed, true));
-    PetscCall(PetscPrintf(comm_,
-                          "bed %s at step %lld (t = %.6g s): E_kin %.4e J = %.3e of the potential energy %.6g J (-time_stop_at_rest %g); "
-                          "surface at z = %.6g m, solid %.6g m^3 in %.6g m^3, porosity %.4f; interior (%.3g m in from walls, floor, surface and sleeper) "
-                          "porosity %.4f\n",
-                          at_rest ? "at rest" : "NOT at rest", step_, time_, bed.kinetic,
-                          bed.potential > 0 ? bed.kinetic / bed.potential : 0.0, bed.potential, rest_ratio, bed.surface,
-                          bed.solid_volume, bed.bulk_volume, bed.porosity, bed.window_inset, bed.window_porosity));
-    if (!std::isnan(bed.sleeper_bottom))
-      PetscCall(PetscPrintf(comm_, "sleeper bottom at z = %.6g m: %.6g m of ballast below it\n", bed.sleeper_bottom,
-                            bed.sleeper_bottom - opt_.box.lo.z()));
-  }
+  // The modules' closing reports (the bed's, in bed preparation).
+  for (const std::unique_ptr<Module>& m : modules_) PetscCall(m->after_run());
   const bool snapshot_done = o.snapshot_every > 0 && step_ % o.snapshot_every == 0 && step_ > first_step_;
   if (o.snapshots && !stopped_early && !snapshot_done) PetscCall(write_snapshot());
   if (!o.final_dump.empty()) PetscCall(write_text_dump(o.final_dump));

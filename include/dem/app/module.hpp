@@ -172,6 +172,10 @@ class Module {
   virtual void add_body_forces(ForceContext&) {}
   /// The step is done (step and time advanced).
   virtual PetscErrorCode end_of_step() { return PETSC_SUCCESS; }
+  /// The run is to end normally after this step's output (the bed at rest).
+  virtual bool stop_run() const { return false; }
+  /// The run's loop is over, its last series row written, before the final snapshot (collective).
+  virtual PetscErrorCode after_run() { return PETSC_SUCCESS; }
   /// The energy budget starts now (after the set-up force evaluation; -train_reset): rank-local
   /// energy tallies go to zero.
   virtual void restart_budget() {}
