@@ -148,6 +148,7 @@ add_library(dem STATIC
   src/app/modules/glue_bond_forces.cpp
   src/app/modules/load_case.cpp
   src/app/modules/sleeper_report.cpp
+  src/app/modules/track_report.cpp
   src/app/modules/body_groups.cpp
 )
 dem_target_defaults(dem)

@@ -5,7 +5,6 @@
 #include "dem/app/simulation.hpp"
 
 #include "dem/app/contact_census.hpp"
-#include "dem/app/track.hpp"
 #include "dem/io/checkpoint.hpp"
 #include "dem/io/output.hpp"
 #include "dem/util/log_events.hpp"
@@ -38,13 +37,8 @@ std::vector<Simulation::SeriesGroup> Simulation::make_series_groups() {
                          {"rebuilds", "1"}, {"bonds", "1"}, {"bonds_broken", "1"}})
     run.columns.push_back(std::move(c));
   groups.push_back(std::move(run));
-  // The modules' groups (the sleeper's).
+  // The modules' groups (the sleeper's, the track's).
   for (const std::unique_ptr<Module>& m : modules_) m->add_series_groups(groups);
-  if (opt_.track.enabled())
-    groups.push_back({track_series_columns(walls_), [this](const EnergyReport&, std::vector<double>& row) -> PetscErrorCode {
-                        append_track_series(walls_, [this](std::size_t k) { return applied_force(k, time_); }, train_cycle(), row);
-                        return PETSC_SUCCESS;
-                      }});
   return groups;
 }
 

@@ -7,8 +7,8 @@
 #include "dem/app/modules/local_damping.hpp"
 #include "dem/app/modules/pair_contacts.hpp"
 #include "dem/app/modules/sleeper_report.hpp"
+#include "dem/app/modules/track_report.hpp"
 #include "dem/app/modules/wall_contacts.hpp"
-#include "dem/app/track.hpp"
 #include "dem/io/hdf5_util.hpp"
 #include "dem/io/output.hpp"
 #include "dem/parallel/halo.hpp"
@@ -157,6 +157,8 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
   if (opt_.time.local_damping > 0.0) modules_.push_back(std::make_unique<LocalDamping>(scene_, opt_.time.local_damping));
   // Last: its rest test sees the step's state after every other module's end_of_step.
   if (opt_.time.stop_at_rest > 0.0) modules_.push_back(std::make_unique<BedRest>(scene_));
+  // The track's series columns come after every other group.
+  if (opt_.track.enabled()) modules_.push_back(std::make_unique<TrackReport>(scene_));
 }
 
 Vec3 Simulation::applied_force(std::size_t wall, double t) const {
