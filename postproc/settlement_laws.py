@@ -291,8 +291,14 @@ def plot(a, out, label):
                         ecolor=line.get_color(), capsize=3, alpha=0.7)
     ax.axvspan(SUPPORT_FACTOR * a["last"], max(a["targets"]) * 1.5, color="red", alpha=0.06, label="not supported by the data")
     ax.set_xscale("log")
+    positive = a["mean"][a["mean"] > 0]
+    if len(positive) == len(a["mean"]):
+        # Laws that grow without bound (power, creep) reach 10^3-10^4 x the data at 10^6 cycles: on
+        # a linear axis the measured cycles would be a flat line at zero.
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=0.5 * positive.min())
     ax.set_xlabel("cycles N")
-    ax.set_ylabel("permanent settlement [mm]")
+    ax.set_ylabel("permanent settlement [mm]" + (" (log)" if ax.get_yscale() == "log" else ""))
     ax.set_title(f"{label}: settlement laws, 95 % bootstrap bands at the targets", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)

@@ -184,7 +184,7 @@ class Module {
   virtual void add_stiffness(StiffnessContext&) const {}
   virtual void add_stored_energy(StoredEnergySums&) const {}
   virtual void count_contacts(ContactCount&) const {}
-  /// Series columns, after the run's own and before the track's.
+  /// Series columns, after the run's own (in module order: the sleeper's, then the track's).
   virtual void add_series_groups(std::vector<SeriesGroup>&) {}
   virtual PetscErrorCode add_snapshot_fields(SnapshotContext&) { return PETSC_SUCCESS; }
   /// Fill the module's checkpoint scalars and records (collective).
