@@ -136,6 +136,28 @@ void run_and_save(MPI_Comm comm, const std::string& opts, const std::string& pat
   if (r == 0) save_state(st, path);
 }
 
+/// n x n x n stones of the three templates, 45 mm apart from (0.12, 0.12, 0.12), in random
+/// orientations, each flying at the lattice's centre at 8 /s times its distance from it (plus a
+/// uniform ±noise/2 m/s per axis): free stones that collide.
+std::vector<StoneLine> converging_stones(int n, std::uint64_t seed, double noise) {
+  std::vector<StoneLine> stones;
+  Stream r{seed};
+  const double c = 0.12 + 0.045 * 0.5 * (n - 1);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        StoneLine s;
+        s.tmpl = (i + j + k) % 3;
+        s.sieve = 0.03;
+        s.x = Vec3(0.12 + 0.045 * i, 0.12 + 0.045 * j, 0.12 + 0.045 * k);
+        s.v = (Vec3(c, c, c) - s.x) * 8.0;
+        if (noise > 0.0) s.v += Vec3(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5) * noise;
+        s.q = random_orientation(r);
+        stones.push_back(s);
+      }
+  return stones;
+}
+
 std::string grid_for(int ranks) { return ranks == 4 ? "2,2,1" : ranks == 2 ? "2,1,1" : "1,1,1"; }
 
 }  // namespace
@@ -233,20 +255,7 @@ TEST(Clumps, CollidingFreeClumpsConserveLinearAndAngularMomentum) {
   const std::string dir = test::tmp_dir("clumps_momentum_np" + std::to_string(P));
   mkdir(dir.c_str(), 0755);
   write_templates(dir);
-  std::vector<StoneLine> stones;
-  Stream r{5};
-  for (int k = 0; k < 3; ++k)
-    for (int j = 0; j < 3; ++j)
-      for (int i = 0; i < 3; ++i) {
-        StoneLine s;
-        s.tmpl = (i + j + k) % 3;
-        s.sieve = 0.03;
-        s.x = Vec3(0.12 + 0.045 * i, 0.12 + 0.045 * j, 0.12 + 0.045 * k);
-        s.v = (Vec3(0.165, 0.165, 0.165) - s.x) * 8.0 + Vec3(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5) * 0.1;
-        s.q = random_orientation(r);
-        stones.push_back(s);
-      }
-  write_stone_file(dir + "/bed.txt", stones);
+  write_stone_file(dir + "/bed.txt", converging_stones(3, 5, 0.1));
   // Spins from the file cannot be given; the contacts spin the stones up within the first collisions.
   auto sim = test::make_sim(PETSC_COMM_WORLD,
                             "-input_stones " + dir + "/bed.txt -box_walls false -box_lo 0,0,0 -box_hi 0.33,0.33,0.33 -time_gravity 0,0,0 "
@@ -291,20 +300,7 @@ TEST(Clumps, PebblesPerStoneContactIsTheStiffnessDividedByIt) {
   const std::string dir = test::tmp_dir("clumps_pebble_share_np" + std::to_string(P));
   mkdir(dir.c_str(), 0755);
   write_templates(dir);
-  std::vector<StoneLine> stones;
-  Stream r{9};
-  for (int k = 0; k < 2; ++k)
-    for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 2; ++i) {
-        StoneLine s;
-        s.tmpl = (i + j + k) % 3;
-        s.sieve = 0.03;
-        s.x = Vec3(0.12 + 0.045 * i, 0.12 + 0.045 * j, 0.12 + 0.045 * k);
-        s.v = (Vec3(0.1425, 0.1425, 0.1425) - s.x) * 8.0;
-        s.q = random_orientation(r);
-        stones.push_back(s);
-      }
-  write_stone_file(dir + "/bed.txt", stones);
+  write_stone_file(dir + "/bed.txt", converging_stones(2, 9, 0.0));
   auto run = [&](const std::string& law) {
     auto sim = test::make_sim(PETSC_COMM_WORLD,
                               "-input_stones " + dir + "/bed.txt -box_walls false -box_lo 0,0,0 -box_hi 0.33,0.33,0.33 -time_gravity 0,0,0 " +
