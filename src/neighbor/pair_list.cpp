@@ -7,15 +7,9 @@
 
 namespace dem::nbr {
 
-std::size_t active_count(const PairList& pairs) {
+std::size_t active_count(const std::vector<phys::ContactHistory>& histories) {
   std::size_t n = 0;
-  for (const phys::ContactHistory& h : pairs.hist) n += h.active != 0;
-  return n;
-}
-
-std::size_t active_count(const WallPairList& wall_pairs) {
-  std::size_t n = 0;
-  for (const phys::ContactHistory& h : wall_pairs.hist) n += h.active != 0;
+  for (const phys::ContactHistory& h : histories) n += h.active != 0;
   return n;
 }
 

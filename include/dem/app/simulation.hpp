@@ -105,8 +105,6 @@ class Simulation {
 
   // Read access for tests and output.
   const BodyStore& bodies() const { return bodies_; }
-  /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
-  const BodyStore& contact_rows() const { return clumps() ? pebbles_.rows : bodies_; }
   bool has_clumps() const { return clumps(); }
   const ShapeTable& shapes() const { return shapes_; }
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
@@ -226,10 +224,6 @@ class Simulation {
   /// The scene has multi-sphere clumps: its bodies carry the clump fields (set at set-up).
   bool clumps() const { return bodies_.clump_fields; }
   BodyStore& rows() { return clumps() ? pebbles_.rows : bodies_; }
-  /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
-  const Vec3* centroids() const { return clumps() ? pebbles_.centroid.data() : bodies_.x.data(); }
-  /// Local body of contact row k.
-  std::size_t body_of_row(std::size_t k) const { return clumps() ? (std::size_t)pebbles_.body[k] : k; }
   void kick_walls(double half_dt);
   template <bool kClumps> double kick_drift(double kick_dt);
   PetscErrorCode stop_at_drift_fault(long long gid);  ///< collective: the error naming the body and the step

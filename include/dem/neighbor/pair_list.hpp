@@ -108,8 +108,7 @@ struct WallPairList {
 /// Active contacts of a list, and their records appended to `out` (valid before bodies are moved).
 /// The caller reserves the sum of the counts first: a growing vector would hold up to twice the
 /// records at a rebuild's memory peak (S2: 17 MB of records in a 34 MB buffer).
-std::size_t active_count(const PairList& pairs);
-std::size_t active_count(const WallPairList& wall_pairs);
+std::size_t active_count(const std::vector<phys::ContactHistory>& histories);
 void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
 void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out);
 

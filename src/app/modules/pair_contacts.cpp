@@ -179,7 +179,7 @@ void PairContacts::add_row_forces(ForceContext& c) {
   }
 }
 
-std::size_t PairContacts::travelling_contacts() const { return nbr::active_count(pairs_); }
+std::size_t PairContacts::travelling_contacts() const { return nbr::active_count(pairs_.hist); }
 
 void PairContacts::collect_contact_records(std::vector<nbr::HistoryRecord>& out) const {
   nbr::append_records(scene_.rows(), pairs_, out);

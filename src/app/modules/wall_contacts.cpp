@@ -64,7 +64,7 @@ void WallContacts::add_boundary_forces(ForceContext& c) {
   else wall_forces<false>(c);
 }
 
-std::size_t WallContacts::travelling_contacts() const { return nbr::active_count(wall_pairs_); }
+std::size_t WallContacts::travelling_contacts() const { return nbr::active_count(wall_pairs_.hist); }
 
 void WallContacts::collect_contact_records(std::vector<nbr::HistoryRecord>& out) const {
   nbr::append_records(scene_.rows(), wall_pairs_, out);
