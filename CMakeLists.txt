@@ -135,12 +135,13 @@ add_library(dem STATIC
   src/app/bed_report.cpp
   src/app/integrator.cpp
   src/app/forces.cpp
-  src/app/energy_budget.cpp
+  src/app/run_totals.cpp
   src/app/output_driver.cpp
   src/app/progress.cpp
   src/app/progress_table.cpp
   src/app/energy.cpp
   src/app/modules/bed_rest.cpp
+  src/app/modules/clumps.cpp
   src/app/modules/local_damping.cpp
   src/app/modules/pair_contacts.cpp
   src/app/modules/wall_contacts.cpp

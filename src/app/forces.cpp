@@ -16,20 +16,20 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
     bodies_.force[i] = i < no ? Vec3(bodies_.mass[i] * g) : Vec3::Zero();
     bodies_.torque[i] = Vec3::Zero();
   }
-  // Pebbles sum their own contacts; reduce() below adds them onto the bodies.
-  if (clumps()) pebbles_.clear_forces();
+  // Rows that are not bodies (pebbles) sum their own contacts; reduce_row_forces adds them onto the bodies.
+  for (const std::unique_ptr<Module>& m : modules_) m->reset_row_forces();
   const bool track = accumulate && opt_.energy.track;
   double inc[4] = {0, 0, 0, 0};  // slip, dashpot, release, bond break
   std::vector<FixedVec3>& wf = wall_force_fixed_;
   std::vector<FixedVec3>& wt = wall_torque_fixed_;
   wf.assign(walls_.size(), FixedVec3{});
   wt.assign(walls_.size(), FixedVec3{});
-  ForceContext fc{track, inc, acc_, acc_mask_, wf, wt};
+  ForceContext fc{track, inc, budget_.tallies(), budget_.mask(), wf, wt};
   // Forces between contact rows, in module order: the pair contacts, then the bonds; then the
   // walls' (the increments are summed in this order).
   for (const std::unique_ptr<Module>& m : modules_) m->add_row_forces(fc);
   for (const std::unique_ptr<Module>& m : modules_) m->add_boundary_forces(fc);
-  if (clumps()) pebbles_.reduce(bodies_);
+  for (const std::unique_ptr<Module>& m : modules_) m->reduce_row_forces();
   // Modules' forces on the bodies (local damping reads each body's total force).
   for (const std::unique_ptr<Module>& m : modules_) m->add_body_forces(fc);
   // Exact totals of the wall forces: they drive the sleeper identically on every rank. Static
@@ -37,10 +37,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
   wall_forces_current_ = false;
   if (has_dynamic_wall_ || any_moving_wall()) PetscCall(reduce_wall_forces());
   if (track) {
-    acc_.slip += acc_mask_[2] * inc[0];
-    acc_.dashpot += acc_mask_[3] * inc[1];
-    acc_.release += acc_mask_[5] * inc[2];
-    acc_.bond_break += acc_mask_[6] * inc[3];
+    budget_.book_force_increments(inc);
     // Second half of the trapezoidal work of applied wall loads and kinematic walls.
     if (rank_ == 0) {
       double body_work = 0.0, boundary = 0.0;
@@ -49,8 +46,7 @@ PetscErrorCode Simulation::compute_forces(bool accumulate, bool reset_owned) {
         if (walls_[w].dynamic()) body_work += 0.5 * applied_force(w, time_).dot(dx);
         else boundary -= 0.5 * walls_[w].force.dot(dx);
       }
-      acc_.body_work += acc_mask_[0] * body_work;
-      acc_.boundary_work += acc_mask_[1] * boundary;
+      budget_.book_work(body_work, boundary);
     }
   }
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -154,10 +154,7 @@ double Simulation::kick_drift(double kick_dt) {
     wall_dx_[k] = dx;
   }
   time_ += dt;
-  // With clumps the rebuild watches the pebbles, rotation included.
-  if (kClumps) disp2 = pebbles_.update(bodies_, 0, n);
-  acc_.body_work += acc_mask_[0] * body_work;
-  acc_.boundary_work += acc_mask_[1] * boundary;
+  budget_.book_work(body_work, boundary);
   return disp2;
 }
 

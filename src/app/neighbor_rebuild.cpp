@@ -72,12 +72,8 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
-  if (clumps()) {
-    // Contacts join pebbles: expand every owned and ghost body into its rows, keyed like spheres.
-    pebbles_.build(bodies_, shapes_);
-    BodyStore& pr = pebbles_.rows;
-    for (std::size_t k = 0; k < pr.size(); ++k) pr.order_key[k] = nbr::morton_key(pr.x_ref[k], grid_.lo, key_cell);
-  }
+  // Rows derived from the bodies (a stone's pebbles), then the contact lists on them.
+  for (const std::unique_ptr<Module>& m : modules_) m->after_halo_build(key_cell);
   for (const std::unique_ptr<Module>& m : modules_) m->list_contacts(records);
   for (const std::unique_ptr<Module>& m : modules_) m->list_bond_records(bond_records);
   ++rebuilds_;

@@ -58,7 +58,7 @@ PetscErrorCode Simulation::write_series_row() {
   last_row_step_ = step_;
   // The residual's scale: the largest work put in at any series row (so it does not depend on how
   // often progress lines or tests ask for a report), at least the stored energy at t0.
-  work_scale_ = std::max(work_scale_, std::abs(r.input));
+  budget_.note_series_row(r);
   last_report_ = r;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -88,36 +88,6 @@ PetscErrorCode Simulation::write_snapshot() {
   }
   s.with_tags = bodies_.tag_field;
   if (s.with_tags) s.tag.assign(bodies_.tag.begin(), bodies_.tag.begin() + (std::ptrdiff_t)n);
-  s.with_clumps = clumps();
-  if (clumps()) {
-    s.orientation.resize(4 * n);
-    s.shape.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const Quat& q = bodies_.q[i];
-      s.orientation[4 * i] = q.w();
-      s.orientation[4 * i + 1] = q.x();
-      s.orientation[4 * i + 2] = q.y();
-      s.orientation[4 * i + 3] = q.z();
-      s.shape[i] = bodies_.shape[i];
-    }
-    // Each stone's pebbles, where the contacts act: its look in ParaView.
-    const PebbleStore& P = pebbles_;
-    const std::size_t np = P.rows.n_owned;
-    s.pebble_body.resize(np);
-    s.pebble_radius.resize(np);
-    s.pebble_position.resize(3 * np);
-    s.pebble_velocity.resize(3 * np);
-    for (std::size_t r = 0; r < np; ++r) {
-      const int b = P.body[r];
-      const Vec3 v = full_velocity(b) + full_spin(b).cross(P.rows.x[r] - bodies_.x[b]);
-      s.pebble_body[r] = bodies_.gid[b];
-      s.pebble_radius[r] = P.rows.radius[r];
-      for (int d = 0; d < 3; ++d) {
-        s.pebble_position[3 * r + d] = P.rows.x[r][d];
-        s.pebble_velocity[3 * r + d] = v[d];
-      }
-    }
-  }
   // Volume limits at track scale (docs/output.md): contacts only every -output_contacts_every
   // steps, only inside -output_contacts_region, only the field groups of -output_contact_fields.
   const io::OutputOptions& oo = opt_.output;
@@ -235,10 +205,10 @@ PetscErrorCode Simulation::write_checkpoint(const std::string& path) {
   sc.rebuilds_since_check = rebuilds_since_check_;
   sc.dt_estimate = dt_estimate_;
   EnergyAccumulators glob;
-  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(budget_.global_tallies(comm_, glob));
   std::copy(glob.data(), glob.data() + EnergyAccumulators::kCount, sc.energy_acc.begin());
-  std::copy(baseline_.data(), baseline_.data() + EnergyStored::kCount, sc.baseline.begin());
-  sc.work_scale = work_scale_;
+  std::copy(budget_.baseline().data(), budget_.baseline().data() + EnergyStored::kCount, sc.baseline.begin());
+  sc.work_scale = budget_.work_scale();
   for (int d = 0; d < 3; ++d) {
     sc.grid_lo[d] = grid_.lo[d];
     sc.grid_hi[d] = grid_.hi[d];

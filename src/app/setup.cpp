@@ -61,10 +61,10 @@ PetscErrorCode Simulation::check_bodies_in_box() {
 
 PetscErrorCode Simulation::setup_fresh() {
   PetscFunctionBeginUser;
-  build_modules(false, walls_);
-  std::vector<io::BodySeed> seeds;
   const bool stones = !opt_.input.stones.empty();
   bodies_.clump_fields = stones;  // a sphere scene stores and ships no clump fields (and clumps() is false)
+  build_modules(false, walls_);
+  std::vector<io::BodySeed> seeds;
   const bool generated = opt_.input.file.empty() && !stones;
   double stone_density = 0.0;
   if (stones) PetscCall(read_stones(seeds, stone_density));
@@ -196,13 +196,14 @@ PetscErrorCode Simulation::setup_fresh() {
   // of the budget at damping ratio 1); the accumulators themselves start at zero.
   wall_dx_.assign(walls_.size(), Vec3::Zero());
   PetscCall(check_start_overlaps());
-  const EnergyAccumulators before = acc_;
+  const EnergyAccumulators before = budget_.tallies();
   PetscCall(compute_forces(true, true));
-  acc_ = before;
+  budget_.tallies() = before;
   for (const std::unique_ptr<Module>& m : modules_) m->restart_budget();
   for (const std::unique_ptr<Module>& m : modules_) m->after_setup_evaluation();
-  PetscCall(stored_energy(baseline_));
-  work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+  EnergyStored now;
+  PetscCall(stored_energy(now));
+  budget_.restart(now);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -416,9 +417,7 @@ PetscErrorCode Simulation::setup_restart() {
   if (auto_dt_ && dt_estimate_ > 0.0) dt_next_ = opt_.time.safety * dt_estimate_;
   n_global_ = sc.n_global;
   rebuilds_ = sc.rebuilds;
-  if (rank_ == 0) std::copy(sc.energy_acc.begin(), sc.energy_acc.end(), acc_.data());
-  std::copy(sc.baseline.begin(), sc.baseline.end(), baseline_.data());
-  work_scale_ = sc.work_scale;
+  budget_.load(sc.energy_acc.data(), rank_ == 0, sc.baseline.data(), sc.work_scale);
   double rmax = 0.0;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) rmax = std::max(rmax, bodies_.radius[i]);
   PetscCallMPI(MPI_Allreduce(&rmax, &r_max_, 1, MPI_DOUBLE, MPI_MAX, comm_));

@@ -2,6 +2,7 @@
 
 #include "dem/app/modules/bed_rest.hpp"
 #include "dem/app/modules/body_groups.hpp"
+#include "dem/app/modules/clumps.hpp"
 #include "dem/app/modules/glue_bonds.hpp"
 #include "dem/app/modules/load_case.hpp"
 #include "dem/app/modules/local_damping.hpp"
@@ -75,12 +76,10 @@ PetscErrorCode Simulation::setup(MPI_Comm comm, const io::RunOptions& opt) {
   PetscCallMPI(MPI_Comm_rank(comm_, &rank_));
   PetscCallMPI(MPI_Comm_size(comm_, &size_));
   opt_ = opt;
-  acc_mask_.fill(1.0);
-  if (!opt_.energy.debug_skip.empty()) {
-    const int k = accumulator_index(opt_.energy.debug_skip);
-    DEM_CHECK_COLLECTIVE(k >= 0, comm_, "Option -energy_debug_skip: unknown term '%s'", opt_.energy.debug_skip.c_str());
-    acc_mask_[k] = 0.0;
-  }
+  budget_ = EnergyBudget{};
+  if (!opt_.energy.debug_skip.empty())
+    DEM_CHECK_COLLECTIVE(budget_.skip(opt_.energy.debug_skip), comm_, "Option -energy_debug_skip: unknown term '%s'",
+                         opt_.energy.debug_skip.c_str());
   walls_ = make_walls(opt_);
   has_dynamic_wall_ = std::any_of(walls_.begin(), walls_.end(), [](const Wall& w) { return w.dynamic(); });
   PetscCall(io::make_dir(comm_, opt_.output.dir));
@@ -122,7 +121,9 @@ void Simulation::build_modules(bool bonded_bed, const std::vector<Wall>& initial
   load_case_ = nullptr;
   sleeper_report_ = nullptr;
   sleeper_bins_ = nullptr;
-  // Contacts first: their forces precede the bonds' (pairs) or follow them (walls, a separate
+  // The pebble rows of a stone scene first: they move after the drift before any module reads them.
+  if (clumps()) modules_.push_back(std::make_unique<Clumps>(scene_));
+  // Contacts next: their forces precede the bonds' (pairs) or follow them (walls, a separate
   // phase), their stiffness precedes the bonds'.
   auto pairs = std::make_unique<PairContacts>(scene_);
   pair_contacts_ = pairs.get();
@@ -229,7 +230,7 @@ PetscErrorCode Simulation::step() {
   {
     ScopedEvent e(ev.integrate);
     local[0] = clumps() ? kick_drift<true>(pending_half_dt_ + 0.5 * dt_) : kick_drift<false>(pending_half_dt_ + 0.5 * dt_);
-    const DriftContext drift{opt_.energy.track, acc_, acc_mask_};
+    const DriftContext drift{opt_.energy.track, budget_.tallies(), budget_.mask(), local[0]};
     for (const std::unique_ptr<Module>& m : modules_) m->after_drift(drift);
   }
   // Collective rebuild decision: it depends on the state only, never on timings or rank count.
@@ -253,7 +254,7 @@ PetscErrorCode Simulation::step() {
   } else {
     ScopedEvent e(ev.halo);
     PetscCall(par::forward_halo(comm_, halo_, bodies_, forward_roles()));
-    if (clumps()) pebbles_.update(bodies_, bodies_.n_owned, bodies_.size());
+    for (const std::unique_ptr<Module>& m : modules_) m->after_halo_forward();
   }
   PetscCall(compute_forces(true, false));
   // The second half kick is left pending: velocities stay at the half step between steps and

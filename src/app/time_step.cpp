@@ -21,15 +21,7 @@ PetscErrorCode Simulation::estimate_time_step(double& dt_f1) {
   std::vector<double> wall_k(walls_.size(), 0.0);
   StiffnessContext sc{s, wall_contacts, wall_k};
   for (const std::unique_ptr<Module>& m : modules_) m->add_stiffness(sc);
-  if (clumps()) {
-    std::vector<phys::BodyStiffness> sb(bodies_.n_owned);
-    for (std::size_t i = 0; i < bodies_.n_owned; ++i)
-      for (std::int32_t k = pebbles_.first[i]; k < pebbles_.first[i + 1]; ++k) {
-        sb[i].k_tran += s[k].k_tran;
-        sb[i].k_rot += s[k].k_rot;
-      }
-    s.swap(sb);
-  }
+  for (const std::unique_ptr<Module>& m : modules_) m->stiffness_per_body(s);
   double local = kInf;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     const double t = phys::body_step_estimate(bodies_.mass[i], bodies_.inertia[i].minCoeff(), s[i], law.kn, law.ks,

@@ -83,6 +83,9 @@ struct DriftContext {
   bool track;
   EnergyAccumulators& acc;
   const std::array<double, EnergyAccumulators::kCount>& mask;  ///< -energy_debug_skip: 0 for the skipped term
+  /// The largest squared displacement of a contact row from its Verlet reference on this rank (the
+  /// rebuild decision): the bodies', unless a module moves rows of its own (a clump's pebbles).
+  double& max_displacement2;
 };
 
 /// The force phase: this evaluation's energy increments and the rank's exact wall sums.
@@ -155,6 +158,12 @@ class Module {
 
   // The step, in phase order.
   virtual void after_drift(const DriftContext&) {}
+  /// The halo is built (owned and ghost bodies in place with their order keys): contact rows
+  /// derived from the bodies are made now, before the contact lists (a clump's pebbles; keys of
+  /// Morton cell `key_cell`).
+  virtual void after_halo_build(double /*key_cell*/) {}
+  /// The ghosts were refreshed (a step without rebuild): rows derived from them follow.
+  virtual void after_halo_forward() {}
   /// Contact records (histories) that travel with their bodies through a rebuild: counted and
   /// collected from the module's lists before migration; the lists are built again after the
   /// halo, from the records sorted by key.
@@ -164,10 +173,14 @@ class Module {
   /// Bond records, the same way (they travel with both ends).
   virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}
   virtual void list_bond_records(std::vector<nbr::BondRecord>&) {}
+  /// Contact rows that are not bodies start the force phase from zero (a clump's pebbles).
+  virtual void reset_row_forces() {}
   /// Forces between contact rows, in module order: the pair contacts, then the bonds.
   virtual void add_row_forces(ForceContext&) {}
   /// Forces of the boundaries on contact rows (wall contacts), after every row force.
   virtual void add_boundary_forces(ForceContext&) {}
+  /// Contact rows that are not bodies add their sums onto their bodies (pebbles onto stones).
+  virtual void reduce_row_forces() {}
   /// Forces on bodies, after the contact rows are summed onto their bodies.
   virtual void add_body_forces(ForceContext&) {}
   /// The step is done (step and time advanced).
@@ -182,6 +195,8 @@ class Module {
 
   // Time step, energy, output.
   virtual void add_stiffness(StiffnessContext&) const {}
+  /// The per-row sums of every add_stiffness become per-body sums (rows that are not bodies).
+  virtual void stiffness_per_body(std::vector<phys::BodyStiffness>& /*per_row*/) const {}
   virtual void add_stored_energy(StoredEnergySums&) const {}
   virtual void count_contacts(ContactCount&) const {}
   /// Series columns, after the run's own (in module order: the sleeper's, then the track's).

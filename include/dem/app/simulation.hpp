@@ -266,10 +266,7 @@ class Simulation {
   double dt_estimate_ = 0.0;                        ///< the f = 1 value of the last estimate_time_step (kept in checkpoints)
   bool auto_dt_ = true;
   long long rebuilds_ = 0, rebuilds_since_check_ = 0, repartitions_ = 0;
-  EnergyAccumulators acc_;
-  EnergyStored baseline_;
-  double work_scale_ = 0.0;
-  std::array<double, EnergyAccumulators::kCount> acc_mask_{};
+  EnergyBudget budget_;                             ///< tallies, baseline and scale of the energy budget
   std::unique_ptr<io::SeriesWriter> series_;
   std::vector<SeriesGroup> series_groups_;           ///< the columns of series_, in order
   std::unique_ptr<io::SnapshotIndex> snapshot_index_;  ///< snapshots.xmf and snapshots.index

@@ -1,5 +1,6 @@
 /*
- * The energy budget's stored terms and report, contact counts, totals, memory per body.
+ * The run's collective sums: the stored energies (kinetic, the modules' strain) and the energy
+ * report, contact counts, totals, memory per body.
  */
 #include "dem/app/simulation.hpp"
 
@@ -48,9 +49,9 @@ PetscErrorCode Simulation::stored_energy(EnergyStored& s) {
 
 PetscErrorCode Simulation::restart_energy_budget() {
   PetscFunctionBeginUser;
-  acc_ = EnergyAccumulators{};
-  PetscCall(stored_energy(baseline_));
-  work_scale_ = baseline_.kinetic + baseline_.strain + baseline_.bond_strain;
+  EnergyStored now;
+  PetscCall(stored_energy(now));
+  budget_.restart(now);
   for (const std::unique_ptr<Module>& m : modules_) m->restart_budget();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -61,9 +62,7 @@ PetscErrorCode Simulation::energy_report(EnergyReport& r) {
   ScopedEvent e(ev.energy);
   EnergyStored now;
   PetscCall(stored_energy(now));
-  EnergyAccumulators glob;
-  PetscCallMPI(MPI_Allreduce(acc_.data(), glob.data(), EnergyAccumulators::kCount, MPI_DOUBLE, MPI_SUM, comm_));
-  r = make_energy_report(glob, now, baseline_, std::max(work_scale_, std::abs(glob.body_work + glob.boundary_work)));
+  PetscCallMPI(budget_.report(comm_, now, r));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -97,7 +96,7 @@ PetscErrorCode Simulation::totals(long long& n, Vec3& momentum) {
 }
 
 double Simulation::bytes_per_body() {
-  double b = (double)bodies_.bytes() + (clumps() ? (double)pebbles_.bytes() : 0.0);
+  double b = (double)bodies_.bytes();
   for (const std::unique_ptr<Module>& m : modules_) b += m->bytes();
   return bodies_.n_owned ? b / (double)bodies_.n_owned : 0.0;
 }
