@@ -109,12 +109,6 @@ add_library(dem STATIC
   src/io/hdf5_util.cpp
   src/io/output.cpp
   src/io/xdmf.cpp
-  src/io/body_group_options.cpp
-  src/io/contact_options.cpp
-  src/io/sleeper_options.cpp
-  src/io/train_options.cpp
-  src/io/track_options.cpp
-  src/io/glue_options.cpp
   src/io/checkpoint.cpp
   src/parallel/decomposition.cpp
   src/parallel/exchange.cpp
@@ -141,7 +135,14 @@ add_library(dem STATIC
   src/app/progress_table.cpp
   src/app/energy.cpp
   src/app/modules/bed_rest.cpp
+  src/app/run_options.cpp
   src/app/modules/clumps.cpp
+  src/app/modules/contact_options.cpp
+  src/app/modules/sleeper_options.cpp
+  src/app/modules/train_options.cpp
+  src/app/modules/track_options.cpp
+  src/app/modules/glue_options.cpp
+  src/app/modules/body_group_options.cpp
   src/app/modules/local_damping.cpp
   src/app/modules/pair_contacts.cpp
   src/app/modules/wall_contacts.cpp

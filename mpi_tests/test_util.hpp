@@ -2,6 +2,7 @@
 // Helpers shared by the tests: build a Simulation from an options string, write particle files,
 // gather a run's state to one rank, and compare states bit for bit.
 #include "dem/app/simulation.hpp"
+#include "dem/app/module_options.hpp"
 #include "dem/io/options.hpp"
 #include "dem/shapes/track_profile.hpp"
 
@@ -28,7 +29,7 @@ inline void set_options(const std::string& opts) {
 inline std::unique_ptr<Simulation> make_sim(MPI_Comm comm, const std::string& opts) {
   set_options(opts);
   io::RunOptions o;
-  if (io::read_options(comm, o)) {
+  if (read_run_options(comm, o)) {
     ADD_FAILURE() << "read_options failed for: " << opts;
     return nullptr;
   }

@@ -176,7 +176,7 @@ TEST(Periodic, TooShortAPeriodIsRefused) {
     test::set_options("-input_generate lattice -input_lattice 2,2,2 -input_spacing 0.011 -box_lo 0,0,0 -box_hi 0.025,0.1,0.1 "
                       "-domain_periodic x -output_dir " + test::tmp_dir("periodic_short"));
     io::RunOptions o;
-    ASSERT_EQ(io::read_options(self, o), 0);
+    ASSERT_EQ(read_run_options(self, o), 0);
     Simulation sim;
     PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
     EXPECT_NE(sim.setup(self, o), 0) << "0.025 m is less than 3 halo widths (3 x 0.0105 m)";

@@ -127,7 +127,7 @@ TEST(ContactLaw, T12UserStepAboveEstimateIsRefused) {
   test::write_particles(PETSC_COMM_WORLD, dir + ".txt", {{0, 0, kR, kR}});
   test::set_options(base_opts(dir) + " -input_file " + dir + ".txt -time_dt 1e-3");
   io::RunOptions o;
-  ASSERT_EQ(io::read_options(PETSC_COMM_WORLD, o), 0);
+  ASSERT_EQ(read_run_options(PETSC_COMM_WORLD, o), 0);
   Simulation sim;
   PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
   const PetscErrorCode err = sim.setup(PETSC_COMM_WORLD, o);

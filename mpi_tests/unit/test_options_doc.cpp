@@ -3,6 +3,7 @@
 // or range), and every option named in the docs, the input files and the scripts must exist.
 // Regenerate the tables with `build/ballast_dem -options_markdown docs/options.md`.
 #include "dem/io/option_table.hpp"
+#include "dem/app/module_options.hpp"
 #include "dem/io/options.hpp"
 #include "../test_util.hpp"
 
@@ -32,7 +33,7 @@ OptionTable code_table() {
   std::string markdown_file;
   dem::io::RunOptions o;
   EXPECT_EQ(dem::io::read_markdown_request(PETSC_COMM_WORLD, table, markdown_file), 0);
-  EXPECT_EQ(dem::io::read_options(PETSC_COMM_WORLD, o, table), 0);
+  EXPECT_EQ(dem::read_run_options(PETSC_COMM_WORLD, o, table), 0);
   return table;
 }
 

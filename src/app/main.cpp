@@ -5,6 +5,7 @@
  */
 #include "dem/app/simulation.hpp"
 #include "dem/io/hdf5_util.hpp"
+#include "dem/app/module_options.hpp"
 #include "dem/io/options.hpp"
 #include "dem/io/options_files.hpp"
 #include "dem/io/provenance.hpp"
@@ -24,7 +25,7 @@ static PetscErrorCode run_main() {
   std::string markdown_file;
   PetscCall(dem::io::read_markdown_request(PETSC_COMM_WORLD, table, markdown_file));
   dem::io::RunOptions opt;
-  PetscCall(dem::io::read_options(PETSC_COMM_WORLD, opt, table));
+  PetscCall(dem::read_run_options(PETSC_COMM_WORLD, opt, table));
   PetscCall(dem::io::check_unused_options(PETSC_COMM_WORLD));
   if (!markdown_file.empty()) {
     PetscCall(dem::io::write_options_markdown(PETSC_COMM_WORLD, table, markdown_file));

@@ -1,12 +1,12 @@
-// io::read_options: the engine's own option sections (bodies, box walls, decomposition, time
-// integration, neighbour search, energy budget, output, checkpoints), then each module's section
-// from its own file (option_readers.hpp lists them) in the order -help and docs/options.md show.
+// io::read_engine_options: the engine's own option sections (bodies, box walls, decomposition, time
+// integration, neighbour search, energy budget, output, checkpoints), in the order -help and
+// docs/options.md show them; the modules' sections follow (app/module_options.hpp).
 #include "dem/io/options.hpp"
 #include "dem/io/progress_columns.hpp"
 
 #include "dem/io/checkpoint.hpp"
 #include "dem/io/option_values.hpp"
-#include "option_readers.hpp"
+#include "dem/io/option_readers.hpp"
 #include "dem/util/error.hpp"
 
 #include <algorithm>
@@ -19,12 +19,7 @@
 
 namespace dem::io {
 
-PetscErrorCode read_options(MPI_Comm comm, RunOptions& o) {
-  OptionTable table;
-  return read_options(comm, o, table);
-}
-
-PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
+PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscFunctionBeginUser;
 
   PetscOptionsBegin(comm, nullptr, "Bodies: file or generated lattice", nullptr);
@@ -118,8 +113,6 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   DEM_CHECK_COLLECTIVE(o.domain.grid[0] >= 1 && o.domain.grid[1] >= 1 && o.domain.grid[2] >= 1, comm,
                        "Option -domain_grid needs positive entries, got %d,%d,%d", o.domain.grid[0], o.domain.grid[1], o.domain.grid[2]);
   DEM_CHECK_COLLECTIVE(o.domain.check_every >= 1, comm, "Option -domain_check_every must be >= 1, got %d", (int)o.domain.check_every);
-
-  PetscCall(read_contact_options(comm, table, o.contact, o.pebbles_per_stone_contact));
 
   PetscOptionsBegin(comm, nullptr, "Time integration", nullptr);
   const Reader in{PetscOptionsObject, comm, table};
@@ -243,12 +236,6 @@ PetscErrorCode read_options(MPI_Comm comm, RunOptions& o, OptionTable& table) {
   PetscCall(bool_option(in, {"-checkpoint_at_end", "", "write a checkpoint after the last step", ""}, o.checkpoint.at_end));
   PetscOptionsEnd();
   if (o.checkpoint.file.empty()) o.checkpoint.file = o.output.dir + "/checkpoint.h5";
-
-  PetscCall(read_sleeper_options(comm, table, o.sleeper));
-  PetscCall(read_train_options(comm, table, o.train));
-  PetscCall(read_track_options(comm, table, o));
-  PetscCall(read_glue_options(comm, table, o));
-  PetscCall(read_body_group_options(comm, table, o.groups));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

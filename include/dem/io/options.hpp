@@ -257,10 +257,10 @@ struct RunOptions {
   }
 };
 
-/// Read every module's options (collective). Checks values and names the option in errors.
-PetscErrorCode read_options(MPI_Comm comm, RunOptions& opt);
-/// The same, recording every option read (with the default `opt` held before) in `table`.
-PetscErrorCode read_options(MPI_Comm comm, RunOptions& opt, OptionTable& table);
+/// Read the engine's own option sections (collective), recording every option read (with the
+/// default `opt` held before) in `table`; checks values and names the option in errors. A run's
+/// whole set, the modules' sections too: dem::read_run_options (app/module_options.hpp).
+PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& opt, OptionTable& table);
 
 /// -options_markdown FILE: the option reference is to be written to FILE instead of a run (empty:
 /// run). Recorded in `table` like every other option.

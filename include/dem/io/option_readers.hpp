@@ -1,8 +1,9 @@
 #pragma once
-// The typed option readers behind io::read_options (internal to src/io): each reads one PETSc option
-// inside an options block, checks the text before PETSc parses it (option_values.hpp), records the
-// option with its default, unit, meaning and range in the OptionTable (-help, docs/options.md) and
-// names the option and value in its errors. Shared by options.cpp and the modules' option files.
+// The typed option readers behind every option section: each reads one PETSc option inside an
+// options block, checks the text before PETSc parses it (option_values.hpp), records the option
+// with its default, unit, meaning and range in the OptionTable (-help, docs/options.md) and names
+// the option and value in its errors. Used by the engine's sections (options.cpp) and by each
+// module's own section (src/app/modules/*_options.cpp, app/module_options.hpp).
 #include "dem/io/options.hpp"
 #include "dem/io/option_values.hpp"
 #include "dem/util/error.hpp"
@@ -220,41 +221,5 @@ inline PetscErrorCode bits_option(const Reader& in, const OptionDoc& doc, const 
   bits = out;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-
-/// The options every sleeper body has, read once for the box test's sleeper (-sleeper_*) and for
-/// each sleeper of a track (-track_sleeper_*), so that the two families cannot drift apart. The
-/// families differ only in their prefix, their defaults (the structs') and what mass 0 means.
-struct SleeperBody {
-  const char* prefix;          ///< "-sleeper_" or "-track_sleeper_"
-  const char* zero_mass;       ///< what mass 0 makes the sleeper, in error messages: "infinite", "fixed"
-  const char* zero_mass_note;  ///< and how it moves then
-  Vec3& size;
-  double& mass;
-  std::string& free;
-  Vec3& force;
-};
-
-/// Read (and check) one sleeper body's options under its prefix (sleeper_options.cpp).
-PetscErrorCode sleeper_body_options(const Reader& in, const SleeperBody& s);
-PetscErrorCode check_sleeper_body(MPI_Comm comm, const SleeperBody& s);
-
-// The modules' option sections, one file each (as a PETSc object's XSetFromOptions): read_options
-// reads the engine's own sections (bodies, box, decomposition, time, neighbours, energy, output,
-// checkpoints) and calls these in the order -help and docs/options.md list them. A reader fills its
-// module's struct and checks its values; one given the whole RunOptions also checks what its
-// options need of the sections read before it.
-/// -contact_*: the law of the PairContacts and WallContacts modules (contact_options.cpp); k_n and
-/// k_s come back divided by -contact_pebbles_per_stone_contact.
-PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c, double& pebbles_per_stone_contact);
-/// -sleeper_*: the box test's sleeper (app/walls.cpp) and the SleeperReport module's bins (sleeper_options.cpp).
-PetscErrorCode read_sleeper_options(MPI_Comm comm, OptionTable& table, SleeperOptions& s);
-/// -train_*: the LoadCase module (train_options.cpp).
-PetscErrorCode read_train_options(MPI_Comm comm, OptionTable& table, TrainOptions& train);
-/// -track_*: a track section (app/track.hpp), checked against the box, the sleeper and the train (track_options.cpp).
-PetscErrorCode read_track_options(MPI_Comm comm, OptionTable& table, RunOptions& o);
-/// -bond_*, -glue_*: the GlueBonds module, checked against the train for `-bond_create cycles` (glue_options.cpp).
-PetscErrorCode read_glue_options(MPI_Comm comm, OptionTable& table, RunOptions& o);
-/// -fix_*, -move_*, -load_*: the BodyGroups module (body_group_options.cpp), read at the end of read_options.
-PetscErrorCode read_body_group_options(MPI_Comm comm, OptionTable& table, BodyGroupOptions& g);
 
 }  // namespace dem::io

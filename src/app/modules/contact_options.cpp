@@ -1,8 +1,10 @@
 // -contact_*: the linear spring-dashpot-Coulomb law of the pair and wall contacts
 // (app/modules/pair_contacts.hpp, wall_contacts.hpp; docs/options.md, "Linear contact law").
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::ContactLaw& c, double& pebbles_per_stone_contact) {
   PetscFunctionBeginUser;
@@ -50,4 +52,4 @@ PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::Con
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem

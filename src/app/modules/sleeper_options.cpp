@@ -1,8 +1,10 @@
 // -sleeper_*: the box test's sleeper, a finite box wall (app/walls.cpp), and the bins of the
 // SleeperReport module; the sleeper-body options it shares with the track's sleepers (-track_sleeper_*).
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 PetscErrorCode sleeper_body_options(const Reader& in, const SleeperBody& s) {
   PetscFunctionBeginUser;
@@ -52,4 +54,4 @@ PetscErrorCode read_sleeper_options(MPI_Comm comm, OptionTable& table, SleeperOp
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem

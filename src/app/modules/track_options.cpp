@@ -1,8 +1,10 @@
 // -track_*: a track section of N sleepers on a bed with shoulders and slopes (app/track.hpp),
 // checked against the box, the sleeper and the train load read before it.
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 PetscErrorCode read_track_options(MPI_Comm comm, OptionTable& table, RunOptions& o) {
   PetscFunctionBeginUser;
@@ -62,4 +64,4 @@ PetscErrorCode read_track_options(MPI_Comm comm, OptionTable& table, RunOptions&
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem

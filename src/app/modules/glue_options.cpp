@@ -1,8 +1,10 @@
 // -bond_*, -glue_*: the parallel-bond models and the glue layer of the GlueBonds module
 // (app/modules/glue_bonds.hpp; docs/bonds.md).
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 PetscErrorCode read_glue_options(MPI_Comm comm, OptionTable& table, RunOptions& o) {
   PetscFunctionBeginUser;
@@ -91,4 +93,4 @@ PetscErrorCode read_glue_options(MPI_Comm comm, OptionTable& table, RunOptions& 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem

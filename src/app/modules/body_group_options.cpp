@@ -1,11 +1,13 @@
 // -fix_*, -move_*, -load_*: bodies held fixed, moved at a prescribed velocity, or loaded
 // (app/modules/body_groups.hpp; docs/options.md, "Fixed, moved and loaded bodies").
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
 #include <fstream>
 #include <sstream>
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 namespace {
 
@@ -124,4 +126,4 @@ PetscErrorCode read_body_group_options(MPI_Comm comm, OptionTable& table, BodyGr
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem

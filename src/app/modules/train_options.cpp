@@ -1,7 +1,9 @@
 // -train_*: the train load of the LoadCase module (app/modules/load_case.hpp; spec eqs 54-57).
-#include "option_readers.hpp"
+#include "dem/app/module_options.hpp"
 
-namespace dem::io {
+namespace dem {
+
+using namespace io;  // the option readers and the option structs
 
 PetscErrorCode read_train_options(MPI_Comm comm, OptionTable& table, TrainOptions& train) {
   PetscFunctionBeginUser;
@@ -51,4 +53,4 @@ PetscErrorCode read_train_options(MPI_Comm comm, OptionTable& table, TrainOption
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-}  // namespace dem::io
+}  // namespace dem
