@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Do two builds give the same bits? The acceptance check of a re-housing (issue 17): the same short
 # runs with both binaries, on 1 and 2 ranks, then `cmp` of every final dump and series.csv and the
-# field-by-field compare of the checkpoints (mpi_tests/regression/checkpoint_tool.py).
+# field-by-field compare of the checkpoints (mpi_tests/regression/checkpoint_tool.py); with BED, the
+# demo box's snapshots group by group (h5diff).
 #
 #   scripts/compare_builds.sh BASE_BUILD NEW_BUILD [OUT]      (OUT default /tmp/compare_builds)
 #   BED=<prepared bed folder>  adds the README demo's glued box case (scripts/run_case.sh glue48
@@ -46,6 +47,13 @@ same() {
   local ok=1
   case "$2" in
     # A sphere scene no longer stores the clump fields (BodyStore::clump_fields).
+    # A snapshot: every group's datasets and attributes (the root's provenance names the run's
+    # folder, date and code version, so the root attributes are left out).
+    snap_*.h5)
+      for g in $(h5ls "$a" | awk '{print $1}'); do
+        h5diff "$a" "$b" "/$g" >> "$out/cmp_$1_$2.txt" 2>&1 || ok=0
+      done
+      [ "$(h5ls "$a" | awk '{print $1}')" = "$(h5ls "$b" | awk '{print $1}')" ] || ok=0 ;;
     *.h5) "$PY" "$tool" compare "$a" "$b" --dropped shape,scale,angular_momentum,orientation_reference \
             > "$out/cmp_$1_$2.txt" 2>&1 || ok=0 ;;
     *) cmp -s "$a" "$b" || ok=0 ;;
@@ -100,13 +108,18 @@ done
 
 # The README demo's glued box case from a prepared bed, past the cycles' start (bonding).
 if [ -n "${BED:-}" ]; then
+  # -time_steps counts from step 0: the bed's own steps first. A short ramp and hold (3000 steps)
+  # put the bonding (about 6000 steps after the bed) and 3000 bonded steps inside the run.
+  bed_step=$("$PY" "$tool" step "$BED/bed.h5") || { echo "compare_builds.sh: cannot read the step of $BED/bed.h5" >&2; exit 2; }
   for np in 1 2; do
     both "$np" demo -options_file "$BED/bed.opts" -options_file inputs/box/load_case.opts -options_file inputs/box/glue48.opts \
-      -train_cycles 2 -train_axle_load 41692.5 -train_fconst 1000 -train_ramp 0.02 -train_hold 0.03 \
-      -time_steps "${DEMO_STEPS:-6000}" -output_series_every 500 -output_snapshots false -checkpoint_at_end true
+      -train_cycles 2 -train_axle_load 41692.5 -train_fconst 1000 -train_ramp 0.002 -train_hold 0.003 \
+      -time_steps "$((bed_step + ${DEMO_STEPS:-9000}))" -output_series_every 500 -output_snapshots true -output_snapshot_every 3000 \
+      -checkpoint_at_end true
     same "demo_np$np" final_dump.txt
     same "demo_np$np" series.csv
     same "demo_np$np" checkpoint.h5
+    for f in "$out/base/demo_np$np"/snap_*.h5; do [ -e "$f" ] && same "demo_np$np" "$(basename "$f")"; done
   done
 fi
 [ "$failed" = 0 ] && echo "ALL SAME" || echo "SOME DIFFER"
