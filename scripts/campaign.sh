@@ -45,7 +45,8 @@
 #   case_options="-time_safety 0.4"     ballast_dem options of the seating and every case
 #                                       (docs/accuracy-vs-speed.md: f = 0.4 inside the noise floor)
 #   law_targets="1e3,1e4,1e5,1e6"       cycle counts the settlement laws extrapolate to
-# Environment: BUILD, MPIRUN (as scripts/run_case.sh), PYTHON (default /usr/bin/python3).
+# Environment: BUILD, MPIRUN (as scripts/run_case.sh), PYTHON (default /usr/bin/python3),
+#   OMPI_MCA_hwloc_base_binding_policy (default none here: see below).
 case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -67,6 +68,11 @@ while [ $# -gt 0 ]; do
 done
 PYTHON=${PYTHON:-/usr/bin/python3}
 export BUILD=${BUILD:-$ROOT/build} MPIRUN=${MPIRUN:-mpirun}
+# Open MPI binds the ranks of every mpirun to cores counted from core 0: campaign tasks run side by
+# side on one host (--only K by hand, or array tasks sharing a node) would all share core 0 while
+# the other cores idle (measured: three 1-rank runs on core 0 of a 2-core host). Unbound, the
+# kernel spreads them; a batch system's own placement (srun, a cpuset) still applies.
+export OMPI_MCA_hwloc_base_binding_policy=${OMPI_MCA_hwloc_base_binding_policy:-none}
 mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
 # defaults, then the campaign's own configuration
