@@ -5,7 +5,8 @@ usage: score_reproduction.py RUNS_DIR [--out DIR] [--cycles N]
 
 RUNS_DIR holds one folder per case with one folder per bed seed: RUNS_DIR/<case>/seed<S>/ (the
 layout of scripts/campaign.sh; each a scripts/run_case.sh output). The paper's three cases
-(conventional, glue33, glue48) must be there; a seed counts when all three have it.
+(conventional, glue33, glue48) must be there; a seed counts when all three have it (finished,
+or with --cycles N at least N whole cycles: a long run on its way is scored at its first N).
 
 For every row of spec §10 (postproc/compare_cases.py's score) and every seed the row is scored
 on that seed's three runs; the table gives the numbers as mean ± sd over the seeds, and a row
@@ -41,24 +42,31 @@ import cycle_analysis  # noqa: E402
 NUMBER = re.compile(r"(?<![A-Za-z_\d.])(?<!\^)(?<!\^-)[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 
-def finished(run_dir):
+def finished(run_dir, cycles=None):
     """A run with a series whose engine log (if it has one) says its cycles are done: a run still
-    going, or stopped on its way, is not scored (its few cycles would cut every seed's)."""
+    going, or stopped on its way, is not scored (its few cycles would cut every seed's). With
+    `cycles` (--cycles N) a run on its way counts once its series has N whole cycles: it is scored
+    at its first N as every other run."""
     if not os.path.isfile(os.path.join(run_dir, "series.h5")):
         return False
     log = os.path.join(run_dir, "run.log")
     if not os.path.isfile(log):
         return True  # a folder of series only (copied, or made by a test)
     with open(log, errors="replace") as f:
-        return any(re.match(r"train load: \d+ cycles done", line) for line in f)
+        if any(re.match(r"train load: \d+ cycles done", line) for line in f):
+            return True
+    if cycles is None:
+        return False
+    return len(cycle_analysis.cycle_bounds(cycle_analysis.read_series(run_dir))) - 1 >= cycles
 
 
-def seeds_of(runs_dir):
-    """{seed name: {case: dir}} for the seeds every paper case has a finished run of."""
+def seeds_of(runs_dir, cycles=None):
+    """{seed name: {case: dir}} for the seeds every paper case has a finished run of (or, with
+    `cycles`, a run of at least that many whole cycles)."""
     per_case = {}
     for case in compare_cases.CASES:
         d = os.path.join(runs_dir, case)
-        per_case[case] = {os.path.basename(p): p for p in sorted(glob.glob(os.path.join(d, "seed*"))) if finished(p)}
+        per_case[case] = {os.path.basename(p): p for p in sorted(glob.glob(os.path.join(d, "seed*"))) if finished(p, cycles)}
     common = set.intersection(*(set(v) for v in per_case.values())) if per_case else set()
     return {s: {c: per_case[c][s] for c in compare_cases.CASES} for s in sorted(common, key=lambda x: int(re.sub(r"\D", "", x) or 0))}
 
@@ -131,7 +139,7 @@ def main(argv):
     a = ap.parse_args(argv[1:])
     out = a.out or os.path.join(os.path.dirname(os.path.normpath(a.runs_dir)), "report")
     os.makedirs(out, exist_ok=True)
-    seeds = seeds_of(a.runs_dir)
+    seeds = seeds_of(a.runs_dir, a.cycles)
     if not seeds:
         sys.exit(f"score_reproduction.py: no seed in {a.runs_dir} has all of {', '.join(compare_cases.CASES)} (folders <case>/seed<S>/ with series.h5)")
     per_seed, force_rows, cycles_used = {}, [], {}

@@ -93,5 +93,13 @@ with tempfile.TemporaryDirectory() as d:
     counted = md.split("Rows that hold by construction")[0]
     check("damping_ordering_listed_apart", "damping: 48 > 33 > conventional" in by_construction and
           "damping: 48 > 33 > conventional" not in counted)
+    # A run on its way (an engine log without "cycles done") is not scored, unless --cycles N asks
+    # for no more cycles than its series has (3 whole cycles here).
+    way = os.path.join(runs, "glue33", "seed2")
+    with open(os.path.join(way, "run.log"), "w") as f:
+        f.write("step time ...\n")
+    check("unfinished_run_left_out", score_reproduction.finished(way) is False and "seed2" not in score_reproduction.seeds_of(runs))
+    check("unfinished_run_scored_at_its_cycles", score_reproduction.finished(way, 3) and not score_reproduction.finished(way, 4)
+          and "seed2" in score_reproduction.seeds_of(runs, 3))
 print(f"{failed} failed")
 sys.exit(1 if failed else 0)
