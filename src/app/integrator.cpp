@@ -99,8 +99,11 @@ double Simulation::kick_drift(double kick_dt) {
         }
       }
       if (track) body_work += ms[i] * g_work.dot(dx);
-      const double d2 = (x - xr[i]).squaredNorm();
-      disp2 = d2 > disp2 ? d2 : disp2;
+      // With clumps the rebuild watches the pebbles instead (the Clumps module's after_drift).
+      if (!kClumps) {
+        const double d2 = (x - xr[i]).squaredNorm();
+        disp2 = d2 > disp2 ? d2 : disp2;
+      }
       fs[i] = ms[i] * g_next;
       ts[i] = Vec3::Zero();
     }
