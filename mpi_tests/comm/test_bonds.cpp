@@ -194,6 +194,50 @@ TEST(Bonds, BreakingCubeIsBitwiseIdenticalOnAnyRankCount) {
   expect_bitwise_on_every_size(base, sizes);
 }
 
+TEST(Bonds, SleeperSubBondsBreakingInStagesAreBitwiseIdenticalOnAnyRankCount) {
+  // The cube under the sleeper, the sleeper pulled up and the glue weak: the BS-N sub-bonds fail a
+  // few at a time, so blocks of the wall bonds' lanes are advanced both in place and through a copy
+  // of their active lanes (glue_bond_forces.cpp), and the budget books every failure.
+  const int P = world_size();
+  const std::string base = test::tmp_dir("bonds_sleeper_break_np" + std::to_string(P));
+  const std::string file = base + "_cube.txt";
+  test::write_particles(PETSC_COMM_WORLD, file, cube_rows(kEdgeOverlap, 0.05, 0.0));
+  const std::vector<int> sizes = rank_counts_to_compare(P);
+  for (int n : sizes) {
+    MPI_Comm c = first_ranks(n);
+    if (c != MPI_COMM_NULL) {
+      const std::string pulled = " -sleeper_force 0,0,40 -sleeper_force_amplitude 0,0,0 -bond_tensile_strength 4e5 -bond_cohesion 4e5";
+      long long broken_mid = -1, broken = -1;
+      BondCensus census;
+      {  // the same run stopped early
+        auto early = test::make_sim(c, cube_opts(file, base + "_early_p" + std::to_string(n), n, 400) + pulled);
+        ASSERT_TRUE(early);
+        ASSERT_EQ(early->run(), 0);
+        ASSERT_EQ(early->count_bonds(census, broken_mid), 0);
+      }
+      auto sim = test::make_sim(c, cube_opts(file, base + "_p" + std::to_string(n), n, 1000) + pulled);
+      ASSERT_TRUE(sim);
+      ASSERT_EQ(sim->run(), 0);
+      ASSERT_EQ(sim->count_bonds(census, broken), 0);
+      EXPECT_EQ(census.entries + broken, 40);
+      EXPECT_GT(broken, broken_mid) << "sub-bonds must go on failing after the first ones";
+      EXPECT_GT(broken_mid, 0) << "and the first must fail early";
+      EnergyReport r;
+      ASSERT_EQ(sim->energy_report(r), 0);
+      EXPECT_GT(r.acc.bond_break, 0.0);
+      // Each failure is booked to second order in dt (the mean of the strain energy before and
+      // after the step's increment): 1.1e-3 of the work here at f = 0.2, with all 40 entries failing
+      // within 750 steps; without the sub-bonds' share of that booking it is 6.6e-3 (checked by hand).
+      EXPECT_LT(r.relative_residual, 2e-3) << "residual " << r.residual << " of " << r.work_scale;
+      if (world_rank() == 0) std::printf("%d ranks: %lld then %lld of 40 bond entries broken\n", n, broken_mid, broken);
+      save_for_comparison(*sim, base, n);
+      MPI_Comm_free(&c);
+    }
+    MPI_Barrier(PETSC_COMM_WORLD);
+  }
+  expect_bitwise_on_every_size(base, sizes);
+}
+
 TEST(Bonds, RestartOnAnotherRankCountKeepsBondsBitwise) {
   const int P = world_size();
   const std::string base = test::tmp_dir("bonds_restart_np" + std::to_string(P));

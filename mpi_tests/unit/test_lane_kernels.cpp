@@ -1,7 +1,8 @@
 // The SIMD kernels against the scalar code they replace in the engine: the bond kernel
 // (physics/bond_batch.hpp) against bond_law.hpp's update_bond with FrameRotation and the carried
 // pair dashpot, the contact kernel (physics/contact_batch.hpp) against evaluate_touching for the
-// spec's and the benchmark's law. Every output of every lane must be bit for bit the scalar
+// spec's and the benchmark's law, the wall-bond kernel (the sleeper's sub-bonds) against the scalar
+// step it replaced. Every output of every lane must be bit for bit the scalar
 // result, whichever lane an entry lands in: that keeps engine results identical to the
 // one-at-a-time loops and rank-count invariant. The same holds for the stones' free rotation
 // (physics/rigid_rotation_lanes.hpp against rotate_free), and for the fixed-point conversion's
@@ -205,6 +206,108 @@ TEST(BondLanes, MatchScalarStepBitForBitRatioDashpot) {
   law.ks = 7e5;
   check_random_batches(law, 11, false);
   check_random_batches(law, 12, true);
+}
+
+namespace {
+
+// The wall-bond kernel against the scalar step GlueBonds::bond_forces took for a sphere-wall bond
+// before it (update_bond with the FrameRotation from the stored normal, and the pair dashpot from
+// phys::dashpot_coefficients), on random states: small, large and flipped frame rotations, slow and
+// fast spins.
+void check_wall_bond_batches(const ContactLaw& law, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
+  const double dt = 2e-6;
+  for (int batch = 0; batch < 200; ++batch) {
+    WallBondLanes L{};
+    BondHotLanes st{};
+    BondState states[kBondLanes];
+    Vec3 ns[kBondLanes], vrs[kBondLanes], dths[kBondLanes], spins[kBondLanes];
+    double meffs[kBondLanes];
+    for (int l = 0; l < kBondLanes; ++l) {
+      const Vec3 n = rv(1.0).normalized();
+      const double spin = (batch % 3 == 0) ? 2000.0 : 5.0;  // t above and below the series limit
+      const Vec3 w_sphere = rv(spin), w_wall = rv(0.1 * spin);
+      ns[l] = n;
+      vrs[l] = rv(0.1);
+      dths[l] = (w_wall - w_sphere) * dt;
+      spins[l] = (0.5 * dt * (w_sphere + w_wall).dot(n)) * n;
+      meffs[l] = 0.1 + std::abs(u(rng));
+      BondState& s = states[l];
+      s = BondState{};
+      const int tilt_case = (batch + l) % 4;
+      const Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()
+                         : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()
+                                          : Vec3(n + rv(1e-5)).normalized();
+      for (int d = 0; d < 3; ++d) s.normal_old[d] = n_old[d];
+      Vec3 fs = rv(10.0), mb = rv(0.1);
+      fs -= fs.dot(n_old) * n_old;
+      mb -= mb.dot(n_old) * n_old;
+      s.fn = 5.0 * u(rng);
+      s.mt = 0.01 * u(rng);
+      for (int d = 0; d < 3; ++d) {
+        s.fs[d] = fs[d];
+        s.mb[d] = mb[d];
+      }
+      s.k_normal = 1e6 * (1.0 + u(rng));
+      s.k_shear = 7e5 * (1.0 + u(rng));
+      s.k_bend = 3.0 * (1.0 + u(rng));
+      s.k_twist = 2.0 * (1.0 + u(rng));
+      for (int d = 0; d < 3; ++d) {
+        L.n[d][l] = n[d];
+        L.v_rel[d][l] = vrs[l][d];
+        L.dtheta[d][l] = dths[l][d];
+        L.spin[d][l] = spins[l][d];
+      }
+      L.meff[l] = meffs[l];
+      st.load(l, s);
+    }
+    step_wall_bond_lanes(L, st, dt, law);
+    for (int l = 0; l < kBondLanes; ++l) {
+      BondState want = states[l];
+      const FrameRotation rot(Vec3(want.normal_old[0], want.normal_old[1], want.normal_old[2]), ns[l], spins[l]);
+      const BondLoad load = update_bond(want, rot, ns[l], vrs[l] * dt, dths[l]);
+      double cn, cs;
+      dashpot_coefficients(law.dashpot, law, meffs[l], cn, cs);
+      const double vn = vrs[l].dot(ns[l]);
+      const Vec3 vt = vrs[l] - vn * ns[l];
+      const Vec3 fd = -cn * vn * ns[l] - cs * vt;
+      BondState got = states[l];
+      st.store_advanced(l, got);
+      same_bits(got.fn, want.fn, "fn", l);
+      same_bits(got.mt, want.mt, "mt", l);
+      for (int d = 0; d < 3; ++d) {
+        same_bits(got.fs[d], want.fs[d], "fs", l);
+        same_bits(got.mb[d], want.mb[d], "mb", l);
+        same_bits(got.normal_old[d], want.normal_old[d], "normal", l);
+      }
+      same_bits3(L.force, l, load.force_on_b, "force");
+      same_bits3(L.moment, l, load.moment_on_b, "moment");
+      same_bits3(L.damp, l, fd, "damp");
+      same_bits(L.damp_power[l], cn * vn * vn + cs * vt.squaredNorm(), "damp_power", l);
+    }
+  }
+}
+
+}  // namespace
+
+TEST(WallBondLanes, MatchScalarStepBitForBitRatioDashpot) {
+  ContactLaw law;
+  law.dashpot = DashpotForm::Ratio;
+  law.beta_n = 0.15;
+  law.beta_s = 0.15;
+  law.kn = 5e7;
+  law.ks = 3.3e7;
+  check_wall_bond_batches(law, 21);
+}
+
+TEST(WallBondLanes, MatchScalarStepBitForBitMassProportionalDashpot) {
+  ContactLaw law;
+  law.dashpot = DashpotForm::MassProportional;
+  law.gamma_n = 3000.0;
+  law.gamma_s = 1500.0;
+  check_wall_bond_batches(law, 22);
 }
 
 namespace {

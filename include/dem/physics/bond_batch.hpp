@@ -97,6 +97,36 @@ struct alignas(64) BondLanes {
 
 
 
+/// Force and moment on B of kBondLanes bonds (BondLoad).
+struct BondLoadLanes {
+  lanes::V3 force, moment;
+};
+
+/// update_bond (bond_law.hpp) of every lane: the loads of `st` advanced in place by du = v_rel dt
+/// and dtheta = (w_B - w_A) dt with the frame rotation `rot` to the unit normal n, the stored
+/// normal set to n. The same operations in the same order as the scalar function.
+__attribute__((always_inline)) inline BondLoadLanes advance_bond_lanes(BondHotLanes& st, const FrameRotationLanes& rot,
+                                                                       const lanes::V3& n, const lanes::V3& du,
+                                                                       const lanes::V3& dth) {
+  using namespace lanes;
+  const V3 fs_old = rot.apply(load3(st.fs));
+  const V3 mb_old = rot.apply(load3(st.mb));
+  const Vd du_n = dot(du, n);
+  const V3 du_s = du - du_n * n;
+  const Vd dth_t = dot(dth, n);
+  const V3 dth_b = dth - dth_t * n;
+  const Vd fn = load(st.fn) + load(st.k_normal) * du_n;
+  const V3 fs = fs_old - load(st.k_shear) * du_s;
+  const Vd mt = load(st.mt) - load(st.k_twist) * dth_t;
+  const V3 mb = mb_old - load(st.k_bend) * dth_b;
+  store(st.fn, fn);
+  store(st.mt, mt);
+  store3(st.fs, fs);
+  store3(st.mb, mb);
+  store3(st.n_old, n);
+  return {(-fn) * n + fs, mt * n + mb};
+}
+
 /// One step of every lane of L with the bond states `st` (all lanes are evaluated; the caller pads
 /// a short batch). Every expression has the operand order of the scalar code it mirrors (named in
 /// the comments).
@@ -121,18 +151,7 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHot
   // Frame rotation from the stored normal to n, spun about n (contact_law.hpp FrameRotation).
   const FrameRotationLanes rot(load3(st.n_old), n, (half * dt * dot(wa + wb, n)) * n);
   // Bond update (bond_law.hpp update_bond): du = v_rel dt, dtheta = (w_b - w_a) dt.
-  const V3 fs_old = rot.apply(load3(st.fs));
-  const V3 mb_old = rot.apply(load3(st.mb));
-  const V3 du = vr * dt;
-  const V3 dth = (wb - wa) * dt;
-  const Vd du_n = dot(du, n);
-  const V3 du_s = du - du_n * n;
-  const Vd dth_t = dot(dth, n);
-  const V3 dth_b = dth - dth_t * n;
-  const Vd fn = load(st.fn) + load(st.k_normal) * du_n;
-  const V3 fs = fs_old - load(st.k_shear) * du_s;
-  const Vd mt = load(st.mt) - load(st.k_twist) * dth_t;
-  const V3 mb = mb_old - load(st.k_bend) * dth_b;
+  const BondLoadLanes load_b = advance_bond_lanes(st, rot, n, vr * dt, (wb - wa) * dt);
   // The pair dashpot (spec A14), applied here only while the spheres do not touch.
   const auto touching = dist2 < reach * reach;
   const auto applies = (load(L.carries) != zero) & ~touching;
@@ -143,13 +162,8 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHot
   const V3 vt = vr - vn * n;
   const V3 fd = select(applies, (-cn) * vn * n - cs * vt, V3{zero, zero, zero});
   const Vd power = cn * vn * vn + cs * dot(vt, vt);
-  const V3 F = ((-fn) * n + fs) + fd;  // force_on_b, then += fd
-  const V3 M = mt * n + mb;
-  store(st.fn, fn);
-  store(st.mt, mt);
-  store3(st.fs, fs);
-  store3(st.mb, mb);
-  store3(st.n_old, n);
+  const V3 F = load_b.force + fd;  // force_on_b, then += fd
+  const V3& M = load_b.moment;
   store3(L.force, F);
   store3(L.damp, fd);
   store3(L.v_rel, vr);
@@ -157,6 +171,43 @@ __attribute__((always_inline)) inline void step_bond_lanes(BondLanes& L, BondHot
   store(L.touching, touching ? one : zero);
   store3(L.torque_a, cross(arm_a, F) + M);
   store3(L.torque_b, cross(arm_b, F) + M);
+}
+
+/// Inputs and outputs of kBondLanes sphere-wall bonds (the sleeper's BS-C bonds and BS-N sub-bonds).
+/// The caller finds the geometry at each bond point in scalars (the wall's closest feature, a
+/// sub-bond's offset; glue_bond_forces.cpp); the lanes advance the bond and its carried dashpot.
+struct alignas(64) WallBondLanes {
+  static constexpr int N = kBondLanes;
+  // ---- in
+  double n[3][N];       ///< unit normal at the bond point, sphere to wall
+  double v_rel[3][N];   ///< velocity of the wall's point minus the sphere's body's point [m/s]
+  double dtheta[3][N];  ///< (w_wall - w_sphere) dt [rad]
+  double spin[3][N];    ///< dt ((w_sphere + w_wall).n / 2) n: the frame's spin about n [rad]
+  double meff[N];       ///< effective mass of the pair [kg]
+  // ---- out
+  double force[3][N];   ///< bond force on the wall [N] (the dashpot apart)
+  double moment[3][N];  ///< bond moment on the wall [N m]
+  double damp[3][N];    ///< the pair dashpot force, -cn vn n - cs vt [N]: the caller applies it where it applies
+  double damp_power[N]; ///< cn vn^2 + cs |vt|^2 [W]
+};
+
+/// One step of every lane of L with the wall bonds' states `st` (update_bond with the
+/// FrameRotation from the stored normal, and the pair dashpot of GlueBonds::bond_forces' scalar
+/// lambda), operation for operation as the scalar code; the caller pads a short batch.
+__attribute__((always_inline)) inline void step_wall_bond_lanes(WallBondLanes& L, BondHotLanes& st, double dt_s,
+                                                                const ContactLaw& law) {
+  using namespace lanes;
+  const V3 n = load3(L.n), vr = load3(L.v_rel);
+  const FrameRotationLanes rot(load3(st.n_old), n, load3(L.spin));
+  const BondLoadLanes load_b = advance_bond_lanes(st, rot, n, vr * splat(dt_s), load3(L.dtheta));
+  Vd cn, cs;
+  dashpot_coefficients(law.dashpot, law, load(L.meff), cn, cs, splat, lanes::sqrt);
+  const Vd vn = dot(vr, n);
+  const V3 vt = vr - vn * n;
+  store3(L.force, load_b.force);
+  store3(L.moment, load_b.moment);
+  store3(L.damp, (-cn) * vn * n - cs * vt);
+  store(L.damp_power, cn * vn * vn + cs * dot(vt, vt));
 }
 
 }  // namespace dem::phys

@@ -38,41 +38,10 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // it; otherwise the entry that carries it (the centre of a BS-N group) does, here. Its energy is
   // booked as in the contact law (half with this step's velocity, half with the next one's).
   // A flag (kBondDashpotPending) says whether damp_force holds a force whose second half is unbooked.
-  auto dashpot = [&](phys::BondState& s, const Vec3& n, const Vec3& v_rel, double mc, bool touching, Vec3& force) {
-    double booked = 0.0;
-    if (touching || s.broken() || !(s.flags & phys::kBondCarriesDashpot)) {
-      if (kTrack && (s.flags & phys::kBondDashpotPending)) {
-        const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
-        booked = -0.5 * dt * fd_old.dot(v_rel);
-        s.damp_force[0] = s.damp_force[1] = s.damp_force[2] = 0.0;
-        s.dashpot_energy += booked;
-        s.flags &= ~phys::kBondDashpotPending;
-      }
-      return booked;
-    }
-    const Vec3 fd_old(s.damp_force[0], s.damp_force[1], s.damp_force[2]);
-    double cn, cs;
-    phys::dashpot_coefficients(law.dashpot, law, mc, cn, cs);
-    const double vn = v_rel.dot(n);
-    const Vec3 vt = v_rel - vn * n;
-    const Vec3 fd = -cn * vn * n - cs * vt;
-    force += fd;
-    if (kTrack) {
-      booked = 0.5 * dt * ((cn * vn * vn + cs * vt.squaredNorm()) - fd_old.dot(v_rel));
-      for (int d = 0; d < 3; ++d) s.damp_force[d] = fd[d];
-      s.dashpot_energy += booked;
-      s.flags |= phys::kBondDashpotPending;
-    }
-    return booked;
-  };
-  // A bond that fails at this step applies no force now. Its strain energy before the step's
-  // increment was paid for in full; the increment only half (the force that would have paid the
-  // other half is never applied): book the mean of the two, which keeps the balance second order.
-  auto maybe_break = [&](phys::BondState& s, phys::BondLoad& load, double e_before) {
-    if (!breakable || phys::bond_failure(s, strength) == phys::BondFailure::None) return 0.0;
-    load.force_on_b = load.moment_on_b = Vec3::Zero();
-    return 0.5 * (e_before + phys::break_bond(s));
-  };
+  // A bond that fails at this step applies no force now ("breakage" in both scatters). Its strain
+  // energy before the step's increment was paid for in full; the increment only half (the force
+  // that would have paid the other half is never applied): book the mean of the two, which keeps
+  // the balance second order.
 
   // Sphere-sphere bonds, a block of kBondLanes consecutive bonds at a time (physics/bond_batch.hpp):
   // gather the ends into lanes, advance the block's hot state in place in SIMD registers, then
@@ -132,8 +101,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     Vec3 ta(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
     Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
     double released = 0.0;
-    // A bond that fails at this step applies no force now, its carried dashpot included (see
-    // maybe_break).
+    // Breakage: a bond that fails at this step applies no force now, its carried dashpot included.
     if (breakable) {
       phys::BondState s = whole_bond(k, st, l);
       if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
@@ -204,18 +172,32 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
       for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
   }
 
+  // Wall bonds (the sleeper's BS-C bonds and BS-N sub-bonds), a block of kBondLanes at a time as
+  // above: the geometry at each bond point in scalars, the bond and its carried dashpot in lanes
+  // (physics/bond_batch.hpp step_wall_bond_lanes), then, in bond order, breakage, the dashpot's
+  // booking and the sums. Measured on the full box: 89 ns per sub-bond one at a time, through a
+  // whole-state copy in and out (docs/benchmarks.md).
   nbr::BondList& bw = bonds_.walls;
   std::optional<ScopedEvent> wall_event;  // DEMBondWall, only where there are wall bonds
   if (bw.size() > 0) wall_event.emplace(log_events().bond_walls);
+  std::uint32_t* __restrict wflags = bw.flags();
+  const phys::BondState* __restrict wrecords = bw.records();
+  phys::BondHotLanes* __restrict wblocks = bw.hot_blocks();
+  const std::size_t nw = bw.size();
+  phys::WallBondLanes W{};
+  Vec3 lane_xk[kLanes], lane_arm_a[kLanes], lane_arm_b[kLanes];
+  bool lane_applies[kLanes] = {};
+  auto whole_wall_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) {
+    phys::BondState s = wrecords[k];
+    st.store_advanced(l, s);
+    s.flags = wflags[k];
+    return s;
+  };
   // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
-  SleeperFaceEnergy* const sleeper_faces = scene_.sleeper_faces;
-  const int sleeper = kTrack && sleeper_faces ? sleeper_faces->wall() : -1;  // its bonds' dashpot energy is binned by face too
-  for (std::size_t k = 0; k < bw.size(); ++k) {
-    if (bw.broken(k)) continue;
-    phys::BondState s = bw.bond(k);  // advanced whole here (wall bonds are few), stored back below
+  auto gather_wall = [&](int l, std::size_t k, const phys::BondHotLanes& st) {
     const int i = bw.a[k];
     const Wall& wall = scene_.walls[bw.b[k]];
     if (i != cf_body || bw.b[k] != cf_wall) {
@@ -226,29 +208,97 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     const Vec3& n = cf.normal;
     const Vec3 xc = x[i] + (r[i] + 0.5 * (cf.distance - r[i])) * n;
     // A sub-bond's offset is fixed in the stone's frame and kept in the contact plane.
-    Vec3 off = q[i] * Vec3(s.offset_body[0], s.offset_body[1], s.offset_body[2]);
+    const phys::BondState& rec = wrecords[k];
+    Vec3 off = q[i] * Vec3(rec.offset_body[0], rec.offset_body[1], rec.offset_body[2]);
     off -= off.dot(n) * n;
     const Vec3 xk = xc + off;
     const Vec3 arm_a = xk - c[i], arm_b = xk - wall.x;
     const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
-    const phys::FrameRotation rot(Vec3(s.normal_old[0], s.normal_old[1], s.normal_old[2]), n,
-                                  (0.5 * dt * (w[i] + wall.w).dot(n)) * n);
-    const double e_before = breakable ? phys::bond_strain_energy(s) : 0.0;
-    phys::BondLoad load = phys::update_bond(s, rot, n, v_rel * dt, (wall.w - w[i]) * dt);
-    const double released = maybe_break(s, load, e_before);
-    const double booked = dashpot(s, n, v_rel, bw.meff[k], cf.distance < r[i], load.force_on_b);
-    if (bw.b[k] == sleeper) sleeper_faces->add(wall, bw.face[k], xk, 0.0, booked);
-    const Vec3& F = load.force_on_b;
+    const Vec3 spin = (0.5 * dt * (w[i] + wall.w).dot(n)) * n;
+    const Vec3 dtheta = (wall.w - w[i]) * dt;
+    for (int d = 0; d < 3; ++d) {
+      W.n[d][l] = n[d];
+      W.v_rel[d][l] = v_rel[d];
+      W.dtheta[d][l] = dtheta[d];
+      W.spin[d][l] = spin[d];
+    }
+    W.meff[l] = bw.meff[k];
+    lane_xk[l] = xk;
+    lane_arm_a[l] = arm_a;
+    lane_arm_b[l] = arm_b;
+    // The carried pair dashpot applies here while the sphere does not touch the wall.
+    lane_applies[l] = (wflags[k] & phys::kBondCarriesDashpot) && !(cf.distance < r[i]);
+    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(whole_wall_bond(k, st, l));
+  };
+  SleeperFaceEnergy* const sleeper_faces = scene_.sleeper_faces;
+  const int sleeper = kTrack && sleeper_faces ? sleeper_faces->wall() : -1;  // its bonds' dashpot energy is binned by face too
+  auto scatter_wall = [&](int l, phys::BondHotLanes& st) {
+    const std::size_t k = lane_bond[l];
+    const int i = bw.a[k];
+    const Wall& wall = scene_.walls[bw.b[k]];
+    Vec3 F(W.force[0][l], W.force[1][l], W.force[2][l]);
+    Vec3 M(W.moment[0][l], W.moment[1][l], W.moment[2][l]);
+    double released = 0.0;
+    if (breakable) {  // breakage, as for the pair bonds
+      phys::BondState s = whole_wall_bond(k, st, l);
+      if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
+        released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
+        st.load_advanced(l, s);
+        wflags[k] = s.flags;
+        F = M = Vec3::Zero();
+      }
+    }
+    std::uint32_t& fl = wflags[k];
+    const bool is_broken = (fl & phys::kBondBroken) != 0;
+    const Vec3 v_rel(W.v_rel[0][l], W.v_rel[1][l], W.v_rel[2][l]);
+    double booked = 0.0;  // the carried dashpot (above): applied and booked, or its pending half booked
+    if (!is_broken && lane_applies[l]) {
+      const Vec3 fd(W.damp[0][l], W.damp[1][l], W.damp[2][l]);
+      F += fd;
+      if (kTrack) {
+        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
+        booked = 0.5 * dt * (W.damp_power[l] - fd_old.dot(v_rel));
+        for (int d = 0; d < 3; ++d) st.damp_force[d][l] = fd[d];
+        st.dashpot_energy[l] += booked;
+        fl |= phys::kBondDashpotPending;
+      }
+    } else if (kTrack && (fl & phys::kBondDashpotPending)) {
+      const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
+      booked = -0.5 * dt * fd_old.dot(v_rel);
+      st.damp_force[0][l] = st.damp_force[1][l] = st.damp_force[2][l] = 0.0;
+      st.dashpot_energy[l] += booked;
+      fl &= ~phys::kBondDashpotPending;
+    }
+    if (bw.b[k] == sleeper) sleeper_faces->add(wall, bw.face[k], lane_xk[l], 0.0, booked);
     f[i] -= F;
-    t[i] -= arm_a.cross(F) + load.moment_on_b;
+    t[i] -= lane_arm_a[l].cross(F) + M;
     wf[bw.b[k]].add(F);
-    wt[bw.b[k]].add(arm_b.cross(F) + load.moment_on_b);
+    wt[bw.b[k]].add(lane_arm_b[l].cross(F) + M);
     if (kTrack) {
       dash += booked;
       brk += released;
     }
-    broken += s.broken();
-    bw.set_bond(k, s);
+    broken += is_broken;
+  };
+  for (std::size_t k0 = 0; k0 < nw; k0 += kLanes) {
+    phys::BondHotLanes& block = wblocks[k0 / kLanes];
+    const std::size_t k1 = std::min(nw, k0 + kLanes);
+    int lanes = 0;
+    for (std::size_t k = k0; k < k1; ++k)
+      if (!(wflags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
+    if (lanes == 0) continue;
+    const bool in_place = lanes == (int)(k1 - k0);
+    phys::BondHotLanes& st = in_place ? block : compact;
+    if (!in_place) {
+      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(compact, l, block, (int)(lane_bond[l] - k0));
+      phys::lanes::pad_from_first(compact, lanes);
+    }
+    for (int l = 0; l < lanes; ++l) gather_wall(l, lane_bond[l], st);
+    phys::lanes::pad_from_first(W, lanes);
+    phys::step_wall_bond_lanes(W, st, dt, law);
+    for (int l = 0; l < lanes; ++l) scatter_wall(l, st);
+    if (!in_place)
+      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
   }
   inc[1] += dash;
   inc[3] += brk;
