@@ -124,7 +124,7 @@ set_tests_properties(regression.fuzz PROPERTIES ENVIRONMENT "${DEM_TEST_ENV};MPI
 # The settlement-law fitter recovers known laws within its own bands (issue 19); the reproduction
 # scoring fails a row on a fabricated pair of runs where it must fail; the accuracy-vs-speed figure
 # is redrawn from the report in the docs.
-foreach(t settlement_laws score_reproduction accuracy_replot)
+foreach(t settlement_laws score_reproduction accuracy_replot resolution_series)
   add_test(NAME postproc.${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/postproc/test_${t}.py)
   set_tests_properties(postproc.${t} PROPERTIES LABELS postproc TIMEOUT 300)
 endforeach()
