@@ -14,7 +14,8 @@ a finished run (OUT/runs/NAME/case.txt) is not run again. --bed uses a prepared 
 scripts/prepare_bed.sh, or any folder with bed.h5 and bed.opts) for the default resolution instead
 of preparing one; --scale and --case-options replace the load scale and the options given to every
 run after the case's (by default the reduced box's: ramp 20 ms, hold 30 ms, a series row every 100
-steps).
+steps, and f = 0.2, the study's base; without -time_safety there a run takes the box cases' 0.4 of
+inputs/box/load_case.opts).
 
 `report` reads every run, and writes OUT/accuracy_vs_speed.csv, OUT/accuracy_vs_speed.md and
 OUT/pareto.png: per variant the cost (wall time of the whole run, time per step, steps) and the
@@ -52,7 +53,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # The reduced box of scripts/demo_box.sh (its sleeper and seating force scaled with the load).
 BED_OPTIONS = ["--box", "0.3,0.175,0.25", "--sleeper", "--sleeper-size", "0.15,0.1", "--depth-under", "0.15",
                "--sleeper-mass", "5.75", "--seat-force", "56.4"]
-CASE_OPTIONS = ["-train_ramp", "0.02", "-train_hold", "0.03", "-output_series_every", "100"]
+# f = 0.2 (the spec's default) is the study's base; the box cases run at 0.4 (inputs/box/load_case.opts).
+CASE_OPTIONS = ["-train_ramp", "0.02", "-train_hold", "0.03", "-output_series_every", "100", "-time_safety", "0.2"]
 LOAD_SCALE = "0.25"
 DEFAULT_RESOLUTION = 10
 

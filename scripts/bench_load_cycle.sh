@@ -8,7 +8,7 @@
 #   per cycle then come from a whole-cycle run of the same case in OUT, if there is one.
 #   SHORT_RAMP=0: if 1, whole-cycle runs too start with a ramp and a hold of 5 ms each (instead of
 #   the cases' 50 + 50 ms): the cycle is the same load, reached sooner (scripts/bench_main_job.sh).
-#   EXTRA_OPTIONS="": further ballast_dem options of every run (e.g. "-time_safety 0.4").
+#   EXTRA_OPTIONS="": further ballast_dem options of every run (e.g. "-time_safety 0.2"; the box cases' default is 0.4).
 # The cycle part is timed from the engine's progress lines (every 10 000 steps, each with the mean
 # rate since the run started, so elapsed = steps done / rate): from the first line at or after the
 # cycles' start to the last line (scripts/load_cycle_rate.py). Results: OUT/load_cycle.md

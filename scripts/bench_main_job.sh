@@ -10,8 +10,8 @@
 # Prints (and writes OUT/load_cycle.md, .csv) per case and rank count: steps/s inside the cycle,
 # steps per cycle and the projected wall time of 100 cycles; then the 2-rank speed-up per case.
 # Environment: BUILD (default build), MPIRUN, NP, CASES, EXTRA_OPTIONS (engine options of every run, e.g.
-# "-time_safety 0.4"). About 2 x 3 whole cycles: on this 2-core
-# machine an hour or more (docs/benchmarks.md).
+# "-time_safety 0.2" for the spec's default; the box cases run at 0.4, inputs/box/load_case.opts).
+# About 2 x 3 whole cycles: on this 2-core machine 10-20 minutes (docs/benchmarks.md).
 case "${1:-}" in -h | --help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;; esac  # the header above
 set -euo pipefail
 cd "$(dirname "$0")/.."

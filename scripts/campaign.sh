@@ -42,8 +42,9 @@
 #   bed_command=""                      instead of prepare_bed.sh: a command run as
 #                                       `bash -c "$bed_command" _ BED_DIR SEED NP` that leaves
 #                                       BED_DIR/bed.opts, bed.h5 and bed.txt (e.g. a small test scene)
-#   case_options="-time_safety 0.4"     ballast_dem options of the seating and every case
-#                                       (docs/accuracy-vs-speed.md: f = 0.4 inside the noise floor)
+#   case_options="-time_safety 0.4"     ballast_dem options of the seating and every case (f = 0.4
+#                                       is also the box cases' own default since 2026-12-24:
+#                                       docs/load_cases.md, "Time step")
 #   law_targets="1e3,1e4,1e5,1e6"       cycle counts the settlement laws extrapolate to
 # Environment: BUILD, MPIRUN (as scripts/run_case.sh), PYTHON (default /usr/bin/python3),
 #   OMPI_MCA_hwloc_base_binding_policy (default none here: see below).
