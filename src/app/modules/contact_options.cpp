@@ -31,9 +31,10 @@ PetscErrorCode read_contact_options(MPI_Comm comm, OptionTable& table, phys::Con
                         {"rotate", "project"}, c.rotation));
   PetscCall(real_option(in, {"-contact_pebbles_per_stone_contact", "", "stones: the mean number M of pebble contacts that make one contact "
                              "of two stones (or of a stone and a wall). k_n and k_s are divided by M, so that a stone contact is as stiff "
-                             "as `-contact_kn` says whatever the stones' resolution (the resolution series of docs/accuracy-vs-speed.md; M "
-                             "is the bed's `contacts per stone pair`, 1.74 / 2.31 / 2.86 at 5 / 10 / 20 pebbles there). 1: k_n and k_s "
-                             "per pebble contact, the paper's reading", "≥ 1; 1 in a sphere scene *(setup)*"}, pebbles_per_stone_contact));
+                             "as `-contact_kn` says whatever the stones' resolution. M is a bed's touching pebble contacts per touching "
+                             "stone pair at rest, which postproc/resolution_series.py measures (1.11-1.13 at 5-40 pebbles on the quarter "
+                             "box and 1.13 on the full box, docs/accuracy-vs-speed.md). 1: k_n and k_s per pebble contact, the paper's "
+                             "reading", "≥ 1; 1 in a sphere scene *(setup)*"}, pebbles_per_stone_contact));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(pebbles_per_stone_contact >= 1.0, comm, "Option -contact_pebbles_per_stone_contact must be >= 1, got %g",
                        pebbles_per_stone_contact);
