@@ -94,6 +94,33 @@ void same_bits3(const double (&got)[3][kBondLanes], int l, const Vec3& want, con
   for (int d = 0; d < 3; ++d) same_bits(got[d][l], want[d], what, l);
 }
 
+// A bond state with random loads and stiffnesses whose stored normal is turned from n by a frame
+// rotation of each kind the kernels branch on: tilt_case 0 flipped (the projection), 1 a large tilt
+// (the division), 2-3 a small one (the series).
+BondState random_bond_state(std::mt19937_64& rng, const Vec3& n, int tilt_case) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rv = [&](double s) { return Vec3(s * u(rng), s * u(rng), s * u(rng)); };
+  BondState s{};
+  const Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()
+                     : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()
+                                      : Vec3(n + rv(1e-5)).normalized();
+  for (int d = 0; d < 3; ++d) s.normal_old[d] = n_old[d];
+  Vec3 fs = rv(10.0), mb = rv(0.1);
+  fs -= fs.dot(n_old) * n_old;
+  mb -= mb.dot(n_old) * n_old;
+  s.fn = 5.0 * u(rng);
+  s.mt = 0.01 * u(rng);
+  for (int d = 0; d < 3; ++d) {
+    s.fs[d] = fs[d];
+    s.mb[d] = mb[d];
+  }
+  s.k_normal = 1e6 * (1.0 + u(rng));
+  s.k_shear = 7e5 * (1.0 + u(rng));
+  s.k_bend = 3.0 * (1.0 + u(rng));
+  s.k_twist = 2.0 * (1.0 + u(rng));
+  return s;
+}
+
 // Random bonds of every kind the kernel branches on: touching or gapped, carrying the dashpot or
 // not, small and large frame rotations (the series and the division), spun fast and slowly, and
 // a normal flipped by more than 120 degrees (the projection arm).
@@ -125,26 +152,8 @@ void check_random_batches(const ContactLaw& law, unsigned seed, bool spheres) {
       e.wb = rv(spin);
       e.meff = 0.1 + std::abs(u(rng));
       BondState& s = states[l];
-      s = BondState{};
+      s = random_bond_state(rng, n, (batch + l) % 4);
       s.flags = (l % 2) ? kBondCarriesDashpot : 0u;
-      const int tilt_case = (batch + l) % 4;
-      Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()          // flipped: projection
-                   : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()         // large tilt: division
-                                    : Vec3(n + rv(1e-5)).normalized();        // small tilt: series
-      for (int d = 0; d < 3; ++d) s.normal_old[d] = n_old[d];
-      Vec3 fs = rv(10.0), mb = rv(0.1);
-      fs -= fs.dot(n_old) * n_old;
-      mb -= mb.dot(n_old) * n_old;
-      s.fn = 5.0 * u(rng);
-      s.mt = 0.01 * u(rng);
-      for (int d = 0; d < 3; ++d) {
-        s.fs[d] = fs[d];
-        s.mb[d] = mb[d];
-      }
-      s.k_normal = 1e6 * (1.0 + u(rng));
-      s.k_shear = 7e5 * (1.0 + u(rng));
-      s.k_bend = 3.0 * (1.0 + u(rng));
-      s.k_twist = 2.0 * (1.0 + u(rng));
       for (int d = 0; d < 3; ++d) {
         L.xa[d][l] = e.xa[d];
         L.xb[d][l] = e.xb[d];
@@ -235,25 +244,7 @@ void check_wall_bond_batches(const ContactLaw& law, unsigned seed) {
       spins[l] = (0.5 * dt * (w_sphere + w_wall).dot(n)) * n;
       meffs[l] = 0.1 + std::abs(u(rng));
       BondState& s = states[l];
-      s = BondState{};
-      const int tilt_case = (batch + l) % 4;
-      const Vec3 n_old = tilt_case == 0 ? Vec3(-n + rv(0.2)).normalized()
-                         : tilt_case == 1 ? Vec3(n + rv(0.05)).normalized()
-                                          : Vec3(n + rv(1e-5)).normalized();
-      for (int d = 0; d < 3; ++d) s.normal_old[d] = n_old[d];
-      Vec3 fs = rv(10.0), mb = rv(0.1);
-      fs -= fs.dot(n_old) * n_old;
-      mb -= mb.dot(n_old) * n_old;
-      s.fn = 5.0 * u(rng);
-      s.mt = 0.01 * u(rng);
-      for (int d = 0; d < 3; ++d) {
-        s.fs[d] = fs[d];
-        s.mb[d] = mb[d];
-      }
-      s.k_normal = 1e6 * (1.0 + u(rng));
-      s.k_shear = 7e5 * (1.0 + u(rng));
-      s.k_bend = 3.0 * (1.0 + u(rng));
-      s.k_twist = 2.0 * (1.0 + u(rng));
+      s = random_bond_state(rng, n, (batch + l) % 4);
       for (int d = 0; d < 3; ++d) {
         L.n[d][l] = n[d];
         L.v_rel[d][l] = vrs[l][d];

@@ -38,6 +38,27 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // it; otherwise the entry that carries it (the centre of a BS-N group) does, here. Its energy is
   // booked as in the contact law (half with this step's velocity, half with the next one's).
   // A flag (kBondDashpotPending) says whether damp_force holds a force whose second half is unbooked.
+  // Booking of lane l's carried dashpot (energy tracking on): the force `fd` it applied at this step
+  // with power `power` (cn vn^2 + cs |vt|^2), or, where none applied, the pending second half of the
+  // last one. Returns the energy booked.
+  auto book_dashpot = [&](phys::BondHotLanes& st, int l, std::uint32_t& fl, bool applied, const Vec3& fd, double power,
+                          const Vec3& v_rel) {
+    const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
+    double booked;
+    if (applied) {
+      booked = 0.5 * dt * (power - fd_old.dot(v_rel));
+      for (int d = 0; d < 3; ++d) st.damp_force[d][l] = fd[d];
+      fl |= phys::kBondDashpotPending;
+    } else if (fl & phys::kBondDashpotPending) {
+      booked = -0.5 * dt * fd_old.dot(v_rel);
+      st.damp_force[0][l] = st.damp_force[1][l] = st.damp_force[2][l] = 0.0;
+      fl &= ~phys::kBondDashpotPending;
+    } else {
+      return 0.0;
+    }
+    st.dashpot_energy[l] += booked;
+    return booked;
+  };
   // A bond that fails at this step applies no force now ("breakage" in both scatters). Its strain
   // energy before the step's increment was paid for in full; the increment only half (the force
   // that would have paid the other half is never applied): book the mean of the two, which keeps
@@ -115,20 +136,9 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     const bool is_broken = (fl & phys::kBondBroken) != 0;
     double booked = 0.0;
     if (kTrack) {
-      const Vec3 v_rel(L.v_rel[0][l], L.v_rel[1][l], L.v_rel[2][l]);
-      if (!is_broken && L.carries[l] != 0.0 && L.touching[l] == 0.0) {
-        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
-        booked = 0.5 * dt * (L.damp_power[l] - fd_old.dot(v_rel));
-        for (int d = 0; d < 3; ++d) st.damp_force[d][l] = L.damp[d][l];
-        st.dashpot_energy[l] += booked;
-        fl |= phys::kBondDashpotPending;
-      } else if (fl & phys::kBondDashpotPending) {
-        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
-        booked = -0.5 * dt * fd_old.dot(v_rel);
-        st.damp_force[0][l] = st.damp_force[1][l] = st.damp_force[2][l] = 0.0;
-        st.dashpot_energy[l] += booked;
-        fl &= ~phys::kBondDashpotPending;
-      }
+      booked = book_dashpot(st, l, fl, !is_broken && L.carries[l] != 0.0 && L.touching[l] == 0.0,
+                            Vec3(L.damp[0][l], L.damp[1][l], L.damp[2][l]), L.damp_power[l],
+                            Vec3(L.v_rel[0][l], L.v_rel[1][l], L.v_rel[2][l]));
     }
     f[b] += F;
     f[a] -= F;
@@ -250,25 +260,12 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     }
     std::uint32_t& fl = wflags[k];
     const bool is_broken = (fl & phys::kBondBroken) != 0;
-    const Vec3 v_rel(W.v_rel[0][l], W.v_rel[1][l], W.v_rel[2][l]);
-    double booked = 0.0;  // the carried dashpot (above): applied and booked, or its pending half booked
-    if (!is_broken && lane_applies[l]) {
-      const Vec3 fd(W.damp[0][l], W.damp[1][l], W.damp[2][l]);
-      F += fd;
-      if (kTrack) {
-        const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
-        booked = 0.5 * dt * (W.damp_power[l] - fd_old.dot(v_rel));
-        for (int d = 0; d < 3; ++d) st.damp_force[d][l] = fd[d];
-        st.dashpot_energy[l] += booked;
-        fl |= phys::kBondDashpotPending;
-      }
-    } else if (kTrack && (fl & phys::kBondDashpotPending)) {
-      const Vec3 fd_old(st.damp_force[0][l], st.damp_force[1][l], st.damp_force[2][l]);
-      booked = -0.5 * dt * fd_old.dot(v_rel);
-      st.damp_force[0][l] = st.damp_force[1][l] = st.damp_force[2][l] = 0.0;
-      st.dashpot_energy[l] += booked;
-      fl &= ~phys::kBondDashpotPending;
-    }
+    // The carried dashpot: applied where it applies (the lanes computed it everywhere), then booked.
+    const bool applied = !is_broken && lane_applies[l];
+    const Vec3 fd(W.damp[0][l], W.damp[1][l], W.damp[2][l]);
+    if (applied) F += fd;
+    double booked = 0.0;
+    if (kTrack) booked = book_dashpot(st, l, fl, applied, fd, W.damp_power[l], Vec3(W.v_rel[0][l], W.v_rel[1][l], W.v_rel[2][l]));
     if (bw.b[k] == sleeper) sleeper_faces->add(wall, bw.face[k], lane_xk[l], 0.0, booked);
     f[i] -= F;
     t[i] -= lane_arm_a[l].cross(F) + M;
