@@ -27,16 +27,8 @@ for n in $NS; do
   wall=$(sed -n 's/^done: [0-9]* steps in \([0-9.]*\) s.*/\1/p' "$d/settle.log")
   bulk=$(sed -n 's/.*, porosity \([0-9.]*\); interior.*/\1/p' <<<"$rest")
   interior=$(sed -n 's/.*interior ([^)]*) porosity \([0-9.]*\).*/\1/p' <<<"$rest")
-  contacts=$("$PY" - "$d/bed.h5" <<'PY'
-import sys, h5py, numpy as np
-with h5py.File(sys.argv[1], "r") as f:
-    lo, hi = f["contacts/lo"][...], f["contacts/hi"][...]
-pair = (lo >= 0) & (hi >= 0)
-stones = np.unique(np.stack([lo[pair] // 1024, hi[pair] // 1024], axis=1), axis=0)
-stones = stones[stones[:, 0] != stones[:, 1]]
-print(f"{pair.sum() / max(1, len(stones)):.3f}")
-PY
-)
+  # M: touching pebble contacts per touching stone pair (postproc/resolution_series.py)
+  contacts=$("$PY" -B -c "import sys; sys.path.insert(0, 'postproc'); import resolution_series as r; print(f'{r.bed_m(sys.argv[1]):.3f}')" "$d")
   step=$("$PY" "mpi_tests/regression/checkpoint_tool.py" step "$d/bed.h5")
   "${MPIRUN:-mpirun}" -np "$NP" "$BUILD/ballast_dem" -checkpoint_restart "$d/bed.h5" -box_lo 0,0,0 -box_hi 0.3,0.175,0.28 \
     -contact_kn 5e7 -contact_ks 3.3e7 -time_steps "$step" -bond_model revised -glue_amount 48 -bond_modulus 39e6 \

@@ -85,13 +85,14 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   phys::BondHotLanes compact{};  // the active lanes of a block with a broken bond
   std::size_t lane_bond[kLanes];
   double lane_energy_before[kLanes] = {};
-  // Bond k, whole, from its record and lane l of the state st it is being advanced in.
-  auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) {
-    phys::BondState s = records[k];
+  // Bond k of a list, whole, from its record and lane l of the state st it is being advanced in.
+  auto whole_of = [](const phys::BondState* rec, const std::uint32_t* fl, std::size_t k, const phys::BondHotLanes& st, int l) {
+    phys::BondState s = rec[k];
     st.store_advanced(l, s);
-    s.flags = flags[k];
+    s.flags = fl[k];
     return s;
   };
+  auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(records, flags, k, st, l); };
   auto gather = [&](int l, std::size_t k, const phys::BondHotLanes& st) __attribute__((always_inline)) {
     const int a = ia[k], b = ib[k];
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
@@ -197,12 +198,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   phys::WallBondLanes W{};
   Vec3 lane_xk[kLanes], lane_arm_a[kLanes], lane_arm_b[kLanes];
   bool lane_applies[kLanes] = {};
-  auto whole_wall_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) {
-    phys::BondState s = wrecords[k];
-    st.store_advanced(l, s);
-    s.flags = wflags[k];
-    return s;
-  };
+  auto whole_wall_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(wrecords, wflags, k, st, l); };
   // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
