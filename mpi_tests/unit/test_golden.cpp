@@ -240,8 +240,10 @@ void clump_family_into(Golden& g, const ContactLaw& law) {
       const Vec3 d = rows.x[p.b] - rows.x[p.a];
       const double reach = rows.radius[p.a] + rows.radius[p.b], dist = d.norm();
       if (dist >= reach) continue;  // the touching pairs of this configuration never open
-      const ContactEnd ea{rows.x[p.a], pebbles.centroid[p.a], rows.v[p.a], rows.w[p.a], rows.radius[p.a], rows.mass[p.a]};
-      const ContactEnd eb{rows.x[p.b], pebbles.centroid[p.b], rows.v[p.b], rows.w[p.b], rows.radius[p.b], rows.mass[p.b]};
+      // A pebble's centroid, velocity and spin are its stone's (PebbleStore keeps no copies).
+      const int sa = pebbles.body[p.a], sb = pebbles.body[p.b];
+      const ContactEnd ea{rows.x[p.a], bodies.x[sa], bodies.v[sa], bodies.w[sa], rows.radius[p.a], rows.mass[p.a]};
+      const ContactEnd eb{rows.x[p.b], bodies.x[sb], bodies.v[sb], bodies.w[sb], rows.radius[p.b], rows.mass[p.b]};
       const ContactResult res = evaluate_touching<true, SpecVariant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff, kDt, p.h);
       pebbles.rows.force[p.b] += res.force_on_b;
       pebbles.rows.force[p.a] -= res.force_on_b;
@@ -254,7 +256,7 @@ void clump_family_into(Golden& g, const ContactLaw& law) {
       // A pebble's lever arm reaches from its clump's centroid (estimate_time_step, clumps).
       const double delta = reach - dist;
       const Vec3 xc = rows.x[p.a] + (rows.radius[p.a] - 0.5 * delta) / dist * d;
-      for (int e : {p.a, p.b}) add_contact_stiffness(stiffness[e], law, (xc - pebbles.centroid[e]).norm());
+      for (int e : {p.a, p.b}) add_contact_stiffness(stiffness[e], law, (xc - bodies.x[pebbles.body[e]]).norm());
       if (recorded) {
         const Record rp = rs["pebbles_" + std::to_string(p.a) + "_" + std::to_string(p.b)];
         rp("overlap", reach - dist);

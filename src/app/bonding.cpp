@@ -32,7 +32,8 @@ void count(BondCensus& c, const phys::BondGeometry& g, bool counted) {
 
 }  // namespace
 
-void create_bond_records(const BodyStore& bodies, const double* particle_radius, const nbr::PairList& candidates,
+void create_bond_records(const BodyStore& bodies, const double* particle_radius, const Quat* orientation,
+                         const std::int32_t* row_body, const nbr::PairList& candidates,
                          const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
                          std::vector<nbr::BondRecord>& out, BondCensus& census, const Periodicity* periodic) {
   for (std::size_t k = 0; k < candidates.size(); ++k) {
@@ -64,7 +65,7 @@ void create_bond_records(const BodyStore& bodies, const double* particle_radius,
       if (!(gap < D) || !glue.contains(bodies.x[i])) continue;
       const double r1 = bond_radius(bodies, particle_radius, i, opt.radius_source);
       const phys::BondGeometry g = geometry_for(opt, r1, 0.0, gap, D, true);
-      const Quat q_inv = bodies.q[i].conjugate();
+      const Quat q_inv = orientation[row_body ? row_body[i] : (std::int32_t)i].conjugate();
       if (g.sub_bonds == 7) {
         // Sub-bond offsets are fixed in the stone's frame, so they turn with it (spec §4.3).
         const std::array<Vec3, 7> off = phys::sub_bond_offsets(cf.normal, g.sub_offset);

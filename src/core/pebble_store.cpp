@@ -1,5 +1,6 @@
 #include "dem/core/pebble_store.hpp"
 
+
 namespace dem {
 
 void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
@@ -16,7 +17,6 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
   rows.n_owned = (std::size_t)first[b.n_owned];
   body.resize(n);
   offset.resize(n);
-  centroid.resize(n);
   particle_radius.resize(n);
   for (std::size_t i = 0; i < nb; ++i) {
     const ClumpShape* s = b.shape[i] < 0 ? nullptr : &shapes[(std::size_t)b.shape[i]];
@@ -32,6 +32,8 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
       rows.mass[k] = b.mass[i];
       rows.inertia[k] = b.inertia[i];
       rows.force[k] = rows.torque[k] = rows.force_damp[k] = Vec3::Zero();
+      rows.v[k] = rows.w[k] = Vec3::Constant(kNaN);  // read through the body (header)
+      rows.q[k].coeffs().setConstant(kNaN);
       rows.shape[k] = b.shape[i];
       rows.scale[k] = c;
       rows.image[k] = b.image[i];  // a pebble of an image is an image
@@ -45,20 +47,13 @@ double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t en
   // in a register instead of reloading it from the vectors after each store (this loop touches
   // every pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v).
   const Vec3* __restrict bx = b.x.data();
-  const Vec3* __restrict bv = b.v.data();
-  const Vec3* __restrict bw = b.w.data();
   const Quat* __restrict bq = b.q.data();
   const std::int32_t* __restrict fst = first.data();
   const Vec3* __restrict off = offset.data();
   const Vec3* __restrict ref = rows.x_ref.data();
   Vec3* __restrict rx = rows.x.data();
-  Vec3* __restrict rv = rows.v.data();
-  Vec3* __restrict rw = rows.w.data();
-  Quat* __restrict rq = rows.q.data();
-  Vec3* __restrict rc = centroid.data();
   double d2max = 0.0;
   for (std::size_t i = begin; i < end; ++i) {
-    const Vec3 v = bv[i], w = bw[i];
     const Quat q = bq[i];
     const double X = bx[i].x(), Y = bx[i].y(), Z = bx[i].z();
     for (std::int32_t k = fst[i]; k < fst[i + 1]; ++k) {
@@ -70,10 +65,6 @@ double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t en
       p[0] = x;
       p[1] = y;
       p[2] = z;
-      rv[k] = v;
-      rw[k] = w;
-      rq[k] = q;
-      rc[k] = bx[i];
       const double dx = x - ref[k].x(), dy = y - ref[k].y(), dz = z - ref[k].z();
       const double d2 = (dx * dx + dy * dy) + dz * dz;
       d2max = d2 > d2max ? d2 : d2max;

@@ -52,8 +52,10 @@ struct GlueRegions {
 /// Bond records for the candidate pairs of contact rows (spheres or pebbles of different bodies
 /// with an owned end, any distance; only those with gap < D bond) and for owned rows near bondable
 /// wall faces, inside the glue regions. Appends to `out`. `particle_radius`: per row, nullptr for
-/// sphere scenes.
-void create_bond_records(const BodyStore& rows, const double* particle_radius, const nbr::PairList& candidates,
+/// sphere scenes. `orientation`: the body orientations, `row_body`: each row's body (nullptr where
+/// the rows are the bodies), which fix a sub-bond's offset in its stone's frame.
+void create_bond_records(const BodyStore& rows, const double* particle_radius, const Quat* orientation,
+                         const std::int32_t* row_body, const nbr::PairList& candidates,
                          const std::vector<Wall>& walls, const io::BondOptions& opt, double D, const GlueRegions& glue,
                          std::vector<nbr::BondRecord>& out, BondCensus& census, const Periodicity* periodic = nullptr);
 

@@ -68,8 +68,12 @@ struct Scene {
   bool clumps() const { return bodies.clump_fields; }
   /// The spheres the contact lists index: the bodies in a sphere scene, the pebbles with clumps.
   BodyStore& rows() const { return clumps() ? pebbles.rows : bodies; }
-  /// Lever-arm reference of every contact row: the row itself for spheres, its body's centroid for pebbles.
-  const Vec3* centroids() const { return clumps() ? pebbles.centroid.data() : bodies.x.data(); }
+  /// Body (local index) of every contact row: a pebble's stone, nullptr in a sphere scene (whose
+  /// rows are the bodies). A row reads its body's centroid (its lever-arm reference, spec §0),
+  /// velocity, spin and orientation from the body table through it (PebbleStore keeps no copies).
+  const std::int32_t* row_bodies() const { return clumps() ? pebbles.body.data() : nullptr; }
+  /// Centroid of contact row k's body.
+  const Vec3& centroid_of_row(std::size_t k) const { return bodies.x[body_of_row(k)]; }
   /// Pebble-id stride of contact keys: 1 in sphere scenes, kPebbleStride with clumps.
   GlobalId pebble_stride() const { return clumps() ? kPebbleStride : 1; }
   /// Local body of contact row k.

@@ -4,11 +4,14 @@
  * owned and ghost body (owned bodies' pebbles first), rebuilt at every neighbour rebuild and moved
  * with their bodies every step.
  *
- * Why rows carry copies of their body's velocity, spin, orientation, mass and centroid: the pair,
- * wall and bond loops then run unchanged on this table as on the body table of a sphere scene (the
- * contact law takes the lever arm from the centroid, spec §0), and each pebble sums its own
- * contacts in canonical partner order; reduce() adds the pebble sums onto the bodies in pebble
- * order, so a body's total force is as rank-count independent as a sphere's.
+ * A row holds what is the pebble's own: its position, reference, radius, force and torque (and, set
+ * once, its stone's mass). Its stone's centroid, velocity, spin and orientation stay in the body
+ * table, where the pair, wall and bond loops read them through `body` (Scene::row_bodies): copying
+ * them into every row cost 104 of the 128 bytes that update() wrote per pebble and step, the
+ * update's main cost (docs/benchmarks.md). The copies' rows hold NaN, so a loop that read them by
+ * mistake would stop the run at its NaN check instead of using stale values.
+ * Each pebble sums its own contacts in canonical partner order; reduce() adds the pebble sums onto
+ * the bodies in pebble order, so a body's total force is as rank-count independent as a sphere's.
  */
 #include "dem/core/body_store.hpp"
 #include "dem/core/clump_shapes.hpp"
@@ -18,24 +21,23 @@
 namespace dem {
 
 struct PebbleStore {
-  BodyStore rows;                    ///< gid = pebble id; x, x_ref, radius, v, w, q, mass, force, torque, order_key used
+  BodyStore rows;                    ///< gid = pebble id; x, x_ref, radius, mass, force, torque, order_key used (v, w, q: NaN)
   std::vector<std::int32_t> body;    ///< local body index of each row
   std::vector<Vec3> offset;          ///< body-frame centre (scaled template centre)
-  std::vector<Vec3> centroid;        ///< world centroid of the row's body (copy)
   std::vector<double> particle_radius;  ///< volume-equivalent radius of the row's stone (spec A11; a sphere's own radius)
   std::vector<std::int32_t> first;   ///< rows of body i are [first[i], first[i + 1])
 
   /// Rows for every body of `bodies` (owned, then ghosts): positions from (x, q), references from
   /// (x_ref, q_ref). A sphere body (shape -1) is one row at its centroid.
   void build(const BodyStore& bodies, const ShapeTable& shapes);
-  /// Move the rows of bodies [begin, end) to their bodies' current pose and velocity; returns the
-  /// largest squared displacement of those rows from their references.
+  /// Move the rows of bodies [begin, end) to their bodies' current pose; returns the largest
+  /// squared displacement of those rows from their references.
   double update(const BodyStore& bodies, std::size_t begin, std::size_t end);
   /// Zero the force and torque of every row.
   void clear_forces();
   /// Add each owned body's pebble forces and torques (about the centroid) onto the body.
   void reduce(BodyStore& bodies) const;
-  std::size_t bytes() { return rows.bytes() + body.capacity() * 4 + offset.capacity() * 48 + first.capacity() * 4 + particle_radius.capacity() * 8; }
+  std::size_t bytes() { return rows.bytes() + body.capacity() * 4 + offset.capacity() * 24 + first.capacity() * 4 + particle_radius.capacity() * 8; }
 };
 
 }  // namespace dem

@@ -3,18 +3,21 @@
 #include "dem/core/types.hpp"
 
 #include <cstddef>
+#include <cstdint>
 
 namespace dem {
 
-/// Ask for body j's rows that the pair and bond loops read (x, v, w) and add to (force, torque):
-/// end b of an entry some entries ahead (its rows are scattered, end a's follow the list order).
-__attribute__((always_inline)) inline void prefetch_body_rows(const Vec3* x, const Vec3* v, const Vec3* w, Vec3* f, Vec3* t,
-                                                              std::size_t j) {
+/// Ask for the rows that the pair and bond loops read (x; v and w at the row's body) and add to
+/// (force, torque) of row j: end b of an entry some entries ahead (its rows are scattered, end a's
+/// follow the list order). `body`: row -> body index, nullptr where the rows are the bodies.
+__attribute__((always_inline)) inline void prefetch_body_rows(const Vec3* x, Vec3* f, Vec3* t, std::int32_t j, const Vec3* v,
+                                                              const Vec3* w, const std::int32_t* body) {
   __builtin_prefetch(&x[j]);
-  __builtin_prefetch(&v[j]);
-  __builtin_prefetch(&w[j]);
   __builtin_prefetch(&f[j], 1);
   __builtin_prefetch(&t[j], 1);
+  const std::int32_t jb = body ? body[j] : j;
+  __builtin_prefetch(&v[jb]);
+  __builtin_prefetch(&w[jb]);
 }
 
 }  // namespace dem

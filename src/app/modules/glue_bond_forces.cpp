@@ -17,7 +17,10 @@ namespace dem {
 template <bool kTrack>
 void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
   BodyStore& S = scene_.rows();
-  const Vec3* __restrict c = scene_.centroids();
+  // A row's centroid, velocity, spin and orientation: at its body's index (Scene::row_bodies).
+  const BodyStore& B = scene_.bodies;
+  const std::int32_t* __restrict rb = scene_.row_bodies();
+  const Vec3* __restrict c = B.x.data();
   const phys::ContactLaw law = scene_.opt.contact;
   const phys::BondStrength strength = scene_.opt.bond.strength;
   const bool breakable = strength.breakable();
@@ -26,9 +29,9 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // Restrict: bond states, body fields and sums never alias, so the compiler may keep values in
   // registers across the stores.
   const Vec3* __restrict x = S.x.data();
-  const Vec3* __restrict v = S.v.data();
-  const Vec3* __restrict w = S.w.data();
-  const Quat* __restrict q = S.q.data();
+  const Vec3* __restrict v = B.v.data();
+  const Vec3* __restrict w = B.w.data();
+  const Quat* __restrict q = B.q.data();
   const double* __restrict r = S.radius.data();
   Vec3* __restrict f = S.force.data();
   Vec3* __restrict t = S.torque.data();
@@ -95,20 +98,21 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(records, flags, k, st, l); };
   auto gather = [&](int l, std::size_t k, const phys::BondHotLanes& st) __attribute__((always_inline)) {
     const int a = ia[k], b = ib[k];
+    const int ba = rb ? rb[a] : a, bb = rb ? rb[b] : b;  // their bodies
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
-    Vec3 xb = x[b], cb = c[b];
+    Vec3 xb = x[b], cb = c[bb];
     apply_image(scene_.grid.periodic, img[k], xb, cb);
     for (int d = 0; d < 3; ++d) {
       L.xa[d][l] = x[a][d];
       L.xb[d][l] = xb[d];
       if (!centroids_are_centres) {
-        L.ca[d][l] = c[a][d];
+        L.ca[d][l] = c[ba][d];
         L.cb[d][l] = cb[d];
       }
-      L.va[d][l] = v[a][d];
-      L.vb[d][l] = v[b][d];
-      L.wa[d][l] = w[a][d];
-      L.wb[d][l] = w[b][d];
+      L.va[d][l] = v[ba][d];
+      L.vb[d][l] = v[bb][d];
+      L.wa[d][l] = w[ba][d];
+      L.wb[d][l] = w[bb][d];
     }
     L.ra[l] = r[a];
     L.rb[l] = r[b];
@@ -164,7 +168,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     for (std::size_t k = k0; k < k1; ++k) {
       // End b's rows are scattered: ask for them ahead (the blocks and flags stream in order).
       if (k + kPrefetchBodies < nb) {
-        prefetch_body_rows(x, v, w, f, t, (std::size_t)ib[k + kPrefetchBodies]);
+        prefetch_body_rows(x, f, t, ib[k + kPrefetchBodies], v, w, rb);
       }
       if (!(flags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
     }
@@ -205,6 +209,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   int cf_body = -1, cf_wall = -1;
   auto gather_wall = [&](int l, std::size_t k, const phys::BondHotLanes& st) {
     const int i = bw.a[k];
+    const int bi = rb ? rb[i] : i;  // its body
     const Wall& wall = scene_.walls[bw.b[k]];
     if (i != cf_body || bw.b[k] != cf_wall) {
       cf = wall.closest(x[i]);
@@ -215,13 +220,13 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     const Vec3 xc = x[i] + (r[i] + 0.5 * (cf.distance - r[i])) * n;
     // A sub-bond's offset is fixed in the stone's frame and kept in the contact plane.
     const phys::BondState& rec = wrecords[k];
-    Vec3 off = q[i] * Vec3(rec.offset_body[0], rec.offset_body[1], rec.offset_body[2]);
+    Vec3 off = q[bi] * Vec3(rec.offset_body[0], rec.offset_body[1], rec.offset_body[2]);
     off -= off.dot(n) * n;
     const Vec3 xk = xc + off;
-    const Vec3 arm_a = xk - c[i], arm_b = xk - wall.x;
-    const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[i] + w[i].cross(arm_a));
-    const Vec3 spin = (0.5 * dt * (w[i] + wall.w).dot(n)) * n;
-    const Vec3 dtheta = (wall.w - w[i]) * dt;
+    const Vec3 arm_a = xk - c[bi], arm_b = xk - wall.x;
+    const Vec3 v_rel = (wall.v + wall.w.cross(arm_b)) - (v[bi] + w[bi].cross(arm_a));
+    const Vec3 spin = (0.5 * dt * (w[bi] + wall.w).dot(n)) * n;
+    const Vec3 dtheta = (wall.w - w[bi]) * dt;
     for (int d = 0; d < 3; ++d) {
       W.n[d][l] = n[d];
       W.v_rel[d][l] = v_rel[d];

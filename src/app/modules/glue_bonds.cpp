@@ -145,7 +145,7 @@ PetscErrorCode GlueBonds::create_bonds() {
     nbr::build_pairs(S, 2.0 * r_max + D, D, {}, candidates, nullptr, scene_.pebble_stride(), &scene_.grid.periodic);
     const shapes::TrackProfile track = track_profile(opt, &scene_.walls);
     const GlueRegions glue{opt.track.enabled() ? &track : nullptr, opt.track.glue_regions};
-    create_bond_records(S, particle_radius, candidates, scene_.walls, opt.bond, D, glue, recs, mine, &scene_.grid.periodic);
+    create_bond_records(S, particle_radius, scene_.bodies.q.data(), scene_.row_bodies(), candidates, scene_.walls, opt.bond, D, glue, recs, mine, &scene_.grid.periodic);
   }
   list_bonds(recs);
   created_ = true;
@@ -293,7 +293,6 @@ void GlueBonds::add_stiffness(StiffnessContext& c) const {
   // here once per pair (its dashpot is as stiff a mode as the contact it stands for).
   const phys::ContactLaw& law = scene_.opt.contact;
   const BodyStore& S = scene_.rows();
-  const Vec3* cen = scene_.centroids();
   const Periodicity* per = &scene_.grid.periodic;
   std::vector<phys::BodyStiffness>& s = c.rows;
   auto add_bond = [&](int e, const phys::BondState& b, double arm2, bool touching) {
@@ -314,8 +313,8 @@ void GlueBonds::add_stiffness(StiffnessContext& c) const {
     if (scene_.clumps()) {
       // A pebble's lever arm reaches from its stone's centroid to the bond point.
       const Vec3 xc = S.x[a] + (S.radius[a] + 0.5 * gap) / dist * (xcb - S.x[a]);
-      add_bond(a, b, (xc - cen[a]).squaredNorm(), gap < 0.0);
-      add_bond(e, b, (xc - bonds_.pairs.end_b(k, cen[e], per)).squaredNorm(), gap < 0.0);
+      add_bond(a, b, (xc - scene_.centroid_of_row((std::size_t)a)).squaredNorm(), gap < 0.0);
+      add_bond(e, b, (xc - bonds_.pairs.end_b(k, scene_.centroid_of_row((std::size_t)e), per)).squaredNorm(), gap < 0.0);
     } else {
       add_bond(a, b, std::pow(S.radius[a] + 0.5 * gap, 2), gap < 0.0);
       add_bond(e, b, std::pow(S.radius[e] + 0.5 * gap, 2), gap < 0.0);
@@ -328,7 +327,7 @@ void GlueBonds::add_stiffness(StiffnessContext& c) const {
     const phys::ClosestFeature cf = scene_.walls[bonds_.walls.b[k]].closest(S.x[i]);
     const double gap = cf.distance - S.radius[i];
     const double off2 = b.offset_body[0] * b.offset_body[0] + b.offset_body[1] * b.offset_body[1] + b.offset_body[2] * b.offset_body[2];
-    const double arm2 = scene_.clumps() ? (S.x[i] + (S.radius[i] + 0.5 * gap) * cf.normal - cen[i]).squaredNorm()
+    const double arm2 = scene_.clumps() ? (S.x[i] + (S.radius[i] + 0.5 * gap) * cf.normal - scene_.centroid_of_row((std::size_t)i)).squaredNorm()
                                         : std::pow(S.radius[i] + 0.5 * gap, 2);
     add_bond(i, b, arm2 + off2, gap < 0.0);
     c.wall[bonds_.walls.b[k]] += b.Kn() + (gap >= 0.0 && (b.flags & phys::kBondCarriesDashpot) ? law.kn : 0.0);
@@ -397,7 +396,7 @@ PetscErrorCode GlueBonds::add_snapshot_fields(SnapshotContext& c) {
     if (bonds_.walls.broken(k)) continue;
     const phys::BondState st = bonds_.walls.bond(k);
     const phys::ClosestFeature f = scene_.walls[bonds_.walls.b[k]].closest(S.x[i]);
-    Vec3 off = S.q[i] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
+    Vec3 off = scene_.bodies.q[scene_.body_of_row((std::size_t)i)] * Vec3(st.offset_body[0], st.offset_body[1], st.offset_body[2]);
     off -= off.dot(f.normal) * f.normal;
     const Vec3 xk = S.x[i] + (S.radius[i] + 0.5 * (f.distance - S.radius[i])) * f.normal + off;
     add_bond(S.gid[i], nbr::wall_key(bonds_.walls.b[k]), bonds_.walls.face[k], bonds_.walls.sub[k], xk, st, S.x[i], xk);

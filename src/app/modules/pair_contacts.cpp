@@ -29,7 +29,9 @@ constexpr bool lever_arms_from_centroids() {
 template <bool kTrack, class Variant>
 void PairContacts::pair_forces(double* inc) {
   BodyStore& S = scene_.rows();
-  const Vec3* c = scene_.centroids();
+  // A row's body fields (centroid, velocity, spin) are read at its body's index (Scene::row_bodies).
+  const std::int32_t* rb = scene_.row_bodies();
+  const Vec3* c = scene_.bodies.x.data();
   // A local copy: the compiler may keep the law's constants in registers across the stores below.
   const phys::ContactLaw law = scene_.opt.contact;
   const std::size_t np = pairs_.size();
@@ -41,8 +43,8 @@ void PairContacts::pair_forces(double* inc) {
   const double* meff = pairs_.meff.data();
   const std::int8_t* img = pairs_.image.data();
   const Vec3* x = S.x.data();
-  const Vec3* v = S.v.data();
-  const Vec3* w = S.w.data();
+  const Vec3* v = scene_.bodies.v.data();
+  const Vec3* w = scene_.bodies.w.data();
   const double* r = S.radius.data();
   const double* m = S.mass.data();
   Vec3* f = S.force.data();
@@ -58,19 +60,20 @@ void PairContacts::pair_forces(double* inc) {
   phys::ContactLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   std::size_t lane_pair[phys::kContactLanes];
   int lanes = 0;
-  auto gather = [&](int l, int a, int b, const Vec3& d, double dist2, const Vec3& cb, const phys::ContactHistory& h)
-      __attribute__((always_inline)) {
+  // a, b: the rows; ba, bb: their bodies.
+  auto gather = [&](int l, int a, int b, int ba, int bb, const Vec3& d, double dist2, const Vec3& cb,
+                    const phys::ContactHistory& h) __attribute__((always_inline)) {
     for (int k = 0; k < 3; ++k) {
       L.d[k][l] = d[k];
       L.xa[k][l] = x[a][k];
       if (kCentroidArms) {
-        if (!centroids_are_centres) L.ca[k][l] = c[a][k];
+        if (!centroids_are_centres) L.ca[k][l] = c[ba][k];
         L.cb[k][l] = cb[k];
       }
-      L.va[k][l] = v[a][k];
-      L.vb[k][l] = v[b][k];
-      L.wa[k][l] = w[a][k];
-      L.wb[k][l] = w[b][k];
+      L.va[k][l] = v[ba][k];
+      L.vb[k][l] = v[bb][k];
+      L.wa[k][l] = w[ba][k];
+      L.wb[k][l] = w[bb][k];
       L.shear[k][l] = h.shear[k];
       L.n_old[k][l] = h.normal_old[k];
       if (kTrack) L.damp[k][l] = h.damp_force[k];
@@ -114,10 +117,11 @@ void PairContacts::pair_forces(double* inc) {
   for (std::size_t k = 0; k < np; ++k) {
     // The histories stream from memory and end b's rows are scattered: ask for them ahead.
     if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
-    if (k + kPrefetchBodies < np) prefetch_body_rows(x, v, w, f, t, (std::size_t)pb[k + kPrefetchBodies]);
+    if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
     const int a = pa[k], b = pb[k];
+    const int ba = rb ? rb[a] : a, bb = rb ? rb[b] : b;
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
-    Vec3 xb = x[b], cb = c[b];
+    Vec3 xb = x[b], cb = c[bb];
     apply_image(scene_.grid.periodic, img[k], xb, cb);
     const Vec3 d = xb - x[a];
     const double reach = r[a] + r[b];
@@ -125,8 +129,8 @@ void PairContacts::pair_forces(double* inc) {
     phys::ContactHistory& h = hist[k];
     if (dist2 >= reach * reach) {
       if (h.active) {
-        const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
-        const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
+        const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
+        const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
         double tail = 0.0;
         const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
         if (kTrack && (std::size_t)a < no) {
@@ -139,13 +143,13 @@ void PairContacts::pair_forces(double* inc) {
     if constexpr (kInLanes) {
       lane_pair[lanes] = k;
       L.meff[lanes] = meff[k];
-      gather(lanes++, a, b, d, dist2, cb, h);
+      gather(lanes++, a, b, ba, bb, d, dist2, cb, h);
       if (lanes == phys::kContactLanes) flush();
       continue;
     }
     const double dist = std::sqrt(dist2);
-    const phys::ContactEnd ea{x[a], c[a], v[a], w[a], r[a], m[a]};
-    const phys::ContactEnd eb{xb, cb, v[b], w[b], r[b], m[b]};
+    const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
+    const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
     const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
@@ -198,7 +202,6 @@ void PairContacts::add_stiffness(StiffnessContext& c) const {
   // Spec T12: k_n into the translational sum of both ends, k_s |arm|^2 into the rotational one.
   const phys::ContactLaw& law = scene_.opt.contact;
   const BodyStore& S = scene_.rows();
-  const Vec3* cen = scene_.centroids();
   const Periodicity* per = &scene_.grid.periodic;
   const bool clumps = scene_.clumps();
   std::vector<phys::BodyStiffness>& s = c.rows;
@@ -211,7 +214,8 @@ void PairContacts::add_stiffness(StiffnessContext& c) const {
     const double delta = reach - dist;
     const Vec3 xc = S.x[a] + (S.radius[a] - 0.5 * delta) / dist * (xb - S.x[a]);
     for (int e : {a, b}) {
-      const Vec3 ce = e == b ? pairs_.end_b(k, cen[e], per) : cen[e];
+      const Vec3& cen = scene_.centroid_of_row((std::size_t)e);
+      const Vec3 ce = e == b ? pairs_.end_b(k, cen, per) : cen;
       const double arm = clumps ? (xc - ce).norm() : S.radius[e] - 0.5 * delta;
       s[e].k_tran += law.kn;
       s[e].k_rot += law.ks * arm * arm;

@@ -15,7 +15,8 @@ namespace dem {
 template <bool kTrack>
 void WallContacts::wall_forces(ForceContext& fc) {
   BodyStore& S = scene_.rows();
-  const Vec3* c = scene_.centroids();
+  const BodyStore& B = scene_.bodies;  // a row's centroid, velocity and spin: at its body (Scene::row_bodies)
+  const std::int32_t* rb = scene_.row_bodies();
   const phys::ContactLaw& law = scene_.opt.contact;
   const std::vector<Wall>& walls = scene_.walls;
   const double dt = scene_.dt;
@@ -32,7 +33,8 @@ void WallContacts::wall_forces(ForceContext& fc) {
     phys::ContactHistory& h = wall_pairs_.hist[k];
     const phys::ClosestFeature cf = wall.closest(S.x[i]);
     const double overlap = S.radius[i] - cf.distance;
-    const phys::ContactEnd ea{S.x[i], c[i], S.v[i], S.w[i], S.radius[i], S.mass[i]};
+    const int bi = rb ? rb[i] : i;
+    const phys::ContactEnd ea{S.x[i], B.x[bi], B.v[bi], B.w[bi], S.radius[i], S.mass[i]};
     const phys::ContactEnd eb{cf.point, wall.x, wall.v, wall.w, 0.0, wall.dynamic() ? wall.mass : kInf};
     if (overlap <= 0.0) {
       if (h.active) {
@@ -81,13 +83,12 @@ void WallContacts::after_setup_evaluation() {
 void WallContacts::add_stiffness(StiffnessContext& c) const {
   const phys::ContactLaw& law = scene_.opt.contact;
   const BodyStore& S = scene_.rows();
-  const Vec3* cen = scene_.centroids();
   std::vector<phys::BodyStiffness>& s = c.rows;
   for (std::size_t k = 0; k < wall_pairs_.size(); ++k) {
     const int i = wall_pairs_.body[k];
     const phys::ClosestFeature f = scene_.walls[wall_pairs_.wall[k]].closest(S.x[i]);
     if (f.distance >= S.radius[i]) continue;
-    const double arm = scene_.clumps() ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - cen[i]).norm()
+    const double arm = scene_.clumps() ? (S.x[i] + (0.5 * (S.radius[i] + f.distance)) * f.normal - scene_.centroid_of_row((std::size_t)i)).norm()
                                        : S.radius[i] - 0.5 * (S.radius[i] - f.distance);
     s[i].k_tran += law.kn;
     s[i].k_rot += law.ks * arm * arm;
