@@ -6,8 +6,9 @@
 // result, whichever lane an entry lands in: that keeps engine results identical to the
 // one-at-a-time loops and rank-count invariant. The same holds for the stones' free rotation
 // (physics/rigid_rotation_lanes.hpp against rotate_free), and for the fixed-point conversion's
-// 64-bit fast path against the 128-bit conversion (util/fixed_point.hpp). And a BondList's split of a bond into its hot
-// lane block, flags and record loses nothing.
+// 64-bit fast path against the 128-bit conversion (util/fixed_point.hpp), and for the breakage test
+// and the strain energy in lanes against bond_failure and bond_strain_energy. And a BondList's split
+// of a bond into its hot lane block, flags and record loses nothing.
 #include <gtest/gtest.h>
 
 #include "dem/neighbor/bond_list.hpp"
@@ -418,6 +419,57 @@ TEST(ContactLanes, MatchEvaluateTouchingBitForBitSpecLaw) {
 TEST(ContactLanes, MatchEvaluateTouchingBitForBitBenchmarkLaw) {
   check_contact_batches<BenchVariant>(test_law(), 5, false);
   check_contact_batches<BenchVariant>(test_law(), 6, true);
+}
+
+TEST(BreakageLanes, MatchScalarStrainEnergyAndFailureTestBitForBit) {
+  // The bond loop books a failing bond's strain energy from before the step and tests breakage in
+  // lanes (strain_energy_lanes, failing_lanes), then lets only the lanes that fail take the scalar
+  // bond_failure: a lane must give bond_strain_energy's bits, and fail exactly where bond_failure
+  // does. Loads are scaled so that about half the bonds fail, by tension or by shear, with sections
+  // of zero inertia and polar moment (D -> 0) and zero stiffness terms included.
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.0, 1.0);
+  BondStrength strength;
+  strength.tensile = 2e5;
+  strength.cohesion = 1.5e5;
+  strength.friction_angle = 0.4;
+  strength.moment_factor = 0.8;
+  const double tan_phi = std::tan(strength.friction_angle);
+  int fails_tension = 0, fails_shear = 0, holds = 0;
+  for (int batch = 0; batch < 2000; ++batch) {
+    BondHotLanes st{};
+    BondState want[kBondLanes];
+    for (int l = 0; l < kBondLanes; ++l) {
+      BondState& s = want[l];
+      s = random_bond_state(rng, Vec3(0.0, 0.0, 1.0), (batch + l) % 4);
+      s.radius = 1e-3 * (1.0 + pos(rng));
+      s.area = M_PI * s.radius * s.radius;
+      s.inertia = (batch + l) % 7 == 0 ? 0.0 : 0.25 * M_PI * std::pow(s.radius, 4);
+      s.polar = (batch + l) % 5 == 0 ? 0.0 : 2.0 * s.inertia;
+      if ((batch + l) % 11 == 0) s.k_bend = 0.0;
+      if ((batch + l) % 13 == 0) s.k_twist = 0.0;
+      const double scale = std::pow(10.0, 2.0 * u(rng));  // stresses from 1/100 to 100x the strengths' scale
+      s.fn = scale * 0.5 * strength.tensile * s.area * u(rng);
+      for (int d = 0; d < 3; ++d) s.fs[d] *= scale * 0.05 * strength.cohesion * s.area;
+      for (int d = 0; d < 3; ++d) s.mb[d] *= scale * 1e-4;
+      s.mt *= scale * 1e-2;
+      st.load(l, s);
+    }
+    double energy[kBondLanes];
+    lanes::store(energy, strain_energy_lanes(st));
+    const auto fails = failing_lanes(st, strength, tan_phi);
+    for (int l = 0; l < kBondLanes; ++l) {
+      const double e = bond_strain_energy(want[l]);
+      EXPECT_EQ(std::memcmp(&energy[l], &e, sizeof e), 0) << "batch " << batch << " lane " << l << ": " << energy[l] << " vs " << e;
+      const BondFailure f = bond_failure(want[l], strength);
+      EXPECT_EQ(fails[l] != 0, f != BondFailure::None) << "batch " << batch << " lane " << l;
+      (f == BondFailure::Tension ? fails_tension : f == BondFailure::Shear ? fails_shear : holds)++;
+    }
+  }
+  // The cases are all there: a test that never fails a bond, or fails them all, proves nothing.
+  EXPECT_GT(fails_tension, 1000);
+  EXPECT_GT(fails_shear, 1000);
+  EXPECT_GT(holds, 1000);
 }
 
 TEST(BondList, KeepsEveryFieldOfEveryBondAcrossItsParts) {

@@ -19,17 +19,20 @@
 #include "dem/physics/contact_batch.hpp"
 
 #include <cmath>
+#include <cstddef>
 
 namespace dem::phys {
 
 inline constexpr int kBondLanes = lanes::kLanes;
 
 /// The part of kBondLanes bonds' states that the time loop reads and writes, one row per field:
-/// the loads, the normal, the stiffnesses, and the pair dashpot force and energy that a bond carries
-/// while its spheres do not touch. A BondList keeps its bonds' hot state in these blocks (bond k in
-/// block k / kBondLanes, lane k % kBondLanes), so the loop advances a block of consecutive bonds in
-/// place and never reads the rest of a BondState (measured: the bond phase of the glued S2 bed took
-/// 16 % less time than with states copied into lanes and back, docs/benchmarks.md).
+/// the loads, the normal, the stiffnesses, the section that the breakage test reads, and the pair
+/// dashpot force and energy that a bond carries while its spheres do not touch. A BondList keeps its
+/// bonds' hot state in these blocks (bond k in block k / kBondLanes, lane k % kBondLanes), so the
+/// loop advances a block of consecutive bonds in place and never reads the rest of a BondState
+/// (measured: the bond phase of the glued S2 bed took 16 % less time than with states copied into
+/// lanes and back; the breakage test in lanes instead of on a whole-state copy per bond and step,
+/// docs/benchmarks.md).
 struct alignas(64) BondHotLanes {
   static constexpr int N = kBondLanes;
   double fn[N], fs[3][N], mt[N], mb[3][N];  ///< normal force, shear force, twisting and bending moment
@@ -37,6 +40,10 @@ struct alignas(64) BondHotLanes {
   double k_normal[N], k_shear[N], k_bend[N], k_twist[N];  ///< constants (BondState::set_totals)
   double damp_force[3][N];  ///< the carried pair dashpot force of the last step (BondState::damp_force)
   double dashpot_energy[N]; ///< BondState::dashpot_energy
+  /// Constants that only the breakage test reads (bond_stress), last: an unbreakable bed's loop
+  /// leaves their cache lines alone (kHotRowsUnbreakable).
+  double area[N], radius[N], inertia[N], polar[N];
+  static constexpr std::size_t kHotRowsUnbreakable = 19;  ///< rows before the section
   /// Lane l takes bond s's hot state.
   __attribute__((always_inline)) void load(int l, const BondState& s) {
     load_advanced(l, s);
@@ -44,6 +51,10 @@ struct alignas(64) BondHotLanes {
     k_shear[l] = s.k_shear;
     k_bend[l] = s.k_bend;
     k_twist[l] = s.k_twist;
+    area[l] = s.area;
+    radius[l] = s.radius;
+    inertia[l] = s.inertia;
+    polar[l] = s.polar;
   }
   /// Lane l takes what a step changes (loads, normal, dashpot force and energy) from s; its
   /// stiffnesses stay.
@@ -71,7 +82,40 @@ struct alignas(64) BondHotLanes {
     s.dashpot_energy = dashpot_energy[l];
   }
 };
-static_assert(sizeof(BondHotLanes) == 19 * kBondLanes * sizeof(double), "BondHotLanes: rows of kBondLanes doubles only");
+static_assert(sizeof(BondHotLanes) == 23 * kBondLanes * sizeof(double), "BondHotLanes: rows of kBondLanes doubles only");
+static_assert(offsetof(BondHotLanes, area) == BondHotLanes::kHotRowsUnbreakable * kBondLanes * sizeof(double),
+              "BondHotLanes: the section rows come last");
+
+/// bond_strain_energy (bond_law.hpp) of every lane's present state, operation for operation.
+__attribute__((always_inline)) inline lanes::Vd strain_energy_lanes(const BondHotLanes& st) {
+  using namespace lanes;
+  const Vd zero = splat(0.0);
+  auto term = [zero](Vd f2, Vd k) __attribute__((always_inline)) { return k > zero ? f2 / k : zero; };
+  const V3 fs = load3(st.fs), mb = load3(st.mb);
+  const Vd fn = load(st.fn), mt = load(st.mt);
+  const Vd fs2 = fs.x * fs.x + fs.y * fs.y + fs.z * fs.z;
+  const Vd mb2 = mb.x * mb.x + mb.y * mb.y + mb.z * mb.z;
+  return splat(0.5) * (term(fn * fn, load(st.k_normal)) + term(fs2, load(st.k_shear)) + term(mt * mt, load(st.k_twist)) +
+                       term(mb2, load(st.k_bend)));
+}
+
+/// Lane-wise bond_failure(state, strength) != BondFailure::None (bond_law.hpp: tension, then shear
+/// with the strength lowered by tension), operation for operation; tan_phi is
+/// std::tan(strength.friction_angle). Nonzero (all bits) where the lane's bond fails.
+__attribute__((always_inline)) inline auto failing_lanes(const BondHotLanes& st, const BondStrength& strength,
+                                         double tan_phi) {
+  using namespace lanes;
+  const Vd zero = splat(0.0), beta = splat(strength.moment_factor);
+  const V3 fs3 = load3(st.fs), mb3 = load3(st.mb);
+  const Vd mb = lanes::sqrt(mb3.x * mb3.x + mb3.y * mb3.y + mb3.z * mb3.z);
+  const Vd fs = lanes::sqrt(fs3.x * fs3.x + fs3.y * fs3.y + fs3.z * fs3.z);
+  const Vd fn = load(st.fn), area = load(st.area), radius = load(st.radius);
+  const Vd inertia = load(st.inertia), polar = load(st.polar);
+  const Vd sigma = fn / area + (inertia > zero ? beta * mb * radius / inertia : zero);
+  const Vd tau = fs / area + (polar > zero ? beta * lanes::abs(load(st.mt)) * radius / polar : zero);
+  const Vd shear_strength = splat(strength.cohesion) - (fn / area) * splat(tan_phi);
+  return (sigma >= splat(strength.tensile)) | (tau >= shear_strength);
+}
 
 /// Inputs and outputs of kBondLanes sphere-sphere bonds; component d of lane l is v[d][l]. Their
 /// state is a separate BondHotLanes (in a BondList, the bonds' own block).

@@ -67,11 +67,10 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // that would have paid the other half is never applied): book the mean of the two, which keeps
   // the balance second order.
 
-  // Sphere-sphere bonds, a block of kBondLanes consecutive bonds at a time (physics/bond_batch.hpp):
-  // gather the ends into lanes, advance the block's hot state in place in SIMD registers, then
-  // scatter in bond order, so every body sums its contributions in the same order as one bond at a
-  // time would. A block with a broken bond advances a copy of its active lanes instead (a broken
-  // bond's state must stay as break_bond left it).
+  // Sphere-sphere bonds, a block of kBondLanes consecutive bonds at a time (physics/bond_batch.hpp,
+  // advance_in_blocks below): gather the ends into lanes, advance the block's hot state in place in
+  // SIMD registers, then scatter in bond order, so every body sums its contributions in the same
+  // order as one bond at a time would.
   nbr::BondList& bp = bonds_.pairs;
   std::uint32_t* __restrict flags = bp.flags();
   const phys::BondState* __restrict records = bp.records();  // read only to test a breakable bond
@@ -84,6 +83,9 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   const bool centroids_are_centres = !scene_.clumps();  // a sphere body's centroid is its centre: not gathered
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
+  // The rows of a hot block the loop reads: without breakage, not the section's.
+  const std::size_t block_bytes = breakable ? sizeof(phys::BondHotLanes)
+                                            : phys::BondHotLanes::kHotRowsUnbreakable * kLanes * sizeof(double);
   phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   phys::BondHotLanes compact{};  // the active lanes of a block with a broken bond
   std::size_t lane_bond[kLanes];
@@ -96,7 +98,47 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     return s;
   };
   auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(records, flags, k, st, l); };
-  auto gather = [&](int l, std::size_t k, const phys::BondHotLanes& st) __attribute__((always_inline)) {
+  // Breakage in lanes: the strain energy before the step (booked half if the bond fails now) and
+  // which lanes fail after it, on the hot state, so that an intact bond's record is never read
+  // (measured: docs/benchmarks.md); a failing lane then takes the scalar test and break_bond.
+  const double tan_phi = std::tan(strength.friction_angle);
+  bool lane_fails[kLanes] = {};
+  // Advance `list` a block of kBondLanes consecutive bonds at a time: `ahead(k0, k1)` (prefetches),
+  // gather(l, k) of each unbroken bond k into lane l, `kernel(state, lanes)` (pad and step the
+  // lanes), then scatter(l, state) in bond order. A block with a broken bond advances a compact copy
+  // of its unbroken lanes instead (a broken bond's state must stay as break_bond left it).
+  auto advance_in_blocks = [&](nbr::BondList& list, auto&& ahead, auto&& gather_lane, auto&& kernel, auto&& scatter_lane)
+      __attribute__((always_inline)) {
+    const std::uint32_t* list_flags = list.flags();
+    phys::BondHotLanes* list_blocks = list.hot_blocks();
+    const std::size_t n = list.size();
+    for (std::size_t k0 = 0; k0 < n; k0 += kLanes) {
+      phys::BondHotLanes& block = list_blocks[k0 / kLanes];
+      const std::size_t k1 = std::min(n, k0 + kLanes);
+      ahead(k0, k1);
+      int lanes = 0;
+      for (std::size_t k = k0; k < k1; ++k)
+        if (!(list_flags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
+      if (lanes == 0) continue;
+      const bool in_place = lanes == (int)(k1 - k0);  // no broken bond in the block
+      phys::BondHotLanes& st = in_place ? block : compact;
+      if (!in_place) {
+        for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(compact, l, block, (int)(lane_bond[l] - k0));
+        phys::lanes::pad_from_first(compact, lanes);
+      }
+      for (int l = 0; l < lanes; ++l) gather_lane(l, lane_bond[l]);
+      if (breakable) phys::lanes::store(lane_energy_before, phys::strain_energy_lanes(st));
+      kernel(st, lanes);
+      if (breakable) {
+        const auto fails = phys::failing_lanes(st, strength, tan_phi);
+        for (int l = 0; l < lanes; ++l) lane_fails[l] = fails[l] != 0;
+      }
+      for (int l = 0; l < lanes; ++l) scatter_lane(l, st);
+      if (!in_place)
+        for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
+    }
+  };
+  auto gather = [&](int l, std::size_t k) __attribute__((always_inline)) {
     const int a = ia[k], b = ib[k];
     const int ba = rb ? rb[a] : a, bb = rb ? rb[b] : b;  // their bodies
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
@@ -118,7 +160,6 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     L.rb[l] = r[b];
     L.meff[l] = meff[k];
     L.carries[l] = (flags[k] & phys::kBondCarriesDashpot) ? 1.0 : 0.0;
-    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(whole_bond(k, st, l));
   };
   auto scatter = [&](int l, phys::BondHotLanes& st) __attribute__((always_inline)) {
     const std::size_t k = lane_bond[l];
@@ -128,7 +169,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
     double released = 0.0;
     // Breakage: a bond that fails at this step applies no force now, its carried dashpot included.
-    if (breakable) {
+    // The lanes' test (failing_lanes) picks the candidates; the bond's own test decides.
+    if (breakable && lane_fails[l]) {
       phys::BondState s = whole_bond(k, st, l);
       if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
         released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
@@ -157,37 +199,25 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
       broken += is_broken;
     }
   };
-  for (std::size_t k0 = 0; k0 < nb; k0 += kLanes) {
-    phys::BondHotLanes& block = blocks[k0 / kLanes];
-    const std::size_t k1 = std::min(nb, k0 + kLanes);
-    if (k0 / kLanes + kPrefetchBlocks < bp.blocks()) {  // several streams at once: ask for the states ahead
-      const char* p = (const char*)&blocks[k0 / kLanes + kPrefetchBlocks];
-      for (std::size_t line = 0; line < sizeof(phys::BondHotLanes); line += 64) __builtin_prefetch(p + line, 1);
-    }
-    int lanes = 0;
-    for (std::size_t k = k0; k < k1; ++k) {
-      // End b's rows are scattered: ask for them ahead (the blocks and flags stream in order).
-      if (k + kPrefetchBodies < nb) {
-        prefetch_body_rows(x, f, t, ib[k + kPrefetchBodies], v, w, rb);
-      }
-      if (!(flags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
-    }
-    if (lanes == 0) continue;
-    const bool in_place = lanes == (int)(k1 - k0);  // no broken bond in the block
-    phys::BondHotLanes& st = in_place ? block : compact;
-    if (!in_place) {
-      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(compact, l, block, (int)(lane_bond[l] - k0));
-      phys::lanes::pad_from_first(compact, lanes);
-    }
-    for (int l = 0; l < lanes; ++l) gather(l, lane_bond[l], st);
-    phys::lanes::pad_from_first(L, lanes);
-    phys::step_bond_lanes(L, st, dt, law, centroids_are_centres);
-    for (int l = 0; l < lanes; ++l) scatter(l, st);
-    if (!in_place)
-      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
-  }
+  advance_in_blocks(
+      bp,
+      [&](std::size_t k0, std::size_t k1) __attribute__((always_inline)) {
+        if (k0 / kLanes + kPrefetchBlocks < bp.blocks()) {  // several streams at once: ask for the states ahead
+          const char* p = (const char*)&blocks[k0 / kLanes + kPrefetchBlocks];
+          for (std::size_t line = 0; line < block_bytes; line += 64) __builtin_prefetch(p + line, 1);
+        }
+        // End b's rows are scattered: ask for them ahead (the blocks and flags stream in order).
+        for (std::size_t k = k0; k < k1; ++k)
+          if (k + kPrefetchBodies < nb) prefetch_body_rows(x, f, t, ib[k + kPrefetchBodies], v, w, rb);
+      },
+      gather,
+      [&](phys::BondHotLanes& st, int lanes) __attribute__((always_inline)) {
+        phys::lanes::pad_from_first(L, lanes);
+        phys::step_bond_lanes(L, st, dt, law, centroids_are_centres);
+      },
+      scatter);
 
-  // Wall bonds (the sleeper's BS-C bonds and BS-N sub-bonds), a block of kBondLanes at a time as
+  // Wall bonds (the sleeper's BS-C bonds and BS-N sub-bonds), through advance_in_blocks as
   // above: the geometry at each bond point in scalars, the bond and its carried dashpot in lanes
   // (physics/bond_batch.hpp step_wall_bond_lanes), then, in bond order, breakage, the dashpot's
   // booking and the sums. Measured on the full box: 82 ns per sub-bond one at a time through a
@@ -197,8 +227,6 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   if (bw.size() > 0) wall_event.emplace(log_events().bond_walls);
   std::uint32_t* __restrict wflags = bw.flags();
   const phys::BondState* __restrict wrecords = bw.records();
-  phys::BondHotLanes* __restrict wblocks = bw.hot_blocks();
-  const std::size_t nw = bw.size();
   phys::WallBondLanes W{};
   Vec3 lane_xk[kLanes], lane_arm_a[kLanes], lane_arm_b[kLanes];
   bool lane_applies[kLanes] = {};
@@ -207,7 +235,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
-  auto gather_wall = [&](int l, std::size_t k, const phys::BondHotLanes& st) {
+  auto gather_wall = [&](int l, std::size_t k) {
     const int i = bw.a[k];
     const int bi = rb ? rb[i] : i;  // its body
     const Wall& wall = scene_.walls[bw.b[k]];
@@ -239,7 +267,6 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     lane_arm_b[l] = arm_b;
     // The carried pair dashpot applies here while the sphere does not touch the wall.
     lane_applies[l] = (wflags[k] & phys::kBondCarriesDashpot) && !(cf.distance < r[i]);
-    if (breakable) lane_energy_before[l] = phys::bond_strain_energy(whole_wall_bond(k, st, l));
   };
   SleeperFaceEnergy* const sleeper_faces = scene_.sleeper_faces;
   const int sleeper = kTrack && sleeper_faces ? sleeper_faces->wall() : -1;  // its bonds' dashpot energy is binned by face too
@@ -250,7 +277,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     Vec3 F(W.force[0][l], W.force[1][l], W.force[2][l]);
     Vec3 M(W.moment[0][l], W.moment[1][l], W.moment[2][l]);
     double released = 0.0;
-    if (breakable) {  // breakage, as for the pair bonds
+    if (breakable && lane_fails[l]) {  // breakage, as for the pair bonds
       phys::BondState s = whole_wall_bond(k, st, l);
       if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
         released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
@@ -278,26 +305,13 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     }
     broken += is_broken;
   };
-  for (std::size_t k0 = 0; k0 < nw; k0 += kLanes) {
-    phys::BondHotLanes& block = wblocks[k0 / kLanes];
-    const std::size_t k1 = std::min(nw, k0 + kLanes);
-    int lanes = 0;
-    for (std::size_t k = k0; k < k1; ++k)
-      if (!(wflags[k] & phys::kBondBroken)) lane_bond[lanes++] = k;
-    if (lanes == 0) continue;
-    const bool in_place = lanes == (int)(k1 - k0);
-    phys::BondHotLanes& st = in_place ? block : compact;
-    if (!in_place) {
-      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(compact, l, block, (int)(lane_bond[l] - k0));
-      phys::lanes::pad_from_first(compact, lanes);
-    }
-    for (int l = 0; l < lanes; ++l) gather_wall(l, lane_bond[l], st);
-    phys::lanes::pad_from_first(W, lanes);
-    phys::step_wall_bond_lanes(W, st, dt, law);
-    for (int l = 0; l < lanes; ++l) scatter_wall(l, st);
-    if (!in_place)
-      for (int l = 0; l < lanes; ++l) phys::lanes::copy_lane(block, (int)(lane_bond[l] - k0), compact, l);
-  }
+  advance_in_blocks(
+      bw, [](std::size_t, std::size_t) {}, gather_wall,
+      [&](phys::BondHotLanes& st, int lanes) {
+        phys::lanes::pad_from_first(W, lanes);
+        phys::step_wall_bond_lanes(W, st, dt, law);
+      },
+      scatter_wall);
   inc[1] += dash;
   inc[3] += brk;
   broken_local_ += broken;
