@@ -294,7 +294,9 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     if (applied) F += fd;
     double booked = 0.0;
     if (kTrack) booked = book_dashpot(st, l, fl, applied, fd, W.damp_power[l], Vec3(W.v_rel[0][l], W.v_rel[1][l], W.v_rel[2][l]));
-    if (bw.b[k] == sleeper) sleeper_faces->add(wall, bw.face[k], lane_xk[l], 0.0, booked);
+    // Only the entry that carries the group's dashpot books energy: the others' zero would leave
+    // the bin's bits as they are (a bin starts at +0 and never becomes -0), so skip their binning.
+    if (bw.b[k] == sleeper && booked != 0.0) sleeper_faces->add(wall, bw.face[k], lane_xk[l], 0.0, booked);
     f[i] -= F;
     t[i] -= lane_arm_a[l].cross(F) + M;
     wf[bw.b[k]].add(F);
