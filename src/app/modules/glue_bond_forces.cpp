@@ -221,7 +221,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   // above: the geometry at each bond point in scalars, the bond and its carried dashpot in lanes
   // (physics/bond_batch.hpp step_wall_bond_lanes), then, in bond order, breakage, the dashpot's
   // booking and the sums. Measured on the full box: 82 ns per sub-bond one at a time through a
-  // whole-state copy in and out, 63 ns this way (docs/benchmarks.md).
+  // whole-state copy in and out, 63 ns this way, 49 ns with only the dashpot-carrying entries
+  // binned on the sleeper faces (docs/benchmarks.md).
   nbr::BondList& bw = bonds_.walls;
   std::optional<ScopedEvent> wall_event;  // DEMBondWall, only where there are wall bonds
   if (bw.size() > 0) wall_event.emplace(log_events().bond_walls);
