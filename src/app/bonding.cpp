@@ -1,5 +1,7 @@
 #include "dem/app/bonding.hpp"
 
+#include "dem/core/pebble_store.hpp"
+
 #include <cmath>
 
 namespace dem {
@@ -65,7 +67,7 @@ void create_bond_records(const BodyStore& bodies, const double* particle_radius,
       if (!(gap < D) || !glue.contains(bodies.x[i])) continue;
       const double r1 = bond_radius(bodies, particle_radius, i, opt.radius_source);
       const phys::BondGeometry g = geometry_for(opt, r1, 0.0, gap, D, true);
-      const Quat q_inv = orientation[row_body ? row_body[i] : (std::int32_t)i].conjugate();
+      const Quat q_inv = orientation[body_of_row(row_body, (int)i)].conjugate();
       if (g.sub_bonds == 7) {
         // Sub-bond offsets are fixed in the stone's frame, so they turn with it (spec §4.3).
         const std::array<Vec3, 7> off = phys::sub_bond_offsets(cf.normal, g.sub_offset);

@@ -20,6 +20,10 @@
 
 namespace dem {
 
+/// Body (local index) of contact row k, through a row -> body map (Scene::row_bodies, PebbleStore::body);
+/// nullptr where the rows are the bodies (a sphere scene).
+inline int body_of_row(const std::int32_t* row_body, int k) { return row_body ? row_body[k] : k; }
+
 struct PebbleStore {
   BodyStore rows;                    ///< gid = pebble id; x, x_ref, radius, mass, force, torque, order_key used (v, w, q: NaN)
   std::vector<std::int32_t> body;    ///< local body index of each row

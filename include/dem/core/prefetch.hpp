@@ -1,6 +1,6 @@
 #pragma once
 /// Prefetch of the body rows that the pair and bond loops read and add to.
-#include "dem/core/types.hpp"
+#include "dem/core/pebble_store.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -15,7 +15,7 @@ __attribute__((always_inline)) inline void prefetch_body_rows(const Vec3* x, Vec
   __builtin_prefetch(&x[j]);
   __builtin_prefetch(&f[j], 1);
   __builtin_prefetch(&t[j], 1);
-  const std::int32_t jb = body ? body[j] : j;
+  const int jb = body_of_row(body, j);
   __builtin_prefetch(&v[jb]);
   __builtin_prefetch(&w[jb]);
 }

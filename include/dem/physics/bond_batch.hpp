@@ -19,7 +19,6 @@
 #include "dem/physics/contact_batch.hpp"
 
 #include <cmath>
-#include <cstddef>
 
 namespace dem::phys {
 
@@ -41,9 +40,8 @@ struct alignas(64) BondHotLanes {
   double damp_force[3][N];  ///< the carried pair dashpot force of the last step (BondState::damp_force)
   double dashpot_energy[N]; ///< BondState::dashpot_energy
   /// Constants that only the breakage test reads (bond_stress), last: an unbreakable bed's loop
-  /// leaves their cache lines alone (kHotRowsUnbreakable).
+  /// leaves their cache lines (from offsetof(BondHotLanes, area) on) alone.
   double area[N], radius[N], inertia[N], polar[N];
-  static constexpr std::size_t kHotRowsUnbreakable = 19;  ///< rows before the section
   /// Lane l takes bond s's hot state.
   __attribute__((always_inline)) void load(int l, const BondState& s) {
     load_advanced(l, s);
@@ -83,8 +81,6 @@ struct alignas(64) BondHotLanes {
   }
 };
 static_assert(sizeof(BondHotLanes) == 23 * kBondLanes * sizeof(double), "BondHotLanes: rows of kBondLanes doubles only");
-static_assert(offsetof(BondHotLanes, area) == BondHotLanes::kHotRowsUnbreakable * kBondLanes * sizeof(double),
-              "BondHotLanes: the section rows come last");
 
 /// bond_strain_energy (bond_law.hpp) of every lane's present state, operation for operation.
 __attribute__((always_inline)) inline lanes::Vd strain_energy_lanes(const BondHotLanes& st) {
@@ -93,10 +89,8 @@ __attribute__((always_inline)) inline lanes::Vd strain_energy_lanes(const BondHo
   auto term = [zero](Vd f2, Vd k) __attribute__((always_inline)) { return k > zero ? f2 / k : zero; };
   const V3 fs = load3(st.fs), mb = load3(st.mb);
   const Vd fn = load(st.fn), mt = load(st.mt);
-  const Vd fs2 = fs.x * fs.x + fs.y * fs.y + fs.z * fs.z;
-  const Vd mb2 = mb.x * mb.x + mb.y * mb.y + mb.z * mb.z;
-  return splat(0.5) * (term(fn * fn, load(st.k_normal)) + term(fs2, load(st.k_shear)) + term(mt * mt, load(st.k_twist)) +
-                       term(mb2, load(st.k_bend)));
+  return splat(0.5) * (term(fn * fn, load(st.k_normal)) + term(dot(fs, fs), load(st.k_shear)) + term(mt * mt, load(st.k_twist)) +
+                       term(dot(mb, mb), load(st.k_bend)));
 }
 
 /// Lane-wise bond_failure(state, strength) != BondFailure::None (bond_law.hpp: tension, then shear
@@ -107,8 +101,8 @@ __attribute__((always_inline)) inline auto failing_lanes(const BondHotLanes& st,
   using namespace lanes;
   const Vd zero = splat(0.0), beta = splat(strength.moment_factor);
   const V3 fs3 = load3(st.fs), mb3 = load3(st.mb);
-  const Vd mb = lanes::sqrt(mb3.x * mb3.x + mb3.y * mb3.y + mb3.z * mb3.z);
-  const Vd fs = lanes::sqrt(fs3.x * fs3.x + fs3.y * fs3.y + fs3.z * fs3.z);
+  const Vd mb = lanes::sqrt(dot(mb3, mb3));
+  const Vd fs = lanes::sqrt(dot(fs3, fs3));
   const Vd fn = load(st.fn), area = load(st.area), radius = load(st.radius);
   const Vd inertia = load(st.inertia), polar = load(st.polar);
   const Vd sigma = fn / area + (inertia > zero ? beta * mb * radius / inertia : zero);

@@ -10,9 +10,29 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <optional>
 
 namespace dem {
+
+namespace {
+/// Breakage of bond k of a list (its records and flags) in lane l of the state st it is advanced in,
+/// once the lanes' test (failing_lanes) has picked it: the bond's own test decides. A bond that fails
+/// applies no force at this step, its carried dashpot included; `released` takes the strain energy
+/// booked (the mean of before and after the step's increment, GlueBonds::bond_forces). Returns
+/// whether it broke.
+bool break_if_failing(const phys::BondState* rec, std::uint32_t* fl, std::size_t k, phys::BondHotLanes& st, int l,
+                      const phys::BondStrength& strength, double energy_before, double& released) {
+  phys::BondState s = rec[k];
+  st.store_advanced(l, s);
+  s.flags = fl[k];
+  if (phys::bond_failure(s, strength) == phys::BondFailure::None) return false;
+  released = 0.5 * (energy_before + phys::break_bond(s));
+  st.load_advanced(l, s);
+  fl[k] = s.flags;
+  return true;
+}
+}  // namespace
 
 template <bool kTrack>
 void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector<FixedVec3>& wt) {
@@ -84,20 +104,11 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   constexpr int kLanes = phys::kBondLanes;
   constexpr std::size_t kPrefetchBodies = 16, kPrefetchBlocks = 3;  // bonds, blocks ahead
   // The rows of a hot block the loop reads: without breakage, not the section's.
-  const std::size_t block_bytes = breakable ? sizeof(phys::BondHotLanes)
-                                            : phys::BondHotLanes::kHotRowsUnbreakable * kLanes * sizeof(double);
+  const std::size_t block_bytes = breakable ? sizeof(phys::BondHotLanes) : offsetof(phys::BondHotLanes, area);
   phys::BondLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
   phys::BondHotLanes compact{};  // the active lanes of a block with a broken bond
   std::size_t lane_bond[kLanes];
   double lane_energy_before[kLanes] = {};
-  // Bond k of a list, whole, from its record and lane l of the state st it is being advanced in.
-  auto whole_of = [](const phys::BondState* rec, const std::uint32_t* fl, std::size_t k, const phys::BondHotLanes& st, int l) {
-    phys::BondState s = rec[k];
-    st.store_advanced(l, s);
-    s.flags = fl[k];
-    return s;
-  };
-  auto whole_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(records, flags, k, st, l); };
   // Breakage in lanes: the strain energy before the step (booked half if the bond fails now) and
   // which lanes fail after it, on the hot state, so that an intact bond's record is never read
   // (measured: docs/benchmarks.md); a failing lane then takes the scalar test and break_bond.
@@ -140,7 +151,7 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   };
   auto gather = [&](int l, std::size_t k) __attribute__((always_inline)) {
     const int a = ia[k], b = ib[k];
-    const int ba = rb ? rb[a] : a, bb = rb ? rb[b] : b;  // their bodies
+    const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);  // their bodies
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[bb];
     apply_image(scene_.grid.periodic, img[k], xb, cb);
@@ -168,17 +179,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     Vec3 ta(L.torque_a[0][l], L.torque_a[1][l], L.torque_a[2][l]);
     Vec3 tb(L.torque_b[0][l], L.torque_b[1][l], L.torque_b[2][l]);
     double released = 0.0;
-    // Breakage: a bond that fails at this step applies no force now, its carried dashpot included.
-    // The lanes' test (failing_lanes) picks the candidates; the bond's own test decides.
-    if (breakable && lane_fails[l]) {
-      phys::BondState s = whole_bond(k, st, l);
-      if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
-        released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
-        st.load_advanced(l, s);
-        flags[k] = s.flags;
-        F = ta = tb = Vec3::Zero();
-      }
-    }
+    if (breakable && lane_fails[l] && break_if_failing(records, flags, k, st, l, strength, lane_energy_before[l], released))
+      F = ta = tb = Vec3::Zero();
     std::uint32_t& fl = flags[k];
     const bool is_broken = (fl & phys::kBondBroken) != 0;
     double booked = 0.0;
@@ -231,14 +233,13 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
   phys::WallBondLanes W{};
   Vec3 lane_xk[kLanes], lane_arm_a[kLanes], lane_arm_b[kLanes];
   bool lane_applies[kLanes] = {};
-  auto whole_wall_bond = [&](std::size_t k, const phys::BondHotLanes& st, int l) { return whole_of(wrecords, wflags, k, st, l); };
   // The sub-bonds of a BS-N group are consecutive entries with one sphere and one wall: they share
   // its closest feature, found once per group.
   phys::ClosestFeature cf{};
   int cf_body = -1, cf_wall = -1;
   auto gather_wall = [&](int l, std::size_t k) {
     const int i = bw.a[k];
-    const int bi = rb ? rb[i] : i;  // its body
+    const int bi = body_of_row(rb, i);  // its body
     const Wall& wall = scene_.walls[bw.b[k]];
     if (i != cf_body || bw.b[k] != cf_wall) {
       cf = wall.closest(x[i]);
@@ -278,15 +279,8 @@ void GlueBonds::bond_forces(double* inc, std::vector<FixedVec3>& wf, std::vector
     Vec3 F(W.force[0][l], W.force[1][l], W.force[2][l]);
     Vec3 M(W.moment[0][l], W.moment[1][l], W.moment[2][l]);
     double released = 0.0;
-    if (breakable && lane_fails[l]) {  // breakage, as for the pair bonds
-      phys::BondState s = whole_wall_bond(k, st, l);
-      if (phys::bond_failure(s, strength) != phys::BondFailure::None) {
-        released = 0.5 * (lane_energy_before[l] + phys::break_bond(s));
-        st.load_advanced(l, s);
-        wflags[k] = s.flags;
-        F = M = Vec3::Zero();
-      }
-    }
+    if (breakable && lane_fails[l] && break_if_failing(wrecords, wflags, k, st, l, strength, lane_energy_before[l], released))
+      F = M = Vec3::Zero();
     std::uint32_t& fl = wflags[k];
     const bool is_broken = (fl & phys::kBondBroken) != 0;
     // The carried dashpot: applied where it applies (the lanes computed it everywhere), then booked.

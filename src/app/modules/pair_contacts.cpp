@@ -119,7 +119,7 @@ void PairContacts::pair_forces(double* inc) {
     if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
     if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
     const int a = pa[k], b = pb[k];
-    const int ba = rb ? rb[a] : a, bb = rb ? rb[b] : b;
+    const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
     // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
     Vec3 xb = x[b], cb = c[bb];
     apply_image(scene_.grid.periodic, img[k], xb, cb);

@@ -33,7 +33,7 @@ void WallContacts::wall_forces(ForceContext& fc) {
     phys::ContactHistory& h = wall_pairs_.hist[k];
     const phys::ClosestFeature cf = wall.closest(S.x[i]);
     const double overlap = S.radius[i] - cf.distance;
-    const int bi = rb ? rb[i] : i;
+    const int bi = body_of_row(rb, i);
     const phys::ContactEnd ea{S.x[i], B.x[bi], B.v[bi], B.w[bi], S.radius[i], S.mass[i]};
     const phys::ContactEnd eb{cf.point, wall.x, wall.v, wall.w, 0.0, wall.dynamic() ? wall.mass : kInf};
     if (overlap <= 0.0) {
