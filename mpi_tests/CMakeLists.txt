@@ -54,6 +54,7 @@ dem_add_test(test_gradation unit/test_gradation.cpp NP 1 LABELS physics)
 dem_add_test(test_bed_insertion unit/test_bed_insertion.cpp NP 1 LABELS physics)
 dem_add_test(test_neighbor_search unit/test_neighbor_search.cpp NP 1 LABELS physics)
 dem_add_test(test_partition_signals unit/test_partition_signals.cpp NP 1 LABELS comm)
+dem_add_test(test_decomposition unit/test_decomposition.cpp NP 1 LABELS comm)
 dem_add_test(test_progress_table unit/test_progress_table.cpp NP 1 LABELS docs)
 # Golden reference data: the files it compares with (and rewrites, DEM_GOLDEN_REGENERATE=1) live in golden/.
 dem_add_test(test_golden unit/test_golden.cpp NP 1 LABELS physics)

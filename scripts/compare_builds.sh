@@ -2,7 +2,7 @@
 # Do two builds give the same bits? The acceptance check of a re-housing (issue 17): the same short
 # runs with both binaries, on 1 and 2 ranks, then `cmp` of every final dump and series.csv and the
 # field-by-field compare of the checkpoints (mpi_tests/regression/checkpoint_tool.py); with BED, the
-# demo box's snapshots group by group (h5diff).
+# demo box's snapshots group by group, whatever their rows' order (checkpoint_tool.py compare-snapshot).
 #
 #   scripts/compare_builds.sh BASE_BUILD NEW_BUILD [OUT]      (OUT default /tmp/compare_builds)
 #   BED=<prepared bed folder>  adds the README demo's glued box case (scripts/run_case.sh glue48
@@ -47,13 +47,10 @@ same() {
   local ok=1
   case "$2" in
     # A sphere scene no longer stores the clump fields (BodyStore::clump_fields).
-    # A snapshot: every group's datasets and attributes (the root's provenance names the run's
-    # folder, date and code version, so the root attributes are left out).
-    snap_*.h5)
-      for g in $(h5ls "$a" | awk '{print $1}'); do
-        h5diff "$a" "$b" "/$g" >> "$out/cmp_$1_$2.txt" 2>&1 || ok=0
-      done
-      [ "$(h5ls "$a" | awk '{print $1}')" = "$(h5ls "$b" | awk '{print $1}')" ] || ok=0 ;;
+    # A snapshot: every group's datasets bit for bit, whatever the rows' order (each rank writes its
+    # rows, so the order follows the partition, which a build may change without changing the
+    # trajectory); the root's attributes (provenance: the run's folder, date, code version) left out.
+    snap_*.h5) "$PY" "$tool" compare-snapshot "$a" "$b" > "$out/cmp_$1_$2.txt" 2>&1 || ok=0 ;;
     *.h5) "$PY" "$tool" compare "$a" "$b" --dropped shape,scale,angular_momentum,orientation_reference \
             > "$out/cmp_$1_$2.txt" 2>&1 || ok=0 ;;
     *) cmp -s "$a" "$b" || ok=0 ;;

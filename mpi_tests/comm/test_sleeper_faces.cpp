@@ -76,7 +76,10 @@ TEST(SleeperFaces, FaceAndEdgeContactsAreClassifiedOnTheirFaces) {
     EXPECT_EQ(t.census.bonds[g], 0);
     EXPECT_EQ(t.census.contacts_a29[g], t.census.contacts[g]) << "no bonds: A29 counts are the touching contacts";
     EXPECT_GT(t.census.force_max[g], 0.0);
-    EXPECT_LE(t.census.force_max[g], t.census.force_sum[g]);
+    // The sum is exact in fixed point (its bits do not depend on the partition): each term is
+    // truncated to 2^-40 N, so a face with one contact may sum that much below its maximum.
+    EXPECT_LE(t.census.force_max[g], t.census.force_sum[g] + (double)t.census.contacts[g] / kFixedScale);
+    EXPECT_GE(t.census.force_max[g] * (double)t.census.contacts[g], t.census.force_sum[g]);
   }
   // A face contact with 1 mm overlap: |F_n| = k_n * 1e-3 = 100 N, to the dashpot of the first
   // 1e-7 s (about 0.02 N).

@@ -10,6 +10,14 @@
                                         Differences in the --ignore'd attributes are printed but do not
                                         fail; a --dropped body dataset may be absent from one file (a
                                         field a newer format no longer stores). Exit 0 if equal.
+  checkpoint_tool.py compare-snapshot A B
+                                        bitwise comparison of two snapshots' contents whatever their
+                                        rows' order (each rank writes its own rows, so the order follows
+                                        the partition): bodies by id, pebbles by body, contacts and bonds
+                                        by their keys, the sleeper-face tables and walls as they are;
+                                        left out: which rank wrote a row (bodies/rank) and the XDMF
+                                        vertex numbers (vertex, line), which follow the row order. Exit 0
+                                        if equal.
 """
 import sys
 
@@ -126,9 +134,54 @@ def compare(pa, pb, ignore=(), dropped=()):
     return 0
 
 
+# Per snapshot group: the datasets whose rows sort it, and those that follow the row order only.
+SNAPSHOT_KEYS = {"bodies": ("id",), "pebbles": ("body",), "contacts": ("lo", "hi", "pebble_lo", "pebble_hi"),
+                 "bonds": ("lo", "hi", "pebble_lo", "pebble_hi", "sub", "type")}
+SNAPSHOT_ORDER_ONLY = {"rank", "vertex", "line"}
+
+
+def snapshot_group(f, group):
+    g = f[group]
+    data = {k: g[k][...] for k in g.keys() if k not in SNAPSHOT_ORDER_ONLY}
+    keys = SNAPSHOT_KEYS.get(group)
+    if not keys or not data:
+        return data
+    n = len(g[keys[0]])
+    if "ends" in data:  # two points per row
+        data["ends"] = data["ends"].reshape(n, -1)
+    order = np.lexsort(tuple(g[k][...].reshape(-1) for k in reversed(keys)))  # stable: a body's pebbles keep their order
+    return {k: v[order] for k, v in data.items()}
+
+
+def compare_snapshot(pa, pb):
+    bad = []
+    with h5py.File(pa, "r") as fa, h5py.File(pb, "r") as fb:
+        groups = sorted(k for k in fa.keys() if isinstance(fa[k], h5py.Group))
+        if groups != sorted(k for k in fb.keys() if isinstance(fb[k], h5py.Group)):
+            bad.append("groups differ")
+        for group in groups:
+            if group not in fb:
+                continue
+            da, db = snapshot_group(fa, group), snapshot_group(fb, group)
+            if sorted(da) != sorted(db):
+                bad.append("%s: datasets %s vs %s" % (group, sorted(da), sorted(db)))
+                continue
+            for k in sorted(da):
+                if not same_bits(da[k], db[k]):
+                    bad.append("%s/%s differs" % (group, k))
+        rows = {g: len(fa[g][SNAPSHOT_KEYS[g][0]]) for g in SNAPSHOT_KEYS if g in fa}
+    if bad:
+        print("snapshots differ:\n  " + "\n  ".join(bad))
+        return 1
+    print("snapshots identical whatever the row order: " + ", ".join("%d %s" % (n, g) for g, n in rows.items()))
+    return 0
+
+
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "step":
         step(sys.argv[2])
+    elif len(sys.argv) == 4 and sys.argv[1] == "compare-snapshot":
+        sys.exit(compare_snapshot(sys.argv[2], sys.argv[3]))
     elif len(sys.argv) >= 4 and sys.argv[1] == "compare" and len(sys.argv) % 2 == 0:
         flags = dict(zip(sys.argv[4::2], sys.argv[5::2]))
         if set(flags) - {"--ignore", "--dropped"}:

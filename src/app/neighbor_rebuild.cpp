@@ -117,8 +117,18 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Simulation::partition_constraints(long long wall_bonds_here, int& ncon) const {
+  PetscFunctionBeginUser;
+  // The ballast-sleeper bonds become a constraint of their own in a stone scene that has them.
+  long long any = 0;
+  PetscCallMPI(MPI_Allreduce(&wall_bonds_here, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  ncon = clumps() && any > 0 ? 2 : 1;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
-                                             std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now) {
+                                             std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now,
+                                             double threshold, bool must_halve_excess) {
   PetscFunctionBeginUser;
   // A grid partition is fixed by geometry: nothing to rebalance.
   if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
@@ -128,29 +138,37 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   const LogEvents& ev = log_events();
   ScopedEvent e(ev.repartition);
   // Block weights from the cost model: its bodies, and the contacts and bonds of its lo ends.
-  const par::WorkWeights work = work_weights();
-  std::vector<std::int64_t> w(grid_.count(), 0), wsum(grid_.count(), 0);
+  long long wall_bonds = 0;
+  for (const nbr::BondRecord& r : bond_records) wall_bonds += r.key.hi < 0;
+  int ncon = 1;
+  PetscCall(partition_constraints(wall_bonds, ncon));
+  par::BlockWork blocks(grid_.count(), ncon, work_weights());
   std::unordered_map<GlobalId, std::int64_t> block_by_gid;
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) {
     const std::int64_t b = block_of(i);
-    w[b] += work.body;
+    blocks.body(b);
     block_by_gid[bodies_.gid[i]] = b;
   }
   const GlobalId stride = pebble_stride();
   for (const nbr::HistoryRecord& r : records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += work.contact;
+    if (it != block_by_gid.end()) blocks.contact(it->second);
   }
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
-    if (it != block_by_gid.end()) w[it->second] += work.bond_weight(r.key.hi < 0);
+    if (it != block_by_gid.end()) blocks.bond(it->second, r.key.hi < 0);
   }
-  PetscCallMPI(MPI_Allreduce(w.data(), wsum.data(), (int)w.size(), MPI_INT64_T, MPI_SUM, comm_));
-  const double before = par::partition_imbalance(size_, wsum, block_owner_);
-  if (!force && before <= opt_.domain.max_imbalance) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<std::int64_t> wsum(blocks.w.size(), 0);
+  PetscCallMPI(MPI_Allreduce(blocks.w.data(), wsum.data(), (int)wsum.size(), MPI_INT64_T, MPI_SUM, comm_));
+  // The check weighs the total: the ballast-sleeper bonds apart are a wish of the partitioner
+  // (kept only where it pays, par::engine_partition), not a reason to repartition.
+  const double before = par::partition_imbalance(size_, wsum, block_owner_, ncon);
+  if (!force && before <= (threshold > 0.0 ? threshold : opt_.domain.max_imbalance)) PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<int> owner_new;
   par::PartitionStats stats;
-  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, owner_new, stats));
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, owner_new, stats, ncon));
+  // (The map is the same on every rank, so is this decision.)
+  if (must_halve_excess && stats.imbalance - 1.0 > 0.5 * (before - 1.0)) PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<std::int64_t> overlap((std::size_t)size_ * size_, 0), osum(overlap.size(), 0);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) overlap[(std::size_t)rank_ * size_ + owner_new[block_of(i)]] += 1;
   PetscCallMPI(MPI_Allreduce(overlap.data(), osum.data(), (int)osum.size(), MPI_INT64_T, MPI_SUM, comm_));
@@ -160,7 +178,7 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   long long moved_all = 0;
   PetscCallMPI(MPI_Allreduce(&moved, &moved_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   block_owner_ = owner_new;
-  stats.imbalance = par::partition_imbalance(size_, wsum, block_owner_);
+  stats.imbalance = par::partition_imbalance(size_, wsum, block_owner_, ncon);
   PetscCall(migrate(true, records, bond_records));
   ++repartitions_;
   PetscCall(PetscPrintf(comm_, "repartition at step %lld: imbalance %.3f -> %.3f, edge cut %lld, bodies moved %lld\n", step_,
@@ -182,14 +200,14 @@ PetscErrorCode Simulation::repartition_now() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::rebalance_if_needed() {
+PetscErrorCode Simulation::rebalance_for_new_work() {
   PetscFunctionBeginUser;
   if (size_ == 1) PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
   const long long before = repartitions_;
-  PetscCall(maybe_repartition(records, bond_records, false, true));
+  PetscCall(maybe_repartition(records, bond_records, false, true, std::min(opt_.domain.max_imbalance, kNewWorkImbalance), true));
   if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

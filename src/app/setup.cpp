@@ -249,16 +249,20 @@ PetscErrorCode Simulation::read_stones(std::vector<io::BodySeed>& seeds, double&
 PetscErrorCode Simulation::partition_by_positions(const std::vector<Vec3>& positions, const std::vector<std::int64_t>& contact_blocks,
                                                   const io::BondRows* bonds) {
   PetscFunctionBeginUser;
-  const par::WorkWeights work = work_weights();
-  std::vector<std::int64_t> weights(grid_.count(), 0), wsum(grid_.count(), 0);
-  for (const Vec3& x : positions) weights[grid_.block_of(x)] += work.body;
-  for (std::int64_t b : contact_blocks) weights[b] += work.contact;
+  long long wall_bonds = 0;
   if (bonds)
-    for (std::size_t k = 0; k < bonds->recs.size(); ++k)
-      weights[bonds->block_lo[k]] += work.bond_weight(bonds->recs[k].key.hi < 0);
-  PetscCallMPI(MPI_Allreduce(weights.data(), wsum.data(), (int)weights.size(), MPI_INT64_T, MPI_SUM, comm_));
+    for (const nbr::BondRecord& r : bonds->recs) wall_bonds += r.key.hi < 0;
+  int ncon = 1;
+  PetscCall(partition_constraints(wall_bonds, ncon));
+  par::BlockWork blocks(grid_.count(), ncon, work_weights());
+  for (const Vec3& x : positions) blocks.body(grid_.block_of(x));
+  for (std::int64_t b : contact_blocks) blocks.contact(b);
+  if (bonds)
+    for (std::size_t k = 0; k < bonds->recs.size(); ++k) blocks.bond(bonds->block_lo[k], bonds->recs[k].key.hi < 0);
+  std::vector<std::int64_t> wsum(blocks.w.size(), 0);
+  PetscCallMPI(MPI_Allreduce(blocks.w.data(), wsum.data(), (int)wsum.size(), MPI_INT64_T, MPI_SUM, comm_));
   par::PartitionStats stats;
-  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats));
+  PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, block_owner_, stats, ncon));
   PetscCall(PetscInfo(nullptr, "initial partition: %lld blocks, edge cut %lld, imbalance %.3f\n", (long long)grid_.count(),
                       (long long)stats.edge_cut, stats.imbalance));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -71,7 +71,7 @@ SleeperFaceCensus census_sleeper_faces(const BodyStore& rows, const nbr::WallPai
     const int g = sleeper_face_group(w.closest(rows.x[i]).face);
     const double fn = std::abs(wall_pairs.hist[k].fn);
     ++c.contacts[g];
-    c.force_sum[g] += fn;
+    c.force_sum_fixed[g] += to_fixed(fn);
     c.force_max[g] = std::max(c.force_max[g], fn);
     if (!std::binary_search(bonded.begin(), bonded.end(), i)) ++c.contacts_a29[g];
   }
@@ -89,15 +89,14 @@ PetscErrorCode reduce_sleeper_faces(MPI_Comm comm, const SleeperFaceEnergy& ener
   PetscCallMPI(MPI_Allreduce(energy.dashpot().data(), table.dashpot.data(), n, MPI_DOUBLE, MPI_SUM, comm));
   constexpr int G = kSleeperFaceGroups;
   long long counts[3 * G], counts_all[3 * G];
-  double forces[G], forces_all[G], peaks_all[G];
+  double forces_all[G], peaks_all[G];
   for (int g = 0; g < G; ++g) {
     counts[g] = census.contacts[g];
     counts[G + g] = census.bonds[g];
     counts[2 * G + g] = census.contacts_a29[g];
-    forces[g] = census.force_sum[g];
   }
   PetscCallMPI(MPI_Allreduce(counts, counts_all, 3 * G, MPI_LONG_LONG, MPI_SUM, comm));
-  PetscCallMPI(MPI_Allreduce(forces, forces_all, G, MPI_DOUBLE, MPI_SUM, comm));
+  PetscCallMPI(allreduce_exact(comm, census.force_sum_fixed.data(), G, kFixedScale, forces_all));
   PetscCallMPI(MPI_Allreduce(census.force_max.data(), peaks_all, G, MPI_DOUBLE, MPI_MAX, comm));
   for (int g = 0; g < G; ++g) {
     table.census.contacts[g] = counts_all[g];

@@ -78,13 +78,15 @@ PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& o, OptionTable& ta
 
   PetscOptionsBegin(comm, nullptr, "Decomposition", nullptr);
   const Reader in{PetscOptionsObject, comm, table};
-  PetscCall(enum_option(in, {"-domain_partition", "", "block partitioner: `metis` (METIS graph partition of the block grid; block weight 10 "
-                             "per body + 1 per contact or bond; repartitions when unbalanced) or `grid` (fixed px×py×pz split by block "
+  PetscCall(enum_option(in, {"-domain_partition", "", "block partitioner: `metis` (METIS graph partition of the block grid; block weights "
+                             "from the measured cost of its bodies, contacts and bonds, the ballast-sleeper bonds balanced apart where "
+                             "that costs the total little; repartitions when unbalanced) or `grid` (fixed px×py×pz split by block "
                              "coordinates; never repartitioned)", ""}, {"metis", "grid"}, o.domain.method));
   PetscCall(int_list_option(in, {"-domain_grid", "ranks", "ranks per axis px,py,pz for `-domain_partition grid`",
                                  "each ≥ 1; px·py·pz = number of ranks *(partition, with `grid` on > 1 rank)*"}, o.domain.grid));
   PetscCall(real_option(in, {"-domain_max_imbalance", "", "repartition when max/mean rank weight exceeds this (METIS, > 1 rank); checked once "
-                             "at set-up after the first neighbour build of a fresh run, then every `-domain_check_every` rebuilds", "≥ 1"},
+                             "at set-up after the first neighbour build of a fresh run, then every `-domain_check_every` rebuilds, "
+                             "and right after the glue bonds the bed at min(this, 1.02)", "≥ 1"},
                         o.domain.max_imbalance));
   PetscCall(int_option(in, {"-domain_check_every", "rebuilds", "neighbour rebuilds between imbalance checks", "≥ 1"}, o.domain.check_every));
   PetscCall(int_option(in, {"-domain_max_blocks", "blocks", "upper bound on the number of (fine) blocks: the block edge starts at the halo "

@@ -48,14 +48,15 @@ class StopSignalsHeld {
 
 }  // namespace
 
-BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks,
-                          const std::array<bool, 3>& periodic) {
+BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double halo_width, std::int64_t max_blocks,
+                          const std::array<bool, 3>& periodic, int span) {
   BlockGrid g;
   g.lo = lo;
   g.hi = hi;
+  g.span = std::max(1, span);
   g.periodic.axis = periodic;
   for (int d = 0; d < 3; ++d) g.periodic.length[d] = periodic[d] ? hi[d] - lo[d] : 0.0;
-  double e = min_edge;
+  double e = halo_width / g.span;
   for (;;) {
     std::int64_t total = 1;
     for (int d = 0; d < 3; ++d) {
@@ -70,12 +71,13 @@ BlockGrid BlockGrid::make(const Vec3& lo, const Vec3& hi, double min_edge, std::
   return g;
 }
 
-double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner) {
+double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner, int ncon, int c) {
   std::vector<double> w(nparts, 0.0);
   double total = 0.0;
-  for (std::size_t b = 0; b < weights.size(); ++b) {
-    w[owner[b]] += (double)weights[b];
-    total += (double)weights[b];
+  for (std::size_t b = 0; b < owner.size(); ++b) {
+    const double wb = (double)weights[b * (std::size_t)ncon + (std::size_t)c];
+    w[owner[b]] += wb;
+    total += wb;
   }
   if (total <= 0.0) return 1.0;
   return *std::max_element(w.begin(), w.end()) / (total / nparts);
@@ -113,8 +115,8 @@ static void grid_partition(const BlockGrid& grid, std::array<int, 3> parts, std:
 }
 
 std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner) {
-  // Each adjacent pair of blocks once (26-neighbourhood, wrapped on periodic axes; with at least 3
-  // blocks per periodic axis two blocks are adjacent through one offset only).
+  // Each pair of blocks within the grid's span once (wrapped on periodic axes; with at least
+  // 2 span + 1 blocks per periodic axis two blocks meet through one offset only).
   std::int64_t cut = 0;
   for (std::int64_t b = 0; b < grid.count(); ++b) {
     grid.for_each_neighbour(grid.coords(b), [&](const std::array<int, 3>&, const std::array<int, 3>& o, std::int8_t) {
@@ -125,7 +127,7 @@ std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner) {
   return cut;
 }
 
-int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int size, std::vector<int>& owner) {
+int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int size, std::vector<int>& owner, int ncon) {
   const std::int64_t nb = grid.count();
   owner.assign(nb, 0);
   if (size <= 1) return METIS_OK;
@@ -151,8 +153,11 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
     const auto c = grid.coords(b);
     return ((std::int64_t)(c[2] / sfac) * nc[1] + c[1] / sfac) * nc[0] + c[0] / sfac;
   };
-  std::vector<idx_t> vwgt(ncoarse, 1);  // a small base weight keeps empty space in play
-  for (std::int64_t b = 0; b < nb; ++b) vwgt[coarse_of(b)] += (idx_t)weights[b];
+  // Weights block-major, ncon per block (METIS balances each constraint); a small base weight
+  // keeps empty space in play.
+  std::vector<idx_t> vwgt((std::size_t)ncoarse * ncon, 1);
+  for (std::int64_t b = 0; b < nb; ++b)
+    for (int c = 0; c < ncon; ++c) vwgt[(std::size_t)coarse_of(b) * ncon + c] += (idx_t)weights[(std::size_t)b * ncon + c];
   // CSR graph of the super-blocks: 26-neighbourhood (faces, edges, corners).
   std::vector<idx_t> xadj(ncoarse + 1, 0), adj;
   adj.reserve((std::size_t)ncoarse * 26);
@@ -181,7 +186,7 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
     adj.erase(std::unique(adj.begin() + (std::ptrdiff_t)first, adj.end()), adj.end());
     xadj[v + 1] = (idx_t)adj.size();
   }
-  idx_t nvtxs = (idx_t)ncoarse, ncon = 1, nparts = size, objval = 0;
+  idx_t nvtxs = (idx_t)ncoarse, nconstraints = ncon, nparts = size, objval = 0;
   idx_t options[METIS_NOPTIONS];
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 20240601;
@@ -192,16 +197,30 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
     for (std::int64_t v = 0; v < ncoarse; ++v) part[v] = (idx_t)(v % size);
   } else {
     StopSignalsHeld held;
-    status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
+    status = METIS_PartGraphKway(&nvtxs, &nconstraints, xadj.data(), adj.data(), vwgt.data(), nullptr, nullptr, &nparts,
                                  nullptr, nullptr, options, &objval, part.data());
   }
   for (std::int64_t b = 0; b < nb; ++b) owner[b] = (int)part[coarse_of(b)];
   return status;
 }
 
+int engine_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, int ncon, std::vector<int>& owner) {
+  if (ncon == 1) return metis_partition(grid, weights, nparts, owner, 1);
+  std::vector<std::int64_t> total((std::size_t)grid.count());
+  for (std::size_t b = 0; b < total.size(); ++b) total[b] = weights[b * (std::size_t)ncon + kTotalWork];
+  std::vector<int> alone;
+  int status = metis_partition(grid, total, nparts, alone, 1);
+  if (status != METIS_OK) return status;
+  status = metis_partition(grid, weights, nparts, owner, ncon);
+  if (status != METIS_OK ||
+      partition_imbalance(nparts, weights, owner, ncon) > partition_imbalance(nparts, total, alone) + kSharedWorkTolerance)
+    owner = std::move(alone);
+  return METIS_OK;
+}
+
 PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std::vector<std::int64_t>& weights,
                                 PartitionMethod method, std::array<int, 3> grid_parts, std::vector<int>& owner,
-                                PartitionStats& stats) {
+                                PartitionStats& stats, int ncon) {
   PetscFunctionBeginUser;
   int size, rank;
   PetscCallMPI(MPI_Comm_size(comm, &size));
@@ -215,13 +234,13 @@ PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std:
                  grid_parts[2], grid_parts[0] * grid_parts[1] * grid_parts[2], size);
       grid_partition(grid, grid_parts, owner);
     } else if (rank == 0) {
-      const int status = metis_partition(grid, weights, size, owner);
+      const int status = engine_partition(grid, weights, size, ncon, owner);
       PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB, "METIS_PartGraphKway failed (status %d) into %d parts", status, size);
     }
     if (method == PartitionMethod::Metis) PetscCallMPI(MPI_Bcast(owner.data(), (int)nb, MPI_INT, 0, comm));
   }
   stats.edge_cut = edge_cut_of(grid, owner);
-  stats.imbalance = partition_imbalance(size, weights, owner);
+  stats.imbalance = partition_imbalance(size, weights, owner, ncon);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

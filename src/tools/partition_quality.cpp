@@ -15,7 +15,7 @@
 // usage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S]
 //                          [--max-blocks B] [--out FILE.md]
 //        ballast_partition --checkpoint FILE.h5 [--parts ...] [--skin S] [--costs STONE,GHOST,CONTACT,BOND,WALL_BOND]
-//                          [--latency US] [--bandwidth GBS] [--forward-bytes B] [--out FILE.md]
+//                          [--latency US] [--bandwidth GBS] [--forward-bytes B] [--span K] [--single-constraint] [--out FILE.md]
 // The second form studies a checkpointed scene of stones (the glued box after its bonding) and
 // projects strong scaling from per-item costs (partition_scene.cpp). No MPI: one process, any part
 // count.
@@ -40,7 +40,10 @@ namespace {
 constexpr const char* kUsage =
     "usage: ballast_partition [--sleepers N] [--radius RMIN,RMAX] [--parts P1,P2,...] [--skin S] [--max-blocks B] [--out FILE.md]\n"
     "       ballast_partition --checkpoint FILE.h5 [--parts P1,P2,...] [--skin S] [--costs STONE,GHOST,CONTACT,BOND,WALL_BOND]\n"
-    "                         [--latency US] [--bandwidth GBS] [--forward-bytes B] [--out FILE.md]\n";
+    "                         [--latency US] [--bandwidth GBS] [--forward-bytes B] [--span K] [--single-constraint] [--out FILE.md]\n"
+    "  --span K         re-grid the checkpoint's domain in blocks of halo width / K (default: its own grid)\n"
+    "  --single-constraint  METIS balances the cost model's total alone (the engine also balances the\n"
+    "                   ballast-sleeper bonds apart where that costs the total little)\n";
 
 [[noreturn]] void bad(const char* name, const std::string& v, const char* expected) {
   std::fprintf(stderr, "ballast_partition: %s: bad value '%s' (%s)\n", name, v.c_str(), expected);
@@ -77,6 +80,7 @@ int main(int argc, char** argv) {
   double skin = 0.5e-3;
   std::int64_t max_blocks = 1 << 21;
   std::string out, checkpoint;
+  tools::StudyPartition how;
   // Per-item step costs on 1 rank of the full glued box (docs/scaling.md, "The stone box").
   tools::StepCostModel cost{61, 44, 50, 29.5, 100, 2.0, 5.0, 104};
   for (int k = 1; k < argc; ++k) {
@@ -109,6 +113,12 @@ int main(int argc, char** argv) {
       out = value();
     } else if (a == "--checkpoint") {
       checkpoint = value();
+    } else if (a == "--span") {
+      const std::string v = value();
+      how.span = std::atoi(v.c_str());
+      if (how.span < 1 || how.span > 8) bad("--span", v, "an integer in [1, 8]");
+    } else if (a == "--single-constraint") {
+      how.single_constraint = true;
     } else if (a == "--costs") {
       const auto c = numbers("--costs", value());
       if (c.size() != 5) bad("--costs", argv[k], "STONE,GHOST,CONTACT,BOND,WALL_BOND in ns");
@@ -131,7 +141,7 @@ int main(int argc, char** argv) {
   if (!checkpoint.empty()) {
     if (std::find(parts.begin(), parts.end(), 1.0) == parts.end()) parts.insert(parts.begin(), 1.0);
     std::sort(parts.begin(), parts.end());
-    return tools::study_checkpoint(checkpoint, parts, skin, cost, out);
+    return tools::study_checkpoint(checkpoint, parts, skin, cost, how, out);
   }
   // The default section of ballast_track, periodic along the track.
   shapes::TrackProfile p;

@@ -174,7 +174,7 @@ std::vector<int> other_parts(const std::vector<par::Destination>& dest, int self
 }
 
 int study_checkpoint(const std::string& path, const std::vector<double>& parts, double skin, const StepCostModel& cost,
-                     const std::string& out) {
+                     const StudyPartition& how, const std::string& out) {
   Scene sc;
   try {
     sc = read_scene(path);
@@ -182,23 +182,33 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
     std::fprintf(stderr, "ballast_partition: --checkpoint: %s\n", e.what());
     return 1;
   }
+  if (how.span > 0) {
+    // The same domain in blocks of halo width / span; every record's lo end moves with its body.
+    sc.grid = par::BlockGrid::make(sc.grid.lo, sc.grid.hi, sc.halo_width, std::int64_t(1) << 40, {false, false, false}, how.span);
+    for (std::size_t i = 0; i < sc.x.size(); ++i) sc.block[i] = sc.grid.block_of(sc.x[i]);
+    for (std::vector<Scene::Link>* links : {&sc.contacts, &sc.bonds})
+      for (Scene::Link& c : *links) c.block_lo = sc.block[(std::size_t)c.lo];
+  }
   const par::BlockGrid& grid = sc.grid;
   const par::WorkWeights work = par::work_weights(true);
-  std::vector<std::int64_t> weights(grid.count(), 0);
-  for (std::int64_t b : sc.block) weights[b] += work.body;
-  for (const Scene::Link& c : sc.contacts) weights[c.block_lo] += work.contact;
-  for (const Scene::Link& c : sc.bonds) weights[c.block_lo] += work.bond_weight(c.hi < 0);
   long long pebbles = std::accumulate(sc.pebbles.begin(), sc.pebbles.end(), 0LL), wall_contacts = 0, wall_bonds = 0;
   for (const Scene::Link& c : sc.contacts) wall_contacts += c.hi < 0;
   for (const Scene::Link& c : sc.bonds) wall_bonds += c.hi < 0;
+  // As the engine weighs them (setup.cpp, neighbor_rebuild.cpp).
+  const int ncon = how.single_constraint || wall_bonds == 0 ? 1 : 2;
+  par::BlockWork blocks(grid.count(), ncon, work);
+  for (std::int64_t b : sc.block) blocks.body(b);
+  for (const Scene::Link& c : sc.contacts) blocks.contact(c.block_lo);
+  for (const Scene::Link& c : sc.bonds) blocks.bond(c.block_lo, c.hi < 0);
+  const std::vector<std::int64_t>& weights = blocks.w;
 
   cli::Report report;
-  char line[1024];
+  char line[2048];
   std::snprintf(line, sizeof line,
                 "# The engine's partition of %s at 1-%d parts\n\n"
                 "%zu stones (%lld pebbles), %zu active contacts (%lld with a wall), %zu bonds (%lld ballast-sleeper); block grid "
-                "%d x %d x %d of %.4g x %.4g x %.4g m (halo width %.4g m); METIS weights per stone, contact, bond and ballast-sleeper "
-                "bond %lld / %lld / %lld / %lld (par::work_weights).\n\n"
+                "%d x %d x %d of %.4g x %.4g x %.4g m (halo width %.4g m, span %d); METIS weights per stone, contact, bond and "
+                "ballast-sleeper bond %lld / %lld / %lld / %lld (par::work_weights)%s.\n\n"
                 "Projection: per step, compute = stones x %.0f + ghost stones x %.0f + contacts x %.0f + bonds x %.1f + ballast-sleeper "
                 "bonds x %.0f ns; communication = (peers + log2 parts) x %.1f us + halo bytes / %.1f GB/s (%.0f B per ghost); the slowest "
                 "part sets the step.\n\n"
@@ -206,15 +216,19 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
                 "ghosts per owned stone max / mean | halo kB per step max | peers max / mean | compute max [us/step] | comm max [us/step] | "
                 "step [us] | speed-up | efficiency |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
                 path.c_str(), (int)parts.back(), sc.x.size(), pebbles, sc.contacts.size(), wall_contacts, sc.bonds.size(), wall_bonds,
-                grid.n[0], grid.n[1], grid.n[2], grid.edge[0], grid.edge[1], grid.edge[2], sc.halo_width, (long long)work.body,
-                (long long)work.contact, (long long)work.bond, (long long)work.wall_bond, cost.stone, cost.ghost,
+                grid.n[0], grid.n[1], grid.n[2], grid.edge[0], grid.edge[1], grid.edge[2], sc.halo_width, grid.span, (long long)work.body,
+                (long long)work.contact, (long long)work.bond, (long long)work.wall_bond,
+                ncon == 2 ? "; the ballast-sleeper bonds balanced apart as a second METIS constraint where that costs the total "
+                            "little (par::engine_partition)"
+                          : "; one METIS constraint",
+                cost.stone, cost.ghost,
                 cost.contact, cost.bond, cost.wall_bond, cost.latency_us, cost.bandwidth_gbs, cost.forward_bytes);
   report.add(line);
   double step_one = 0.0;
   for (double pd : parts) {
     const int P = (int)pd;
     std::vector<int> owner(grid.count(), 0);
-    if (P > 1 && par::metis_partition(grid, weights, P, owner) != 1) {
+    if (P > 1 && par::engine_partition(grid, weights, P, ncon, owner) != 1) {
       std::fprintf(stderr, "ballast_partition: METIS failed for %d parts\n", P);
       return 1;
     }

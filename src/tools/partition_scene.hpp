@@ -26,9 +26,17 @@ struct StepCostModel {
 /// self-images are no traffic). Both studies count ghosts and peers with it.
 std::vector<int> other_parts(const std::vector<par::Destination>& dest, int self);
 
+/// How the study partitions: the block grid (the checkpoint's, or one of `span` blocks per halo
+/// width over the same domain) and the METIS constraints (as the engine: the ballast-sleeper
+/// bonds apart where that pays, par::engine_partition; or the total alone, as before 2026-12-24).
+struct StudyPartition {
+  int span = 0;                     ///< 0: the checkpoint's grid
+  bool single_constraint = false;   ///< the cost model's total alone
+};
+
 /// Writes the table to stdout and, if `out` is not empty, to `out` (via a temporary name).
 /// Returns the process exit code.
 int study_checkpoint(const std::string& path, const std::vector<double>& parts, double skin, const StepCostModel& cost,
-                     const std::string& out);
+                     const StudyPartition& how, const std::string& out);
 
 }  // namespace dem::tools

@@ -172,9 +172,12 @@ class Simulation {
   // Services for modules (app/module.hpp), all collective.
   /// A fresh neighbour build: positions become the Verlet references; records travel with bodies.
   PetscErrorCode rebuild();
-  /// Repartition now if the imbalance exceeds -domain_max_imbalance (new work, e.g. bonds, that
-  /// the partition has not seen); the lists are rebuilt after a repartition.
-  PetscErrorCode rebalance_if_needed();
+  /// New work that the partition has not seen (the bonds): repartition now if the imbalance
+  /// exceeds kNewWorkImbalance (or a lower -domain_max_imbalance) and the new partition halves the
+  /// excess; the lists are rebuilt after a repartition. A repartition moves bodies, not the
+  /// trajectory (bitwise on any rank count), and bonds appear once, so the check is tight.
+  PetscErrorCode rebalance_for_new_work();
+  static constexpr double kNewWorkImbalance = 1.02;
   /// Bonds are stiff: the automatic time step follows the new estimate from the next step; a
   /// -time_dt above it is refused (unless -time_force_dt).
   PetscErrorCode retime_after_bonding();
@@ -214,10 +217,16 @@ class Simulation {
   /// Records of the current lists that travel with bodies: contact histories, the modules' bonds.
   void collect_travelling_records(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records) const;
   PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records);
-  /// Repartition if the imbalance exceeds the threshold (checked every -domain_check_every
-  /// rebuilds, or now with check_now; always with force). Migrates bodies and the records.
+  /// Repartition if the imbalance exceeds `threshold` (0: -domain_max_imbalance; checked every
+  /// -domain_check_every rebuilds, or now with check_now; always with force) and, with
+  /// must_halve_excess, only if the new partition removes at least half the excess over 1 (a
+  /// partition METIS cannot improve much is not worth moving the bodies). Migrates bodies and the
+  /// records.
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
-                                   bool force, bool check_now);
+                                   bool force, bool check_now, double threshold = 0.0, bool must_halve_excess = false);
+  /// METIS constraints of the next partition: 2 (the total, the ballast-sleeper bonds apart) in a
+  /// stone scene with such bonds on some rank (`wall_bonds_here`: this rank's), else 1. Collective.
+  PetscErrorCode partition_constraints(long long wall_bonds_here, int& ncon) const;
   PetscErrorCode compute_forces(bool accumulate, bool reset_owned);
   /// Bodies from the -input_stones file (templates into shapes_). Collective.
   PetscErrorCode read_stones(std::vector<io::BodySeed>& seeds, double& density);

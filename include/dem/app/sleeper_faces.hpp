@@ -36,6 +36,8 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include "dem/util/fixed_point.hpp"
+
 #include <array>
 #include <cmath>
 #include <string>
@@ -126,7 +128,10 @@ struct SleeperFaceCensus {
   std::array<long long, kSleeperFaceGroups> contacts{};    ///< touching sphere-sleeper contacts
   std::array<long long, kSleeperFaceGroups> bonds{};       ///< unbroken bonds, a BS-N group once (sub 0)
   std::array<long long, kSleeperFaceGroups> contacts_a29{};  ///< touching or bonded sphere-sleeper pairs, each once
-  std::array<double, kSleeperFaceGroups> force_sum{};      ///< sum of |F_n| over touching contacts [N]
+  std::array<double, kSleeperFaceGroups> force_sum{};      ///< sum of |F_n| over touching contacts [N] (reduced)
+  /// This rank's sum of |F_n| in fixed point (kFixedScale): the reduced sum has the same bits on any
+  /// partition.
+  std::array<Fixed128, kSleeperFaceGroups> force_sum_fixed{};
   std::array<double, kSleeperFaceGroups> force_max{};      ///< max of |F_n| [N]
 };
 

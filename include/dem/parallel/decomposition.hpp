@@ -1,8 +1,10 @@
 #pragma once
 /*
  * Spatial decomposition: the domain is cut into a grid of blocks whose edge is at least the halo
- * width (largest interaction reach + skin), so a body can only interact with bodies of its own and
- * the 26 adjacent blocks. METIS partitions the graph of super-blocks (s x s x s blocks, at most
+ * width (largest interaction reach + skin) divided by the grid's span s, so a body can only
+ * interact with bodies of the blocks at most s away on every axis (s = 1: its own and the 26
+ * adjacent blocks). A span above 1 gives finer blocks, i.e. finer partitions (a small scene of
+ * large stones has few blocks of a halo width), for a wider neighbourhood in the halo plan. METIS partitions the graph of super-blocks (s x s x s blocks, at most
  * max(2^15, 256 x parts) of them; vertex weights from bodies and contacts, edges between adjacent super-blocks) into
  * ranks; the block -> rank map is the same on every rank, and the halo and migration plans are
  * pure functions of it. Fine blocks keep the ghost layer thin; super-blocks keep rank 0's METIS
@@ -25,14 +27,17 @@ struct BlockGrid {
   Vec3 hi = Vec3::Zero();
   std::array<int, 3> n{1, 1, 1};
   Vec3 edge = Vec3::Ones();
-  /// Periodic axes: [lo, hi] is one period and the blocks wrap around (at least 3 per such axis,
-  /// so a block never meets another one from both sides).
+  /// Periodic axes: [lo, hi] is one period and the blocks wrap around (at least 2 span + 1 per
+  /// such axis, so a block never meets another one from both sides).
   Periodicity periodic;
+  /// Blocks per halo width: a body's neighbourhood is the blocks at most `span` away per axis.
+  int span = 1;
 
-  /// Build a grid over [lo, hi] with block edges >= min_edge and at most max_blocks blocks;
-  /// `periodic` axes have [lo, hi] as their period.
-  static BlockGrid make(const Vec3& lo, const Vec3& hi, double min_edge, std::int64_t max_blocks,
-                        const std::array<bool, 3>& periodic = {false, false, false});
+  /// Build a grid over [lo, hi] with block edges >= halo_width / span and at most max_blocks
+  /// blocks (the edges grow, and the span stays, until they fit); `periodic` axes have [lo, hi]
+  /// as their period.
+  static BlockGrid make(const Vec3& lo, const Vec3& hi, double halo_width, std::int64_t max_blocks,
+                        const std::array<bool, 3>& periodic = {false, false, false}, int span = 1);
 
   std::int64_t count() const { return (std::int64_t)n[0] * n[1] * n[2]; }
   std::array<int, 3> coords_of(const Vec3& x) const {
@@ -67,14 +72,14 @@ struct BlockGrid {
     code = image_code(s[0], s[1], s[2]);
     return true;
   }
-  /// visit(offset, o, code) for each of the 27 blocks around block coordinates c (c itself
-  /// included, offset {0, 0, 0}) that exists: wrapped on periodic axes, none beyond a
+  /// visit(offset, o, code) for each of the (2 span + 1)^3 blocks around block coordinates c (c
+  /// itself included, offset {0, 0, 0}) that exists: wrapped on periodic axes, none beyond a
   /// non-periodic face; o and code as neighbour() gives them.
   template <class Visit>
   void for_each_neighbour(const std::array<int, 3>& c, Visit&& visit) const {
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
+    for (int dz = -span; dz <= span; ++dz)
+      for (int dy = -span; dy <= span; ++dy)
+        for (int dx = -span; dx <= span; ++dx) {
           std::array<int, 3> o;
           std::int8_t code;
           if (neighbour(c, dx, dy, dz, o, code)) visit(std::array<int, 3>{dx, dy, dz}, o, code);
@@ -105,31 +110,64 @@ struct WorkWeights {
   std::int64_t bond_weight(bool to_wall) const { return to_wall ? wall_bond : bond; }
 };
 /// Measured per item with -log_view. Sphere scenes (S2): a body 10, a contact 1, a bond 2 (a bond
-/// costs about 2.3 contacts). Stone scenes (the glued full box on 1 rank), in units of 4 ns: a stone
-/// of 10 pebbles 127 ns (its rotation and pebble rows), a pebble contact 36 ns (its share of the
-/// pair and wall loops), a ballast bond 33 ns, a ballast-sleeper (sub-)bond about 100 ns (3.1-3.4x
-/// a ballast bond: the 2-rank bond time ratio with all of them on one rank).
-inline WorkWeights work_weights(bool stones) { return stones ? WorkWeights{15, 12, 7, 25} : WorkWeights{10, 1, 2, 2}; }
+/// costs about 2.3 contacts). Stone scenes (the glued full box on 1 rank, engine a7cbe92), in units
+/// of 4 ns: a stone of 10 pebbles 59 ns (its rotation and pebble rows), a pebble contact 47 ns (its
+/// share of the pair and wall loops), a ballast bond 33 ns, a ballast-sleeper (sub-)bond 49 ns
+/// (docs/benchmarks.md, 2026-12-24).
+inline WorkWeights work_weights(bool stones) { return stones ? WorkWeights{15, 12, 8, 12} : WorkWeights{10, 1, 2, 2}; }
+
+/// Block weights carry one or two METIS constraints, block-major: [0] the step's whole cost by the
+/// model above, [1] (a stone scene with ballast-sleeper bonds) those bonds' cost alone, which sits
+/// in the few blocks under the sleeper and is shared out only as a constraint of its own.
+constexpr int kTotalWork = 0, kSleeperBondWork = 1;
+
+/// Block weights being summed: each item adds its cost to its block (a contact or bond to its lo
+/// end's); `ncon` 2 also books the ballast-sleeper bonds under kSleeperBondWork.
+struct BlockWork {
+  BlockWork(std::int64_t blocks, int constraints, WorkWeights weights)
+      : w((std::size_t)blocks * constraints, 0), ncon(constraints), work(weights) {}
+  void body(std::int64_t b) { w[(std::size_t)b * ncon + kTotalWork] += work.body; }
+  void contact(std::int64_t b) { w[(std::size_t)b * ncon + kTotalWork] += work.contact; }
+  void bond(std::int64_t b, bool to_wall) {
+    w[(std::size_t)b * ncon + kTotalWork] += work.bond_weight(to_wall);
+    if (ncon > 1 && to_wall) w[(std::size_t)b * ncon + kSleeperBondWork] += work.wall_bond;
+  }
+  std::vector<std::int64_t> w;
+  int ncon;
+  WorkWeights work;
+};
 
 /// Compute a block -> rank map. `weights` (one per block, identical on every rank) drive METIS.
 /// `grid_parts` is used by PartitionMethod::Grid (px*py*pz must equal the rank count).
 /// Collective: rank 0 runs METIS with a fixed seed and broadcasts the map.
 PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std::vector<std::int64_t>& weights,
                                 PartitionMethod method, std::array<int, 3> grid_parts, std::vector<int>& owner,
-                                PartitionStats& stats);
+                                PartitionStats& stats, int ncon = 1);
 
 /// METIS k-way partition of the block graph into `nparts` parts (no MPI): what partition_blocks runs
 /// on rank 0, also used offline (ballast_partition). Returns METIS_OK (1) or METIS's error status.
-int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, std::vector<int>& owner);
+/// `ncon` > 1: `weights` holds ncon values per block (block-major) and METIS balances each of them
+/// (e.g. the step's total cost and the ballast-sleeper bonds apart).
+int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, std::vector<int>& owner,
+                    int ncon = 1);
+
+/// The engine's METIS partition (rank 0 of partition_blocks; ballast_partition offline). `weights`
+/// as above with `ncon` constraints. With two, both the two-constraint partition and the one of
+/// the total alone are computed, and the two-constraint one is kept unless its total's imbalance
+/// is more than kSharedWorkTolerance above the other's: the sleeper's blocks are few, and past a
+/// few parts sharing them out costs the total more than it saves (docs/scaling.md).
+constexpr double kSharedWorkTolerance = 0.03;
+int engine_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, int ncon, std::vector<int>& owner);
 
 /// Relabel the parts of `owner_new` so that as few bodies as possible change rank. `overlap` is the
 /// nparts x nparts matrix (row = current rank, column = new part) of bodies, summed over ranks.
 void relabel_parts(int nparts, const std::vector<std::int64_t>& overlap, std::vector<int>& owner_new);
 
-/// Block-graph edges (26-neighbourhood, wrapped on periodic axes) between blocks of different owners.
+/// Pairs of blocks within the grid's span (wrapped on periodic axes) with different owners.
 std::int64_t edge_cut_of(const BlockGrid& grid, const std::vector<int>& owner);
 
-/// max/mean of the per-rank sums of `weights` under `owner`.
-double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner);
+/// max/mean of the per-rank sums of constraint `c` of `weights` (ncon per block) under `owner`.
+double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights, const std::vector<int>& owner, int ncon = 1,
+                           int c = kTotalWork);
 
 }  // namespace dem::par

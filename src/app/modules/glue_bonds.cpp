@@ -150,8 +150,8 @@ PetscErrorCode GlueBonds::create_bonds() {
   list_bonds(recs);
   created_ = true;
   glue_ = g;
-  // The bonds are new work that the partition has not seen: rebalance now if it is needed.
-  PetscCall(engine.rebalance_if_needed());
+  // The bonds are new work that the partition has not seen: rebalance now (tightly) if needed.
+  PetscCall(engine.rebalance_for_new_work());
   BondCensus all;
   long long broken = 0;
   PetscCall(count_bonds(all, broken));
