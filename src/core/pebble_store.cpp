@@ -42,14 +42,18 @@ void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
   update(b, 0, nb);
 }
 
-double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t end) {
-  // Restrict-qualified raw pointers: the tables never alias, so the compiler keeps every pointer
-  // in a register instead of reloading it from the vectors after each store (this loop touches
-  // every pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v).
+namespace {
+
+// Restrict-qualified raw pointers: the tables never alias, so the compiler keeps every pointer in
+// a register instead of reloading it from the vectors after each store (this loop touches every
+// pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v). kDisplacement:
+// also the largest squared displacement from the references (else 0, and x_ref is not read).
+template <bool kDisplacement>
+double move_rows(const BodyStore& b, const PebbleStore& P, BodyStore& rows, std::size_t begin, std::size_t end) {
   const Vec3* __restrict bx = b.x.data();
   const Quat* __restrict bq = b.q.data();
-  const std::int32_t* __restrict fst = first.data();
-  const Vec3* __restrict off = offset.data();
+  const std::int32_t* __restrict fst = P.first.data();
+  const Vec3* __restrict off = P.offset.data();
   const Vec3* __restrict ref = rows.x_ref.data();
   Vec3* __restrict rx = rows.x.data();
   double d2max = 0.0;
@@ -65,12 +69,22 @@ double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t en
       p[0] = x;
       p[1] = y;
       p[2] = z;
-      const double dx = x - ref[k].x(), dy = y - ref[k].y(), dz = z - ref[k].z();
-      const double d2 = (dx * dx + dy * dy) + dz * dz;
-      d2max = d2 > d2max ? d2 : d2max;
+      if constexpr (kDisplacement) {
+        const double dx = x - ref[k].x(), dy = y - ref[k].y(), dz = z - ref[k].z();
+        const double d2 = (dx * dx + dy * dy) + dz * dz;
+        d2max = d2 > d2max ? d2 : d2max;
+      }
     }
   }
   return d2max;
+}
+
+}  // namespace
+
+double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t end) { return move_rows<true>(b, *this, rows, begin, end); }
+
+void PebbleStore::update_positions(const BodyStore& b, std::size_t begin, std::size_t end) {
+  move_rows<false>(b, *this, rows, begin, end);
 }
 
 void PebbleStore::clear_forces() {

@@ -37,6 +37,9 @@ struct PebbleStore {
   /// Move the rows of bodies [begin, end) to their bodies' current pose; returns the largest
   /// squared displacement of those rows from their references.
   double update(const BodyStore& bodies, std::size_t begin, std::size_t end);
+  /// update() without the displacement (the ghosts' rows after the halo forward: their owners
+  /// decide the rebuild), so it streams no references. The same positions, bit for bit.
+  void update_positions(const BodyStore& bodies, std::size_t begin, std::size_t end);
   /// Zero the force and torque of every row.
   void clear_forces();
   /// Add each owned body's pebble forces and torques (about the centroid) onto the body.
