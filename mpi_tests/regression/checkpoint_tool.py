@@ -77,6 +77,22 @@ def same_bits(a, b):
     return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
+def dataset_differences(group, da, db):
+    """What differs between two {name: rows} of one group, as printable lines."""
+    if sorted(da) != sorted(db):
+        return ["%s: datasets %s vs %s" % (group, sorted(da), sorted(db))]
+    out = []
+    for k in sorted(da):
+        if same_bits(da[k], db[k]):
+            continue
+        if da[k].shape != db[k].shape:
+            out.append("%s/%s: shape %s vs %s" % (group, k, da[k].shape, db[k].shape))
+        else:
+            ndiff = int(np.count_nonzero(np.any(da[k].reshape(len(da[k]), -1) != db[k].reshape(len(db[k]), -1), axis=1)))
+            out.append("%s/%s: %d of %d rows differ" % (group, k, ndiff, len(da[k])))
+    return out
+
+
 def compare(pa, pb, ignore=(), dropped=()):
     bad = []
     ignored = []
@@ -112,16 +128,7 @@ def compare(pa, pb, ignore=(), dropped=()):
                 db = {k: fb[group][k][...] for k in fb[group].keys()} if group in fb else {}
             else:
                 da, db = keyed(fa, group), keyed(fb, group)
-            if sorted(da) != sorted(db):
-                bad.append("%s: datasets %s vs %s" % (group, sorted(da), sorted(db)))
-                continue
-            for k in sorted(da):
-                if not same_bits(da[k], db[k]):
-                    if da[k].shape != db[k].shape:
-                        bad.append("%s/%s: shape %s vs %s" % (group, k, da[k].shape, db[k].shape))
-                    else:
-                        ndiff = int(np.count_nonzero(np.any(da[k].reshape(len(da[k]), -1) != db[k].reshape(len(db[k]), -1), axis=1)))
-                        bad.append("%s/%s: %d of %d rows differ" % (group, k, ndiff, len(da[k])))
+            bad += dataset_differences(group, da, db)
         nb, nc = len(fa["bodies/gid"]), len(fa["contacts/lo"])
         nbond = len(fa["bonds/lo"]) if "bonds" in fa else 0
     for d in ignored:
@@ -162,13 +169,7 @@ def compare_snapshot(pa, pb):
         for group in groups:
             if group not in fb:
                 continue
-            da, db = snapshot_group(fa, group), snapshot_group(fb, group)
-            if sorted(da) != sorted(db):
-                bad.append("%s: datasets %s vs %s" % (group, sorted(da), sorted(db)))
-                continue
-            for k in sorted(da):
-                if not same_bits(da[k], db[k]):
-                    bad.append("%s/%s differs" % (group, k))
+            bad += dataset_differences(group, snapshot_group(fa, group), snapshot_group(fb, group))
         rows = {g: len(fa[g][SNAPSHOT_KEYS[g][0]]) for g in SNAPSHOT_KEYS if g in fa}
     if bad:
         print("snapshots differ:\n  " + "\n  ".join(bad))

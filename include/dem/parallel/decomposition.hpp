@@ -1,14 +1,15 @@
 #pragma once
 /*
  * Spatial decomposition: the domain is cut into a grid of blocks whose edge is at least the halo
- * width (largest interaction reach + skin) divided by the grid's span s, so a body can only
- * interact with bodies of the blocks at most s away on every axis (s = 1: its own and the 26
- * adjacent blocks). A span above 1 gives finer blocks, i.e. finer partitions (a small scene of
- * large stones has few blocks of a halo width), for a wider neighbourhood in the halo plan. METIS partitions the graph of super-blocks (s x s x s blocks, at most
- * max(2^15, 256 x parts) of them; vertex weights from bodies and contacts, edges between adjacent super-blocks) into
- * ranks; the block -> rank map is the same on every rank, and the halo and migration plans are
- * pure functions of it. Fine blocks keep the ghost layer thin; super-blocks keep rank 0's METIS
- * memory and time bounded whatever the scene size.
+ * width (largest interaction reach + skin) divided by the grid's span k, so a body can only
+ * interact with bodies of the blocks at most k away on every axis (k = 1: its own and the 26
+ * adjacent blocks). The engine uses k = 1; `ballast_partition --span` studies finer grids, which
+ * give finer partitions of a small scene of large stones (few blocks of a halo width) for a wider
+ * neighbourhood in the halo plan. METIS partitions the graph of super-blocks (s x s x s blocks, at
+ * most max(2^15, 256 x parts) of them; vertex weights from bodies, contacts and bonds, edges
+ * between adjacent super-blocks) into ranks; the block -> rank map is the same on every rank, and
+ * the halo and migration plans are pure functions of it. Fine blocks keep the ghost layer thin;
+ * super-blocks keep rank 0's METIS memory and time bounded whatever the scene size.
  */
 #include "dem/core/periodic.hpp"
 #include "dem/core/types.hpp"
