@@ -107,8 +107,7 @@ TEST(EnginePartition, SharesTheSleepersWorkOutOnTwoParts) {
   const par::BlockGrid grid = par::BlockGrid::make({0, 0, 0}, {0.6, 0.6, 1.6}, 0.0999, 1 << 20);
   ASSERT_EQ(grid.count(), 6 * 6 * 16);
   const std::vector<std::int64_t> w = sleeper_scene(grid, 1, 5);
-  std::vector<std::int64_t> total((std::size_t)grid.count());
-  for (std::size_t b = 0; b < total.size(); ++b) total[b] = w[b * 2];
+  const std::vector<std::int64_t> total = par::constraint_column(w, 2, par::kTotalWork);
   std::vector<int> alone;
   ASSERT_EQ(par::metis_partition(grid, total, 2, alone, 1), METIS_OK);
   std::vector<double> sleeper = shares(w, alone, 2, par::kSleeperBondWork);
@@ -125,8 +124,7 @@ TEST(EnginePartition, KeepsTheTotalsPartitionWhereSharingCostsIt) {
   // so the partition is the total's alone, block for block.
   const par::BlockGrid grid = par::BlockGrid::make({0, 0, 0}, {1.2, 0.6, 0.8}, 0.0999, 1 << 20);
   const std::vector<std::int64_t> w = sleeper_scene(grid, 6, 7);
-  std::vector<std::int64_t> total((std::size_t)grid.count());
-  for (std::size_t b = 0; b < total.size(); ++b) total[b] = w[b * 2];
+  const std::vector<std::int64_t> total = par::constraint_column(w, 2, par::kTotalWork);
   std::vector<int> owner, alone, both;
   ASSERT_EQ(par::engine_partition(grid, w, 64, 2, owner), METIS_OK);
   ASSERT_EQ(par::metis_partition(grid, total, 64, alone, 1), METIS_OK);

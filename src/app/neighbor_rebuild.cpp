@@ -119,10 +119,9 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
 
 PetscErrorCode Simulation::partition_constraints(long long wall_bonds_here, int& ncon) const {
   PetscFunctionBeginUser;
-  // The ballast-sleeper bonds become a constraint of their own in a stone scene that has them.
   long long any = 0;
   PetscCallMPI(MPI_Allreduce(&wall_bonds_here, &any, 1, MPI_LONG_LONG, MPI_MAX, comm_));
-  ncon = clumps() && any > 0 ? 2 : 1;
+  ncon = par::work_constraints(clumps(), any);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -206,8 +206,7 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
 
 int engine_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, int ncon, std::vector<int>& owner) {
   if (ncon == 1) return metis_partition(grid, weights, nparts, owner, 1);
-  std::vector<std::int64_t> total((std::size_t)grid.count());
-  for (std::size_t b = 0; b < total.size(); ++b) total[b] = weights[b * (std::size_t)ncon + kTotalWork];
+  const std::vector<std::int64_t> total = constraint_column(weights, ncon, kTotalWork);
   std::vector<int> alone;
   int status = metis_partition(grid, total, nparts, alone, 1);
   if (status != METIS_OK) return status;

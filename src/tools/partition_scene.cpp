@@ -195,7 +195,7 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
   for (const Scene::Link& c : sc.contacts) wall_contacts += c.hi < 0;
   for (const Scene::Link& c : sc.bonds) wall_bonds += c.hi < 0;
   // As the engine weighs them (setup.cpp, neighbor_rebuild.cpp).
-  const int ncon = how.single_constraint || wall_bonds == 0 ? 1 : 2;
+  const int ncon = how.single_constraint ? 1 : par::work_constraints(true, wall_bonds);
   par::BlockWork blocks(grid.count(), ncon, work);
   for (std::int64_t b : sc.block) blocks.body(b);
   for (const Scene::Link& c : sc.contacts) blocks.contact(c.block_lo);

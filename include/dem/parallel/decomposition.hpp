@@ -121,6 +121,15 @@ inline WorkWeights work_weights(bool stones) { return stones ? WorkWeights{15, 1
 /// model above, [1] (a stone scene with ballast-sleeper bonds) those bonds' cost alone, which sits
 /// in the few blocks under the sleeper and is shared out only as a constraint of its own.
 constexpr int kTotalWork = 0, kSleeperBondWork = 1;
+/// How many constraints a scene's partition has: two for stones with ballast-sleeper bonds
+/// (`wall_bonds`: their count over all ranks), else one. The engine and ballast_partition use it.
+inline int work_constraints(bool stones, long long wall_bonds) { return stones && wall_bonds > 0 ? 2 : 1; }
+/// Constraint `c` of block weights with `ncon` per block, one value per block.
+inline std::vector<std::int64_t> constraint_column(const std::vector<std::int64_t>& weights, int ncon, int c) {
+  std::vector<std::int64_t> out(weights.size() / (std::size_t)ncon);
+  for (std::size_t b = 0; b < out.size(); ++b) out[b] = weights[b * (std::size_t)ncon + (std::size_t)c];
+  return out;
+}
 
 /// Block weights being summed: each item adds its cost to its block (a contact or bond to its lo
 /// end's); `ncon` 2 also books the ballast-sleeper bonds under kSleeperBondWork.
