@@ -46,34 +46,44 @@ namespace {
 
 // Restrict-qualified raw pointers: the tables never alias, so the compiler keeps every pointer in
 // a register instead of reloading it from the vectors after each store (this loop touches every
-// pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v). kDisplacement:
-// also the largest squared displacement from the references (else 0, and x_ref is not read).
+// pebble every step: it was 18 ns per pebble with the reloads and Eigen's q * v). One flat loop over
+// the rows, each reading its body's pose through `body`, so that the compiler evaluates it in SIMD
+// lanes (a loop per body runs 10 rows at a time, scalar); every row rounds as before, and the largest
+// displacement is a max, exact in any order. kDisplacement: also the largest squared displacement
+// from the references (else 0, and x_ref is not read).
 template <bool kDisplacement>
 double move_rows(const BodyStore& b, const PebbleStore& P, BodyStore& rows, std::size_t begin, std::size_t end) {
-  const Vec3* __restrict bx = b.x.data();
-  const Quat* __restrict bq = b.q.data();
-  const std::int32_t* __restrict fst = P.first.data();
-  const Vec3* __restrict off = P.offset.data();
-  const Vec3* __restrict ref = rows.x_ref.data();
-  Vec3* __restrict rx = rows.x.data();
+  if (begin >= end) return 0.0;
+  const double* __restrict bx = b.x.data()->data();
+  const double* __restrict bq = b.q.data()->coeffs().data();  // x, y, z, w (Eigen's order)
+  const std::int32_t* __restrict body = P.body.data();
+  const double* __restrict off = P.offset.data()->data();
+  const double* __restrict ref = rows.x_ref.data()->data();
+  double* __restrict rx = rows.x.data()->data();
+  static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double), "packed rows");
+  const std::ptrdiff_t k0 = P.first[begin], k1 = P.first[end];
   double d2max = 0.0;
-  for (std::size_t i = begin; i < end; ++i) {
-    const Quat q = bq[i];
-    const double X = bx[i].x(), Y = bx[i].y(), Z = bx[i].z();
-    for (std::int32_t k = fst[i]; k < fst[i + 1]; ++k) {
-      // Component by component, as Eigen's X + q * offset (and the squared norm's (x^2 + y^2) + z^2).
-      double ox, oy, oz;
-      rotate_components(q, off[k].x(), off[k].y(), off[k].z(), ox, oy, oz);
-      const double x = X + ox, y = Y + oy, z = Z + oz;
-      double* __restrict p = rx[k].data();
-      p[0] = x;
-      p[1] = y;
-      p[2] = z;
-      if constexpr (kDisplacement) {
-        const double dx = x - ref[k].x(), dy = y - ref[k].y(), dz = z - ref[k].z();
-        const double d2 = (dx * dx + dy * dy) + dz * dz;
-        d2max = d2 > d2max ? d2 : d2max;
-      }
+#pragma omp simd reduction(max : d2max)
+  for (std::ptrdiff_t k = k0; k < k1; ++k) {
+    const std::ptrdiff_t i = body[k];
+    const double qx = bq[4 * i], qy = bq[4 * i + 1], qz = bq[4 * i + 2], qw = bq[4 * i + 3];
+    const double vx = off[3 * k], vy = off[3 * k + 1], vz = off[3 * k + 2];
+    // rotate_components (core/types.hpp), operation for operation, then X + q * offset.
+    double ux = qy * vz - qz * vy, uy = qz * vx - qx * vz, uz = qx * vy - qy * vx;
+    ux += ux;
+    uy += uy;
+    uz += uz;
+    const double ox = vx + qw * ux + (qy * uz - qz * uy);
+    const double oy = vy + qw * uy + (qz * ux - qx * uz);
+    const double oz = vz + qw * uz + (qx * uy - qy * ux);
+    const double x = bx[3 * i] + ox, y = bx[3 * i + 1] + oy, z = bx[3 * i + 2] + oz;
+    rx[3 * k] = x;
+    rx[3 * k + 1] = y;
+    rx[3 * k + 2] = z;
+    if constexpr (kDisplacement) {
+      const double dx = x - ref[3 * k], dy = y - ref[3 * k + 1], dz = z - ref[3 * k + 2];
+      const double d2 = (dx * dx + dy * dy) + dz * dz;
+      d2max = d2 > d2max ? d2 : d2max;
     }
   }
   return d2max;
