@@ -58,9 +58,4 @@ inline void apply_image(const Periodicity& p, int code, Vec3& x, Vec3& centroid)
   centroid += s;
 }
 
-/// The same for a position alone (the same bits as apply_image's x).
-inline void apply_image(const Periodicity& p, int code, Vec3& x) {
-  if (code) x += p.shift(code);
-}
-
 }  // namespace dem

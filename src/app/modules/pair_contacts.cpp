@@ -113,41 +113,22 @@ void PairContacts::pair_forces(double* inc) {
     }
     lanes = 0;
   };
-  // The list holds every pair within reach plus the skin; at a step most of them neither touch nor
-  // were touching, and do nothing. A chunk of the list at a time, a lean first pass picks the pairs
-  // that touch or must be opened (positions, radii and the history's flag only, the body rows
-  // of the picked ones prefetched), and the second pass evaluates the picked ones in list order: the
-  // same pairs in the same order as one pass, so the same bits (measured: docs/benchmarks.md).
-  constexpr std::size_t kChunk = 256;
-  std::uint32_t picked[kChunk];
-  const Periodicity& periodic = scene_.grid.periodic;
-  for (std::size_t k0 = 0; k0 < np; k0 += kChunk) {
-    const std::size_t k1 = std::min(np, k0 + kChunk);
-    std::size_t n_picked = 0;
-    for (std::size_t k = k0; k < k1; ++k) {
-      const int a = pa[k], b = pb[k];
-      Vec3 xb = x[b];
-      apply_image(periodic, img[k], xb);
-      const Vec3 d = xb - x[a];
-      const double reach = r[a] + r[b];
-      const bool touching = d.squaredNorm() < reach * reach;
-      if (!touching && !hist[k].active) continue;
-      picked[n_picked++] = (std::uint32_t)k;
-      __builtin_prefetch(&hist[k], 1);
-      prefetch_body_rows(x, f, t, b, v, w, rb);
-    }
-    for (std::size_t i = 0; i < n_picked; ++i) {
-      const std::size_t k = picked[i];
-      const int a = pa[k], b = pb[k];
-      const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
-      // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
-      Vec3 xb = x[b], cb = c[bb];
-      apply_image(periodic, img[k], xb, cb);
-      const Vec3 d = xb - x[a];
-      const double reach = r[a] + r[b];
-      const double dist2 = d.squaredNorm();
-      phys::ContactHistory& h = hist[k];
-      if (dist2 >= reach * reach) {
+  constexpr std::size_t kPrefetchHistory = 16, kPrefetchBodies = 8;  // pairs ahead
+  for (std::size_t k = 0; k < np; ++k) {
+    // The histories stream from memory and end b's rows are scattered: ask for them ahead.
+    if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
+    if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
+    const int a = pa[k], b = pb[k];
+    const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
+    // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
+    Vec3 xb = x[b], cb = c[bb];
+    apply_image(scene_.grid.periodic, img[k], xb, cb);
+    const Vec3 d = xb - x[a];
+    const double reach = r[a] + r[b];
+    const double dist2 = d.squaredNorm();
+    phys::ContactHistory& h = hist[k];
+    if (dist2 >= reach * reach) {
+      if (h.active) {
         const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
         const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
         double tail = 0.0;
@@ -156,27 +137,27 @@ void PairContacts::pair_forces(double* inc) {
           rel += e;
           dash += tail;
         }
-        continue;
       }
-      if constexpr (kInLanes) {
-        lane_pair[lanes] = k;
-        L.meff[lanes] = meff[k];
-        gather(lanes++, a, b, ba, bb, d, dist2, cb, h);
-        if (lanes == phys::kContactLanes) flush();
-        continue;
-      }
-      const double dist = std::sqrt(dist2);
-      const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
-      const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
-      const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
-      f[b] += res.force_on_b;
-      f[a] -= res.force_on_b;
-      t[a] += res.torque_on_a;
-      t[b] += res.torque_on_b;
-      if (kTrack && (std::size_t)a < no) {
-        slip += res.d_slip;
-        dash += res.d_dashpot;
-      }
+      continue;
+    }
+    if constexpr (kInLanes) {
+      lane_pair[lanes] = k;
+      L.meff[lanes] = meff[k];
+      gather(lanes++, a, b, ba, bb, d, dist2, cb, h);
+      if (lanes == phys::kContactLanes) flush();
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
+    const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
+    const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
+    f[b] += res.force_on_b;
+    f[a] -= res.force_on_b;
+    t[a] += res.torque_on_a;
+    t[b] += res.torque_on_b;
+    if (kTrack && (std::size_t)a < no) {
+      slip += res.d_slip;
+      dash += res.d_dashpot;
     }
   }
   if (kInLanes && lanes > 0) flush();
