@@ -1,5 +1,7 @@
 #include "dem/core/pebble_store.hpp"
 
+#include <algorithm>
+
 
 namespace dem {
 
@@ -98,7 +100,9 @@ void PebbleStore::update_positions(const BodyStore& b, std::size_t begin, std::s
 }
 
 void PebbleStore::clear_forces() {
-  for (std::size_t k = 0; k < rows.size(); ++k) rows.force[k] = rows.torque[k] = Vec3::Zero();
+  // Two fills (each a memset of +0.0) instead of one loop writing both tables.
+  std::fill(rows.force.begin(), rows.force.end(), Vec3::Zero());
+  std::fill(rows.torque.begin(), rows.torque.end(), Vec3::Zero());
 }
 
 void PebbleStore::reduce(BodyStore& b) const {
