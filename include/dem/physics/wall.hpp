@@ -59,8 +59,4 @@ struct Wall {
 /// (subset of "xyzXYZ"; used only when dynamic); inertia of the solid box.
 Wall make_box_wall(const std::string& name, const Vec3& centre, const Vec3& size, double mass, const std::string& free);
 
-/// A finite box wall (a sleeper): centre, full extents, mass (0: fixed) and free directions
-/// (subset of "xyzXYZ"; used only when dynamic); inertia of the solid box.
-Wall make_box_wall(const std::string& name, const Vec3& centre, const Vec3& size, double mass, const std::string& free);
-
 }  // namespace dem
