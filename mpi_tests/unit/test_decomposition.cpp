@@ -134,4 +134,28 @@ TEST(EnginePartition, KeepsTheTotalsPartitionWhereSharingCostsIt) {
   EXPECT_EQ(owner, alone);
 }
 
+TEST(NewWorkBalance, TheSleepersBondsOnOneRankAloneAskForAPartition) {
+  // After the bonding of the full glued box on 2 ranks (docs/bench/20261224e-rows): the total at
+  // 1.039, every ballast-sleeper bond on one rank (2.0).
+  const double limit = 1.02;
+  EXPECT_TRUE(par::new_work_needs_partition({1.039, 2.0}, limit));
+  EXPECT_TRUE(par::new_work_needs_partition({1.01, 2.0}, limit)) << "the shared bonds alone";
+  EXPECT_TRUE(par::new_work_needs_partition({1.03, 1.0}, limit)) << "the total alone";
+  EXPECT_FALSE(par::new_work_needs_partition({1.01, 1.2}, limit));
+  EXPECT_FALSE(par::new_work_needs_partition({1.02, par::kSharedWorkImbalance}, limit)) << "both at their limits";
+}
+
+TEST(NewWorkBalance, ANewPartitionIsKeptWhereItHalvesAnExcess) {
+  const double limit = 1.02;
+  // The full box: 1.039 -> 1.027 does not halve the total's excess, but the bonds' 2.0 -> 1.0 does.
+  EXPECT_TRUE(par::keep_new_work_partition({1.039, 2.0}, {1.027, 1.0}, limit));
+  EXPECT_FALSE(par::keep_new_work_partition({1.039, 1.0}, {1.027, 1.0}, limit)) << "no sleeper bonds: as before";
+  EXPECT_TRUE(par::keep_new_work_partition({1.05, 1.0}, {1.02, 1.0}, limit)) << "the total's excess halved";
+  EXPECT_FALSE(par::keep_new_work_partition({1.039, 2.0}, {1.027, 1.6}, limit)) << "the bonds' excess not halved";
+  // Sharing the bonds may not cost the total more than kSharedWorkTolerance above max(now, limit).
+  EXPECT_TRUE(par::keep_new_work_partition({1.01, 2.0}, {1.02 + par::kSharedWorkTolerance, 1.1}, limit));
+  EXPECT_FALSE(par::keep_new_work_partition({1.01, 2.0}, {1.02 + par::kSharedWorkTolerance + 1e-3, 1.1}, limit));
+  EXPECT_FALSE(par::keep_new_work_partition({1.01, 1.4}, {1.01, 1.0}, limit)) << "the bonds did not trigger: the total decides";
+}
+
 }  // namespace

@@ -162,12 +162,21 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   // The check weighs the total: the ballast-sleeper bonds apart are a wish of the partitioner
   // (kept only where it pays, par::engine_partition), not a reason to repartition.
   const double before = par::partition_imbalance(size_, wsum, block_owner_, ncon);
-  if (!force && before <= (threshold > 0.0 ? threshold : opt_.domain.max_imbalance)) PetscFunctionReturn(PETSC_SUCCESS);
+  const double limit = threshold > 0.0 ? threshold : opt_.domain.max_imbalance;
+  // Right after the bonding (must_halve_excess) the ballast-sleeper bonds apart count too
+  // (par::new_work_needs_partition): they may all sit on one rank while the total looks balanced.
+  const auto shared_imbalance = [&](const std::vector<int>& owner) {
+    return ncon > 1 ? par::partition_imbalance(size_, wsum, owner, ncon, 1) : 1.0;
+  };
+  const par::NewWorkBalance now{before, shared_imbalance(block_owner_)};
+  const bool check = must_halve_excess ? par::new_work_needs_partition(now, limit) : before > limit;
+  if (!force && !check) PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<int> owner_new;
   par::PartitionStats stats;
   PetscCall(par::partition_blocks(comm_, grid_, wsum, opt_.domain.method, opt_.domain.grid, owner_new, stats, ncon));
   // (The map is the same on every rank, so is this decision.)
-  if (must_halve_excess && stats.imbalance - 1.0 > 0.5 * (before - 1.0)) PetscFunctionReturn(PETSC_SUCCESS);
+  if (must_halve_excess && !par::keep_new_work_partition(now, {stats.imbalance, shared_imbalance(owner_new)}, limit))
+    PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<std::int64_t> overlap((std::size_t)size_ * size_, 0), osum(overlap.size(), 0);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) overlap[(std::size_t)rank_ * size_ + owner_new[block_of(i)]] += 1;
   PetscCallMPI(MPI_Allreduce(overlap.data(), osum.data(), (int)osum.size(), MPI_INT64_T, MPI_SUM, comm_));

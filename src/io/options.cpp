@@ -86,7 +86,7 @@ PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& o, OptionTable& ta
                                  "each ≥ 1; px·py·pz = number of ranks *(partition, with `grid` on > 1 rank)*"}, o.domain.grid));
   PetscCall(real_option(in, {"-domain_max_imbalance", "", "repartition when max/mean rank weight exceeds this (METIS, > 1 rank); checked once "
                              "at set-up after the first neighbour build of a fresh run, then every `-domain_check_every` rebuilds, "
-                             "and right after the glue bonds the bed at min(this, 1.02)", "≥ 1"},
+                             "and right after the glue bonds the bed at min(this, 1.02) (then also when the ballast–sleeper bonds sit on few ranks)", "≥ 1"},
                         o.domain.max_imbalance));
   PetscCall(int_option(in, {"-domain_check_every", "rebuilds", "neighbour rebuilds between imbalance checks", "≥ 1"}, o.domain.check_every));
   PetscCall(int_option(in, {"-domain_max_blocks", "blocks", "upper bound on the number of (fine) blocks: the block edge starts at the halo "

@@ -83,6 +83,14 @@ double partition_imbalance(int nparts, const std::vector<std::int64_t>& weights,
   return *std::max_element(w.begin(), w.end()) / (total / nparts);
 }
 
+bool new_work_needs_partition(NewWorkBalance now, double limit) { return now.total > limit || now.shared > kSharedWorkImbalance; }
+
+bool keep_new_work_partition(NewWorkBalance now, NewWorkBalance next, double limit) {
+  if (next.total - 1.0 <= 0.5 * (now.total - 1.0)) return true;
+  return now.shared > kSharedWorkImbalance && next.shared - 1.0 <= 0.5 * (now.shared - 1.0) &&
+         next.total <= std::max(now.total, limit) + kSharedWorkTolerance;
+}
+
 void relabel_parts(int nparts, const std::vector<std::int64_t>& overlap, std::vector<int>& owner_new) {
   struct Cell { std::int64_t w; int r, p; };
   std::vector<Cell> cells;

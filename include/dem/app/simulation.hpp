@@ -173,9 +173,10 @@ class Simulation {
   /// A fresh neighbour build: positions become the Verlet references; records travel with bodies.
   PetscErrorCode rebuild();
   /// New work that the partition has not seen (the bonds): repartition now if the imbalance
-  /// exceeds kNewWorkImbalance (or a lower -domain_max_imbalance) and the new partition halves the
-  /// excess; the lists are rebuilt after a repartition. A repartition moves bodies, not the
-  /// trajectory (bitwise on any rank count), and bonds appear once, so the check is tight.
+  /// exceeds kNewWorkImbalance (or a lower -domain_max_imbalance), or the ballast-sleeper bonds sit
+  /// on few ranks, and the new partition halves the excess (par::new_work_needs_partition,
+  /// par::keep_new_work_partition); the lists are rebuilt after a repartition. A repartition moves
+  /// bodies, not the trajectory (bitwise on any rank count), and bonds appear once, so the check is tight.
   PetscErrorCode rebalance_for_new_work();
   static constexpr double kNewWorkImbalance = 1.02;
   /// Bonds are stiff: the automatic time step follows the new estimate from the next step; a

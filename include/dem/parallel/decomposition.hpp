@@ -169,6 +169,22 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
 constexpr double kSharedWorkTolerance = 0.03;
 int engine_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weights, int nparts, int ncon, std::vector<int>& owner);
 
+/// The check right after new work that the partition has not seen (the bonds), on the imbalances
+/// (max / mean) of the total and of the ballast-sleeper bonds apart (1 where there is no such
+/// constraint). A new partition is computed if the total exceeds `limit`, or if the shared bonds'
+/// imbalance exceeds kSharedWorkImbalance (on 2 ranks all of them on one is 2): the total can look
+/// balanced while one rank runs every sleeper bond alone (measured: docs/benchmarks.md).
+constexpr double kSharedWorkImbalance = 1.5;
+struct NewWorkBalance {
+  double total = 1.0, shared = 1.0;
+};
+bool new_work_needs_partition(NewWorkBalance now, double limit);
+/// ... and it replaces the current one if it halves the total's excess, or, where the shared bonds
+/// triggered, halves theirs without the total exceeding max(now, limit) by more than
+/// kSharedWorkTolerance. Moving bodies costs a rebuild, and bonds appear once: a small gain is not
+/// worth it.
+bool keep_new_work_partition(NewWorkBalance now, NewWorkBalance next, double limit);
+
 /// Relabel the parts of `owner_new` so that as few bodies as possible change rank. `overlap` is the
 /// nparts x nparts matrix (row = current rank, column = new part) of bodies, summed over ranks.
 void relabel_parts(int nparts, const std::vector<std::int64_t>& overlap, std::vector<int>& owner_new);
