@@ -159,8 +159,8 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
   }
   std::vector<std::int64_t> wsum(blocks.w.size(), 0);
   PetscCallMPI(MPI_Allreduce(blocks.w.data(), wsum.data(), (int)wsum.size(), MPI_INT64_T, MPI_SUM, comm_));
-  // The check weighs the total: the ballast-sleeper bonds apart are a wish of the partitioner
-  // (kept only where it pays, par::engine_partition), not a reason to repartition.
+  // The periodic check weighs the total: the ballast-sleeper bonds apart are a wish of the
+  // partitioner (kept only where it pays, par::engine_partition), not a reason to repartition.
   const double before = par::partition_imbalance(size_, wsum, block_owner_, ncon);
   const double limit = threshold > 0.0 ? threshold : opt_.domain.max_imbalance;
   // Right after the bonding (must_halve_excess) the ballast-sleeper bonds apart count too

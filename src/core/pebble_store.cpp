@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-
 namespace dem {
 
 void PebbleStore::build(const BodyStore& b, const ShapeTable& shapes) {
