@@ -551,6 +551,46 @@ TEST(RotationLanes, MatchRotateFreeBitForBit) {
   EXPECT_GT(passes_differ, 1000) << "the batches must mix lanes that converge at different passes";
 }
 
+// Spheres' orientations: spins from still (one lane in eight, one component at a time zero too)
+// to a quarter turn per step, unnormalised and tiny q as round-off leaves them, time steps over three
+// decades: every lane must be advance_sphere_orientation's bits (the integrator's spheres go
+// through the lanes only).
+TEST(SphereOrientationLanes, MatchAdvanceSphereOrientationBitForBit) {
+  std::mt19937_64 rng(20261224);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), lg(-6.0, 4.0), step(-7.0, -4.0);
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  long long lanes_checked = 0, still = 0, changed = 0;
+  for (int batch = 0; batch < 20000; ++batch) {
+    const double dt = std::pow(10.0, step(rng));
+    SphereOrientationLanes B{};
+    Quat q[kRotationLanes];
+    Vec3 w[kRotationLanes];
+    for (int l = 0; l < kRotationLanes; ++l) {
+      const double scale = (rng() % 16 == 0) ? 1e-200 : 1.0 + 1e-9 * u(rng);
+      q[l] = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+      q[l].coeffs() *= scale;
+      const double spin = std::pow(10.0, lg(rng));
+      w[l] = spin * Vec3(u(rng), u(rng), u(rng));
+      if (rng() % 8 == 0) w[l] = Vec3::Zero();
+      if (rng() % 8 == 0) w[l][rng() % 3] = 0.0;
+      for (int d = 0; d < 4; ++d) B.q[d][l] = q[l].coeffs()[d];
+      for (int d = 0; d < 3; ++d) B.w[d][l] = w[l][d];
+    }
+    advance_sphere_orientation_lanes(B, dt);
+    for (int l = 0; l < kRotationLanes; ++l) {
+      Quat qs = q[l];
+      advance_sphere_orientation(qs, w[l], dt);
+      for (int d = 0; d < 4; ++d) ASSERT_TRUE(same(B.q[d][l], qs.coeffs()[d])) << "batch " << batch << " lane " << l << " q[" << d << "]";
+      still += w[l].squaredNorm() == 0.0;
+      changed += !same(qs.coeffs()[0], q[l].coeffs()[0]);
+      ++lanes_checked;
+    }
+  }
+  EXPECT_EQ(lanes_checked, 20000LL * kRotationLanes);
+  EXPECT_GT(still, 10000) << "still spheres must be exercised";
+  EXPECT_GT(changed, 100000) << "the orientations must change";
+}
+
 // Forces, torques, energies and areas of every magnitude, both signs, and the edges of the fast
 // path (+-2^63 and the doubles next to them): the same integer as the 128-bit conversion.
 TEST(FixedPoint, FastTruncationIsThe128BitConversion) {

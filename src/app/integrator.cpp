@@ -57,15 +57,17 @@ double Simulation::kick_drift(double kick_dt) {
   // than skin / 2); a whole period is the bound, which still stops NaN and runaway bodies.
   const Vec3 lo = grid_.lo - grid_.periodic.length, hi = grid_.hi + grid_.periodic.length;
   long long bad = -1;
-  // Bodies a block of kRotationLanes at a time: translation, the kick of the angular momentum and a
-  // sphere's rotation one body at a time; the block's stones rotate together in SIMD lanes
-  // (physics/rigid_rotation_lanes.hpp, each lane bit for bit rotate_free); then the checks.
+  // Bodies a block of kRotationLanes at a time: translation and the kicks of spin and angular
+  // momentum one body at a time; then the block's stones rotate together in SIMD lanes, and its
+  // spheres' orientations advance together (physics/rigid_rotation_lanes.hpp, each lane bit for
+  // bit rotate_free / advance_sphere_orientation); then the checks.
   constexpr int kLanes = phys::kRotationLanes;
   phys::RotationLanes rot{};
-  std::size_t lane_body[kLanes];
+  phys::SphereOrientationLanes turn{};
+  std::size_t lane_body[kLanes], sphere_body[kLanes];
   for (std::size_t i0 = 0; i0 < n; i0 += kLanes) {
     const std::size_t i1 = std::min(n, i0 + kLanes);
-    int stones = 0;
+    int stones = 0, spheres = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       const Vec3 v = vs[i] + (half_dt * im[i]) * fs[i];
       vs[i] = v;
@@ -87,16 +89,10 @@ double Simulation::kick_drift(double kick_dt) {
       } else {
         const Vec3 w = ws[i] + (half_dt * ii[i]) * ts[i];
         ws[i] = w;
-        if (w.x() != 0.0 || w.y() != 0.0 || w.z() != 0.0) {
-          // First-order quaternion update, dq/dt = w q / 2, renormalised: a sphere's orientation
-          // feeds back only into the offsets of BS-N sub-bonds (a small rotation per step), so no
-          // trigonometry is spent on it.
-          Quat& q = qs[i];
-          const double h = 0.5 * dt;
-          const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
-          q.coeffs() += dq.coeffs();
-          q.normalize();
-        }
+        const int l = spheres++;
+        sphere_body[l] = i;
+        for (int d = 0; d < 4; ++d) turn.q[d][l] = qs[i].coeffs()[d];
+        for (int d = 0; d < 3; ++d) turn.w[d][l] = w[d];
       }
       if (track) body_work += ms[i] * g_work.dot(dx);
       // With clumps the rebuild watches the pebbles instead (the Clumps module's after_drift).
@@ -115,6 +111,12 @@ double Simulation::kick_drift(double kick_dt) {
         for (int d = 0; d < 4; ++d) qs[i].coeffs()[d] = rot.q[d][l];
         ws[i] = Vec3(rot.w[0][l], rot.w[1][l], rot.w[2][l]);
       }
+    }
+    if (spheres > 0) {
+      phys::lanes::pad_from_first(turn, spheres);
+      phys::advance_sphere_orientation_lanes(turn, dt);
+      for (int l = 0; l < spheres; ++l)
+        for (int d = 0; d < 4; ++d) qs[sphere_body[l]].coeffs()[d] = turn.q[d][l];
     }
     // NaN fails every comparison, so this one test catches non-finite states and lost bodies.
     for (std::size_t i = i0; i < i1; ++i) {

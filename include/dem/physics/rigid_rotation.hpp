@@ -102,4 +102,16 @@ inline Vec3 rotate_free(Quat& q, const Vec3& L_world, const Vec3& inertia, doubl
   return rotate_vector(q, s.wm);
 }
 
+/// A sphere's orientation over dt: the first-order update dq/dt = w q / 2, renormalised; a
+/// still sphere keeps its q. A sphere's orientation feeds back only into the offsets of BS-N
+/// sub-bonds (a small rotation per step), so no trigonometry is spent on it. The integrator runs
+/// eight spheres at once (advance_sphere_orientation_lanes, bit for bit this function).
+inline void advance_sphere_orientation(Quat& q, const Vec3& w, double dt) {
+  if (w.x() == 0.0 && w.y() == 0.0 && w.z() == 0.0) return;
+  const double h = 0.5 * dt;
+  const Quat dq = Quat(0.0, h * w.x(), h * w.y(), h * w.z()) * q;
+  q.coeffs() += dq.coeffs();
+  q.normalize();
+}
+
 }  // namespace dem::phys

@@ -92,4 +92,39 @@ inline void rotate_free_lanes(RotationLanes& B, double dt) {
   store3(B.w, rotate(ox, oy, oz, ow, wm));
 }
 
+/// Eight spheres' orientations (rows x, y, z, w) and spins: q is advanced over dt in place.
+struct SphereOrientationLanes {
+  double q[4][kRotationLanes];
+  double w[3][kRotationLanes];
+};
+
+/// advance_sphere_orientation (rigid_rotation.hpp) for eight spheres at once: the update's square
+/// root and divisions are latency-bound one sphere at a time (they were ~70 % of a sphere scene's
+/// integrator). Eigen's product (0, h w) * q is written out as its SSE form evaluates it
+/// (Geometry_SIMD.h, the first operand's zero w multiplied as it is there), and normalize() as the
+/// pairwise squared norm of a packet, then a division by its root where it is positive; a still
+/// sphere's lane keeps its q. test_lane_kernels checks every lane against the scalar function.
+inline void advance_sphere_orientation_lanes(SphereOrientationLanes& B, double dt) {
+  using namespace lanes;
+  typedef long long Vm __attribute__((vector_size(kLanes * sizeof(long long))));
+  const Vd qx = load(B.q[0]), qy = load(B.q[1]), qz = load(B.q[2]), qw = load(B.q[3]);
+  const Vd h = splat(0.5 * dt), zero = splat(0.0);
+  const Vd wx = load(B.w[0]), wy = load(B.w[1]), wz = load(B.w[2]);
+  const Vd ax = h * wx, ay = h * wy, az = h * wz, aw = zero;
+  const Vd px = qx + ((aw * qx + ay * qz) - (az * qy - ax * qw));
+  const Vd py = qy + ((aw * qy + ay * qw) + (az * qx - ax * qz));
+  const Vd pz = qz + ((aw * qz - ay * qx) + (az * qw + ax * qy));
+  const Vd pw = qw + ((aw * qw - ay * qy) - (az * qz + ax * qx));
+  const Vd n2 = (px * px + pz * pz) + (py * py + pw * pw);
+  const Vd sp = sqrt(n2);
+  const Vm positive = (Vm)(n2 > zero);
+  const Vm spinning = (Vm)(wx != zero) | (Vm)(wy != zero) | (Vm)(wz != zero);
+  const Vd ox = positive ? px / sp : px, oy = positive ? py / sp : py, oz = positive ? pz / sp : pz,
+           ow = positive ? pw / sp : pw;
+  store(B.q[0], spinning ? ox : qx);
+  store(B.q[1], spinning ? oy : qy);
+  store(B.q[2], spinning ? oz : qz);
+  store(B.q[3], spinning ? ow : qw);
+}
+
 }  // namespace dem::phys
