@@ -127,7 +127,8 @@ PetscErrorCode Simulation::partition_constraints(long long wall_bonds_here, int&
 
 PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& records,
                                              std::vector<nbr::BondRecord>& bond_records, bool force, bool check_now,
-                                             double threshold, bool must_halve_excess) {
+                                             double threshold, bool must_halve_excess,
+                                             const std::vector<GlobalId>* contact_lo_ends) {
   PetscFunctionBeginUser;
   // A grid partition is fixed by geometry: nothing to rebalance.
   if (size_ == 1 || opt_.domain.method == par::PartitionMethod::Grid) PetscFunctionReturn(PETSC_SUCCESS);
@@ -149,10 +150,14 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     block_by_gid[bodies_.gid[i]] = b;
   }
   const GlobalId stride = pebble_stride();
-  for (const nbr::HistoryRecord& r : records) {
-    auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
+  const auto weigh_contact = [&](GlobalId lo) {
+    auto it = block_by_gid.find(body_of_pebble(lo, stride));
     if (it != block_by_gid.end()) blocks.contact(it->second);
-  }
+  };
+  if (contact_lo_ends)
+    for (GlobalId lo : *contact_lo_ends) weigh_contact(lo);
+  else
+    for (const nbr::HistoryRecord& r : records) weigh_contact(r.key.lo);
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
     if (it != block_by_gid.end()) blocks.bond(it->second, r.key.hi < 0);

@@ -169,11 +169,11 @@ PetscErrorCode Simulation::setup_fresh() {
   // The first partition only knew bodies; with the contacts now listed, rebalance if needed (the
   // contacts have no history yet: only their count weighs, and the lists start afresh).
   if (size_ > 1) {
-    std::vector<nbr::HistoryRecord> records;
+    std::vector<nbr::HistoryRecord> none;
     std::vector<nbr::BondRecord> no_bonds;
-    nbr::collect_contact_keys(rows(), pairs(), records, &grid_.periodic);
+    const std::vector<GlobalId> contacts = nbr::touching_lo_ends(rows(), pairs(), &grid_.periodic);
     const long long before = repartitions_;
-    PetscCall(maybe_repartition(records, no_bonds, false, true));
+    PetscCall(maybe_repartition(none, no_bonds, false, true, 0.0, false, &contacts));
     if (repartitions_ > before) PetscCall(rebuild_from({}, {}));
   }
   // Time step: the f = 1 estimate from the initial contacts decides; a user step above it is refused.

@@ -27,14 +27,15 @@ void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std
   }
 }
 
-void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out, const Periodicity* periodic) {
-  out.clear();
+std::vector<GlobalId> touching_lo_ends(const BodyStore& bodies, const PairList& pairs, const Periodicity* periodic) {
+  std::vector<GlobalId> out;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const int a = pairs.a[k], b = pairs.b[k];
     const double reach = bodies.radius[a] + bodies.radius[b];
     if ((pairs.end_b(k, bodies.x_ref[b], periodic) - bodies.x_ref[a]).squaredNorm() < reach * reach)
-      out.push_back({sphere_key(bodies.gid[a], bodies.gid[b]), phys::ContactHistory{}});
+      out.push_back(sphere_key(bodies.gid[a], bodies.gid[b]).lo);
   }
+  return out;
 }
 
 void sort_unique(std::vector<HistoryRecord>& recs) {

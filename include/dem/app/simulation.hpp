@@ -222,9 +222,11 @@ class Simulation {
   /// -domain_check_every rebuilds, or now with check_now; always with force) and, with
   /// must_halve_excess, only if the new partition removes at least half the excess over 1 (a
   /// partition METIS cannot improve much is not worth moving the bodies). Migrates bodies and the
-  /// records.
+  /// records. The contacts weigh at their records' lo ends, or at `contact_lo_ends` where given
+  /// (the set-up's contacts, which have no history to carry yet).
   PetscErrorCode maybe_repartition(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records,
-                                   bool force, bool check_now, double threshold = 0.0, bool must_halve_excess = false);
+                                   bool force, bool check_now, double threshold = 0.0, bool must_halve_excess = false,
+                                   const std::vector<GlobalId>* contact_lo_ends = nullptr);
   /// METIS constraints of the next partition: 2 (the total, the ballast-sleeper bonds apart) in a
   /// stone scene with such bonds on some rank (`wall_bonds_here`: this rank's), else 1. Collective.
   PetscErrorCode partition_constraints(long long wall_bonds_here, int& ncon) const;

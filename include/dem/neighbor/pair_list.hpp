@@ -112,10 +112,9 @@ std::size_t active_count(const std::vector<phys::ContactHistory>& histories);
 void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
 void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out);
 
-/// Keys of every geometrically touching pair (at x_ref), with empty history: for load weights
-/// before any contact has been evaluated.
-void collect_contact_keys(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out,
-                          const Periodicity* periodic = nullptr);
+/// The lo end of every geometrically touching pair (at x_ref): the load weights of the contacts
+/// before any has been evaluated (8 bytes a contact, where empty history records took 120).
+std::vector<GlobalId> touching_lo_ends(const BodyStore& bodies, const PairList& pairs, const Periodicity* periodic = nullptr);
 
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
