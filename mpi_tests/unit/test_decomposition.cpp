@@ -159,3 +159,61 @@ TEST(NewWorkBalance, ANewPartitionIsKeptWhereItHalvesAnExcess) {
 }
 
 }  // namespace
+
+// The engine's tighter ghost rule (the blocks' sphere boxes): every body another rank's body can
+// touch before the next rebuild (references within r_i + r_j + skin) is still sent to that rank,
+// and fewer bodies are sent than by the block boxes alone.
+TEST(GhostRule, SphereBoxesKeepEveryGhostAContactNeedsAndSendFewer) {
+  const double r_max = 0.05, skin = 0.01, halo_width = 2.0 * r_max + skin;
+  const par::BlockGrid grid = par::BlockGrid::make({0, 0, 0}, {1, 1, 1}, 0.25, 1 << 20, {false, false, false}, 1);
+  std::vector<int> owner(grid.count());
+  for (std::int64_t b = 0; b < grid.count(); ++b) owner[b] = grid.coords(b)[0] < 2 ? 0 : (grid.coords(b)[1] < 2 ? 1 : 2);
+  std::mt19937_64 rng(18);
+  std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.02, r_max);
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::vector<std::int64_t> block;
+  for (int i = 0; i < 600; ++i) {
+    x.emplace_back(u(rng), u(rng), u(rng));
+    r.push_back(i % 7 == 0 ? r_max : ur(rng));
+    block.push_back(grid.block_of(x.back()));
+  }
+  par::BlockSphereBoxes boxes;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const auto c = grid.coords(block[i]);
+    const Vec3 corner(grid.lo[0] + c[0] * grid.edge[0], grid.lo[1] + c[1] * grid.edge[1], grid.lo[2] + c[2] * grid.edge[2]);
+    const Vec3 lo = x[i] - Vec3::Constant(r[i]) - corner, hi = x[i] + Vec3::Constant(r[i]) - corner;
+    auto [it, fresh] = boxes.try_emplace(block[i], par::SphereBox{lo, hi});
+    if (!fresh) {
+      it->second.lo = it->second.lo.cwiseMin(lo);
+      it->second.hi = it->second.hi.cwiseMax(hi);
+    }
+  }
+  par::GhostRule by_blocks(grid, owner), by_spheres(grid, owner, boxes, r_max);
+  std::vector<par::Destination> dest;
+  std::vector<std::vector<int>> sent(x.size());
+  long long ghosts_blocks = 0, ghosts_spheres = 0;
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    const double reach = par::ghost_reach(r[j], halo_width, r_max, skin);
+    by_blocks.destinations(block[j], owner[block[j]], x[j], reach, dest);
+    ghosts_blocks += (long long)dest.size();
+    by_spheres.destinations(block[j], owner[block[j]], x[j], reach, dest);
+    ghosts_spheres += (long long)dest.size();
+    for (const par::Destination& d : dest) sent[j].push_back(d.rank);
+  }
+  long long needed = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      if (owner[block[i]] == owner[block[j]] || (x[i] - x[j]).norm() >= r[i] + r[j] + skin) continue;
+      ++needed;
+      EXPECT_NE(std::find(sent[j].begin(), sent[j].end(), owner[block[i]]), sent[j].end())
+          << "body " << j << " must be a ghost on rank " << owner[block[i]] << " (it can touch body " << i << ")";
+    }
+  EXPECT_GT(needed, 20) << "the scene must have pairs across ranks";
+  EXPECT_LT(ghosts_spheres, ghosts_blocks) << "the sphere boxes must send fewer ghosts";
+  // A block without bodies asks for no ghost.
+  par::BlockSphereBoxes none;
+  par::GhostRule empty(grid, owner, none, r_max);
+  empty.destinations(block[0], owner[block[0]], x[0], par::ghost_reach(r[0], halo_width, r_max, skin), dest);
+  EXPECT_TRUE(dest.empty());
+}

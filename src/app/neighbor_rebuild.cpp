@@ -69,7 +69,14 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) blocks[i] = block_of(i);
   std::vector<double> reach(bodies_.n_owned);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) reach[i] = par::ghost_reach(bodies_.radius[i], halo_width_, r_max_, opt_.neighbor.skin);
-  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_));
+  // The tighter ghost rule (the blocks' sphere boxes, par::GhostRule) keeps every ghost a contact
+  // can need, but a stretched glue bond may reach farther than a contact: where bodies are bonded
+  // to each other anywhere, the block boxes alone decide.
+  long long body_bonds = 0, body_bonds_all = 0;
+  for (const nbr::BondRecord& r : bond_records) body_bonds += r.key.hi >= 0;
+  PetscCallMPI(MPI_Allreduce(&body_bonds, &body_bonds_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  const double tight_rule_r_max = body_bonds_all == 0 ? r_max_ : 0.0;
+  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_, tight_rule_r_max));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   // Rows derived from the bodies (a stone's pebbles), then the contact lists on them.

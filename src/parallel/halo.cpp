@@ -11,6 +11,8 @@ namespace dem::par {
 namespace {
 
 constexpr int kTagHalo = 300;
+constexpr int kTagSphereBoxes = 305;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kTagForward = 310;
 
 /// Squared distance from x to the box [lo, hi] (0 inside).
@@ -33,13 +35,24 @@ const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
   out.clear();
   const auto c = grid_.coords(b);
   grid_.for_each_neighbour(c, [&](const std::array<int, 3>& off, const std::array<int, 3>& o, std::int8_t code) {
-    NearBlock nb{{owner_[grid_.index(o)], code}, Vec3::Zero(), Vec3::Zero()};
+    const std::int64_t ob = grid_.index(o);
+    NearBlock nb{{owner_[ob], code}, Vec3::Zero(), Vec3::Zero(), Vec3::Constant(kInf), Vec3::Constant(-kInf)};
+    const SphereBox* spheres = nullptr;
+    if (boxes_) {
+      auto it = boxes_->find(ob);
+      if (it != boxes_->end()) spheres = &it->second;
+    }
     for (int d = 0; d < 3; ++d) {
       const int k = c[d] + off[d];  // unwrapped
-      nb.lo[d] = grid_.lo[d] + k * grid_.edge[d];
+      const double corner = grid_.lo[d] + k * grid_.edge[d];
+      nb.lo[d] = corner;
       nb.hi[d] = grid_.lo[d] + (k + 1) * grid_.edge[d];
-      if (!grid_.periodic.axis[d] && k == 0) nb.lo[d] = -std::numeric_limits<double>::infinity();
-      if (!grid_.periodic.axis[d] && k == grid_.n[d] - 1) nb.hi[d] = std::numeric_limits<double>::infinity();
+      if (!grid_.periodic.axis[d] && k == 0) nb.lo[d] = -kInf;
+      if (!grid_.periodic.axis[d] && k == grid_.n[d] - 1) nb.hi[d] = kInf;
+      if (spheres) {
+        nb.spheres_lo[d] = corner + spheres->lo[d];
+        nb.spheres_hi[d] = corner + spheres->hi[d];
+      }
     }
     out.push_back(nb);
   });
@@ -49,9 +62,11 @@ const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
 
 void GhostRule::destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out) {
   out.clear();
-  const double r2 = reach * reach;
+  const double r2 = reach * reach, tight = reach - r_max_, t2 = tight * tight;
   for (const NearBlock& nb : near(b))
-    if ((nb.to.rank != rank || nb.to.code != 0) && distance2(x, nb.lo, nb.hi) <= r2) out.push_back(nb.to);
+    if ((nb.to.rank != rank || nb.to.code != 0) && distance2(x, nb.lo, nb.hi) <= r2 &&
+        (!boxes_ || distance2(x, nb.spheres_lo, nb.spheres_hi) <= t2))
+      out.push_back(nb.to);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
@@ -85,9 +100,67 @@ std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& 
   return out;
 }
 
+PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
+                                     const std::vector<int>& peers, const std::vector<std::int64_t>& block_of_body,
+                                     const BodyStore& bodies, BlockSphereBoxes& out) {
+  PetscFunctionBeginUser;
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  out.clear();
+  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+    const std::int64_t b = block_of_body[i];
+    const auto c = grid.coords(b);
+    Vec3 corner;
+    for (int d = 0; d < 3; ++d) corner[d] = grid.lo[d] + c[d] * grid.edge[d];
+    const Vec3 lo = bodies.x_ref[i] - Vec3::Constant(bodies.radius[i]) - corner;
+    const Vec3 hi = bodies.x_ref[i] + Vec3::Constant(bodies.radius[i]) - corner;
+    auto [it, fresh] = out.try_emplace(b, SphereBox{lo, hi});
+    if (!fresh) {
+      it->second.lo = it->second.lo.cwiseMin(lo);
+      it->second.hi = it->second.hi.cwiseMax(hi);
+    }
+  }
+  // Each peer gets the boxes of this rank's blocks next to one of its own, in block order.
+  std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
+  for (std::size_t k = 0; k < peers.size(); ++k) peer_slot[peers[k]] = (int)k;
+  std::vector<std::int64_t> own;
+  own.reserve(out.size());
+  for (const auto& [b, box] : out) own.push_back(b);
+  std::sort(own.begin(), own.end());
+  std::vector<std::vector<char>> sendbuf(peers.size()), recvbuf;
+  std::vector<char> to_peer(peers.size());
+  for (std::int64_t b : own) {
+    std::fill(to_peer.begin(), to_peer.end(), 0);
+    grid.for_each_neighbour(grid.coords(b), [&](const std::array<int, 3>&, const std::array<int, 3>& o, std::int8_t) {
+      const int r = owner[grid.index(o)];
+      if (r != rank && peer_slot[r] >= 0) to_peer[peer_slot[r]] = 1;
+    });
+    const SphereBox& box = out.at(b);
+    for (std::size_t k = 0; k < peers.size(); ++k) {
+      if (!to_peer[k]) continue;
+      const double row[6] = {box.lo.x(), box.lo.y(), box.lo.z(), box.hi.x(), box.hi.y(), box.hi.z()};
+      const char* p = reinterpret_cast<const char*>(&b);
+      sendbuf[k].insert(sendbuf[k].end(), p, p + sizeof b);
+      p = reinterpret_cast<const char*>(row);
+      sendbuf[k].insert(sendbuf[k].end(), p, p + sizeof row);
+    }
+  }
+  PetscCall(exchange_buffers(comm, peers, sendbuf, recvbuf, kTagSphereBoxes));
+  constexpr std::size_t per = sizeof(std::int64_t) + 6 * sizeof(double);
+  for (const std::vector<char>& buf : recvbuf)
+    for (std::size_t j = 0; j + per <= buf.size(); j += per) {
+      std::int64_t b;
+      double row[6];
+      std::memcpy(&b, buf.data() + j, sizeof b);
+      std::memcpy(row, buf.data() + j + sizeof b, sizeof row);
+      out[b] = SphereBox{Vec3(row[0], row[1], row[2]), Vec3(row[3], row[4], row[5])};
+    }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
-                          HaloPlan& plan) {
+                          HaloPlan& plan, double r_max) {
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -102,7 +175,9 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
 
-  GhostRule rule(grid, owner);
+  BlockSphereBoxes boxes;
+  if (r_max > 0.0) PetscCall(exchange_sphere_boxes(comm, grid, owner, plan.peers, block_of_body, bodies, boxes));
+  GhostRule rule = r_max > 0.0 ? GhostRule(grid, owner, boxes, r_max) : GhostRule(grid, owner);
   std::vector<Destination> dest;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
     rule.destinations(block_of_body[i], rank, bodies.x_ref[i], reach[i], dest);

@@ -17,6 +17,7 @@
 #include <petscsys.h>
 #include "dem/util/error.hpp"
 
+#include <unordered_map>
 #include <vector>
 
 namespace dem::par {
@@ -51,9 +52,23 @@ void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, st
 /// open). Keeps the blocks around the last block asked about (bodies come in block order, mostly):
 /// a map over every block held 42 MB at S2's rebuild peak for nothing a sphere-only rank needs.
 /// build_halo applies it, and so does the offline partition study (src/tools/partition_quality.cpp).
+/// The box of the spheres (x_ref +- radius) of the owned bodies of a block, relative to the block's
+/// lower corner, for the blocks that have bodies: this rank's and its peers' blocks next to its own
+/// (exchange_sphere_boxes). A block without an entry holds no body.
+struct SphereBox {
+  Vec3 lo, hi;
+};
+using BlockSphereBoxes = std::unordered_map<std::int64_t, SphereBox>;
+
 class GhostRule {
  public:
   GhostRule(const BlockGrid& grid, const std::vector<int>& owner) : grid_(grid), owner_(owner) {}
+  /// The tighter rule of the engine: a block must also come within reach - r_max of the box of its
+  /// bodies' spheres (a body that touches or bonds to one of them is that close to its sphere).
+  /// Either test alone keeps every ghost a pair or bond needs; the block's box alone sent three
+  /// ghosts in five that no pair used (the full stone box, 2 ranks).
+  GhostRule(const BlockGrid& grid, const std::vector<int>& owner, const BlockSphereBoxes& boxes, double r_max)
+      : grid_(grid), owner_(owner), boxes_(&boxes), r_max_(r_max) {}
   /// Destinations of a body of block `b`, owned by `rank`, at `x` with `reach`: each once, in
   /// (rank, code) order.
   void destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out);
@@ -61,11 +76,14 @@ class GhostRule {
  private:
   struct NearBlock {
     Destination to;
-    Vec3 lo, hi;
+    Vec3 lo, hi;              ///< the block's box
+    Vec3 spheres_lo, spheres_hi;  ///< its bodies' spheres (empty: lo > hi)
   };
   const std::vector<NearBlock>& near(std::int64_t b);
   const BlockGrid& grid_;
   const std::vector<int>& owner_;
+  const BlockSphereBoxes* boxes_ = nullptr;
+  double r_max_ = 0.0;
   std::int64_t near_block_ = -1;  ///< the block near_ lists (-1: none yet)
   std::vector<NearBlock> near_;
 };
@@ -80,13 +98,21 @@ inline double ghost_reach(double radius, double halo_width, double r_max, double
 /// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
 
+/// The sphere boxes of this rank's blocks (of owned bodies' x_ref and radius) and of its peers'
+/// blocks next to them: one message per peer. Collective over the peers.
+PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
+                                     const std::vector<int>& peers, const std::vector<std::int64_t>& block_of_body,
+                                     const BodyStore& bodies, BlockSphereBoxes& out);
+
 /// Drop old ghosts, send each owned body to the peers that need it and append the received ghosts.
 /// `block_of_body[i]` is the block of owned body i at this rebuild (of its `x_ref`); `reach[i]` the
 /// distance from its `x_ref` within which another rank's block makes that rank need it (at most
 /// the block edge; larger is safe and costs ghosts). Collective over the peers.
+/// With r_max > 0 (the largest radius, which `reach` allows for) the engine's tighter rule applies
+/// (GhostRule with the blocks' sphere boxes); 0 keeps the block boxes alone.
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
-                          HaloPlan& plan);
+                          HaloPlan& plan, double r_max = 0.0);
 
 /// Refresh the fields with any of `roles` (kForward, plus kForwardClump in clump scenes) of every
 /// ghost. Collective over the peers.
