@@ -162,33 +162,26 @@ TEST(NewWorkBalance, ANewPartitionIsKeptWhereItHalvesAnExcess) {
 
 // The engine's tighter ghost rule (the blocks' sphere boxes): every body another rank's body can
 // touch before the next rebuild (references within r_i + r_j + skin) is still sent to that rank,
-// and fewer bodies are sent than by the block boxes alone.
-TEST(GhostRule, SphereBoxesKeepEveryGhostAContactNeedsAndSendFewer) {
+// and fewer bodies are sent than by the block boxes alone; with `extra`, so is every body a glue
+// bond stretched past the room reaches (without it, this scene loses five).
+TEST(GhostRule, SphereBoxesKeepEveryGhostAContactOrAStretchedBondNeedsAndSendFewer) {
   const double r_max = 0.05, skin = 0.01, halo_width = 2.0 * r_max + skin;
-  const par::BlockGrid grid = par::BlockGrid::make({0, 0, 0}, {1, 1, 1}, 0.25, 1 << 20, {false, false, false}, 1);
+  // Blocks as the engine makes them (edge >= the halo width), three parts.
+  const par::BlockGrid grid = par::BlockGrid::make({0, 0, 0}, {1, 1, 1}, halo_width, 1 << 20, {false, false, false}, 1);
   std::vector<int> owner(grid.count());
-  for (std::int64_t b = 0; b < grid.count(); ++b) owner[b] = grid.coords(b)[0] < 2 ? 0 : (grid.coords(b)[1] < 2 ? 1 : 2);
+  for (std::int64_t b = 0; b < grid.count(); ++b)
+    owner[b] = 2 * grid.coords(b)[0] < grid.n[0] ? 0 : (2 * grid.coords(b)[1] < grid.n[1] ? 1 : 2);
   std::mt19937_64 rng(18);
   std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.02, r_max);
   std::vector<Vec3> x;
   std::vector<double> r;
   std::vector<std::int64_t> block;
-  for (int i = 0; i < 600; ++i) {
+  for (int i = 0; i < 3000; ++i) {
     x.emplace_back(u(rng), u(rng), u(rng));
     r.push_back(i % 7 == 0 ? r_max : ur(rng));
     block.push_back(grid.block_of(x.back()));
   }
-  par::BlockSphereBoxes boxes;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const auto c = grid.coords(block[i]);
-    const Vec3 corner(grid.lo[0] + c[0] * grid.edge[0], grid.lo[1] + c[1] * grid.edge[1], grid.lo[2] + c[2] * grid.edge[2]);
-    const Vec3 lo = x[i] - Vec3::Constant(r[i]) - corner, hi = x[i] + Vec3::Constant(r[i]) - corner;
-    auto [it, fresh] = boxes.try_emplace(block[i], par::SphereBox{lo, hi});
-    if (!fresh) {
-      it->second.lo = it->second.lo.cwiseMin(lo);
-      it->second.hi = it->second.hi.cwiseMax(hi);
-    }
-  }
+  const par::BlockSphereBoxes boxes = par::sphere_boxes(grid, block, x.data(), r.data(), x.size());
   par::GhostRule by_blocks(grid, owner), by_spheres(grid, owner, boxes, r_max);
   std::vector<par::Destination> dest;
   std::vector<std::vector<int>> sent(x.size());
@@ -211,6 +204,21 @@ TEST(GhostRule, SphereBoxesKeepEveryGhostAContactNeedsAndSendFewer) {
     }
   EXPECT_GT(needed, 20) << "the scene must have pairs across ranks";
   EXPECT_LT(ghosts_spheres, ghosts_blocks) << "the sphere boxes must send fewer ghosts";
+  // Glue bonds stretched to a surface gap of 3 cm, past the room (the skin here): with `extra` =
+  // gap - room every such pair keeps its ghost too.
+  const double gap = 0.03, room = halo_width - 2.0 * r_max;
+  par::GhostRule bonded(grid, owner, boxes, r_max, gap - room);
+  long long stretched = 0;
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    bonded.destinations(block[j], owner[block[j]], x[j], par::ghost_reach(r[j], halo_width, r_max, skin), dest);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (owner[block[i]] == owner[block[j]] || (x[i] - x[j]).norm() >= r[i] + r[j] + gap) continue;
+      ++stretched;
+      EXPECT_TRUE(std::any_of(dest.begin(), dest.end(), [&](const par::Destination& d) { return d.rank == owner[block[i]]; }))
+          << "body " << j << " must be a ghost on rank " << owner[block[i]] << " (bonded to body " << i << ")";
+    }
+  }
+  EXPECT_GT(stretched, needed) << "the stretched bonds must reach pairs that contacts do not";
   // A block without bodies asks for no ghost.
   par::BlockSphereBoxes none;
   par::GhostRule empty(grid, owner, none, r_max);

@@ -10,6 +10,8 @@
 #include "dem/util/log_events.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace dem {
@@ -34,11 +36,43 @@ PetscErrorCode Simulation::rebuild() {
     w.x_ref = w.x;
     w.q_ref = w.q;
   }
+  PetscCall(measure_bonded_gap());
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
   wrap_periodic();
   PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::measure_bonded_gap() {
+  PetscFunctionBeginUser;
+  // At the current positions, while both ends of every bond are still on this rank.
+  double gap = -std::numeric_limits<double>::infinity();
+  for (const std::unique_ptr<Module>& m : modules_) gap = std::max(gap, m->widest_bonded_gap());
+  PetscCallMPI(MPI_Allreduce(&gap, &widest_bonded_gap_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double& r_max, double& extra) {
+  PetscFunctionBeginUser;
+  const double gap = widest_bonded_gap_;
+  widest_bonded_gap_ = std::numeric_limits<double>::quiet_NaN();  // measured for this rebuild only
+  r_max = r_max_;
+  extra = 0.0;
+  if (std::isnan(gap)) {
+    long long body_bonds = 0, body_bonds_all = 0;
+    for (const nbr::BondRecord& r : bond_records) body_bonds += r.key.hi >= 0;
+    PetscCallMPI(MPI_Allreduce(&body_bonds, &body_bonds_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+    if (body_bonds_all > 0) r_max = 0.0;
+  } else {
+    // The reach allows r_i + r_j + room (+ the skin the two may move) between two bodies' spheres;
+    // a bond whose surfaces are `gap` apart needs r_i + r_j + gap. (A stretched bond is not always
+    // kept by the block boxes alone: test_periodic's soft glue on 4 ranks had one only through an
+    // empty block next to its partner's.)
+    const double room = halo_width_ - 2.0 * r_max_;
+    extra = std::max(0.0, gap - room);
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -70,13 +104,10 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   std::vector<double> reach(bodies_.n_owned);
   for (std::size_t i = 0; i < bodies_.n_owned; ++i) reach[i] = par::ghost_reach(bodies_.radius[i], halo_width_, r_max_, opt_.neighbor.skin);
   // The tighter ghost rule (the blocks' sphere boxes, par::GhostRule) keeps every ghost a contact
-  // can need, but a stretched glue bond may reach farther than a contact: where bodies are bonded
-  // to each other anywhere, the block boxes alone decide.
-  long long body_bonds = 0, body_bonds_all = 0;
-  for (const nbr::BondRecord& r : bond_records) body_bonds += r.key.hi >= 0;
-  PetscCallMPI(MPI_Allreduce(&body_bonds, &body_bonds_all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  const double tight_rule_r_max = body_bonds_all == 0 ? r_max_ : 0.0;
-  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_, tight_rule_r_max));
+  // can need; a stretched glue bond may reach farther, and `extra` allows for the widest.
+  double rule_r_max = 0.0, rule_extra = 0.0;
+  PetscCall(sphere_box_rule(bond_records, rule_r_max, rule_extra));
+  PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_, rule_r_max, rule_extra));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   // Rows derived from the bodies (a stone's pebbles), then the contact lists on them.
@@ -212,6 +243,7 @@ PetscErrorCode Simulation::repartition_now() {
     bodies_.x_ref[i] = bodies_.x[i];
     if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
   }
+  PetscCall(measure_bonded_gap());
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
@@ -226,9 +258,11 @@ PetscErrorCode Simulation::rebalance_for_new_work() {
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
+  PetscCall(measure_bonded_gap());
   const long long before = repartitions_;
   PetscCall(maybe_repartition(records, bond_records, false, true, std::min(opt_.domain.max_imbalance, kNewWorkImbalance), true));
   if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  else widest_bonded_gap_ = std::numeric_limits<double>::quiet_NaN();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

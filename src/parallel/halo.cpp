@@ -62,7 +62,7 @@ const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
 
 void GhostRule::destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out) {
   out.clear();
-  const double r2 = reach * reach, tight = reach - r_max_, t2 = tight * tight;
+  const double wide = reach + extra_, r2 = wide * wide, tight = wide - r_max_, t2 = tight * tight;
   for (const NearBlock& nb : near(b))
     if ((nb.to.rank != rank || nb.to.code != 0) && distance2(x, nb.lo, nb.hi) <= r2 &&
         (!boxes_ || distance2(x, nb.spheres_lo, nb.spheres_hi) <= t2))
@@ -100,26 +100,31 @@ std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& 
   return out;
 }
 
-PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
-                                     const std::vector<int>& peers, const std::vector<std::int64_t>& block_of_body,
-                                     const BodyStore& bodies, BlockSphereBoxes& out) {
-  PetscFunctionBeginUser;
-  int rank;
-  PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  out.clear();
-  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+BlockSphereBoxes sphere_boxes(const BlockGrid& grid, const std::vector<std::int64_t>& block_of_body, const Vec3* x,
+                              const double* radius, std::size_t n) {
+  BlockSphereBoxes out;
+  for (std::size_t i = 0; i < n; ++i) {
     const std::int64_t b = block_of_body[i];
     const auto c = grid.coords(b);
     Vec3 corner;
     for (int d = 0; d < 3; ++d) corner[d] = grid.lo[d] + c[d] * grid.edge[d];
-    const Vec3 lo = bodies.x_ref[i] - Vec3::Constant(bodies.radius[i]) - corner;
-    const Vec3 hi = bodies.x_ref[i] + Vec3::Constant(bodies.radius[i]) - corner;
+    const Vec3 lo = x[i] - Vec3::Constant(radius[i]) - corner, hi = x[i] + Vec3::Constant(radius[i]) - corner;
     auto [it, fresh] = out.try_emplace(b, SphereBox{lo, hi});
     if (!fresh) {
       it->second.lo = it->second.lo.cwiseMin(lo);
       it->second.hi = it->second.hi.cwiseMax(hi);
     }
   }
+  return out;
+}
+
+PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
+                                     const std::vector<int>& peers, const std::vector<std::int64_t>& block_of_body,
+                                     const BodyStore& bodies, BlockSphereBoxes& out) {
+  PetscFunctionBeginUser;
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  out = sphere_boxes(grid, block_of_body, bodies.x_ref.data(), bodies.radius.data(), bodies.n_owned);
   // Each peer gets the boxes of this rank's blocks next to one of its own, in block order.
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < peers.size(); ++k) peer_slot[peers[k]] = (int)k;
@@ -160,7 +165,7 @@ PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const
 
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
-                          HaloPlan& plan, double r_max) {
+                          HaloPlan& plan, double r_max, double extra) {
   PetscFunctionBeginUser;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -177,7 +182,7 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
 
   BlockSphereBoxes boxes;
   if (r_max > 0.0) PetscCall(exchange_sphere_boxes(comm, grid, owner, plan.peers, block_of_body, bodies, boxes));
-  GhostRule rule = r_max > 0.0 ? GhostRule(grid, owner, boxes, r_max) : GhostRule(grid, owner);
+  GhostRule rule = r_max > 0.0 ? GhostRule(grid, owner, boxes, r_max, extra) : GhostRule(grid, owner);
   std::vector<Destination> dest;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
     rule.destinations(block_of_body[i], rank, bodies.x_ref[i], reach[i], dest);

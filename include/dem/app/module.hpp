@@ -27,6 +27,7 @@
 
 #include <array>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,10 @@ class Module {
   virtual void list_contacts(const std::vector<nbr::HistoryRecord>&) {}
   /// Bond records, the same way (they travel with both ends).
   virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}
+  /// The widest gap between the surfaces of two rows bonded to each other (unbroken bonds, current
+  /// positions); -inf without such bonds. A bond reaches that much beyond a contact: the halo's
+  /// ghost rule allows for it at the rebuild (Simulation::rebuild).
+  virtual double widest_bonded_gap() const { return -std::numeric_limits<double>::infinity(); }
   virtual void list_bond_records(std::vector<nbr::BondRecord>&) {}
   /// Contact rows that are not bodies start the force phase from zero (a clump's pebbles).
   virtual void reset_row_forces() {}

@@ -63,12 +63,15 @@ using BlockSphereBoxes = std::unordered_map<std::int64_t, SphereBox>;
 class GhostRule {
  public:
   GhostRule(const BlockGrid& grid, const std::vector<int>& owner) : grid_(grid), owner_(owner) {}
-  /// The tighter rule of the engine: a block must also come within reach - r_max of the box of its
-  /// bodies' spheres (a body that touches or bonds to one of them is that close to its sphere).
-  /// Either test alone keeps every ghost a pair or bond needs; the block's box alone sent three
-  /// ghosts in five that no pair used (the full stone box, 2 ranks).
-  GhostRule(const BlockGrid& grid, const std::vector<int>& owner, const BlockSphereBoxes& boxes, double r_max)
-      : grid_(grid), owner_(owner), boxes_(&boxes), r_max_(r_max) {}
+  /// The tighter rule of the engine: a block must also come within reach + extra - r_max of the
+  /// box of its bodies' spheres (a body that touches or bonds to one of them is that close to its
+  /// sphere), and its own box within reach + extra; `extra` is how far the widest glue bond reaches
+  /// beyond what `reach` allows for (0 without bonds). Either test alone keeps every ghost a pair
+  /// or bond needs; the block's box alone sent three ghosts in five that no pair used (the full
+  /// stone box, 2 ranks).
+  GhostRule(const BlockGrid& grid, const std::vector<int>& owner, const BlockSphereBoxes& boxes, double r_max,
+            double extra = 0.0)
+      : grid_(grid), owner_(owner), boxes_(&boxes), r_max_(r_max), extra_(extra) {}
   /// Destinations of a body of block `b`, owned by `rank`, at `x` with `reach`: each once, in
   /// (rank, code) order.
   void destinations(std::int64_t b, int rank, const Vec3& x, double reach, std::vector<Destination>& out);
@@ -83,7 +86,7 @@ class GhostRule {
   const BlockGrid& grid_;
   const std::vector<int>& owner_;
   const BlockSphereBoxes* boxes_ = nullptr;
-  double r_max_ = 0.0;
+  double r_max_ = 0.0, extra_ = 0.0;
   std::int64_t near_block_ = -1;  ///< the block near_ lists (-1: none yet)
   std::vector<NearBlock> near_;
 };
@@ -98,6 +101,11 @@ inline double ghost_reach(double radius, double halo_width, double r_max, double
 /// Ranks that own a block adjacent to (or equal to) one of this rank's blocks, except this rank.
 std::vector<int> neighbour_ranks(const BlockGrid& grid, const std::vector<int>& owner, int rank);
 
+/// The sphere box of every block that holds one of the `n` bodies (x +- radius; block_of_body[i] is
+/// body i's block). Pure: the engine's owned bodies, or every body of an offline study.
+BlockSphereBoxes sphere_boxes(const BlockGrid& grid, const std::vector<std::int64_t>& block_of_body, const Vec3* x,
+                              const double* radius, std::size_t n);
+
 /// The sphere boxes of this rank's blocks (of owned bodies' x_ref and radius) and of its peers'
 /// blocks next to them: one message per peer. Collective over the peers.
 PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
@@ -109,10 +117,10 @@ PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const
 /// distance from its `x_ref` within which another rank's block makes that rank need it (at most
 /// the block edge; larger is safe and costs ghosts). Collective over the peers.
 /// With r_max > 0 (the largest radius, which `reach` allows for) the engine's tighter rule applies
-/// (GhostRule with the blocks' sphere boxes); 0 keeps the block boxes alone.
+/// (GhostRule with the blocks' sphere boxes and `extra`); 0 keeps the block boxes alone.
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
-                          HaloPlan& plan, double r_max = 0.0);
+                          HaloPlan& plan, double r_max = 0.0, double extra = 0.0);
 
 /// Refresh the fields with any of `roles` (kForward, plus kForwardClump in clump scenes) of every
 /// ghost. Collective over the peers.

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace dem {
@@ -229,6 +230,18 @@ PetscErrorCode GlueBonds::count_bonds(BondCensus& c, long long& broken) const {
 
 void GlueBonds::collect_bond_records(std::vector<nbr::BondRecord>& out) const {
   nbr::collect_bond_records(scene_.rows(), bonds_, out);
+}
+
+double GlueBonds::widest_bonded_gap() const {
+  const BodyStore& S = scene_.rows();
+  const nbr::BondList& P = bonds_.pairs;
+  double widest = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (P.broken(k)) continue;
+    const Vec3 xb = seen_from_a(&scene_.grid.periodic, P.image[k], S.x[P.b[k]]);
+    widest = std::max(widest, (xb - S.x[P.a[k]]).norm() - S.radius[P.a[k]] - S.radius[P.b[k]]);
+  }
+  return widest;
 }
 
 void GlueBonds::list_bond_records(std::vector<nbr::BondRecord>& records) {

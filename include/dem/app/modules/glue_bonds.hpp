@@ -20,6 +20,7 @@ class GlueBonds final : public Module {
   /// -bond_create start.
   PetscErrorCode after_setup() override;
   void collect_bond_records(std::vector<nbr::BondRecord>& out) const override;
+  double widest_bonded_gap() const override;
   void list_bond_records(std::vector<nbr::BondRecord>& records) override;
   void add_row_forces(ForceContext& c) override;
   /// -bond_create step.
