@@ -36,28 +36,28 @@ PetscErrorCode Simulation::rebuild() {
     w.x_ref = w.x;
     w.q_ref = w.q;
   }
-  PetscCall(measure_bonded_gap());
+  double gap = 0.0;
+  PetscCall(measure_bonded_gap(gap));
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
   wrap_periodic();
-  PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  PetscCall(rebuild_from(std::move(records), std::move(bond_records), gap));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::measure_bonded_gap() {
+PetscErrorCode Simulation::measure_bonded_gap(double& widest) {
   PetscFunctionBeginUser;
   // At the current positions, while both ends of every bond are still on this rank.
   double gap = -std::numeric_limits<double>::infinity();
   for (const std::unique_ptr<Module>& m : modules_) gap = std::max(gap, m->widest_bonded_gap());
-  PetscCallMPI(MPI_Allreduce(&gap, &widest_bonded_gap_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscCallMPI(MPI_Allreduce(&gap, &widest, 1, MPI_DOUBLE, MPI_MAX, comm_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double& r_max, double& extra) {
+PetscErrorCode Simulation::sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double gap, double& r_max,
+                                           double& extra) {
   PetscFunctionBeginUser;
-  const double gap = widest_bonded_gap_;
-  widest_bonded_gap_ = std::numeric_limits<double>::quiet_NaN();  // measured for this rebuild only
   r_max = r_max_;
   extra = 0.0;
   if (std::isnan(gap)) {
@@ -76,7 +76,8 @@ PetscErrorCode Simulation::sphere_box_rule(const std::vector<nbr::BondRecord>& b
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records) {
+PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records,
+                                        double widest_bonded_gap) {
   PetscFunctionBeginUser;
   const LogEvents& ev = log_events();
   {
@@ -106,7 +107,7 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   // The tighter ghost rule (the blocks' sphere boxes, par::GhostRule) keeps every ghost a contact
   // can need; a stretched glue bond may reach farther, and `extra` allows for the widest.
   double rule_r_max = 0.0, rule_extra = 0.0;
-  PetscCall(sphere_box_rule(bond_records, rule_r_max, rule_extra));
+  PetscCall(sphere_box_rule(bond_records, widest_bonded_gap, rule_r_max, rule_extra));
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_, rule_r_max, rule_extra));
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
@@ -243,12 +244,13 @@ PetscErrorCode Simulation::repartition_now() {
     bodies_.x_ref[i] = bodies_.x[i];
     if (clumps()) bodies_.q_ref[i] = bodies_.q[i];
   }
-  PetscCall(measure_bonded_gap());
+  double gap = 0.0;
+  PetscCall(measure_bonded_gap(gap));
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
   PetscCall(maybe_repartition(records, bond_records, true, true));
-  PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
+  PetscCall(rebuild_from(std::move(records), std::move(bond_records), gap));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -258,11 +260,11 @@ PetscErrorCode Simulation::rebalance_for_new_work() {
   std::vector<nbr::HistoryRecord> records;
   std::vector<nbr::BondRecord> bond_records;
   collect_travelling_records(records, bond_records);
-  PetscCall(measure_bonded_gap());
+  double gap = 0.0;
+  PetscCall(measure_bonded_gap(gap));
   const long long before = repartitions_;
   PetscCall(maybe_repartition(records, bond_records, false, true, std::min(opt_.domain.max_imbalance, kNewWorkImbalance), true));
-  if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records)));
-  else widest_bonded_gap_ = std::numeric_limits<double>::quiet_NaN();
+  if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records), gap));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -42,16 +42,16 @@ const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
       auto it = boxes_->find(ob);
       if (it != boxes_->end()) spheres = &it->second;
     }
+    const Vec3 corner = grid_.corner({c[0] + off[0], c[1] + off[1], c[2] + off[2]});  // unwrapped
     for (int d = 0; d < 3; ++d) {
-      const int k = c[d] + off[d];  // unwrapped
-      const double corner = grid_.lo[d] + k * grid_.edge[d];
-      nb.lo[d] = corner;
+      const int k = c[d] + off[d];
+      nb.lo[d] = corner[d];
       nb.hi[d] = grid_.lo[d] + (k + 1) * grid_.edge[d];
       if (!grid_.periodic.axis[d] && k == 0) nb.lo[d] = -kInf;
       if (!grid_.periodic.axis[d] && k == grid_.n[d] - 1) nb.hi[d] = kInf;
       if (spheres) {
-        nb.spheres_lo[d] = corner + spheres->lo[d];
-        nb.spheres_hi[d] = corner + spheres->hi[d];
+        nb.spheres_lo[d] = corner[d] + spheres->lo[d];
+        nb.spheres_hi[d] = corner[d] + spheres->hi[d];
       }
     }
     out.push_back(nb);
@@ -105,9 +105,7 @@ BlockSphereBoxes sphere_boxes(const BlockGrid& grid, const std::vector<std::int6
   BlockSphereBoxes out;
   for (std::size_t i = 0; i < n; ++i) {
     const std::int64_t b = block_of_body[i];
-    const auto c = grid.coords(b);
-    Vec3 corner;
-    for (int d = 0; d < 3; ++d) corner[d] = grid.lo[d] + c[d] * grid.edge[d];
+    const Vec3 corner = grid.corner(grid.coords(b));
     const Vec3 lo = x[i] - Vec3::Constant(radius[i]) - corner, hi = x[i] + Vec3::Constant(radius[i]) - corner;
     auto [it, fresh] = out.try_emplace(b, SphereBox{lo, hi});
     if (!fresh) {
@@ -125,22 +123,18 @@ PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   out = sphere_boxes(grid, block_of_body, bodies.x_ref.data(), bodies.radius.data(), bodies.n_owned);
-  // Each peer gets the boxes of this rank's blocks next to one of its own, in block order.
+  // Each peer gets the boxes of this rank's blocks next to one of its own (in any order: a block
+  // has one owner, so the receiver's map does not depend on it).
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < peers.size(); ++k) peer_slot[peers[k]] = (int)k;
-  std::vector<std::int64_t> own;
-  own.reserve(out.size());
-  for (const auto& [b, box] : out) own.push_back(b);
-  std::sort(own.begin(), own.end());
   std::vector<std::vector<char>> sendbuf(peers.size()), recvbuf;
   std::vector<char> to_peer(peers.size());
-  for (std::int64_t b : own) {
+  for (const auto& [b, box] : out) {
     std::fill(to_peer.begin(), to_peer.end(), 0);
     grid.for_each_neighbour(grid.coords(b), [&](const std::array<int, 3>&, const std::array<int, 3>& o, std::int8_t) {
       const int r = owner[grid.index(o)];
       if (r != rank && peer_slot[r] >= 0) to_peer[peer_slot[r]] = 1;
     });
-    const SphereBox& box = out.at(b);
     for (std::size_t k = 0; k < peers.size(); ++k) {
       if (!to_peer[k]) continue;
       const double row[6] = {box.lo.x(), box.lo.y(), box.lo.z(), box.hi.x(), box.hi.y(), box.hi.z()};
@@ -180,9 +174,11 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   std::vector<int> peer_slot(*std::max_element(owner.begin(), owner.end()) + 1, -1);
   for (std::size_t k = 0; k < np; ++k) peer_slot[plan.peers[k]] = (int)k;
 
+  const bool images = grid.periodic.axis[0] || grid.periodic.axis[1] || grid.periodic.axis[2];
+  const bool tight = r_max > 0.0 && (np > 0 || images);
   BlockSphereBoxes boxes;
-  if (r_max > 0.0) PetscCall(exchange_sphere_boxes(comm, grid, owner, plan.peers, block_of_body, bodies, boxes));
-  GhostRule rule = r_max > 0.0 ? GhostRule(grid, owner, boxes, r_max, extra) : GhostRule(grid, owner);
+  if (tight) PetscCall(exchange_sphere_boxes(comm, grid, owner, plan.peers, block_of_body, bodies, boxes));
+  GhostRule rule = tight ? GhostRule(grid, owner, boxes, r_max, extra) : GhostRule(grid, owner);
   std::vector<Destination> dest;
   for (std::size_t i = 0; i < bodies.n_owned; ++i) {
     rule.destinations(block_of_body[i], rank, bodies.x_ref[i], reach[i], dest);

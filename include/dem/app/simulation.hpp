@@ -214,13 +214,18 @@ class Simulation {
   PetscErrorCode reduce_wall_forces();
   bool any_moving_wall() const;
   /// Rebuild from the given records without new references (a restart, after a repartition).
-  PetscErrorCode rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records);
+  /// `widest_bonded_gap`: measure_bonded_gap() of the lists the records came from, NaN where there
+  /// were none (a restart).
+  PetscErrorCode rebuild_from(std::vector<nbr::HistoryRecord> records, std::vector<nbr::BondRecord> bond_records,
+                              double widest_bonded_gap = std::numeric_limits<double>::quiet_NaN());
   /// The sphere-box ghost rule of the next halo (par::build_halo's r_max and extra): r_max, and how
   /// far the widest bonded gap reaches beyond the contact reach; r_max 0 (the block boxes alone)
-  /// where bodies are bonded and that gap is not known (a restart's first rebuild).
-  PetscErrorCode sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double& r_max, double& extra);
-  /// widest_bonded_gap_ from the current lists (collective), for the next rebuild_from.
-  PetscErrorCode measure_bonded_gap();
+  /// where bodies are bonded and that gap is not known (NaN: a restart's first rebuild).
+  PetscErrorCode sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double widest_bonded_gap, double& r_max,
+                                 double& extra);
+  /// The widest gap between bonded rows over all ranks (Module::widest_bonded_gap), from the
+  /// current lists. Collective.
+  PetscErrorCode measure_bonded_gap(double& widest);
   /// Records of the current lists that travel with bodies: contact histories, the modules' bonds.
   void collect_travelling_records(std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records) const;
   PetscErrorCode migrate(bool all_to_all, std::vector<nbr::HistoryRecord>& records, std::vector<nbr::BondRecord>& bond_records);
@@ -272,9 +277,6 @@ class Simulation {
   BodyStore bodies_;
   ShapeTable shapes_;                               ///< clump templates (replicated)
   PebbleStore pebbles_;                             ///< contact rows of a clump scene
-  /// The widest bonded gap over all ranks at the start of this rebuild (Module::widest_bonded_gap),
-  /// NaN where not measured (a rebuild that does not start from current lists).
-  double widest_bonded_gap_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<Wall> walls_;
   bool has_dynamic_wall_ = false;
   par::BlockGrid grid_;

@@ -56,6 +56,10 @@ struct BlockGrid {
     return {(int)(b % n[0]), (int)((b / n[0]) % n[1]), (int)(b / ((std::int64_t)n[0] * n[1]))};
   }
   std::int64_t block_of(const Vec3& x) const { return index(coords_of(x)); }
+  /// Lower corner of the block at coordinates c (which may lie outside [0, n): an image's).
+  Vec3 corner(const std::array<int, 3>& c) const {
+    return Vec3(lo[0] + c[0] * edge[0], lo[1] + c[1] * edge[1], lo[2] + c[2] * edge[2]);
+  }
   /// The block at offset (dx, dy, dz) from block coordinates c, wrapped on periodic axes: false if
   /// it lies outside a non-periodic face. `code` is the image code under which a body of block c
   /// is seen from there (+1 on an axis where the offset wrapped below 0: the body appears one

@@ -46,12 +46,6 @@ struct Destination {
 void block_destinations(const BlockGrid& grid, const std::vector<int>& owner, std::int64_t b, int rank,
                         std::vector<Destination>& out);
 
-/// The halo's rule for one body: the (rank, image code) of every block around the body's block,
-/// other than its own rank's unimaged blocks, that comes within its reach of its Verlet reference
-/// (distance to the block's box in the body's unwrapped coordinates; a border block's outer face is
-/// open). Keeps the blocks around the last block asked about (bodies come in block order, mostly):
-/// a map over every block held 42 MB at S2's rebuild peak for nothing a sphere-only rank needs.
-/// build_halo applies it, and so does the offline partition study (src/tools/partition_quality.cpp).
 /// The box of the spheres (x_ref +- radius) of the owned bodies of a block, relative to the block's
 /// lower corner, for the blocks that have bodies: this rank's and its peers' blocks next to its own
 /// (exchange_sphere_boxes). A block without an entry holds no body.
@@ -60,6 +54,12 @@ struct SphereBox {
 };
 using BlockSphereBoxes = std::unordered_map<std::int64_t, SphereBox>;
 
+/// The halo's rule for one body: the (rank, image code) of every block around the body's block,
+/// other than its own rank's unimaged blocks, that comes within its reach of its Verlet reference
+/// (distance to the block's box in the body's unwrapped coordinates; a border block's outer face is
+/// open). Keeps the blocks around the last block asked about (bodies come in block order, mostly):
+/// a map over every block held 42 MB at S2's rebuild peak for nothing a sphere-only rank needs.
+/// build_halo applies it, and so does the offline partition study (src/tools/partition_quality.cpp).
 class GhostRule {
  public:
   GhostRule(const BlockGrid& grid, const std::vector<int>& owner) : grid_(grid), owner_(owner) {}
@@ -117,7 +117,8 @@ PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const
 /// distance from its `x_ref` within which another rank's block makes that rank need it (at most
 /// the block edge; larger is safe and costs ghosts). Collective over the peers.
 /// With r_max > 0 (the largest radius, which `reach` allows for) the engine's tighter rule applies
-/// (GhostRule with the blocks' sphere boxes and `extra`); 0 keeps the block boxes alone.
+/// (GhostRule with the blocks' sphere boxes and `extra`); 0 keeps the block boxes alone. A rank
+/// with no peers and no periodic axis asks no block about its bodies, so it makes no boxes.
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
                           HaloPlan& plan, double r_max = 0.0, double extra = 0.0);
