@@ -4,11 +4,14 @@
 // does the same work as the former single uniform grid when the radii are uniform.
 #include "dem/neighbor/order_key.hpp"
 #include "dem/neighbor/pair_list.hpp"
+#include "dem/util/memory_release.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <cstdio>
 #include <numeric>
 #include <random>
@@ -320,4 +323,37 @@ TEST(NeighborSearch, UniformRadiiDoTheWorkOfTheSingleGrid) {
     std::printf("[          ] distance tests: hierarchical %zu, single uniform grid %.0f\n", st.distance_tests, single);
     EXPECT_NEAR((double)st.distance_tests, single, 1e-3 * single);
   }
+}
+
+namespace {
+long resident_kib() {
+  long pages = 0, resident = 0;
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return -1;
+  const int got = std::fscanf(f, "%ld %ld", &pages, &resident);
+  std::fclose(f);
+  return got == 2 ? resident * 4 : -1;  // 4 KiB pages (x86-64 Linux)
+}
+}  // namespace
+
+// A rebuild's transients (history records, candidates, the old lists: S2 ~25 MB) must leave the
+// process when freed. This binary links PETSc, and so SuperLU_DIST, whose static initializer
+// disables glibc's mmap (memory_release.hpp): without the call below a freed block under a live
+// one stays resident, and this test fails on both assertions.
+TEST(RebuildMemory, FreedLargeBlocksGoBackToTheSystem) {
+  dem::release_freed_memory_to_the_system();
+  constexpr std::size_t kBlock = 64u << 20;
+  const long before = resident_kib();
+  ASSERT_GT(before, 0);
+  char* big = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(big, nullptr);
+  std::memset(big, 1, kBlock);
+  EXPECT_GE(mallinfo2().hblkhd, kBlock) << "a 64 MiB block is not mapped on its own";
+  void* pin = std::malloc(64);  // a live block allocated after it, as the rebuild's new lists are
+  const long touched = resident_kib();
+  std::free(big);
+  const long after = resident_kib();
+  std::free(pin);
+  EXPECT_GT(touched - before, 60 * 1024) << "the block was not resident while in use";
+  EXPECT_LT(after - before, 8 * 1024) << "freeing 64 MiB returned only " << (touched - after) << " KiB";
 }

@@ -10,6 +10,7 @@
 #include "dem/io/options_files.hpp"
 #include "dem/io/provenance.hpp"
 #include "dem/util/error.hpp"
+#include "dem/util/memory_release.hpp"
 
 #include <petscsys.h>
 
@@ -46,6 +47,7 @@ static PetscErrorCode run_main() {
 }
 
 int main(int argc, char** argv) {
+  dem::release_freed_memory_to_the_system();
   // Before PETSc reads the options files: one that includes itself would overflow its stack, one
   // that is missing or malformed would stop PetscInitialize with exit code 62.
   const std::string loop = dem::io::options_file_problem(argc, argv);

@@ -47,12 +47,31 @@ void sort_unique(std::vector<HistoryRecord>& recs) {
 
 namespace {
 
+/// A pair found by the search: 16 bytes, where the two ends' (key, id) took 40 (S2: 4 MB instead of
+/// 10 MB at the rebuild's memory peak, and a sort on one integer).
 struct Candidate {
-  std::uint64_t k1;  // Morton code of the end that comes first in the canonical order
-  std::uint64_t k2;
-  GlobalId g1, g2;   // ids of those ends
-  std::int32_t a, b; // local indices, a = lower global id (the physics orientation)
+  std::uint64_t order;  // canonical ranks of the two ends, the one first in the canonical order high
+  std::int32_t a, b;    // local indices, a = lower global id (the physics orientation)
 };
+
+/// Every row's place in the canonical order (order key, then global id; order_key.hpp): comparing
+/// two pairs' ranks lexicographically is comparing their ends' (key, id). A row seen twice (a ghost
+/// and its periodic image) keeps them apart by image code.
+std::vector<std::uint32_t> canonical_ranks(const BodyStore& bodies) {
+  const std::size_t n = bodies.size();
+  std::vector<std::uint32_t> by_rank(n);
+  for (std::size_t i = 0; i < n; ++i) by_rank[i] = (std::uint32_t)i;
+  const auto& k = bodies.order_key;
+  const auto& g = bodies.gid;
+  const auto& im = bodies.image;
+  std::sort(by_rank.begin(), by_rank.end(), [&](std::uint32_t p, std::uint32_t q) {
+    if (k[p] != k[q] || g[p] != g[q]) return key_less(k[p], g[p], k[q], g[q]);
+    return im[p] < im[q];
+  });
+  std::vector<std::uint32_t> rank(n);
+  for (std::size_t r = 0; r < n; ++r) rank[by_rank[r]] = (std::uint32_t)r;
+  return rank;
+}
 
 /*
  * Hierarchical cell grid (after Ogarko & Luding 2012, "A fast multilevel algorithm for contact
@@ -115,11 +134,9 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
                  PairList& out, PairSearchStats* stats, GlobalId pebble_stride, const Periodicity* periodic) {
   const std::size_t n = bodies.size();
   const std::size_t previous_pairs = out.a.size();
-  out.a.clear();
-  out.b.clear();
-  out.hist.clear();
-  out.meff.clear();
-  out.image.clear();
+  // The old list's histories are in `recs`: its storage goes before the new list's is allocated
+  // (a list that grew past its capacity had held both at the rebuild's peak: S2 +24 MB).
+  out = PairList{};
   // Where the search sees a row: an image ghost at its shifted reference position.
   const auto ref = [&](std::size_t i) { return seen_from_a(periodic, bodies.image[i], bodies.x_ref[i]); };
   if (stats) *stats = PairSearchStats{};
@@ -192,18 +209,18 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
   }
 
   // --- search
+  const std::vector<std::uint32_t> rank = canonical_ranks(bodies);
   std::vector<Candidate> cand;
-  // Room for the last list's pairs and some more (a dense bed has ~3.4 per body; S2's peak held
-  // 21 MB of room for 8 per body): the vector grows if a list ever grows by more.
+  // Room for the last list's pairs and some more (a dense bed has ~3.4 per body): the vector grows
+  // if a list ever grows by more.
   cand.reserve(previous_pairs > 0 ? previous_pairs + previous_pairs / 8 : 4 * n_owned);
   std::size_t tests = 0;
   auto add = [&](std::size_t i, std::int32_t j) {
     const GlobalId gi = bodies.gid[i], gj = bodies.gid[j];
     if (pebble_stride > 1 && gi / pebble_stride == gj / pebble_stride) return;  // one rigid body
     const std::int32_t lo_idx = gi < gj ? (std::int32_t)i : j, hi_idx = gi < gj ? j : (std::int32_t)i;
-    const std::uint64_t ki = bodies.order_key[i], kj = bodies.order_key[j];
-    if (key_less(ki, gi, kj, gj)) cand.push_back({ki, kj, gi, gj, lo_idx, hi_idx});
-    else cand.push_back({kj, ki, gj, gi, lo_idx, hi_idx});
+    const std::uint64_t ri = rank[i], rj = rank[j];
+    cand.push_back({ri < rj ? ri << 32 | rj : rj << 32 | ri, lo_idx, hi_idx});
   };
   // Body i (of level k) against the members of every coarser level; a ghost i only looks for
   // owned partners (a pair needs one owned end).
@@ -275,22 +292,24 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
 
   // Canonical order: lexicographic in (key of the first end, key of the second end), so every body
   // meets its partners in ascending key order whatever the rank count.
-  std::sort(cand.begin(), cand.end(), [](const Candidate& p, const Candidate& q) {
-    if (p.k1 != q.k1 || p.g1 != q.g1) return key_less(p.k1, p.g1, q.k1, q.g1);
-    return key_less(p.k2, p.g2, q.k2, q.g2);
-  });
-  out.a.resize(cand.size());
-  out.b.resize(cand.size());
-  out.hist.assign(cand.size(), phys::ContactHistory{});
-  out.meff.resize(cand.size());
-  out.image.resize(cand.size());
-  for (std::size_t k = 0; k < cand.size(); ++k) {
+  std::sort(cand.begin(), cand.end(), [](const Candidate& p, const Candidate& q) { return p.order < q.order; });
+  const std::size_t np = cand.size();
+  out.a.resize(np);
+  out.b.resize(np);
+  for (std::size_t k = 0; k < np; ++k) {
     out.a[k] = cand[k].a;
     out.b[k] = cand[k].b;
+  }
+  std::vector<Candidate>().swap(cand);  // gone before the histories are allocated
+  out.hist.assign(np, phys::ContactHistory{});
+  out.meff.resize(np);
+  out.image.resize(np);
+  for (std::size_t k = 0; k < np; ++k) {
+    const std::int32_t a = out.a[k], b = out.b[k];
     // End b seen from end a (one of them is owned, image 0): code_b - code_a, see core/periodic.hpp.
-    out.image[k] = (std::int8_t)(bodies.image[cand[k].b] - bodies.image[cand[k].a]);
-    out.meff[k] = phys::effective_mass(bodies.mass[cand[k].a], bodies.mass[cand[k].b]);
-    const HistoryRecord key{sphere_key(bodies.gid[cand[k].a], bodies.gid[cand[k].b]), {}};
+    out.image[k] = (std::int8_t)(bodies.image[b] - bodies.image[a]);
+    out.meff[k] = phys::effective_mass(bodies.mass[a], bodies.mass[b]);
+    const HistoryRecord key{sphere_key(bodies.gid[a], bodies.gid[b]), {}};
     auto it = std::lower_bound(recs.begin(), recs.end(), key);
     if (it != recs.end() && it->key == key.key) out.hist[k] = it->h;
   }

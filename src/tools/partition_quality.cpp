@@ -22,6 +22,7 @@
 #include "dem/parallel/decomposition.hpp"
 #include "dem/parallel/halo.hpp"
 #include "dem/shapes/track_profile.hpp"
+#include "dem/util/memory_release.hpp"
 #include "cli.hpp"
 #include "partition_scene.hpp"
 
@@ -74,6 +75,7 @@ std::vector<double> numbers(const char* name, const std::string& v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  dem::release_freed_memory_to_the_system();  // links PETSc (memory_release.hpp)
   int sleepers = 200;
   shapes::TrackSphereOptions so;
   std::vector<double> parts = {2, 4, 8, 16, 32, 64, 128, 256, 512, 1024};
