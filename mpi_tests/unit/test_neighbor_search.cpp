@@ -9,9 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <cstdio>
 #include <numeric>
 #include <random>
@@ -322,6 +324,86 @@ TEST(NeighborSearch, UniformRadiiDoTheWorkOfTheSingleGrid) {
     const double single = (double)uniform_grid_tests(b, cell);
     std::printf("[          ] distance tests: hierarchical %zu, single uniform grid %.0f\n", st.distance_tests, single);
     EXPECT_NEAR((double)st.distance_tests, single, 1e-3 * single);
+  }
+}
+
+// The rebuild keeps the sphere pairs' histories in the old list's storage (nbr::KeptHistories) and
+// moves them in place; the result must be the records path's, the reference: every new pair takes
+// the history of its key (kept here, or arrived with a migrated body), none otherwise. The bodies
+// move, so pairs come and go, and are stored in a new order; two ghost copies make one contact
+// appear twice (as across a periodic face with both ends owned), both copies taking one history.
+TEST(NeighborSearch, KeptHistoriesMoveInPlaceAsRecordsWould) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE(seed);
+    const double skin = 0.002;
+    Scene s = polydisperse(2500, 0.004, 0.01, 0.5, seed);
+    const std::size_t n_owned = 1800;
+    // Ghost copies i' of owned body i and j' of owned body j, each touching the other's original.
+    const std::size_t i = 0, j = n_owned - 1;
+    const Vec3 offset(s.r[i] + s.r[j] - 0.001, 0.0, 0.0);
+    s.x.push_back(s.x[i] + offset);  // j' beside i
+    s.r.push_back(s.r[j]);
+    s.x.push_back(s.x[j] - offset);  // i' beside j
+    s.r.push_back(s.r[i]);
+    BodyStore b = make_store(s, n_owned, skin, seed);
+    b.gid[s.x.size() - 2] = b.gid[j];
+    b.gid[s.x.size() - 1] = b.gid[i];
+    const double cell = largest_cell(b, skin);
+    nbr::PairList old_list;
+    nbr::build_pairs(b, cell, skin, {}, old_list);
+    // Histories: 3 in 4 pairs touching, every field random; one contact has one history.
+    std::mt19937_64 g(seed + 100);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<nbr::HistoryRecord> local, arrived;
+    std::map<std::pair<GlobalId, GlobalId>, phys::ContactHistory> of_contact;
+    for (std::size_t k = 0; k < old_list.size(); ++k) {
+      const GlobalId lo = b.gid[old_list.a[k]], hi = b.gid[old_list.b[k]];
+      const auto seen = of_contact.find({lo, hi});
+      phys::ContactHistory h{};
+      if (seen != of_contact.end()) {
+        h = seen->second;
+      } else {
+        for (int d = 0; d < 3; ++d) h.shear[d] = u(g), h.normal_old[d] = u(g), h.damp_force[d] = u(g);
+        h.fn = u(g), h.slip_energy = u(g), h.dashpot_energy = u(g);
+        h.active = u(g) < 0.5 || std::min(lo, hi) == std::min(b.gid[i], b.gid[j]);
+        of_contact[{lo, hi}] = h;
+      }
+      old_list.hist[k] = h;
+      if (h.active) local.push_back({nbr::sphere_key(lo, hi), h});
+      else if (u(g) < -0.8) arrived.push_back({nbr::sphere_key(lo, hi), h});  // as if a body brought it
+    }
+    ASSERT_EQ(std::count_if(local.begin(), local.end(),
+                            [&](const nbr::HistoryRecord& r) { return r.key == nbr::sphere_key(std::min(b.gid[i], b.gid[j]), std::max(b.gid[i], b.gid[j])); }),
+              2);
+    const nbr::KeptHistories kept = nbr::keep_histories(b, old_list);
+    // The bodies move by up to a skin (the twice-listed contact stays) and are stored in another order.
+    const nbr::ContactKey twice_listed = nbr::sphere_key(std::min(b.gid[i], b.gid[j]), std::max(b.gid[i], b.gid[j]));
+    for (std::size_t r = 0; r < b.size(); ++r)
+      if (r != i && r != j && r + 2 < b.size())
+        for (int d = 0; d < 3; ++d) b.x_ref[r][d] += skin * u(g);
+    std::vector<std::size_t> order(b.size());  // the owned shuffled, the ghosts after them
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::shuffle(order.begin(), order.begin() + (std::ptrdiff_t)n_owned, g);
+    b.permute_owned(order);
+    std::vector<nbr::HistoryRecord> all = local;
+    all.insert(all.end(), arrived.begin(), arrived.end());
+    nbr::sort_unique(all);
+    nbr::sort_unique(arrived);
+    nbr::PairList reference, in_place = old_list;
+    nbr::build_pairs(b, cell, skin, all, reference);
+    nbr::build_pairs(b, cell, skin, arrived, in_place, nullptr, 1, nullptr, &kept);
+    ASSERT_EQ(in_place.a, reference.a);
+    ASSERT_EQ(in_place.b, reference.b);
+    ASSERT_EQ(in_place.hist.size(), reference.hist.size());
+    std::size_t carried = 0, twice = 0;
+    for (std::size_t k = 0; k < reference.size(); ++k) {
+      EXPECT_EQ(std::memcmp(&in_place.hist[k], &reference.hist[k], sizeof(phys::ContactHistory)), 0) << "pair " << k;
+      carried += reference.hist[k].active != 0;
+      twice += nbr::sphere_key(b.gid[reference.a[k]], b.gid[reference.b[k]]) == twice_listed;
+    }
+    EXPECT_EQ(twice, 2u);
+    EXPECT_GT(carried, reference.size() / 3);  // most touching pairs stayed listed
+    EXPECT_LT(carried, reference.size());      // and some new ones came
   }
 }
 

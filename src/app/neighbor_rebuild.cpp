@@ -23,6 +23,7 @@ void Simulation::collect_travelling_records(std::vector<nbr::HistoryRecord>& rec
   for (const std::unique_ptr<Module>& m : modules_) travelling += m->travelling_contacts();
   records.reserve(travelling);
   for (const std::unique_ptr<Module>& m : modules_) m->collect_contact_records(records);
+  for (const std::unique_ptr<Module>& m : modules_) m->keep_contacts();
   for (const std::unique_ptr<Module>& m : modules_) m->collect_bond_records(bond_records);
 }
 
@@ -152,7 +153,16 @@ PetscErrorCode Simulation::migrate(bool all_to_all, std::vector<nbr::HistoryReco
   const par::MigrationPlan plan(rank_, size_, std::move(peers), new_owner, bodies_, step_);
   moved_total_local_ += (long long)plan.leaving();
   // Contact history and bonds travel with each leaving end (keys hold pebble ids: mapped to bodies).
+  // The histories a module keeps go as records too, which are dropped here once sent: the module
+  // still has them.
+  const std::size_t kept_from = records.size();
+  if (plan.leaving() > 0) {
+    const auto leaves = [&plan](GlobalId body) { return plan.leaves(body); };
+    for (const std::unique_ptr<Module>& m : modules_) m->collect_leaving_records(leaves, records);
+  }
+  const std::size_t kept_to = records.size();
   PetscCall(plan.migrate(comm_, bodies_, pebble_stride(), records, bond_records));
+  records.erase(records.begin() + (std::ptrdiff_t)kept_from, records.begin() + (std::ptrdiff_t)kept_to);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -193,10 +203,12 @@ PetscErrorCode Simulation::maybe_repartition(std::vector<nbr::HistoryRecord>& re
     auto it = block_by_gid.find(body_of_pebble(lo, stride));
     if (it != block_by_gid.end()) blocks.contact(it->second);
   };
-  if (contact_lo_ends)
+  if (contact_lo_ends) {
     for (GlobalId lo : *contact_lo_ends) weigh_contact(lo);
-  else
+  } else {
     for (const nbr::HistoryRecord& r : records) weigh_contact(r.key.lo);
+    for (const std::unique_ptr<Module>& m : modules_) m->visit_kept_contact_lo_ends(weigh_contact);
+  }
   for (const nbr::BondRecord& r : bond_records) {
     auto it = block_by_gid.find(body_of_pebble(r.key.lo, stride));
     if (it != block_by_gid.end()) blocks.bond(it->second, r.key.hi < 0);
@@ -265,6 +277,8 @@ PetscErrorCode Simulation::rebalance_for_new_work() {
   const long long before = repartitions_;
   PetscCall(maybe_repartition(records, bond_records, false, true, std::min(opt_.domain.max_imbalance, kNewWorkImbalance), true));
   if (repartitions_ > before) PetscCall(rebuild_from(std::move(records), std::move(bond_records), gap));
+  else
+    for (const std::unique_ptr<Module>& m : modules_) m->discard_kept_contacts();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

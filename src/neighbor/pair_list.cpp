@@ -13,13 +13,6 @@ std::size_t active_count(const std::vector<phys::ContactHistory>& histories) {
   return n;
 }
 
-void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out) {
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    if (!pairs.hist[k].active) continue;
-    out.push_back({sphere_key(bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]]), pairs.hist[k]});
-  }
-}
-
 void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out) {
   for (std::size_t k = 0; k < wall_pairs.size(); ++k) {
     if (!wall_pairs.hist[k].active) continue;
@@ -36,6 +29,24 @@ std::vector<GlobalId> touching_lo_ends(const BodyStore& bodies, const PairList& 
       out.push_back(sphere_key(bodies.gid[a], bodies.gid[b]).lo);
   }
   return out;
+}
+
+KeptHistories keep_histories(const BodyStore& bodies, const PairList& pairs) {
+  KeptHistories kept;
+  kept.entries.reserve(active_count(pairs.hist));
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    if (pairs.hist[k].active) kept.entries.push_back({bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]], (std::uint32_t)k});
+  std::sort(kept.entries.begin(), kept.entries.end(), [](const KeptHistories::Entry& x, const KeptHistories::Entry& y) {
+    return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi;
+  });
+  return kept;
+}
+
+std::int64_t KeptHistories::find(GlobalId lo, GlobalId hi) const {
+  const auto it = std::lower_bound(entries.begin(), entries.end(), Entry{lo, hi, 0}, [](const Entry& x, const Entry& y) {
+    return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi;
+  });
+  return it != entries.end() && it->lo == lo && it->hi == hi ? (std::int64_t)it->slot : -1;
 }
 
 void sort_unique(std::vector<HistoryRecord>& recs) {
@@ -58,18 +69,23 @@ struct Candidate {
 /// two pairs' ranks lexicographically is comparing their ends' (key, id). A row seen twice (a ghost
 /// and its periodic image) keeps them apart by image code.
 std::vector<std::uint32_t> canonical_ranks(const BodyStore& bodies) {
+  // Sorted as one contiguous array (an index sort reading the fields through the indices took
+  // twice as long: the box's 127 rebuilds in 30,000 steps spent 0.2 s more).
+  struct Row {
+    std::uint64_t key;
+    GlobalId gid;
+    std::int32_t image;
+    std::uint32_t index;
+  };
   const std::size_t n = bodies.size();
-  std::vector<std::uint32_t> by_rank(n);
-  for (std::size_t i = 0; i < n; ++i) by_rank[i] = (std::uint32_t)i;
-  const auto& k = bodies.order_key;
-  const auto& g = bodies.gid;
-  const auto& im = bodies.image;
-  std::sort(by_rank.begin(), by_rank.end(), [&](std::uint32_t p, std::uint32_t q) {
-    if (k[p] != k[q] || g[p] != g[q]) return key_less(k[p], g[p], k[q], g[q]);
-    return im[p] < im[q];
+  std::vector<Row> rows(n);
+  for (std::size_t i = 0; i < n; ++i) rows[i] = {bodies.order_key[i], bodies.gid[i], bodies.image[i], (std::uint32_t)i};
+  std::sort(rows.begin(), rows.end(), [](const Row& p, const Row& q) {
+    if (p.key != q.key || p.gid != q.gid) return key_less(p.key, p.gid, q.key, q.gid);
+    return p.image < q.image;
   });
   std::vector<std::uint32_t> rank(n);
-  for (std::size_t r = 0; r < n; ++r) rank[by_rank[r]] = (std::uint32_t)r;
+  for (std::size_t r = 0; r < n; ++r) rank[rows[r].index] = (std::uint32_t)r;
   return rank;
 }
 
@@ -131,11 +147,15 @@ constexpr int kMaxOctaves = 64;
 }  // namespace
 
 void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const std::vector<HistoryRecord>& recs,
-                 PairList& out, PairSearchStats* stats, GlobalId pebble_stride, const Periodicity* periodic) {
+                 PairList& out, PairSearchStats* stats, GlobalId pebble_stride, const Periodicity* periodic,
+                 const KeptHistories* kept) {
   const std::size_t n = bodies.size();
   const std::size_t previous_pairs = out.a.size();
-  // The old list's histories are in `recs`: its storage goes before the new list's is allocated
-  // (a list that grew past its capacity had held both at the rebuild's peak: S2 +24 MB).
+  // The old list goes before the new one is allocated (a list that grew past its capacity had held
+  // both at the rebuild's peak: S2 +24 MB); the histories `kept` names stay, to be moved in place.
+  if (kept && kept->empty()) kept = nullptr;
+  std::vector<phys::ContactHistory> old_hist;
+  if (kept) old_hist.swap(out.hist);
   out = PairList{};
   // Where the search sees a row: an image ghost at its shifted reference position.
   const auto ref = [&](std::size_t i) { return seen_from_a(periodic, bodies.image[i], bodies.x_ref[i]); };
@@ -301,7 +321,6 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
     out.b[k] = cand[k].b;
   }
   std::vector<Candidate>().swap(cand);  // gone before the histories are allocated
-  out.hist.assign(np, phys::ContactHistory{});
   out.meff.resize(np);
   out.image.resize(np);
   for (std::size_t k = 0; k < np; ++k) {
@@ -309,10 +328,70 @@ void build_pairs(const BodyStore& bodies, double /*cell*/, double skin, const st
     // End b seen from end a (one of them is owned, image 0): code_b - code_a, see core/periodic.hpp.
     out.image[k] = (std::int8_t)(bodies.image[b] - bodies.image[a]);
     out.meff[k] = phys::effective_mass(bodies.mass[a], bodies.mass[b]);
-    const HistoryRecord key{sphere_key(bodies.gid[a], bodies.gid[b]), {}};
-    auto it = std::lower_bound(recs.begin(), recs.end(), key);
-    if (it != recs.end() && it->key == key.key) out.hist[k] = it->h;
   }
+  const auto from_records = [&](std::size_t k, phys::ContactHistory& h) {
+    const HistoryRecord key{sphere_key(bodies.gid[out.a[k]], bodies.gid[out.b[k]]), {}};
+    auto it = std::lower_bound(recs.begin(), recs.end(), key);
+    h = it != recs.end() && it->key == key.key ? it->h : phys::ContactHistory{};
+  };
+  // Room to grow: the next rebuild permutes in place unless its list is 1/16 longer (the pages
+  // of unused room are never touched, so they cost no resident memory).
+  if (!kept) {
+    out.hist.reserve(np + np / 16);
+    out.hist.resize(np);
+    for (std::size_t k = 0; k < np; ++k) from_records(k, out.hist[k]);
+    return;
+  }
+  // The kept histories move to their new places inside the old storage: new pair k takes slot
+  // from[k], a permutation of [0, m) completed with the unused slots; it is applied cycle by
+  // cycle, and the pairs that had no kept history then take theirs from `recs` (or none).
+  const std::size_t m = std::max(old_hist.size(), np);
+  if (m > old_hist.capacity()) old_hist.reserve(m + m / 16);  // a list that grew past its room
+  old_hist.resize(m);
+  // A contact listed twice on one rank (across a periodic face, both ends owned: each end's copy
+  // gives its own end the force) has one history, which the second copy takes after the moves.
+  constexpr std::uint32_t kUnset = ~0u;
+  std::vector<std::uint32_t> from(m, kUnset), claimed_by(m, kUnset);
+  std::vector<std::pair<std::size_t, std::size_t>> second_copies;  // (pair, pair whose history it copies)
+  std::vector<char> fresh(np, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    const std::int64_t slot = kept->find(bodies.gid[out.a[k]], bodies.gid[out.b[k]]);
+    if (slot < 0) continue;
+    if (claimed_by[(std::size_t)slot] != kUnset) {
+      second_copies.emplace_back(k, claimed_by[(std::size_t)slot]);
+      continue;
+    }
+    from[k] = (std::uint32_t)slot;
+    claimed_by[(std::size_t)slot] = (std::uint32_t)k;
+  }
+  for (std::size_t k = 0, spare = 0; k < m; ++k) {
+    if (from[k] != kUnset) continue;
+    while (claimed_by[spare] != kUnset) ++spare;
+    from[k] = (std::uint32_t)spare;
+    claimed_by[spare] = (std::uint32_t)k;
+    if (k < np) fresh[k] = 1;
+  }
+  for (const auto& c : second_copies) fresh[c.first] = 0;
+  std::vector<char> placed(m, 0);
+  for (std::size_t start = 0; start < m; ++start) {
+    if (placed[start]) continue;
+    const phys::ContactHistory first = old_hist[start];
+    for (std::size_t k = start;;) {
+      placed[k] = 1;
+      const std::size_t j = from[k];
+      if (j == start) {
+        old_hist[k] = first;
+        break;
+      }
+      old_hist[k] = old_hist[j];
+      k = j;
+    }
+  }
+  old_hist.resize(np);
+  for (const auto& c : second_copies) old_hist[c.first] = old_hist[c.second];
+  for (std::size_t k = 0; k < np; ++k)
+    if (fresh[k]) from_records(k, old_hist[k]);
+  out.hist.swap(old_hist);
 }
 
 void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,

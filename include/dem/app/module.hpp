@@ -169,11 +169,21 @@ class Module {
   virtual void after_halo_build(double /*key_cell*/) {}
   /// The ghosts were refreshed (a step without rebuild): rows derived from them follow.
   virtual void after_halo_forward() {}
-  /// Contact records (histories) that travel with their bodies through a rebuild: counted and
-  /// collected from the module's lists before migration; the lists are built again after the
-  /// halo, from the records sorted by key.
+  /// Contact histories through a rebuild. Before migration a module either hands them over as
+  /// records (collect_contact_records, counted by travelling_contacts) or keeps them where they
+  /// are, named by ids (keep_contacts: no copy; S2's pair contacts); migrate then asks it for the
+  /// records of the contacts of bodies that leave (collect_leaving_records), and a repartition
+  /// weighs the kept ones by their lo ends. After the halo, list_contacts builds the lists again
+  /// from what it kept and the records sorted by key (what arrived, and the modules' own). A
+  /// rebuild that does not happen after all (a rebalance that keeps the partition) ends with
+  /// discard_kept_contacts.
   virtual std::size_t travelling_contacts() const { return 0; }
   virtual void collect_contact_records(std::vector<nbr::HistoryRecord>&) const {}
+  virtual void keep_contacts() {}
+  virtual void collect_leaving_records(const std::function<bool(GlobalId body)>& /*leaves*/,
+                                       std::vector<nbr::HistoryRecord>&) const {}
+  virtual void visit_kept_contact_lo_ends(const std::function<void(GlobalId lo)>&) const {}
+  virtual void discard_kept_contacts() {}
   virtual void list_contacts(const std::vector<nbr::HistoryRecord>&) {}
   /// Bond records, the same way (they travel with both ends).
   virtual void collect_bond_records(std::vector<nbr::BondRecord>&) const {}

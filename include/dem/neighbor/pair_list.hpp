@@ -105,16 +105,30 @@ struct WallPairList {
   }
 };
 
-/// Active contacts of a list, and their records appended to `out` (valid before bodies are moved).
-/// The caller reserves the sum of the counts first: a growing vector would hold up to twice the
-/// records at a rebuild's memory peak (S2: 17 MB of records in a 34 MB buffer).
+/// Active contacts of a list, and a wall list's records appended to `out` (valid before bodies are
+/// moved). The caller reserves the sum of the counts first: a growing vector would hold up to
+/// twice the records at a rebuild's memory peak. (The sphere pairs keep theirs: KeptHistories.)
 std::size_t active_count(const std::vector<phys::ContactHistory>& histories);
-void append_records(const BodyStore& bodies, const PairList& pairs, std::vector<HistoryRecord>& out);
 void append_records(const BodyStore& bodies, const WallPairList& wall_pairs, std::vector<HistoryRecord>& out);
 
 /// The lo end of every geometrically touching pair (at x_ref): the load weights of the contacts
 /// before any has been evaluated (8 bytes a contact, where empty history records took 120).
 std::vector<GlobalId> touching_lo_ends(const BodyStore& bodies, const PairList& pairs, const Periodicity* periodic = nullptr);
+
+/// The histories of a pair list kept through a rebuild in the list's own storage, named by the ids
+/// of their ends, instead of copied out as records (S2: 20 MB of records at the rebuild's memory
+/// peak). Valid while the list is not built again: build_pairs then permutes them in place.
+struct KeptHistories {
+  struct Entry {
+    GlobalId lo, hi;     ///< row ids of the two ends (the sphere_key of the pair)
+    std::uint32_t slot;  ///< index of the pair, and of its history, in the old list
+  };
+  std::vector<Entry> entries;  ///< every touching pair of the old list, sorted by (lo, hi)
+  bool empty() const { return entries.empty(); }
+  /// The slot of pair (lo, hi), or -1.
+  std::int64_t find(GlobalId lo, GlobalId hi) const;
+};
+KeptHistories keep_histories(const BodyStore& bodies, const PairList& pairs);
 
 /// Sort by key and drop repeated keys (copies of one contact from two ranks are identical).
 void sort_unique(std::vector<HistoryRecord>& recs);
@@ -135,9 +149,12 @@ struct PairSearchStats {
 /// pebbles of one body never pair.
 /// `periodic`: image ghosts (BodyStore::image) are searched at their shifted positions and each pair
 /// gets the image code of its b end (PairList::image); nullptr = no periodic axis.
+/// `kept` (of `out` before this build): a pair takes the history `kept` names in out's old
+/// histories, moved into place without a copy, and else the one in `recs` (what arrived with
+/// migrated bodies); copies of one contact from two ranks are identical, so either will do.
 void build_pairs(const BodyStore& bodies, double cell, double skin, const std::vector<HistoryRecord>& recs,
                  PairList& out, PairSearchStats* stats = nullptr, GlobalId pebble_stride = 1,
-                 const Periodicity* periodic = nullptr);
+                 const Periodicity* periodic = nullptr, const KeptHistories* kept = nullptr);
 
 /// Build the wall list for owned bodies (walls at their reference pose).
 void build_wall_pairs(const BodyStore& bodies, const std::vector<Wall>& walls, double skin,

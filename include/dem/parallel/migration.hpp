@@ -94,6 +94,8 @@ class MigrationPlan {
   const std::vector<int>& peers() const { return peers_; }
   /// Bodies that leave this rank.
   std::size_t leaving() const { return leaving_rows_.size(); }
+  /// Whether the body of global id `body` is one of them.
+  bool leaves(GlobalId body) const { return slot_of_.count(body) != 0; }
 
   /// Send the leaving bodies (their kExchange fields) and, for each carrier, every record with an
   /// end among them (`stride`: contact row ids per body, core/clump_shapes.hpp); drop the leaving

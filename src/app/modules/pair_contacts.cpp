@@ -183,15 +183,24 @@ void PairContacts::add_row_forces(ForceContext& c) {
   }
 }
 
-std::size_t PairContacts::travelling_contacts() const { return nbr::active_count(pairs_.hist); }
+void PairContacts::keep_contacts() { kept_ = nbr::keep_histories(scene_.rows(), pairs_); }
 
-void PairContacts::collect_contact_records(std::vector<nbr::HistoryRecord>& out) const {
-  nbr::append_records(scene_.rows(), pairs_, out);
+void PairContacts::collect_leaving_records(const std::function<bool(GlobalId body)>& leaves,
+                                           std::vector<nbr::HistoryRecord>& out) const {
+  const GlobalId stride = scene_.pebble_stride();
+  for (const nbr::KeptHistories::Entry& e : kept_.entries)
+    if (leaves(body_of_pebble(e.lo, stride)) || leaves(body_of_pebble(e.hi, stride)))
+      out.push_back({nbr::sphere_key(e.lo, e.hi), pairs_.hist[e.slot]});
+}
+
+void PairContacts::visit_kept_contact_lo_ends(const std::function<void(GlobalId lo)>& visit) const {
+  for (const nbr::KeptHistories::Entry& e : kept_.entries) visit(e.lo);
 }
 
 void PairContacts::list_contacts(const std::vector<nbr::HistoryRecord>& records) {
   nbr::build_pairs(scene_.rows(), scene_.engine.halo_width(), scene_.opt.neighbor.skin, records, pairs_, nullptr,
-                   scene_.pebble_stride(), &scene_.grid.periodic);
+                   scene_.pebble_stride(), &scene_.grid.periodic, &kept_);
+  kept_ = nbr::KeptHistories{};
 }
 
 void PairContacts::after_setup_evaluation() {

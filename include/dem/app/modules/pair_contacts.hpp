@@ -16,8 +16,11 @@ class PairContacts final : public Module {
   const nbr::PairList& list() const { return pairs_; }
 
   void after_setup_evaluation() override;
-  std::size_t travelling_contacts() const override;
-  void collect_contact_records(std::vector<nbr::HistoryRecord>& out) const override;
+  void keep_contacts() override;
+  void collect_leaving_records(const std::function<bool(GlobalId body)>& leaves,
+                               std::vector<nbr::HistoryRecord>& out) const override;
+  void visit_kept_contact_lo_ends(const std::function<void(GlobalId lo)>& visit) const override;
+  void discard_kept_contacts() override { kept_ = nbr::KeptHistories{}; }
   void list_contacts(const std::vector<nbr::HistoryRecord>& records) override;
   void add_row_forces(ForceContext& c) override;
   void add_stiffness(StiffnessContext& c) const override;
@@ -31,6 +34,7 @@ class PairContacts final : public Module {
   template <bool kTrack, class Variant> void pair_forces(double* inc);
   Scene& scene_;
   nbr::PairList pairs_;
+  nbr::KeptHistories kept_;  ///< from keep_contacts to list_contacts: pairs_.hist's touching pairs
 };
 
 /// Shared by the pair and wall contacts: |F|^2 of a contact from its normal force and shear
