@@ -31,21 +31,23 @@ std::vector<GlobalId> touching_lo_ends(const BodyStore& bodies, const PairList& 
   return out;
 }
 
+namespace {
+bool ends_less(const KeptHistories::Entry& x, const KeptHistories::Entry& y) {
+  return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi;
+}
+}  // namespace
+
 KeptHistories keep_histories(const BodyStore& bodies, const PairList& pairs) {
   KeptHistories kept;
   kept.entries.reserve(active_count(pairs.hist));
   for (std::size_t k = 0; k < pairs.size(); ++k)
     if (pairs.hist[k].active) kept.entries.push_back({bodies.gid[pairs.a[k]], bodies.gid[pairs.b[k]], (std::uint32_t)k});
-  std::sort(kept.entries.begin(), kept.entries.end(), [](const KeptHistories::Entry& x, const KeptHistories::Entry& y) {
-    return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi;
-  });
+  std::sort(kept.entries.begin(), kept.entries.end(), ends_less);
   return kept;
 }
 
 std::int64_t KeptHistories::find(GlobalId lo, GlobalId hi) const {
-  const auto it = std::lower_bound(entries.begin(), entries.end(), Entry{lo, hi, 0}, [](const Entry& x, const Entry& y) {
-    return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi;
-  });
+  const auto it = std::lower_bound(entries.begin(), entries.end(), Entry{lo, hi, 0}, ends_less);
   return it != entries.end() && it->lo == lo && it->hi == hi ? (std::int64_t)it->slot : -1;
 }
 
@@ -69,8 +71,7 @@ struct Candidate {
 /// two pairs' ranks lexicographically is comparing their ends' (key, id). A row seen twice (a ghost
 /// and its periodic image) keeps them apart by image code.
 std::vector<std::uint32_t> canonical_ranks(const BodyStore& bodies) {
-  // Sorted as one contiguous array (an index sort reading the fields through the indices took
-  // twice as long: the box's 127 rebuilds in 30,000 steps spent 0.2 s more).
+  // Sorted as one contiguous array: the comparisons read no field through an index.
   struct Row {
     std::uint64_t key;
     GlobalId gid;

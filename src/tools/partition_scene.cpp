@@ -258,7 +258,8 @@ int study_checkpoint(const std::string& path, const std::vector<double>& parts, 
     // scene's first rebuild after a restart, which does not know its bonds' stretch yet, keeps the
     // block boxes alone; later rebuilds allow for the widest bond and send fewer).
     const bool bonded = std::any_of(sc.bonds.begin(), sc.bonds.end(), [](const Scene::Link& c) { return c.hi >= 0; });
-    const par::BlockSphereBoxes boxes = par::sphere_boxes(grid, sc.block, sc.x.data(), sc.radius.data(), sc.x.size());
+    const par::BlockSphereBoxes boxes =
+        bonded ? par::BlockSphereBoxes{} : par::sphere_boxes(grid, sc.block, sc.x.data(), sc.radius.data(), sc.x.size());
     par::GhostRule rule = bonded ? par::GhostRule(grid, owner) : par::GhostRule(grid, owner, boxes, sc.r_max);
     std::vector<par::Destination> dest;
     for (std::size_t i = 0; i < sc.x.size(); ++i) {
