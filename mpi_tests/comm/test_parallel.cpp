@@ -4,7 +4,10 @@
 // Runs use sub-communicators of MPI_COMM_WORLD, so one launch compares several rank counts.
 #include "../test_util.hpp"
 
+#include "dem/parallel/halo.hpp"
+
 #include <cmath>
+#include <cstring>
 #include <fstream>
 
 using namespace dem;
@@ -215,5 +218,59 @@ TEST(Parallel, SlidingContactKeepsShearAcrossRankBoundaries) {
   } else {
     // One rank: the same slide, which the parallel cases compare against, stays on rank 0.
     tower_test(Vec3(0.290, 0.3, 0), Vec3(0.5, 0.0, 0), "1,1,1", "tower_1", 0, 0);
+  }
+}
+
+TEST(Halo, PrunedForwardRefreshesOnlyTheGhostsTheListsRead) {
+  // A row of blocks of edge 1, block r owned by rank r, four bodies each at r + 0.1 .. 0.9: with a
+  // reach of 0.5 every body is a ghost of the neighbour on its side. The lists here "read" the
+  // ghosts with an odd id; after prune_halo a forward must bring those their owner's new values
+  // bit for bit, leave the others NaN, and send only those.
+  const int size = world_size(), rank = world_rank();
+  if (size < 2) GTEST_SKIP() << "a halo needs two ranks";
+  const par::BlockGrid grid = par::BlockGrid::make(Vec3::Zero(), Vec3(size, 1, 1), 1.0, 1 << 20);
+  ASSERT_EQ(grid.count(), size);
+  std::vector<int> owner(size);
+  for (int b = 0; b < size; ++b) owner[b] = b;
+  const double at[4] = {0.1, 0.4, 0.6, 0.9};
+  BodyStore bodies;
+  bodies.resize(4);
+  bodies.n_owned = 4;
+  std::vector<std::int64_t> blocks(4, rank);
+  std::vector<double> reach(4, 0.5);
+  for (int j = 0; j < 4; ++j) {
+    bodies.gid[j] = 4 * rank + j;
+    bodies.x[j] = bodies.x_ref[j] = Vec3(rank + at[j], 0.5, 0.5);
+    bodies.radius[j] = 0.05;
+  }
+  par::HaloPlan plan;
+  ASSERT_EQ(par::build_halo(MPI_COMM_WORLD, grid, owner, blocks, reach, bodies, plan), PETSC_SUCCESS);
+  const std::size_t expected_ghosts = (rank > 0 ? 2 : 0) + (rank < size - 1 ? 2 : 0);
+  ASSERT_EQ(bodies.n_ghost(), expected_ghosts);
+  std::vector<std::uint8_t> in_use(bodies.size(), 0);
+  std::size_t odd = 0;
+  for (std::size_t i = bodies.n_owned; i < bodies.size(); ++i)
+    if (bodies.gid[i] % 2 == 1) in_use[i] = 1, ++odd;
+  ASSERT_EQ(par::prune_halo(MPI_COMM_WORLD, plan, bodies, in_use, kForward), PETSC_SUCCESS);
+  EXPECT_EQ(plan.refreshed.size(), odd);
+  // Each neighbour reads one of the two bodies it gets from here (ids 4r+1 and 4r+3).
+  EXPECT_EQ(plan.rows_forward, expected_ghosts / 2);
+  // New values on the owners: a forward must deliver exactly these to the ghosts in use.
+  const auto velocity_of = [](GlobalId g) { return Vec3(1.0 / 3.0 + (double)g, -std::sqrt((double)g + 2.0), 1e-300 * (double)g); };
+  for (std::size_t i = 0; i < bodies.n_owned; ++i) {
+    bodies.x[i] += Vec3(1e-3, 0.0, 0.0);
+    bodies.v[i] = velocity_of(bodies.gid[i]);
+  }
+  ASSERT_EQ(par::forward_halo(MPI_COMM_WORLD, plan, bodies, kForward), PETSC_SUCCESS);
+  for (std::size_t i = bodies.n_owned; i < bodies.size(); ++i) {
+    const GlobalId g = bodies.gid[i];
+    if (in_use[i]) {
+      const Vec3 x = Vec3((double)(g / 4) + at[g % 4], 0.5, 0.5) + Vec3(1e-3, 0.0, 0.0);
+      EXPECT_EQ(std::memcmp(bodies.x[i].data(), x.data(), sizeof(Vec3)), 0) << "ghost " << g;
+      const Vec3 v = velocity_of(g);
+      EXPECT_EQ(std::memcmp(bodies.v[i].data(), v.data(), sizeof(Vec3)), 0) << "ghost " << g;
+    } else {
+      EXPECT_TRUE(std::isnan(bodies.x[i].x()) && std::isnan(bodies.v[i].y())) << "ghost " << g << " no list reads";
+    }
   }
 }

@@ -110,6 +110,7 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   double rule_r_max = 0.0, rule_extra = 0.0;
   PetscCall(sphere_box_rule(bond_records, widest_bonded_gap, rule_r_max, rule_extra));
   PetscCall(par::build_halo(comm_, grid_, block_owner_, blocks, reach, bodies_, halo_, rule_r_max, rule_extra));
+  halo_pruned_ = false;  // the next forward asks the lists which ghosts they read
   for (std::size_t i = bodies_.n_owned; i < bodies_.size(); ++i)
     bodies_.order_key[i] = nbr::morton_key(bodies_.x_ref[i], grid_.lo, key_cell);
   // Rows derived from the bodies (a stone's pebbles), then the contact lists on them.

@@ -98,6 +98,15 @@ void PebbleStore::update_positions(const BodyStore& b, std::size_t begin, std::s
   move_rows<false>(b, *this, rows, begin, end);
 }
 
+void PebbleStore::update_positions(const BodyStore& b, const std::vector<std::int32_t>& which) {
+  for (std::size_t j = 0; j < which.size();) {
+    std::size_t end = j + 1;
+    while (end < which.size() && which[end] == which[end - 1] + 1) ++end;
+    move_rows<false>(b, *this, rows, (std::size_t)which[j], (std::size_t)which[j] + (end - j));
+    j = end;
+  }
+}
+
 void PebbleStore::clear_forces() {
   // Two fills (each a memset of +0.0) instead of one loop writing both tables.
   std::fill(rows.force.begin(), rows.force.end(), Vec3::Zero());

@@ -14,6 +14,7 @@ constexpr int kTagHalo = 300;
 constexpr int kTagSphereBoxes = 305;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kTagForward = 310;
+constexpr int kTagPrune = 315;
 
 /// Squared distance from x to the box [lo, hi] (0 inside).
 double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
@@ -228,8 +229,65 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
     bodies.unpack(plan.self_begin + j, kGhost, one.data());
     bodies.image[plan.self_begin + j] = self_image[j];
   }
+  // Until prune_halo: every ghost is forwarded.
+  plan.forward_send = plan.send;
+  plan.forward_recv.assign(np, {});
+  plan.refreshed.clear();
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) plan.forward_recv[k].push_back((std::int32_t)(plan.recv_begin[k] + j));
+  for (std::size_t i = bodies.n_owned; i < total; ++i) plan.refreshed.push_back((std::int32_t)i);
   plan.rows_forward = 0;
   for (std::size_t k = 0; k < np; ++k) plan.rows_forward += plan.send[k].size();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode prune_halo(MPI_Comm comm, HaloPlan& plan, BodyStore& bodies, const std::vector<std::uint8_t>& in_use,
+                          unsigned roles) {
+  PetscFunctionBeginUser;
+  const std::size_t np = plan.peers.size();
+  PetscCheck(in_use.size() >= bodies.size(), comm, PETSC_ERR_PLIB, "prune_halo: %zu use marks for %zu bodies", in_use.size(),
+             bodies.size());
+  // Each peer learns which of the bodies it sends here (their positions in its send list) a list
+  // here reads; it forwards those only.
+  std::vector<std::vector<char>> wanted(np), asked;
+  plan.forward_recv.assign(np, {});
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) {
+      const std::size_t slot = plan.recv_begin[k] + j;
+      if (!in_use[slot]) continue;
+      plan.forward_recv[k].push_back((std::int32_t)slot);
+      const std::int32_t position = (std::int32_t)j;
+      const char* p = reinterpret_cast<const char*>(&position);
+      wanted[k].insert(wanted[k].end(), p, p + sizeof position);
+    }
+  PetscCall(exchange_buffers(comm, plan.peers, wanted, asked, kTagPrune));
+  plan.forward_send.assign(np, {});
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j + sizeof(std::int32_t) <= asked[k].size(); j += sizeof(std::int32_t)) {
+      std::int32_t position;
+      std::memcpy(&position, asked[k].data() + j, sizeof position);
+      PetscCheck(position >= 0 && (std::size_t)position < plan.send[k].size(), comm, PETSC_ERR_PLIB,
+                 "prune_halo: rank %d asks for ghost %d of the %zu sent to it", plan.peers[k], (int)position,
+                 plan.send[k].size());
+      plan.forward_send[k].push_back(plan.send[k][(std::size_t)position]);
+    }
+  // The ghosts no list reads: NaN in every forwarded field (they are doubles).
+  const std::vector<BodyStore::Column> cols = bodies.columns(roles);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  plan.refreshed.clear();
+  for (std::size_t k = 0; k < np; ++k)
+    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) {
+      const std::size_t slot = plan.recv_begin[k] + j;
+      if (in_use[slot]) {
+        plan.refreshed.push_back((std::int32_t)slot);
+        continue;
+      }
+      for (const BodyStore::Column& c : cols)
+        for (std::size_t o = 0; o + sizeof nan <= c.size; o += sizeof nan) std::memcpy(c.data + slot * c.size + o, &nan, sizeof nan);
+    }
+  for (std::size_t j = 0; j < plan.self_source.size(); ++j) plan.refreshed.push_back((std::int32_t)(plan.self_begin + j));
+  plan.rows_forward = 0;
+  for (std::size_t k = 0; k < np; ++k) plan.rows_forward += plan.forward_send[k].size();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -255,6 +313,25 @@ char* gather_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& r
   }
 }
 
+// The inverse: consecutive rows of `in` into the column's rows `rows`.
+template <std::size_t Size>
+const char* scatter_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& rows, const char* in) {
+  const std::size_t size = Size ? Size : c.size;
+  for (std::int32_t i : rows) {
+    std::memcpy(c.data + (std::size_t)i * size, in, size);
+    in += size;
+  }
+  return in;
+}
+const char* scatter_rows(const BodyStore::Column& c, const std::vector<std::int32_t>& rows, const char* in) {
+  switch (c.size) {
+    case 8: return scatter_rows<8>(c, rows, in);
+    case 24: return scatter_rows<24>(c, rows, in);
+    case 32: return scatter_rows<32>(c, rows, in);
+    default: return scatter_rows<0>(c, rows, in);
+  }
+}
+
 }  // namespace
 
 PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodies, unsigned roles) {
@@ -263,8 +340,9 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   if (np == 0 && plan.self_source.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   // Fixed-size messages: counts are known from the plan, so one round of Isend/Irecv suffices.
   // A message is field-major (each forwarded field's rows of all its bodies, in the plan's order):
-  // the sender gathers rows column by column, the receiver's ghosts of one peer are consecutive
-  // slots, so each field lands with one copy. The values are copied, never computed: the same bits.
+  // the sender gathers rows column by column; the receiver's ghosts of one peer are consecutive
+  // slots, so each field lands with one copy, or, after prune_halo, is scattered to the slots the
+  // lists read. The values are copied, never computed: the same bits.
   const std::vector<BodyStore::Column> cols = bodies.columns(roles);
   std::size_t per = 0;  // bytes per body
   for (const BodyStore::Column& c : cols) per += c.size;
@@ -274,16 +352,16 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   std::vector<MPI_Request> req;
   req.reserve(2 * np);
   for (std::size_t k = 0; k < np; ++k) {
-    recvbuf[k].resize(plan.recv_count[k] * per);
+    recvbuf[k].resize(plan.forward_recv[k].size() * per);
     if (!recvbuf[k].empty()) {
       req.emplace_back();
       PetscCallMPI(MPI_Irecv(recvbuf[k].data(), (int)recvbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
     }
   }
   for (std::size_t k = 0; k < np; ++k) {
-    sendbuf[k].resize(plan.send[k].size() * per);
+    sendbuf[k].resize(plan.forward_send[k].size() * per);
     char* out = sendbuf[k].data();
-    for (const BodyStore::Column& c : cols) out = gather_rows(c, plan.send[k], out);
+    for (const BodyStore::Column& c : cols) out = gather_rows(c, plan.forward_send[k], out);
     if (!sendbuf[k].empty()) {
       req.emplace_back();
       PetscCallMPI(MPI_Isend(sendbuf[k].data(), (int)sendbuf[k].size(), MPI_BYTE, plan.peers[k], kTagForward, comm, &req.back()));
@@ -296,10 +374,15 @@ PetscErrorCode forward_halo(MPI_Comm comm, const HaloPlan& plan, BodyStore& bodi
   if (!req.empty()) PetscCallMPI(MPI_Waitall((int)req.size(), req.data(), MPI_STATUSES_IGNORE));
   for (std::size_t k = 0; k < np; ++k) {
     const char* in = recvbuf[k].data();
-    const std::size_t n = plan.recv_count[k];
-    for (const BodyStore::Column& c : cols) {
-      if (n > 0) std::memcpy(c.data + plan.recv_begin[k] * c.size, in, n * c.size);
-      in += n * c.size;
+    const std::vector<std::int32_t>& slots = plan.forward_recv[k];
+    const std::size_t n = slots.size();
+    if (n == plan.recv_count[k]) {  // every ghost of the peer: its slots are consecutive
+      for (const BodyStore::Column& c : cols) {
+        if (n > 0) std::memcpy(c.data + plan.recv_begin[k] * c.size, in, n * c.size);
+        in += n * c.size;
+      }
+    } else {
+      for (const BodyStore::Column& c : cols) in = scatter_rows(c, slots, in);
     }
   }
   PetscFunctionReturn(PETSC_SUCCESS);

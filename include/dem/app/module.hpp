@@ -167,8 +167,12 @@ class Module {
   /// derived from the bodies are made now, before the contact lists (a clump's pebbles; keys of
   /// Morton cell `key_cell`).
   virtual void after_halo_build(double /*key_cell*/) {}
-  /// The ghosts were refreshed (a step without rebuild): rows derived from them follow.
-  virtual void after_halo_forward() {}
+  /// The ghosts `refreshed` (local indices, ascending) were refreshed (a step without rebuild):
+  /// rows derived from them follow. The others no list reads (mark_ghosts_in_use).
+  virtual void after_halo_forward(const std::vector<std::int32_t>& /*refreshed*/) {}
+  /// Mark (in_use[i] = 1) every ghost body i the module's contact or bond lists read, once they are
+  /// built: the halo forwards only the marked ones until the next build (par::prune_halo).
+  virtual void mark_ghosts_in_use(std::vector<std::uint8_t>& /*in_use*/) const {}
   /// Contact histories through a rebuild. Before migration a module either hands them over as
   /// records (collect_contact_records, counted by travelling_contacts) or keeps them where they
   /// are, named by ids (keep_contacts: no copy; S2's pair contacts); migrate then asks it for the

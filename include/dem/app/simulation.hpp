@@ -282,6 +282,7 @@ class Simulation {
   par::BlockGrid grid_;
   std::vector<int> block_owner_;
   par::HaloPlan halo_;
+  bool halo_pruned_ = false;  ///< halo_ forwards only the ghosts the lists read (par::prune_halo)
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;

@@ -24,6 +24,16 @@ namespace dem {
 /// nullptr where the rows are the bodies (a sphere scene).
 inline int body_of_row(const std::int32_t* row_body, int k) { return row_body ? row_body[k] : k; }
 
+/// Mark in `in_use` the bodies of the rows a[k] and b[k] of a contact or bond list (through
+/// body_of_row): the bodies the list reads.
+inline void mark_bodies_of_rows(const std::vector<std::int32_t>& a, const std::vector<std::int32_t>& b,
+                                const std::int32_t* row_body, std::vector<std::uint8_t>& in_use) {
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    in_use[(std::size_t)body_of_row(row_body, a[k])] = 1;
+    in_use[(std::size_t)body_of_row(row_body, b[k])] = 1;
+  }
+}
+
 struct PebbleStore {
   BodyStore rows;                    ///< gid = pebble id; x, x_ref, radius, mass, force, torque, order_key used (v, w, q: NaN)
   std::vector<std::int32_t> body;    ///< local body index of each row
@@ -40,6 +50,8 @@ struct PebbleStore {
   /// update() without the displacement (the ghosts' rows after the halo forward: their owners
   /// decide the rebuild), so it streams no references. The same positions, bit for bit.
   void update_positions(const BodyStore& bodies, std::size_t begin, std::size_t end);
+  /// update_positions of the bodies `which` (ascending local indices), run by run.
+  void update_positions(const BodyStore& bodies, const std::vector<std::int32_t>& which);
   /// Zero the force and torque of every row.
   void clear_forces();
   /// Add each owned body's pebble forces and torques (about the centroid) onto the body.

@@ -4,9 +4,11 @@
  * rebuild from the block -> rank map: a body in block b is sent to every other rank that owns one of
  * the 26 blocks around b and whose block comes within the body's reach (the farthest centre
  * distance at which a body of that block could interact with it before the next rebuild), so a
- * rank receives the bodies along its border, not whole blocks. In the time loop `forward` refreshes the ghosts' forwarded fields; there
- * is no reverse (force) pass, because every rank computes the pairs its owned bodies take part in,
- * in a canonical order, so both ranks of a boundary pair get the same bits (docs/ARCHITECTURE.md).
+ * rank receives the bodies along its border, not whole blocks. In the time loop `forward` refreshes
+ * the ghosts' forwarded fields, from the first forward after a build on only those a contact or
+ * bond list reads (prune_halo). There is no reverse (force) pass, because every rank computes the
+ * pairs its owned bodies take part in, in a canonical order, so both ranks of a boundary pair get
+ * the same bits (docs/ARCHITECTURE.md).
  * On periodic axes a body next to a periodic face is also sent, as an image (its true position and
  * an image code, core/periodic.hpp), to the owners of the blocks across that face — to this rank
  * itself too, as a self-image refreshed by a local copy.
@@ -30,6 +32,13 @@ struct HaloPlan {
   /// Periodic self-images: owned body self_source[j] is also ghost self_begin + j of this rank.
   std::vector<std::int32_t> self_source;
   std::size_t self_begin = 0;
+  /// What a step's forward refreshes: per peer, the owned bodies sent (a subset of `send`, in its
+  /// order) and the ghost slots they land in (ascending); a fresh plan forwards every ghost, a
+  /// pruned one (prune_halo) only those a contact or bond reads.
+  std::vector<std::vector<std::int32_t>> forward_send, forward_recv;
+  /// Every ghost slot a forward refreshes (peers' and self-images), ascending: what rows derived
+  /// from the ghosts (a stone's pebbles) must follow.
+  std::vector<std::int32_t> refreshed;
   std::size_t rows_forward = 0;                    ///< body rows sent per forward (diagnostic)
 };
 
@@ -122,6 +131,15 @@ PetscErrorCode exchange_sphere_boxes(MPI_Comm comm, const BlockGrid& grid, const
 PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vector<int>& owner,
                           const std::vector<std::int64_t>& block_of_body, const std::vector<double>& reach, BodyStore& bodies,
                           HaloPlan& plan, double r_max = 0.0, double extra = 0.0);
+
+/// Forward from now on only the ghosts with `in_use[slot]` set (indexed by local body index, owned
+/// rows ignored; self-images are always refreshed): each rank tells the owner of its ghosts which
+/// of them its contact and bond lists read, and the ghosts no list reads get NaN in their `roles`
+/// fields, so that a read of one stops the run instead of using a stale pose. Between rebuilds no
+/// list gains a ghost (the Verlet skin and the halo reach), so the forwarded values are the ones
+/// every list reads, bit for bit. Collective over the peers.
+PetscErrorCode prune_halo(MPI_Comm comm, HaloPlan& plan, BodyStore& bodies, const std::vector<std::uint8_t>& in_use,
+                          unsigned roles);
 
 /// Refresh the fields with any of `roles` (kForward, plus kForwardClump in clump scenes) of every
 /// ghost. Collective over the peers.

@@ -17,7 +17,9 @@ void Clumps::after_halo_build(double key_cell) {
   for (std::size_t k = 0; k < rows.size(); ++k) rows.order_key[k] = nbr::morton_key(rows.x_ref[k], scene_.grid.lo, key_cell);
 }
 
-void Clumps::after_halo_forward() { scene_.pebbles.update_positions(scene_.bodies, scene_.bodies.n_owned, scene_.bodies.size()); }
+void Clumps::after_halo_forward(const std::vector<std::int32_t>& refreshed) {
+  scene_.pebbles.update_positions(scene_.bodies, refreshed);
+}
 
 void Clumps::stiffness_per_body(std::vector<phys::BodyStiffness>& per_row) const {
   const BodyStore& B = scene_.bodies;

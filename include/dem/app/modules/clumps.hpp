@@ -22,8 +22,8 @@ class Clumps final : public Module {
   void after_drift(const DriftContext& c) override;
   /// Rows for every owned and ghost body, keyed like spheres (Morton keys of cell `key_cell`).
   void after_halo_build(double key_cell) override;
-  /// The ghost stones' pebbles to their refreshed pose.
-  void after_halo_forward() override;
+  /// The refreshed ghost stones' pebbles to their pose.
+  void after_halo_forward(const std::vector<std::int32_t>& refreshed) override;
   void reset_row_forces() override { scene_.pebbles.clear_forces(); }
   /// Each owned stone's pebble forces and torques onto the stone, in pebble order.
   void reduce_row_forces() override { scene_.pebbles.reduce(scene_.bodies); }

@@ -22,6 +22,10 @@ class GlueBonds final : public Module {
   void collect_bond_records(std::vector<nbr::BondRecord>& out) const override;
   double widest_bonded_gap() const override;
   void list_bond_records(std::vector<nbr::BondRecord>& records) override;
+  /// The sphere-sphere bonds' ends (a wall bond's sphere is owned).
+  void mark_ghosts_in_use(std::vector<std::uint8_t>& in_use) const override {
+    mark_bodies_of_rows(bonds_.pairs.a, bonds_.pairs.b, scene_.row_bodies(), in_use);
+  }
   void add_row_forces(ForceContext& c) override;
   /// -bond_create step.
   PetscErrorCode end_of_step() override;

@@ -22,6 +22,9 @@ class PairContacts final : public Module {
   void visit_kept_contact_lo_ends(const std::function<void(GlobalId lo)>& visit) const override;
   void discard_kept_contacts() override { kept_ = nbr::KeptHistories{}; }
   void list_contacts(const std::vector<nbr::HistoryRecord>& records) override;
+  void mark_ghosts_in_use(std::vector<std::uint8_t>& in_use) const override {
+    mark_bodies_of_rows(pairs_.a, pairs_.b, scene_.row_bodies(), in_use);
+  }
   void add_row_forces(ForceContext& c) override;
   void add_stiffness(StiffnessContext& c) const override;
   void add_stored_energy(StoredEnergySums& sums) const override;
