@@ -11,6 +11,7 @@
 #include "dem/io/provenance.hpp"
 #include "dem/util/error.hpp"
 #include "dem/util/memory_release.hpp"
+#include "dem/util/mpi_transport.hpp"
 
 #include <petscsys.h>
 
@@ -48,6 +49,7 @@ static PetscErrorCode run_main() {
 
 int main(int argc, char** argv) {
   dem::release_freed_memory_to_the_system();
+  dem::prefer_eager_shared_memory_messages();
   // Before PETSc reads the options files: one that includes itself would overflow its stack, one
   // that is missing or malformed would stop PetscInitialize with exit code 62.
   const std::string loop = dem::io::options_file_problem(argc, argv);
