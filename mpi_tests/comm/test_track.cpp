@@ -155,8 +155,11 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
   for (const auto& s : shapes::track_spheres(p, so)) rows.push_back({s.centre.x(), s.centre.y(), s.centre.z(), s.radius});
   test::write_particles(PETSC_COMM_WORLD, file, rows);
   // Strong gravity and a fast train so that 1500 steps press the sleepers into the bed, pass the
-  // load over both and load the bonds; glue only in the shoulders.
-  const std::string opts = track_opts(p) + " -input_file " + file +
+  // load over both and load the bonds; glue only in the shoulders. The soft glue lets a bond
+  // stretch to 0.035 m between centres (a gap of 2.6 D, unbroken): the skin makes the halo 0.036 m
+  // wide, so that both ends stay in reach on any partition (with the default 0.032 m a 4-rank
+  // partition split such a pair and the run stopped, as it must for a bond beyond the halo).
+  const std::string opts = track_opts(p) + " -input_file " + file + " -neighbor_skin 0.006" +
                            " -time_gravity 0,0,-200 -contact_kn 2e5 -contact_ks 1.4e5 -contact_damping_ratio 0.1 -track_sleeper_mass 2 "
                            "-train_load -train_axle_load 200 -train_fconst 20 -train_speed 400 -train_ramp 0.002 -train_hold 0.001 "
                            "-bond_model revised -bond_modulus 1e6 -glue_critical_size 0.002 -track_glue_regions shoulder "

@@ -199,6 +199,7 @@ int metis_partition(const BlockGrid& grid, const std::vector<std::int64_t>& weig
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 20240601;
   options[METIS_OPTION_NUMBERING] = 0;
+  options[METIS_OPTION_UFACTOR] = kMetisUfactor;
   std::vector<idx_t> part(ncoarse, 0);
   int status = METIS_OK;
   if (adj.empty() || ncoarse < size) {

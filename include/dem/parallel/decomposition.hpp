@@ -158,6 +158,12 @@ PetscErrorCode partition_blocks(MPI_Comm comm, const BlockGrid& grid, const std:
                                 PartitionMethod method, std::array<int, 3> grid_parts, std::vector<int>& owner,
                                 PartitionStats& stats, int ncon = 1);
 
+/// METIS's load imbalance tolerance, in thousandths (METIS_OPTION_UFACTOR): each constraint within
+/// 1 % of the mean. METIS's default, 3 %, was used to the full: S2's two ranks got 34,365 and
+/// 32,595 bodies (1.026 by the cost model) and the fuller one computed 2.8 % longer; the glued
+/// stone box's repartition kept 1.027. With 1 %: 1.006 and 1.004 (docs/benchmarks.md, tenth session).
+constexpr int kMetisUfactor = 10;
+
 /// METIS k-way partition of the block graph into `nparts` parts (no MPI): what partition_blocks runs
 /// on rank 0, also used offline (ballast_partition). Returns METIS_OK (1) or METIS's error status.
 /// `ncon` > 1: `weights` holds ncon values per block (block-major) and METIS balances each of them
