@@ -156,10 +156,11 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
   test::write_particles(PETSC_COMM_WORLD, file, rows);
   // Strong gravity and a fast train so that 1500 steps press the sleepers into the bed, pass the
   // load over both and load the bonds; glue only in the shoulders. The soft glue lets a bond
-  // stretch to 0.035 m between centres (a gap of 2.6 D, unbroken): the skin makes the halo 0.036 m
-  // wide, so that both ends stay in reach on any partition (with the default 0.032 m a 4-rank
-  // partition split such a pair and the run stopped, as it must for a bond beyond the halo).
-  const std::string opts = track_opts(p) + " -input_file " + file + " -neighbor_skin 0.006" +
+  // stretch to a gap of 0.0061 m (3 D, unbroken): the skin makes the halo 0.040 m wide, so that
+  // both ends stay in reach on any partition (with the default 0.032 m a 4-rank partition split
+  // such a pair and the run stopped, as it must for a bond beyond the halo).
+  const std::string skin = " -neighbor_skin 0.01";
+  const std::string opts = track_opts(p) + " -input_file " + file + skin +
                            " -time_gravity 0,0,-200 -contact_kn 2e5 -contact_ks 1.4e5 -contact_damping_ratio 0.1 -track_sleeper_mass 2 "
                            "-train_load -train_axle_load 200 -train_fconst 20 -train_speed 400 -train_ramp 0.002 -train_hold 0.001 "
                            "-bond_model revised -bond_modulus 1e6 -glue_critical_size 0.002 -track_glue_regions shoulder "
@@ -184,6 +185,7 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
       EXPECT_EQ(sim->bonds().walls.size(), 0u) << "sleeper bonds lie under or beside the sleeper, never in the shoulder";
       EXPECT_EQ(outside, 0);
       ASSERT_EQ(sim->run(), 0);
+      EXPECT_FALSE(sim->warned_stretched_bond()) << "the 0.040 m halo keeps every bond of this scene in reach";
       EnergyReport r;
       ASSERT_EQ(sim->energy_report(r), 0);
       EXPECT_LT(r.relative_residual, 1e-2);
@@ -198,6 +200,21 @@ TEST(Track, LoadedGluedTrackIsBitwiseIdenticalOnAnyRankCountAndGluesOnlyItsRegio
         }
         save_state(st, base + "_p" + std::to_string(n) + ".bin");
       }
+      MPI_Comm_free(&c);
+    }
+    MPI_Barrier(PETSC_COMM_WORLD);
+  }
+  {
+    // With the default skin (a 0.032 m halo) the same run stretches a bond beyond the halo's room:
+    // the run warns, on 1 rank as on any (the widest gap is global), before a partition can tear it.
+    MPI_Comm c = first_ranks(1);
+    if (c != MPI_COMM_NULL) {
+      std::string narrow = opts;
+      narrow.erase(narrow.find(skin), skin.size());
+      auto sim = test::make_sim(c, narrow + " -output_dir " + base + "_narrow");
+      ASSERT_TRUE(sim);
+      ASSERT_EQ(sim->run(), 0);
+      EXPECT_TRUE(sim->warned_stretched_bond());
       MPI_Comm_free(&c);
     }
     MPI_Barrier(PETSC_COMM_WORLD);

@@ -53,6 +53,19 @@ PetscErrorCode Simulation::measure_bonded_gap(double& widest) {
   double gap = -std::numeric_limits<double>::infinity();
   for (const std::unique_ptr<Module>& m : modules_) gap = std::max(gap, m->widest_bonded_gap());
   PetscCallMPI(MPI_Allreduce(&gap, &widest, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  // Beyond this room a bond's two ends may lie farther apart than a block's neighbours (the same
+  // room GlueBonds::create_bonds requires of D): the run then stops ("torn apart") as soon as a
+  // partition puts them on two ranks. The gap is global, so every rank count warns alike (on 1
+  // rank too, where nothing can tear yet).
+  const double edge = grid_.edge.minCoeff(), room = edge - 2.0 * r_max_;
+  if (!warned_stretched_bond_ && widest > room) {
+    warned_stretched_bond_ = true;
+    PetscCall(PetscPrintf(comm_,
+                          "WARNING: at step %lld a glue bond is stretched to a gap of %g m, beyond the halo's room of %g m "
+                          "(block edge %g m less twice the largest radius %g m): should a partition put its ends on two "
+                          "ranks the run stops. Restart with -neighbor_skin >= %g (more if the bonds keep stretching)\n",
+                          step_, widest, room, edge, r_max_, widest));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

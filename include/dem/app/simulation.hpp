@@ -146,6 +146,8 @@ class Simulation {
   double dt() const { return dt_; }
   long long rebuilds() const { return rebuilds_; }
   long long repartitions() const { return repartitions_; }
+  /// A glue bond stretched beyond the halo's room (a warning was printed once).
+  bool warned_stretched_bond() const { return warned_stretched_bond_; }
   MPI_Comm comm() const { return comm_; }
   /// Global count of touching contacts (sphere-sphere, sphere-wall). Collective.
   PetscErrorCode count_contacts(long long& pairs, long long& walls, double& max_force);
@@ -283,6 +285,7 @@ class Simulation {
   std::vector<int> block_owner_;
   par::HaloPlan halo_;
   bool halo_pruned_ = false;  ///< halo_ forwards only the ghosts the lists read (par::prune_halo)
+  bool warned_stretched_bond_ = false;  ///< a bond's gap exceeded the halo's room (measure_bonded_gap)
   double r_max_ = 0.0, halo_width_ = 0.0;
   long long n_global_ = 0;
   long long step_ = 0;
