@@ -94,10 +94,6 @@ double move_rows(const BodyStore& b, const PebbleStore& P, BodyStore& rows, std:
 
 double PebbleStore::update(const BodyStore& b, std::size_t begin, std::size_t end) { return move_rows<true>(b, *this, rows, begin, end); }
 
-void PebbleStore::update_positions(const BodyStore& b, std::size_t begin, std::size_t end) {
-  move_rows<false>(b, *this, rows, begin, end);
-}
-
 void PebbleStore::update_positions(const BodyStore& b, const std::vector<std::int32_t>& which) {
   for (std::size_t j = 0; j < which.size();) {
     std::size_t end = j + 1;

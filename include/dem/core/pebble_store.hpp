@@ -47,10 +47,9 @@ struct PebbleStore {
   /// Move the rows of bodies [begin, end) to their bodies' current pose; returns the largest
   /// squared displacement of those rows from their references.
   double update(const BodyStore& bodies, std::size_t begin, std::size_t end);
-  /// update() without the displacement (the ghosts' rows after the halo forward: their owners
-  /// decide the rebuild), so it streams no references. The same positions, bit for bit.
-  void update_positions(const BodyStore& bodies, std::size_t begin, std::size_t end);
-  /// update_positions of the bodies `which` (ascending local indices), run by run.
+  /// update() without the displacement, of the bodies `which` (ascending local indices, run by run:
+  /// the refreshed ghosts after a halo forward, whose owners decide the rebuild), so it streams no
+  /// references. The same positions, bit for bit.
   void update_positions(const BodyStore& bodies, const std::vector<std::int32_t>& which);
   /// Zero the force and torque of every row.
   void clear_forces();
