@@ -53,11 +53,11 @@ PetscErrorCode Simulation::measure_bonded_gap(double& widest) {
   double gap = -std::numeric_limits<double>::infinity();
   for (const std::unique_ptr<Module>& m : modules_) gap = std::max(gap, m->widest_bonded_gap());
   PetscCallMPI(MPI_Allreduce(&gap, &widest, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  // Beyond this room a bond's two ends may lie farther apart than a block's neighbours (the same
-  // room GlueBonds::create_bonds requires of D): the run then stops ("torn apart") as soon as a
+  // Beyond this room (the one GlueBonds::create_bonds requires of D) a bond's two ends may lie
+  // farther apart than a block's neighbours: the run then stops ("torn apart") as soon as a
   // partition puts them on two ranks. The gap is global, so every rank count warns alike (on 1
   // rank too, where nothing can tear yet).
-  const double edge = grid_.edge.minCoeff(), room = edge - 2.0 * r_max_;
+  const double edge = grid_.edge.minCoeff(), room = bonded_gap_room();
   if (!warned_stretched_bond_ && widest > room) {
     warned_stretched_bond_ = true;
     PetscCall(PetscPrintf(comm_,
@@ -131,6 +131,15 @@ PetscErrorCode Simulation::rebuild_from(std::vector<nbr::HistoryRecord> records,
   for (const std::unique_ptr<Module>& m : modules_) m->list_contacts(records);
   for (const std::unique_ptr<Module>& m : modules_) m->list_bond_records(bond_records);
   ++rebuilds_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::prune_halo_to_lists() {
+  PetscFunctionBeginUser;
+  std::vector<std::uint8_t> in_use(bodies_.size(), 0);
+  for (const std::unique_ptr<Module>& m : modules_) m->mark_ghosts_in_use(in_use);
+  PetscCall(par::prune_halo(comm_, halo_, bodies_, in_use, forward_roles()));
+  halo_pruned_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -253,13 +253,7 @@ PetscErrorCode Simulation::step() {
     }
   } else {
     ScopedEvent e(ev.halo);
-    if (!halo_pruned_) {
-      // The first forward since the build: from now on only the ghosts a list reads.
-      std::vector<std::uint8_t> in_use(bodies_.size(), 0);
-      for (const std::unique_ptr<Module>& m : modules_) m->mark_ghosts_in_use(in_use);
-      PetscCall(par::prune_halo(comm_, halo_, bodies_, in_use, forward_roles()));
-      halo_pruned_ = true;
-    }
+    if (!halo_pruned_) PetscCall(prune_halo_to_lists());  // the first forward since the build
     PetscCall(par::forward_halo(comm_, halo_, bodies_, forward_roles()));
     for (const std::unique_ptr<Module>& m : modules_) m->after_halo_forward(halo_.refreshed);
   }

@@ -26,6 +26,16 @@ double distance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
   return s;
 }
 
+/// What follows from a plan's forward_send / forward_recv: the refreshed slots (the peers' ghosts
+/// in slot order, then the self-images, all of them) and the diagnostic row count.
+void finish_forward(HaloPlan& plan) {
+  plan.refreshed.clear();
+  for (const std::vector<std::int32_t>& slots : plan.forward_recv) plan.refreshed.insert(plan.refreshed.end(), slots.begin(), slots.end());
+  for (std::size_t j = 0; j < plan.self_source.size(); ++j) plan.refreshed.push_back((std::int32_t)(plan.self_begin + j));
+  plan.rows_forward = 0;
+  for (const std::vector<std::int32_t>& rows : plan.forward_send) plan.rows_forward += rows.size();
+}
+
 }  // namespace
 
 const std::vector<GhostRule::NearBlock>& GhostRule::near(std::int64_t b) {
@@ -232,12 +242,9 @@ PetscErrorCode build_halo(MPI_Comm comm, const BlockGrid& grid, const std::vecto
   // Until prune_halo: every ghost is forwarded.
   plan.forward_send = plan.send;
   plan.forward_recv.assign(np, {});
-  plan.refreshed.clear();
   for (std::size_t k = 0; k < np; ++k)
     for (std::size_t j = 0; j < plan.recv_count[k]; ++j) plan.forward_recv[k].push_back((std::int32_t)(plan.recv_begin[k] + j));
-  for (std::size_t i = bodies.n_owned; i < total; ++i) plan.refreshed.push_back((std::int32_t)i);
-  plan.rows_forward = 0;
-  for (std::size_t k = 0; k < np; ++k) plan.rows_forward += plan.send[k].size();
+  finish_forward(plan);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -248,13 +255,20 @@ PetscErrorCode prune_halo(MPI_Comm comm, HaloPlan& plan, BodyStore& bodies, cons
   PetscCheck(in_use.size() >= bodies.size(), comm, PETSC_ERR_PLIB, "prune_halo: %zu use marks for %zu bodies", in_use.size(),
              bodies.size());
   // Each peer learns which of the bodies it sends here (their positions in its send list) a list
-  // here reads; it forwards those only.
+  // here reads; it forwards those only. The ghosts no list reads get NaN in every forwarded field
+  // (they are doubles).
+  const std::vector<BodyStore::Column> cols = bodies.columns(roles);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::vector<char>> wanted(np), asked;
   plan.forward_recv.assign(np, {});
   for (std::size_t k = 0; k < np; ++k)
     for (std::size_t j = 0; j < plan.recv_count[k]; ++j) {
       const std::size_t slot = plan.recv_begin[k] + j;
-      if (!in_use[slot]) continue;
+      if (!in_use[slot]) {
+        for (const BodyStore::Column& c : cols)
+          for (std::size_t o = 0; o + sizeof nan <= c.size; o += sizeof nan) std::memcpy(c.data + slot * c.size + o, &nan, sizeof nan);
+        continue;
+      }
       plan.forward_recv[k].push_back((std::int32_t)slot);
       const std::int32_t position = (std::int32_t)j;
       const char* p = reinterpret_cast<const char*>(&position);
@@ -271,23 +285,7 @@ PetscErrorCode prune_halo(MPI_Comm comm, HaloPlan& plan, BodyStore& bodies, cons
                  plan.send[k].size());
       plan.forward_send[k].push_back(plan.send[k][(std::size_t)position]);
     }
-  // The ghosts no list reads: NaN in every forwarded field (they are doubles).
-  const std::vector<BodyStore::Column> cols = bodies.columns(roles);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  plan.refreshed.clear();
-  for (std::size_t k = 0; k < np; ++k)
-    for (std::size_t j = 0; j < plan.recv_count[k]; ++j) {
-      const std::size_t slot = plan.recv_begin[k] + j;
-      if (in_use[slot]) {
-        plan.refreshed.push_back((std::int32_t)slot);
-        continue;
-      }
-      for (const BodyStore::Column& c : cols)
-        for (std::size_t o = 0; o + sizeof nan <= c.size; o += sizeof nan) std::memcpy(c.data + slot * c.size + o, &nan, sizeof nan);
-    }
-  for (std::size_t j = 0; j < plan.self_source.size(); ++j) plan.refreshed.push_back((std::int32_t)(plan.self_begin + j));
-  plan.rows_forward = 0;
-  for (std::size_t k = 0; k < np; ++k) plan.rows_forward += plan.forward_send[k].size();
+  finish_forward(plan);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -189,6 +189,9 @@ class Simulation {
   PetscErrorCode restart_energy_budget();
   double r_max() const { return r_max_; }         ///< largest (bounding) radius [m]
   double halo_width() const { return halo_width_; }  ///< block edge at least, order-key scale [m]
+  /// The widest gap two bonded rows may have and still lie in neighbouring blocks on any partition:
+  /// the blocks' smallest edge less twice the largest radius [m].
+  double bonded_gap_room() const { return grid_.edge.minCoeff() - 2.0 * r_max_; }
   /// Box footprint x (top - floor) minus the part of box walls (the sleeper) inside it [m^3].
   double bed_volume_below(double top) const;
 
@@ -225,6 +228,9 @@ class Simulation {
   /// where bodies are bonded and that gap is not known (NaN: a restart's first rebuild).
   PetscErrorCode sphere_box_rule(const std::vector<nbr::BondRecord>& bond_records, double widest_bonded_gap, double& r_max,
                                  double& extra);
+  /// From now on forward only the ghosts the modules' lists read (par::prune_halo): at the first
+  /// forward after a build, once every list (the bonds created after it too) is made. Collective.
+  PetscErrorCode prune_halo_to_lists();
   /// The widest gap between bonded rows over all ranks (Module::widest_bonded_gap), from the
   /// current lists. Collective.
   PetscErrorCode measure_bonded_gap(double& widest);

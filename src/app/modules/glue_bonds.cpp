@@ -133,8 +133,7 @@ PetscErrorCode GlueBonds::create_bonds() {
              "(-glue_max_relative_size): the glue is no longer a thin layer and the closed forms of spec §4 do not hold. "
              "Lower -glue_amount (or -glue_critical_size)",
              opt.glue.amount, D, opt.glue.max_relative_size, rmin_all);
-  const double r_max = engine.r_max(), edge = scene_.grid.edge.minCoeff();
-  const double room = edge - 2.0 * r_max;
+  const double r_max = engine.r_max(), edge = scene_.grid.edge.minCoeff(), room = engine.bonded_gap_room();
   PetscCheck(D <= room, comm, PETSC_ERR_USER_INPUT,
              "Glue: critical size D = %g m does not fit the halo (block edge %g m - 2 x largest radius %g m = %g m). Start "
              "the run (or the bed preparation whose checkpoint it restarts from) with -neighbor_skin >= %g",
