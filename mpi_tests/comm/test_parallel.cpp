@@ -221,6 +221,43 @@ TEST(Parallel, SlidingContactKeepsShearAcrossRankBoundaries) {
   }
 }
 
+namespace {
+
+/// The final state and the energy budget's columns of `opts` on the world communicator, and the
+/// energy released by contacts that opened.
+std::vector<double> state_and_energy(const std::string& opts, double* released) {
+  auto sim = test::make_sim(PETSC_COMM_WORLD, opts);
+  EXPECT_TRUE(sim);
+  if (!sim) return {};
+  EXPECT_EQ(sim->run(), 0);
+  std::vector<double> st = test::gather_state(*sim);
+  EnergyReport r;
+  EXPECT_EQ(sim->energy_report(r), 0);
+  for (double e : energy_columns(r)) st.push_back(e);
+  *released = r.acc.release;
+  return st;
+}
+
+}  // namespace
+
+TEST(ContactLoop, BlockedPairTestGivesTheOnePassBits) {
+  // -neighbor_pair_test only changes how the loop visits the pairs: the rain of spheres, with
+  // contacts forming and opening at every step, must end in the same bits, energy terms included
+  // (their sums keep the one pass's order). The spec's law runs in SIMD lanes; with a total-force
+  // Coulomb limit the same scene runs the scalar kernel.
+  const std::string dir = test::tmp_dir("pair_test_np" + std::to_string(world_size()));
+  for (const std::string law : {"", " -contact_coulomb total"}) {
+    double released_one = 0.0, released_blocks = 0.0;
+    const auto one = state_and_energy(settle_opts(dir + "_one", 3000) + law + " -neighbor_pair_test one_pass", &released_one);
+    const auto blocks = state_and_energy(settle_opts(dir + "_blocks", 3000) + law + " -neighbor_pair_test blocks", &released_blocks);
+    EXPECT_GT(released_one, 0.0) << "contacts must open for the test to test the opening path";
+    if (world_rank() != 0) continue;  // the states are gathered on rank 0
+    ASSERT_GT(one.size(), 16u * 2000);
+    long long first = -1;
+    EXPECT_EQ(test::bit_differences(one, blocks, &first), 0) << "law '" << law << "': first difference at " << first;
+  }
+}
+
 TEST(Halo, PrunedForwardRefreshesOnlyTheGhostsTheListsRead) {
   // A row of blocks of edge 1, block r owned by rank r, four bodies each at r + 0.1 .. 0.9: with a
   // reach of 0.5 every body is a ghost of the neighbour on its side. The lists here "read" the

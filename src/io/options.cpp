@@ -167,6 +167,10 @@ PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& o, OptionTable& ta
                              "since the last build", "> 0"}, o.neighbor.skin));
   PetscCall(bool_option(in, {"-neighbor_sort", "", "re-sort owned bodies in Z-order at rebuilds (memory locality only; results unchanged)", ""},
                         o.neighbor.sort));
+  PetscCall(enum_option(in, {"-neighbor_pair_test", "", "how the contact loop tests the listed sphere pairs: `one_pass` (distance and force "
+                             "pair by pair), `blocks` (the distances of a block first, then the touching pairs; a pair apart reads no "
+                             "history), `auto` (`blocks` when the list's histories exceed 4 MiB on a rank). Speed only; results unchanged", ""},
+                        {"auto", "one_pass", "blocks"}, o.neighbor.pair_test));
   PetscOptionsEnd();
   DEM_CHECK_COLLECTIVE(o.neighbor.skin > 0, comm, "Option -neighbor_skin must be > 0, got %g", o.neighbor.skin);
 

@@ -81,9 +81,14 @@ struct TimeOptions {
   }
 };
 
+/// -neighbor_pair_test: how the contact loop tests its listed pairs (app/modules/pair_contacts.cpp).
+/// The same bits either way; auto picks by the size of the list's histories.
+enum class PairTest { Auto, OnePass, Blocks };
+
 struct NeighborOptions {
   double skin = 0.0005;  ///< -neighbor_skin [m]
   PetscBool sort = PETSC_TRUE;  ///< -neighbor_sort: re-sort bodies spatially at rebuilds
+  PairTest pair_test = PairTest::Auto;  ///< -neighbor_pair_test
 };
 
 struct EnergyOptions {

@@ -11,6 +11,7 @@
 #include "dem/physics/contact_batch.hpp"
 #include "dem/util/log_events.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <type_traits>
 
@@ -26,7 +27,7 @@ constexpr bool lever_arms_from_centroids() {
 
 }  // namespace
 
-template <bool kTrack, class Variant>
+template <bool kTrack, class Variant, bool kBlocks>
 void PairContacts::pair_forces(double* inc) {
   BodyStore& S = scene_.rows();
   // A row's body fields (centroid, velocity, spin) are read at its body's index (Scene::row_bodies).
@@ -57,12 +58,29 @@ void PairContacts::pair_forces(double* inc) {
   constexpr bool kCentroidArms = lever_arms_from_centroids<Variant>();
   const double inv_ks = 1.0 / law.ks;
   const bool centroids_are_centres = !scene_.clumps();  // a sphere body's centroid is its centre: not gathered
-  phys::ContactLanes L{};  // zeroed once: rows never gathered (a sphere's centroid) are copied by the padding
-  std::size_t lane_pair[phys::kContactLanes];
-  int lanes = 0;
+  // Tested in blocks (their histories come from memory), two sets of lanes: one is gathered while
+  // the other, full, waits; it is evaluated when the next one fills, so its wide loads find the
+  // gathered scalars long written, and their cache misses resolved, instead of stalling on them
+  // (S2: 10 % of the loop). The one pass, whose lists stay in cache, evaluates a set as soon as it
+  // fills, as it always did. Zeroed once: rows never gathered (a sphere's centroid) are copied by
+  // the padding.
+  phys::ContactLanes lane_sets[2]{};
+  std::size_t lane_pairs[2][phys::kContactLanes];
+  int cur = 0, lanes = 0;
+  bool waiting = false;  // lane_sets[1 - cur] is full and not yet evaluated
+  // Opening contacts met while a full set waits: their energies are booked after the set's, as
+  // the one-set loop booked them (the same sums, in the same order).
+  constexpr int kQueuedOpens = 64;
+  double queued_rel[kQueuedOpens], queued_tail[kQueuedOpens];
+  int queued = 0;
+  // touched[k]: pair k touched at the last step (hist[k].active, kept beside the list so the test
+  // pass reads a byte instead of the history's cache line).
+  std::uint8_t* touched = touched_.data();
   // a, b: the rows; ba, bb: their bodies.
-  auto gather = [&](int l, int a, int b, int ba, int bb, const Vec3& d, double dist2, const Vec3& cb,
-                    const phys::ContactHistory& h) __attribute__((always_inline)) {
+  auto gather = [&](int a, int b, int ba, int bb, const Vec3& d, double dist2, const Vec3& cb,
+                    const phys::ContactHistory& h, std::uint8_t touched_before) __attribute__((always_inline)) {
+    phys::ContactLanes& L = lane_sets[cur];
+    const int l = lanes;
     for (int k = 0; k < 3; ++k) {
       L.d[k][l] = d[k];
       L.xa[k][l] = x[a][k];
@@ -81,13 +99,15 @@ void PairContacts::pair_forces(double* inc) {
     L.dist2[l] = dist2;
     L.ra[l] = r[a];
     L.rb[l] = r[b];
-    L.active[l] = h.active ? 1.0 : 0.0;
+    L.active[l] = (kBlocks ? touched_before : h.active) ? 1.0 : 0.0;
   };
-  auto flush = [&]() __attribute__((always_inline)) {
-    phys::lanes::pad_from_first(L, lanes);
+  // Evaluate set `s` of n lanes and scatter it in pair order.
+  auto evaluate = [&](int s, int n) __attribute__((always_inline)) {
+    phys::ContactLanes& L = lane_sets[s];
+    phys::lanes::pad_from_first(L, n);
     phys::step_contact_lanes<kTrack, Variant>(L, law, dt, inv_ks, centroids_are_centres);
-    for (int l = 0; l < lanes; ++l) {
-      const std::size_t k = lane_pair[l];
+    for (int l = 0; l < n; ++l) {
+      const std::size_t k = lane_pairs[s][l];
       const int a = pa[k], b = pb[k];
       phys::ContactHistory& h = hist[k];
       const Vec3 F(L.force[0][l], L.force[1][l], L.force[2][l]);
@@ -101,6 +121,7 @@ void PairContacts::pair_forces(double* inc) {
       }
       h.fn = L.fn[l];
       h.active = 1;
+      if (kBlocks) touched[k] = 1;
       if (kTrack) {
         for (int d = 0; d < 3; ++d) h.damp_force[d] = L.damp[d][l];
         h.slip_energy += L.d_slip[l];
@@ -111,46 +132,69 @@ void PairContacts::pair_forces(double* inc) {
         }
       }
     }
+  };
+  // The waiting set, then the opening contacts met since it filled.
+  auto evaluate_waiting = [&]() __attribute__((always_inline)) {
+    if (!waiting) return;
+    evaluate(1 - cur, phys::kContactLanes);
+    waiting = false;
+    for (int q = 0; q < queued; ++q) {
+      rel += queued_rel[q];
+      dash += queued_tail[q];
+    }
+    queued = 0;
+  };
+  auto book_open = [&](double e, double tail) __attribute__((always_inline)) {
+    if (waiting && queued == kQueuedOpens) evaluate_waiting();  // early, still before these opens: same order
+    if (waiting) {
+      queued_rel[queued] = e;
+      queued_tail[queued++] = tail;
+    } else {
+      rel += e;
+      dash += tail;
+    }
+  };
+  // The current set is full: evaluate the waiting one, and this one waits.
+  auto flush = [&]() __attribute__((always_inline)) {
+    if constexpr (!kBlocks) {  // in cache (the one pass's lists): evaluated at once
+      evaluate(cur, phys::kContactLanes);
+      lanes = 0;
+      return;
+    }
+    evaluate_waiting();
+    waiting = true;
+    cur = 1 - cur;
     lanes = 0;
   };
-  constexpr std::size_t kPrefetchHistory = 16, kPrefetchBodies = 8;  // pairs ahead
-  for (std::size_t k = 0; k < np; ++k) {
-    // The histories stream from memory and end b's rows are scattered: ask for them ahead.
-    if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
-    if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
-    const int a = pa[k], b = pb[k];
-    const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
-    // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
-    Vec3 xb = x[b], cb = c[bb];
-    apply_image(scene_.grid.periodic, img[k], xb, cb);
-    const Vec3 d = xb - x[a];
-    const double reach = r[a] + r[b];
-    const double dist2 = d.squaredNorm();
+  // One pair that touched at the last step and does not now: its history is cleared and its
+  // stored and dashpot energy booked.
+  auto open_pair = [&](std::size_t k, int a, int b, int ba, int bb, const Vec3& xb, const Vec3& cb)
+                       __attribute__((always_inline)) {
     phys::ContactHistory& h = hist[k];
-    if (dist2 >= reach * reach) {
-      if (h.active) {
-        const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
-        const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
-        double tail = 0.0;
-        const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
-        if (kTrack && (std::size_t)a < no) {
-          rel += e;
-          dash += tail;
-        }
-      }
-      continue;
-    }
+    const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
+    const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
+    double tail = 0.0;
+    const double e = phys::open_contact(law, h, phys::opening_velocity(ea, eb, h), dt, tail);
+    if (kBlocks) touched[k] = 0;
+    if (kTrack && (std::size_t)a < no) book_open(e, tail);
+  };
+  // One touching pair: into the lanes, or through the scalar kernel.
+  auto touching_pair = [&](std::size_t k, int a, int b, int ba, int bb, const Vec3& xb, const Vec3& cb, const Vec3& d,
+                           double dist2) __attribute__((always_inline)) {
+    phys::ContactHistory& h = hist[k];
     if constexpr (kInLanes) {
-      lane_pair[lanes] = k;
-      L.meff[lanes] = meff[k];
-      gather(lanes++, a, b, ba, bb, d, dist2, cb, h);
-      if (lanes == phys::kContactLanes) flush();
-      continue;
+      lane_pairs[cur][lanes] = k;
+      lane_sets[cur].meff[lanes] = meff[k];
+      gather(a, b, ba, bb, d, dist2, cb, h, kBlocks ? touched[k] : 0);
+      if (++lanes == phys::kContactLanes) flush();
+      return;
     }
+    const double reach = r[a] + r[b];
     const double dist = std::sqrt(dist2);
     const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
     const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
     const phys::ContactResult res = phys::evaluate_touching<kTrack, Variant>(law, ea, eb, d * (1.0 / dist), reach - dist, meff[k], dt, h);
+    if (kBlocks) touched[k] = 1;
     f[b] += res.force_on_b;
     f[a] -= res.force_on_b;
     t[a] += res.torque_on_a;
@@ -159,8 +203,88 @@ void PairContacts::pair_forces(double* inc) {
       slip += res.d_slip;
       dash += res.d_dashpot;
     }
+  };
+  constexpr std::size_t kPrefetchBodies = 8, kPrefetchHistory = 16;  // pairs ahead
+  if constexpr (!kBlocks) {
+    // One pass: each pair's distance, then its action. The histories stream in order (prefetched
+    // ahead) and the touching test reads the flag in the history's line.
+    for (std::size_t k = 0; k < np; ++k) {
+      if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
+      if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
+      const int a = pa[k], b = pb[k];
+      const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
+      // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
+      Vec3 xb = x[b], cb = c[bb];
+      apply_image(scene_.grid.periodic, img[k], xb, cb);
+      const Vec3 d = xb - x[a];
+      const double reach = r[a] + r[b];
+      const double dist2 = d.squaredNorm();
+      if (dist2 >= reach * reach) {
+        if (hist[k].active) open_pair(k, a, b, ba, bb, xb, cb);
+        continue;
+      }
+      touching_pair(k, a, b, ba, bb, xb, cb, d, dist2);
+    }
+  } else {
+    // Two passes over each block of kTestBlock pairs. The test pass computes every distance without
+    // a branch and lists the block's touching pairs and its opening ones (apart now, touching at
+    // the last step): a pair apart reads no history, and there is no hard-to-predict branch per
+    // pair. The second pass walks both lists merged in pair order: the same actions in the same
+    // order as the one pass, so the same bits.
+    const bool periodic = scene_.grid.periodic.any();
+    std::uint32_t touch_k[kTestBlock], open_k[kTestBlock];
+    double touch_d[3][kTestBlock], touch_dist2[kTestBlock];
+    for (std::size_t k0 = 0; k0 < np; k0 += kTestBlock) {
+      const std::size_t k1 = std::min(np, k0 + kTestBlock);
+      std::size_t nt = 0, nopen = 0;
+      for (std::size_t k = k0; k < k1; ++k) {
+        if (k + kPrefetchBodies < np) __builtin_prefetch(&x[pb[k + kPrefetchBodies]]);
+        const int a = pa[k], b = pb[k];
+        const Vec3 xb = periodic ? seen_from_a(&scene_.grid.periodic, img[k], x[b]) : x[b];
+        const Vec3 d = xb - x[a];
+        const double reach = r[a] + r[b];
+        const double dist2 = d.squaredNorm();
+        const bool touching = !(dist2 >= reach * reach);  // as the one pass: NaN goes on to the kernel
+        touch_k[nt] = (std::uint32_t)k;
+        for (int e = 0; e < 3; ++e) touch_d[e][nt] = d[e];
+        touch_dist2[nt] = dist2;
+        nt += touching;
+        open_k[nopen] = (std::uint32_t)k;
+        nopen += !touching & (touched[k] != 0);
+      }
+      std::size_t io = 0;
+      auto open_until = [&](std::size_t before) __attribute__((always_inline)) {
+        for (; io < nopen && open_k[io] < before; ++io) {
+          const std::size_t k = open_k[io];
+          const int a = pa[k], b = pb[k];
+          const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
+          Vec3 xb = x[b], cb = c[bb];
+          apply_image(scene_.grid.periodic, img[k], xb, cb);
+          open_pair(k, a, b, ba, bb, xb, cb);
+        }
+      };
+      for (std::size_t i = 0; i < nt; ++i) {
+        // Only the touching pairs' histories and body rows are needed now: ask for them ahead.
+        if (i + kPrefetchBodies < nt) {
+          const std::size_t ahead = touch_k[i + kPrefetchBodies];
+          __builtin_prefetch(&hist[ahead], 1);
+          prefetch_body_rows(x, f, t, pb[ahead], v, w, rb);
+        }
+        const std::size_t k = touch_k[i];
+        open_until(k);
+        const int a = pa[k], b = pb[k];
+        const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
+        Vec3 xb = x[b], cb = c[bb];
+        apply_image(scene_.grid.periodic, img[k], xb, cb);
+        touching_pair(k, a, b, ba, bb, xb, cb, Vec3(touch_d[0][i], touch_d[1][i], touch_d[2][i]), touch_dist2[i]);
+      }
+      open_until(k1);
+    }
   }
-  if (kInLanes && lanes > 0) flush();
+  if (kInLanes) {
+    evaluate_waiting();
+    if (lanes > 0) evaluate(cur, lanes);
+  }
   inc[0] += slip;
   inc[1] += dash;
   inc[2] += rel;
@@ -171,15 +295,19 @@ void PairContacts::add_row_forces(ForceContext& c) {
   // One dispatch per step: the spec's law and the benchmark law run branch-free kernels.
   const phys::ContactLaw& law = scene_.opt.contact;
   const bool track = c.track;
-  if (phys::SpecVariant::matches(law)) {
-    if (track) pair_forces<true, phys::SpecVariant>(c.increments);
-    else pair_forces<false, phys::SpecVariant>(c.increments);
-  } else if (phys::BenchVariant::matches(law)) {
-    if (track) pair_forces<true, phys::BenchVariant>(c.increments);
-    else pair_forces<false, phys::BenchVariant>(c.increments);
+  if (phys::SpecVariant::matches(law)) dispatch_pair_forces<phys::SpecVariant>(track, c.increments);
+  else if (phys::BenchVariant::matches(law)) dispatch_pair_forces<phys::BenchVariant>(track, c.increments);
+  else dispatch_pair_forces<phys::RuntimeVariant>(track, c.increments);
+}
+
+template <class Variant>
+void PairContacts::dispatch_pair_forces(bool track, double* inc) {
+  if (track) {
+    if (test_in_blocks_) pair_forces<true, Variant, true>(inc);
+    else pair_forces<true, Variant, false>(inc);
   } else {
-    if (track) pair_forces<true, phys::RuntimeVariant>(c.increments);
-    else pair_forces<false, phys::RuntimeVariant>(c.increments);
+    if (test_in_blocks_) pair_forces<false, Variant, true>(inc);
+    else pair_forces<false, Variant, false>(inc);
   }
 }
 
@@ -201,6 +329,14 @@ void PairContacts::list_contacts(const std::vector<nbr::HistoryRecord>& records)
   nbr::build_pairs(scene_.rows(), scene_.engine.halo_width(), scene_.opt.neighbor.skin, records, pairs_, nullptr,
                    scene_.pebble_stride(), &scene_.grid.periodic, &kept_);
   kept_ = nbr::KeptHistories{};
+  const io::PairTest test = scene_.opt.neighbor.pair_test;
+  test_in_blocks_ = test == io::PairTest::Blocks ||
+                    (test == io::PairTest::Auto && pairs_.size() * sizeof(phys::ContactHistory) > kBlockedTestHistoryBytes);
+  // The blocked test reads the flags, and keeps them, until the next build; the one pass reads
+  // the histories' own.
+  touched_.assign(test_in_blocks_ ? pairs_.size() : 0, 0);
+  if (test_in_blocks_)
+    for (std::size_t k = 0; k < pairs_.size(); ++k) touched_[k] = pairs_.hist[k].active != 0;
 }
 
 void PairContacts::after_setup_evaluation() {

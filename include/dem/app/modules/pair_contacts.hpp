@@ -31,12 +31,24 @@ class PairContacts final : public Module {
   void count_contacts(ContactCount& c) const override;
   PetscErrorCode add_snapshot_fields(SnapshotContext& c) override;
   void add_checkpoint_contacts(CheckpointContacts& c) const override;
-  double bytes() const override { return (double)pairs_.bytes(); }
+  double bytes() const override { return (double)(pairs_.bytes() + touched_.capacity()); }
 
  private:
-  template <bool kTrack, class Variant> void pair_forces(double* inc);
+  template <bool kTrack, class Variant, bool kBlocks> void pair_forces(double* inc);
+  template <class Variant> void dispatch_pair_forces(bool track, double* inc);
   Scene& scene_;
   nbr::PairList pairs_;
+  /// While the list is tested in blocks: touched_[k] = pairs_.hist[k].active, derived at the
+  /// list's build and kept by pair_forces (the only writers of the list's histories), so the test
+  /// pass reads a byte instead of a history's cache line. Empty for the one pass.
+  std::vector<std::uint8_t> touched_;
+  static constexpr std::size_t kTestBlock = 256;  ///< pairs per block of the blocked distance test
+  /// `auto` tests in blocks above this many bytes of histories on a rank: then the histories stream
+  /// from memory, and skipping the lines of the pairs apart pays for the second pass (S2: 24 MB on
+  /// one rank); below it they stay in cache between steps and one pass is cheaper (the stone box:
+  /// 1 MB). docs/benchmarks.md, eleventh session.
+  static constexpr std::size_t kBlockedTestHistoryBytes = std::size_t(4) << 20;
+  bool test_in_blocks_ = false;  ///< set at each list build from -neighbor_pair_test
   nbr::KeptHistories kept_;  ///< from keep_contacts to list_contacts: pairs_.hist's touching pairs
 };
 
