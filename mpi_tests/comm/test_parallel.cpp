@@ -258,6 +258,35 @@ TEST(ContactLoop, BlockedPairTestGivesTheOnePassBits) {
   }
 }
 
+TEST(Integrator, SphereOrientationIsOutputOnly) {
+  // -time_sphere_orientation false leaves every sphere's orientation as it was read and changes
+  // nothing else: positions, velocities, spins, forces and torques keep their bits.
+  const std::string dir = test::tmp_dir("sphere_turn_np" + std::to_string(world_size()));
+  std::vector<double> pose[2];
+  for (int turn = 0; turn < 2; ++turn) {
+    auto sim = test::make_sim(PETSC_COMM_WORLD, settle_opts(dir + std::to_string(turn), 2000) +
+                                                    " -time_sphere_orientation " + (turn ? "true" : "false"));
+    ASSERT_TRUE(sim);
+    ASSERT_EQ(sim->run(), 0);
+    pose[turn] = test::gather_pose(*sim);
+  }
+  if (world_rank() != 0) return;  // gathered on rank 0
+  ASSERT_GT(pose[0].size(), 23u * 2000);
+  long long turned = 0;
+  for (std::size_t row = 0; row < pose[0].size(); row += 23) {
+    for (int c = 0; c < 23; ++c) {
+      const bool orientation = c >= 10 && c < 14;
+      if (orientation) {
+        EXPECT_EQ(pose[0][row + c], c == 10 ? 1.0 : 0.0) << "a sphere's q must stay the identity it was read with";
+        turned += pose[1][row + c] != pose[0][row + c];
+      } else {
+        EXPECT_EQ(std::memcmp(&pose[0][row + c], &pose[1][row + c], sizeof(double)), 0) << "body row " << row / 23 << " column " << c;
+      }
+    }
+  }
+  EXPECT_GT(turned, 1000) << "with the orientation on, the spinning spheres must turn";
+}
+
 TEST(Halo, PrunedForwardRefreshesOnlyTheGhostsTheListsRead) {
   // A row of blocks of edge 1, block r owned by rank r, four bodies each at r + 0.1 .. 0.9: with a
   // reach of 0.5 every body is a ghost of the neighbour on its side. The lists here "read" the

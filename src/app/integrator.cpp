@@ -39,6 +39,7 @@ double Simulation::kick_drift(double kick_dt) {
   // their mean works on the step's displacement. Equal unless the box is shaken.
   const Vec3 g = opt_.time.gravity_at(time_), g_next = opt_.time.gravity_at(time_ + dt), g_work = 0.5 * (g + g_next);
   const bool track = opt_.energy.track;
+  const bool turn_spheres = opt_.time.sphere_orientation;
   double body_work = 0.0, boundary = 0.0, disp2 = 0.0;
   Vec3* __restrict xs = bodies_.x.data();
   Vec3* __restrict vs = bodies_.v.data();
@@ -89,10 +90,12 @@ double Simulation::kick_drift(double kick_dt) {
       } else {
         const Vec3 w = ws[i] + (half_dt * ii[i]) * ts[i];
         ws[i] = w;
-        const int l = spheres++;
-        sphere_body[l] = i;
-        for (int d = 0; d < 4; ++d) turn.q[d][l] = qs[i].coeffs()[d];
-        for (int d = 0; d < 3; ++d) turn.w[d][l] = w[d];
+        if (turn_spheres) {  // output only (-time_sphere_orientation)
+          const int l = spheres++;
+          sphere_body[l] = i;
+          for (int d = 0; d < 4; ++d) turn.q[d][l] = qs[i].coeffs()[d];
+          for (int d = 0; d < 3; ++d) turn.w[d][l] = w[d];
+        }
       }
       if (track) body_work += ms[i] * g_work.dot(dx);
       // With clumps the rebuild watches the pebbles instead (the Clumps module's after_drift).

@@ -123,6 +123,10 @@ PetscErrorCode read_engine_options(MPI_Comm comm, RunOptions& o, OptionTable& ta
                              "bed) is refused unless `-time_force_dt` *(setup)*"}, o.time.dt));
   PetscCall(real_option(in, {"-time_safety", "", "safety factor f of the automatic step", "(0, 1]"}, o.time.safety));
   PetscCall(bool_option(in, {"-time_force_dt", "", "accept a `-time_dt` above the f = 1 estimate", ""}, o.time.force_dt));
+  PetscCall(bool_option(in, {"-time_sphere_orientation", "", "integrate the orientation of spheres (a stone's always is). No force depends "
+                             "on it: it is output only, the `q` of snapshots and checkpoints. false keeps each sphere's orientation as it was "
+                             "read, as LAMMPS's and LIGGGHTS's `nve/sphere` do; the trajectory is the same bits either way", ""},
+                        o.time.sphere_orientation));
   PetscCall(int_option(in, {"-time_steps", "steps", "last step, counted from step 0 (a restart continues to the same end)", "≥ 0"}, o.time.steps));
   PetscCall(real_option(in, {"-time_local_damping", "", "Cundall local damping α: F_ld = −α·|F|·sign(v) per component (the same for torque)",
                              "[0, 1)"}, o.time.local_damping));

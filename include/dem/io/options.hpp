@@ -62,6 +62,7 @@ struct TimeOptions {
   double dt = 0.0;              ///< -time_dt [s]; 0 = automatic
   double safety = 0.2;          ///< -time_safety: f of the production estimate
   PetscBool force_dt = PETSC_FALSE;  ///< -time_force_dt: accept a dt above the f = 1 estimate
+  PetscBool sphere_orientation = PETSC_TRUE;  ///< -time_sphere_orientation: integrate a sphere's orientation
   PetscInt steps = 1000;        ///< -time_steps
   double local_damping = 0.0;   ///< -time_local_damping: Cundall alpha in [0, 1)
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< -time_gravity [m/s^2]
