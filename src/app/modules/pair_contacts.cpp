@@ -78,7 +78,7 @@ void PairContacts::pair_forces(double* inc) {
   std::uint8_t* touched = touched_.data();
   // a, b: the rows; ba, bb: their bodies.
   auto gather = [&](int a, int b, int ba, int bb, const Vec3& d, double dist2, const Vec3& cb,
-                    const phys::ContactHistory& h, std::uint8_t touched_before) __attribute__((always_inline)) {
+                    const phys::ContactHistory& h, bool touched_before) __attribute__((always_inline)) {
     phys::ContactLanes& L = lane_sets[cur];
     const int l = lanes;
     for (int k = 0; k < 3; ++k) {
@@ -99,7 +99,7 @@ void PairContacts::pair_forces(double* inc) {
     L.dist2[l] = dist2;
     L.ra[l] = r[a];
     L.rb[l] = r[b];
-    L.active[l] = (kBlocks ? touched_before : h.active) ? 1.0 : 0.0;
+    L.active[l] = touched_before ? 1.0 : 0.0;
   };
   // Evaluate set `s` of n lanes and scatter it in pair order.
   auto evaluate = [&](int s, int n) __attribute__((always_inline)) {
@@ -166,10 +166,22 @@ void PairContacts::pair_forces(double* inc) {
     cur = 1 - cur;
     lanes = 0;
   };
+  // Pair k's rows, their bodies, and end b as end a sees it. Across a periodic face end b is its
+  // image (core/periodic.hpp): the same bits on every rank.
+  struct PairEnds {
+    int a, b, ba, bb;
+    Vec3 xb, cb;
+  };
+  auto ends_of = [&](std::size_t k) __attribute__((always_inline)) {
+    const int a = pa[k], b = pb[k];
+    PairEnds e{a, b, body_of_row(rb, a), body_of_row(rb, b), x[b], c[body_of_row(rb, b)]};
+    apply_image(scene_.grid.periodic, img[k], e.xb, e.cb);
+    return e;
+  };
   // One pair that touched at the last step and does not now: its history is cleared and its
   // stored and dashpot energy booked.
-  auto open_pair = [&](std::size_t k, int a, int b, int ba, int bb, const Vec3& xb, const Vec3& cb)
-                       __attribute__((always_inline)) {
+  auto open_pair = [&](std::size_t k, const PairEnds& pe) __attribute__((always_inline)) {
+    const auto& [a, b, ba, bb, xb, cb] = pe;
     phys::ContactHistory& h = hist[k];
     const phys::ContactEnd ea{x[a], c[ba], v[ba], w[ba], r[a], m[a]};
     const phys::ContactEnd eb{xb, cb, v[bb], w[bb], r[b], m[b]};
@@ -179,13 +191,13 @@ void PairContacts::pair_forces(double* inc) {
     if (kTrack && (std::size_t)a < no) book_open(e, tail);
   };
   // One touching pair: into the lanes, or through the scalar kernel.
-  auto touching_pair = [&](std::size_t k, int a, int b, int ba, int bb, const Vec3& xb, const Vec3& cb, const Vec3& d,
-                           double dist2) __attribute__((always_inline)) {
+  auto touching_pair = [&](std::size_t k, const PairEnds& pe, const Vec3& d, double dist2) __attribute__((always_inline)) {
+    const auto& [a, b, ba, bb, xb, cb] = pe;
     phys::ContactHistory& h = hist[k];
     if constexpr (kInLanes) {
       lane_pairs[cur][lanes] = k;
       lane_sets[cur].meff[lanes] = meff[k];
-      gather(a, b, ba, bb, d, dist2, cb, h, kBlocks ? touched[k] : 0);
+      gather(a, b, ba, bb, d, dist2, cb, h, kBlocks ? touched[k] != 0 : h.active != 0);
       if (++lanes == phys::kContactLanes) flush();
       return;
     }
@@ -211,19 +223,15 @@ void PairContacts::pair_forces(double* inc) {
     for (std::size_t k = 0; k < np; ++k) {
       if (k + kPrefetchHistory < np) __builtin_prefetch(&hist[k + kPrefetchHistory], 1);
       if (k + kPrefetchBodies < np) prefetch_body_rows(x, f, t, pb[k + kPrefetchBodies], v, w, rb);
-      const int a = pa[k], b = pb[k];
-      const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
-      // Across a periodic face end b is its image (core/periodic.hpp): the same bits on every rank.
-      Vec3 xb = x[b], cb = c[bb];
-      apply_image(scene_.grid.periodic, img[k], xb, cb);
-      const Vec3 d = xb - x[a];
-      const double reach = r[a] + r[b];
+      const PairEnds e = ends_of(k);
+      const Vec3 d = e.xb - x[e.a];
+      const double reach = r[e.a] + r[e.b];
       const double dist2 = d.squaredNorm();
       if (dist2 >= reach * reach) {
-        if (hist[k].active) open_pair(k, a, b, ba, bb, xb, cb);
+        if (hist[k].active) open_pair(k, e);
         continue;
       }
-      touching_pair(k, a, b, ba, bb, xb, cb, d, dist2);
+      touching_pair(k, e, d, dist2);
     }
   } else {
     // Two passes over each block of kTestBlock pairs. The test pass computes every distance without
@@ -255,12 +263,7 @@ void PairContacts::pair_forces(double* inc) {
       std::size_t io = 0;
       auto open_until = [&](std::size_t before) __attribute__((always_inline)) {
         for (; io < nopen && open_k[io] < before; ++io) {
-          const std::size_t k = open_k[io];
-          const int a = pa[k], b = pb[k];
-          const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
-          Vec3 xb = x[b], cb = c[bb];
-          apply_image(scene_.grid.periodic, img[k], xb, cb);
-          open_pair(k, a, b, ba, bb, xb, cb);
+          open_pair(open_k[io], ends_of(open_k[io]));
         }
       };
       for (std::size_t i = 0; i < nt; ++i) {
@@ -272,11 +275,7 @@ void PairContacts::pair_forces(double* inc) {
         }
         const std::size_t k = touch_k[i];
         open_until(k);
-        const int a = pa[k], b = pb[k];
-        const int ba = body_of_row(rb, a), bb = body_of_row(rb, b);
-        Vec3 xb = x[b], cb = c[bb];
-        apply_image(scene_.grid.periodic, img[k], xb, cb);
-        touching_pair(k, a, b, ba, bb, xb, cb, Vec3(touch_d[0][i], touch_d[1][i], touch_d[2][i]), touch_dist2[i]);
+        touching_pair(k, ends_of(k), Vec3(touch_d[0][i], touch_d[1][i], touch_d[2][i]), touch_dist2[i]);
       }
       open_until(k1);
     }
